@@ -1,0 +1,63 @@
+# hx: one run = env x model x reward x policy, driven by an experiment, logged to MLflow.
+#   hx-run env=chain method=ours seed=3 scale=smoke        (one run)
+#   hx-run -m env=chain method=ours,max,disagreement,random seed=0,1,2   (a sweep: one parent run)
+# Order matters: the env picks its family and default policy, then the method preset picks
+# model + reward (and a policy where the method fixes one), then the scale preset, then the command line.
+defaults:
+  - family: discrete   # chosen by the env: discrete | continuous (methods read it)
+  - model: ensemble
+  - reward: variance
+  - policy: mcts
+  - env: chain
+  - method: ours
+  - experiment: explore
+  - scale: paper
+  - _self_
+
+seed: 0
+# auto: CUDA when available, else CPU. Or cpu, cuda, cuda:1.
+device: auto
+
+tracking:
+  # null: sqlite:///<absolute launch directory>/mlflow.db, unless MLFLOW_TRACKING_URI is set.
+  uri: null
+  experiment: hx
+  # null: <directory of the sqlite file>/mlartifacts for sqlite stores; the server's default otherwise.
+  artifact_root: null
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  callbacks:
+    mlflow_sweep:
+      _target_: hx.tracking.SweepParentRun
+  help:
+    app_name: hx-run
+    header: |
+      hx-run: model-based exploration experiments (Ratzlaff et al., ICML 2020, and baselines).
+      A run is env x model x reward x policy, driven by an experiment and logged to MLflow.
+      Pick an option per group with group=option; -m sweeps comma-separated values.
+    footer: |
+      Examples:
+        hx-run                                        # chain, method=ours, 30 episodes
+        hx-run env=chain method=max seed=3 scale=smoke
+        hx-run env=chain method=ours model=ensemble reward=jsd
+        hx-run -m env=chain method=ours,max,disagreement,random seed=0,1,2
+        hx-run --cfg job method=max                   # print the composed config, run nothing
+      Results: MLflow store (see tracking.uri); `make ui` opens it on http://127.0.0.1:5000
+    template: |
+      ${hydra.help.header}
+      == Configuration groups ==
+      Compose your configuration from those groups (group=option)
+
+      $APP_CONFIG_GROUPS
+
+      Any value can be overridden too (key.sub=value), e.g. model.ensemble_size=8 policy.backup=max.
+      `hx-run --cfg job [overrides]` prints the whole composed config.
+
+      ${hydra.help.footer}

@@ -1,0 +1,12 @@
+# The paper's model: per-layer generators (z in R^32 -> 64 ReLU -> 64 ReLU -> in*out + out), an
+# independent z per layer, a fresh ensemble of ensemble_size models sampled at every env step,
+# trained by amortized SVGD (REFERENCE.md section 1). hx.models.generator.Generator.
+defaults:
+  - ensemble
+  - _self_
+_target_: hx.models.generator.Generator
+name: generator
+z_dim: 32
+generator_hidden: [64, 64]
+repulsion: 1.0           # alpha: weight of SVGD's repulsive term (0 switches it off)
+likelihood_scale: 1.0    # beta: log p = -beta * MSE on the minibatch

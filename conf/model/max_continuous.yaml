@@ -1,0 +1,3 @@
+# MAX's model on continuous envs: the probabilistic ensemble. Chosen by method=max there.
+defaults:
+  - max_ensemble

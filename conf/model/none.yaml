@@ -1,0 +1,3 @@
+# No dynamics model (method=random).
+_target_: null
+name: none

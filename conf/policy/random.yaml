@@ -1,0 +1,3 @@
+# Uniformly random actions.
+_target_: hx.policies.random.RandomPolicy
+name: random

@@ -1,0 +1,3 @@
+# No intrinsic reward (method=random).
+_target_: null
+name: none

@@ -1,0 +1,1 @@
+"""hx: model-based exploration experiments."""

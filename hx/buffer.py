@@ -1,0 +1,38 @@
+"""A growable buffer of (obs, action, next_obs) transitions kept as tensors."""
+from __future__ import annotations
+
+import torch
+
+
+class TransitionBuffer:
+    """Transitions stored in preallocated tensors that double when full.
+
+    Args:
+        obs_dim: observation width.
+        act_dim: width of the encoded action (one-hot for discrete actions).
+        device: where the tensors live (the model's device, so fitting needs no copies).
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, device: torch.device | str = "cpu", capacity: int = 1024) -> None:
+        self.device = torch.device(device)
+        self._obs = torch.zeros(capacity, obs_dim, device=self.device)  # (C, do)
+        self._act = torch.zeros(capacity, act_dim, device=self.device)  # (C, da)
+        self._next = torch.zeros(capacity, obs_dim, device=self.device)  # (C, do)
+        self.size = 0
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs, act, next_obs) -> None:
+        if self.size == self._obs.shape[0]:
+            self._obs, self._act, self._next = (torch.cat([t, torch.zeros_like(t)]) for t in (self._obs, self._act, self._next))
+        i = self.size
+        self._obs[i] = torch.as_tensor(obs, dtype=torch.float32)
+        self._act[i] = torch.as_tensor(act, dtype=torch.float32)
+        self._next[i] = torch.as_tensor(next_obs, dtype=torch.float32)
+        self.size += 1
+
+    def tensors(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Views (obs (N, do), act (N, da), next_obs (N, do)) of the stored transitions."""
+        n = self.size
+        return self._obs[:n], self._act[:n], self._next[:n]

@@ -1,0 +1,148 @@
+"""Pure exploration on a discrete env (the chain), as the supplement describes it:
+
+at every real step sample a fresh ensemble from the model, plan with MCTS in the sampled models
+by intrinsic reward, act in the real env, store the transition, refit the model; log coverage
+after every episode; stop after `episodes` or once every transition has been tried.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from omegaconf import DictConfig
+from tqdm.auto import tqdm
+
+import hx.envs  # noqa: F401  (registers hx/ envs)
+from hx.buffer import TransitionBuffer
+from hx.config import build, is_set
+from hx.envs.coverage import ChainCoverage
+from hx.experiments.plots import coverage_figure, save_figure
+from hx.policies.model_table import tabulate
+from hx.tracking import Run
+from hx.utils import resolve_device, seed_everything
+
+
+@dataclass
+class ExploreResult:
+    """Per-episode coverage and, when reached, the first episode with every transition tried."""
+
+    transitions_explored: list[float] = field(default_factory=list)
+    states_visited: list[float] = field(default_factory=list)
+    episodes_to_full: int | None = None
+
+
+class Planner:
+    """Chooses real actions: MCTS in a freshly sampled ensemble, or uniformly random without a model."""
+
+    def __init__(self, policy, model, reward, observations: torch.Tensor, n_actions: int, seed: int) -> None:
+        self.policy, self.model, self.reward = policy, model, reward
+        self.observations = observations  # (S, do): every observation the env can emit
+        self.action_vectors = torch.eye(n_actions, device=observations.device)  # (A, A) one-hot
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, state: int, steps_left: int) -> int:
+        if self.model is None:
+            return int(self.policy.act())
+        with torch.no_grad():
+            table = tabulate(self.model.sample(), self.observations, self.action_vectors, self.reward)
+        return int(self.policy.search(table, state, steps_left, self.rng))
+
+
+def explore_discrete(
+    env: gym.Env,
+    planner: Planner,
+    model,
+    *,
+    episodes: int,
+    stop_when_complete: bool,
+    seed: int,
+    log: Run,
+) -> ExploreResult:
+    """Act, store, refit, log: the exploration loop for a finite-state env."""
+    chain = env.unwrapped
+    horizon = env.spec.max_episode_steps or chain.episode_length
+    n_actions = env.action_space.n
+    coverage = ChainCoverage(chain.n_states, n_actions)
+    buffer = TransitionBuffer(env.observation_space.shape[0], n_actions, device=planner.observations.device)
+    result = ExploreResult()
+    step, loss = 0, float("nan")
+    bar = tqdm(total=episodes * horizon, unit="step", desc="explore", dynamic_ncols=True, mininterval=1.0)
+    for episode in range(1, episodes + 1):
+        obs, info = env.reset(seed=seed if episode == 1 else None)
+        coverage.reset(info["state"])
+        for t in range(horizon):
+            state = info["state"]
+            action = planner.act(state, steps_left=horizon - t)
+            next_obs, _, terminated, truncated, info = env.step(action)
+            buffer.add(obs, planner.action_vectors[action], next_obs)
+            coverage.update(state, action, info["state"])
+            step += 1
+            if model is not None and step % model.fit_every == 0:
+                loss = model.fit(*buffer.tensors())["loss"]
+            obs = next_obs
+            bar.update(1)
+            if terminated or truncated:
+                break
+        result.transitions_explored.append(coverage.transitions_explored)
+        result.states_visited.append(coverage.states_visited)
+        metrics = {"transitions_explored": coverage.transitions_explored, "states_visited": coverage.states_visited}
+        if model is not None:
+            metrics["model_loss"] = loss
+        log.log_metrics(metrics, step=episode)
+        bar.set_postfix(episode=episode, transitions=f"{coverage.transitions_explored:.3f}")
+        if coverage.complete and result.episodes_to_full is None:
+            result.episodes_to_full = episode
+            if stop_when_complete:
+                break
+    bar.close()
+    return result
+
+
+def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
+    """Build env, model, reward and policy from the config, explore, log the results."""
+    seed_everything(cfg.seed)
+    device = resolve_device(cfg.device)
+    env = gym.make(cfg.env.id, **cfg.env.kwargs)
+    env.action_space.seed(cfg.seed)
+    obs_dim, n_actions = env.observation_space.shape[0], env.action_space.n
+
+    model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
+    reward = build(cfg.reward) if is_set(cfg.reward) else None
+    if model is None:
+        policy = build(cfg.policy, n_actions=n_actions, seed=cfg.seed)
+    else:
+        policy = build(cfg.policy)
+    observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)
+    planner = Planner(policy, model, reward, observations, n_actions, seed=cfg.seed)
+
+    result = explore_discrete(
+        env,
+        planner,
+        model,
+        episodes=cfg.experiment.episodes,
+        stop_when_complete=cfg.experiment.stop_when_complete,
+        seed=cfg.seed,
+        log=log,
+    )
+    final = result.transitions_explored[-1]
+    summary = {"final_transitions_explored": final, "final_states_visited": result.states_visited[-1]}
+    if result.episodes_to_full is not None:
+        summary["episodes_to_full"] = result.episodes_to_full
+    log.log_metrics(summary, step=len(result.transitions_explored))
+
+    figure = coverage_figure(
+        {"transitions explored": result.transitions_explored, "states visited": result.states_visited},
+        title=f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})",
+    )
+    path = out_dir / "hx" / "coverage.png"
+    save_figure(figure, path)
+    log.log_artifact(path)
+    full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
+    print(
+        f"[hx] {cfg.method.name} on {cfg.env.name}: transitions explored {final:.3f}, states visited "
+        f"{result.states_visited[-1]:.3f} after {len(result.transitions_explored)} episodes ({full})"
+    )
+    return final

@@ -1,0 +1,207 @@
+"""MLflow: one run per job, one parent run per sweep, params, tags, metrics and artifacts.
+
+The store defaults to ``sqlite:///<absolute launch directory>/mlflow.db`` (MLflow 3 would otherwise
+resolve ``mlflow.db`` against whatever the working directory is); ``tracking.uri`` or the
+``MLFLOW_TRACKING_URI`` environment variable override it, in that order.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+PARENT_ID_FILE = "mlflow_parent_run_id"
+PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow", "mujoco")
+
+
+def resolve_uri(uri: str | None, launch_dir: str | os.PathLike) -> str:
+    """Absolute tracking URI: explicit value, else $MLFLOW_TRACKING_URI, else <launch_dir>/mlflow.db."""
+    uri = uri or os.environ.get("MLFLOW_TRACKING_URI")
+    if not uri:
+        return f"sqlite:///{Path(launch_dir).resolve() / 'mlflow.db'}"
+    if uri.startswith("sqlite:///") and not uri.startswith("sqlite:////"):
+        return f"sqlite:///{Path(uri[len('sqlite:///'):]).resolve()}"
+    if "://" not in uri:  # a bare path: a sqlite file
+        return f"sqlite:///{Path(uri).resolve()}"
+    return uri
+
+
+def artifact_root(uri: str, configured: str | None) -> str | None:
+    """Where a new experiment keeps artifacts: configured, or beside the sqlite file."""
+    if configured:
+        return Path(configured).resolve().as_uri()
+    if uri.startswith("sqlite:///"):
+        return (Path(uri[len("sqlite:///"):]).parent / "mlartifacts").as_uri()
+    return None
+
+
+def client_for(uri: str):
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=uri)
+
+
+def experiment_id(client, name: str, root: str | None) -> str:
+    """Id of the MLflow experiment `name`, created (with an absolute artifact root) if missing."""
+    exp = client.get_experiment_by_name(name)
+    if exp is not None:
+        return exp.experiment_id
+    try:
+        return client.create_experiment(name, artifact_location=root)
+    except Exception:  # created meanwhile by a parallel job
+        exp = client.get_experiment_by_name(name)
+        if exp is None:
+            raise
+        return exp.experiment_id
+
+
+def git_commit(where: str | os.PathLike) -> str:
+    """The commit of the code (with -dirty when the tree has changes), or 'unknown'."""
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=where, capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        return commit + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def package_versions() -> dict[str, str]:
+    versions = {"python": sys.version.split()[0]}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def flatten(node: Any, prefix: str = "") -> dict[str, str]:
+    """Dot-separated keys -> string values (lists kept whole), for MLflow params."""
+    out: dict[str, str] = {}
+    if isinstance(node, dict):
+        for key, value in node.items():
+            out.update(flatten(value, f"{prefix}{key}."))
+        return out
+    out[prefix[:-1]] = json.dumps(node) if isinstance(node, (list, tuple)) else str(node)
+    return out
+
+
+def ui_link(exp_id: str, run_id: str | None = None) -> str:
+    base = f"http://127.0.0.1:5000/#/experiments/{exp_id}/runs"
+    return f"{base}/{run_id}" if run_id else base
+
+
+class Run:
+    """One MLflow run for one job, driven through MlflowClient (no global active-run state)."""
+
+    def __init__(
+        self,
+        uri: str,
+        experiment: str,
+        run_name: str,
+        tags: dict[str, str],
+        parent_run_id: str | None = None,
+        artifact_location: str | None = None,
+    ) -> None:
+        from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
+
+        self.uri = uri
+        self.client = client_for(uri)
+        self.experiment_id = experiment_id(self.client, experiment, artifact_location)
+        all_tags = dict(tags)
+        all_tags[MLFLOW_RUN_NAME] = run_name
+        if parent_run_id:
+            all_tags[MLFLOW_PARENT_RUN_ID] = parent_run_id
+        run = self.client.create_run(self.experiment_id, tags=all_tags, run_name=run_name)
+        self.run_id = run.info.run_id
+        self.name = run_name
+
+    def log_params(self, params: dict[str, str]) -> None:
+        from mlflow.entities import Param
+
+        items = [Param(k, v[:6000]) for k, v in sorted(params.items())]
+        for i in range(0, len(items), 100):
+            self.client.log_batch(self.run_id, params=items[i : i + 100])
+
+    def log_metrics(self, metrics: dict[str, float], step: int) -> None:
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        self.client.log_batch(self.run_id, metrics=[Metric(k, float(v), now, step) for k, v in metrics.items()])
+
+    def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
+        self.client.log_artifact(self.run_id, str(path), artifact_path)
+
+    def set_tag(self, key: str, value: str) -> None:
+        self.client.set_tag(self.run_id, key, value)
+
+    def end(self, status: str = "FINISHED") -> None:
+        self.client.set_terminated(self.run_id, status=status)
+
+    def link(self) -> str:
+        return ui_link(self.experiment_id, self.run_id)
+
+
+class SweepParentRun(Callback):
+    """Hydra callback: a multirun gets one MLflow parent run; every job of it nests under it.
+
+    The parent's id is written to ``<sweep dir>/mlflow_parent_run_id``, which jobs read wherever
+    they run (in-process, joblib workers, Slurm nodes sharing the file system).
+    """
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        uri = resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
+        overrides = list(config.hydra.overrides.task)
+        run = Run(
+            uri,
+            config.tracking.experiment,
+            run_name=f"sweep {sweep_dir.name}",
+            tags={"hx.sweep": "true", "hx.sweep_dir": str(sweep_dir.resolve()), "overrides": " ".join(overrides)},
+            artifact_location=artifact_root(uri, config.tracking.artifact_root),
+        )
+        (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)
+        self._run = run
+        print(f"[hx] sweep parent run {run.run_id} in {uri}")
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        run = getattr(self, "_run", None)
+        if run is not None:
+            run.end("FINISHED")
+            print(f"[hx] sweep finished; runs table: {ui_link(run.experiment_id)} (after `make ui`)")
+
+
+def parent_run_id(sweep_dir: str | os.PathLike | None) -> str | None:
+    if sweep_dir is None:
+        return None
+    path = Path(sweep_dir) / PARENT_ID_FILE
+    return path.read_text().strip() if path.is_file() else None
+
+
+def write_run_files(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> list[Path]:
+    """The files that make a run reproducible: resolved config, overrides, versions."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = {
+        "config.yaml": OmegaConf.to_yaml(cfg, resolve=True),
+        "overrides.yaml": OmegaConf.to_yaml(OmegaConf.create(overrides)),
+        "versions.json": json.dumps(package_versions(), indent=2),
+    }
+    paths = []
+    for name, text in files.items():
+        path = out_dir / name
+        path.write_text(text)
+        paths.append(path)
+    return paths

@@ -1,0 +1,47 @@
+"""Shared fixtures: compose configs from the real tree, run hx-run into a temporary MLflow store."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from hx.cli import config_dir
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def compose_cfg():
+    """compose_cfg(overrides) -> the composed config, as hx-run would see it (no hydra node)."""
+
+    def _compose(overrides=()):
+        with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
+            return compose(config_name="config", overrides=list(overrides))
+
+    return _compose
+
+
+@pytest.fixture
+def hx_run(tmp_path):
+    """hx_run(*overrides, multirun=False) runs the real `hx-run` into tmp_path/mlflow.db."""
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+
+    def _run(*overrides: str, multirun: bool = False, check: bool = True):
+        args = [sys.executable, "-m", "hx.cli"]
+        if multirun:
+            args += ["-m", f"hydra.sweep.dir={tmp_path / 'multirun'}"]
+        else:
+            args += [f"hydra.run.dir={tmp_path / 'run'}"]
+        args += [f"tracking.uri={uri}", *overrides]
+        env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
+        proc = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        if check and proc.returncode != 0:
+            raise AssertionError(f"hx-run failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+        return proc
+
+    _run.uri = uri
+    return _run

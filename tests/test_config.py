@@ -1,0 +1,90 @@
+"""The config tree composes for every option, and bad values fail at start-up with a clear message."""
+from __future__ import annotations
+
+import pytest
+
+from hx.config import ConfigError, validate
+
+METHODS = ["ours", "max", "disagreement", "random"]
+SCALES = ["paper", "small", "smoke"]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("scale", SCALES)
+def test_every_method_and_scale_composes_and_validates(compose_cfg, method, scale):
+    cfg = compose_cfg([f"method={method}", f"scale={scale}"])
+    validate(cfg)
+    assert cfg.method.name == method
+    assert cfg.scale.name == scale
+
+
+def test_method_presets_pick_model_reward_policy_on_the_chain(compose_cfg):
+    picks = {m: compose_cfg([f"method={m}"]) for m in METHODS}
+    assert (picks["ours"].model.name, picks["ours"].reward.name, picks["ours"].policy.name) == ("generator", "variance", "mcts")
+    # The supplement runs MAX on the chain with a deterministic ensemble and JSD.
+    assert (picks["max"].model.name, picks["max"].reward.name, picks["max"].policy.name) == ("ensemble", "jsd", "mcts")
+    assert (picks["disagreement"].model.name, picks["disagreement"].reward.name) == ("ensemble", "variance")
+    assert (picks["random"].model.name, picks["random"].policy.name) == ("none", "random")
+
+
+def test_chain_paper_settings(compose_cfg):
+    cfg = compose_cfg(["method=ours"])
+    assert cfg.env.kwargs.n_states == 40
+    m = cfg.model
+    assert (m.ensemble_size, list(m.hidden_sizes), m.activation) == (5, [256] * 4, "tanh")
+    assert (m.lr, m.weight_decay, m.decoupled_weight_decay) == (1e-4, 1e-6, True)
+    assert (cfg.policy.iterations, cfg.policy.rollouts) == (25, 10)
+    assert cfg.experiment.episodes == 30
+
+
+def test_command_line_groups_override_the_preset(compose_cfg):
+    cfg = compose_cfg(["env=chain", "method=ours", "model=ensemble", "reward=jsd", "seed=3", "scale=smoke"])
+    validate(cfg)
+    assert (cfg.model.name, cfg.reward.name, cfg.seed) == ("ensemble", "jsd", 3)
+    assert cfg.model.ensemble_size == 3  # smoke scale applies on top of the env's sizes
+
+
+@pytest.mark.parametrize(
+    "overrides, key, allowed",
+    [
+        (["model.ensemble_size=1"], "model.ensemble_size=1", "at least 2"),
+        (["model.lr=-0.001"], "model.lr=-0.001", "> 0"),
+        (["env.kwargs.n_states=1"], "env.kwargs.n_states=1", ">= 2"),
+        (["experiment.episodes=0"], "experiment.episodes=0", "> 0"),
+        (["policy.backup=median"], "policy.backup='median'", "mean or max"),
+        (["model.activation=gelu"], "model.activation='gelu'", "tanh, relu or swish"),
+        (["model.fit.epochs=3"], "model.fit.epochs / model.fit.steps", "exactly one"),
+        (["reward=jrd"], "reward='jrd'", "max_ensemble"),
+        (["method=random", "policy=mcts"], "policy='mcts'", "learned models"),
+    ],
+)
+def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):
+    cfg = compose_cfg(overrides)
+    with pytest.raises(ConfigError) as err:
+        validate(cfg)
+    assert key in str(err.value)
+    assert allowed in str(err.value)
+
+
+def test_unknown_method_fails_before_compute_listing_the_options(hx_run):
+    proc = hx_run("method=nope", check=False)
+    assert proc.returncode != 0
+    text = proc.stdout + proc.stderr
+    assert "nope" in text
+    for method in METHODS:
+        assert method in text
+
+
+def test_out_of_range_value_stops_hx_run_before_any_run(hx_run, tmp_path):
+    proc = hx_run("model.ensemble_size=1", "scale=smoke", check=False)
+    assert proc.returncode == 2
+    assert "model.ensemble_size=1" in proc.stderr
+    assert not (tmp_path / "mlflow.db").exists()  # nothing was started
+
+
+def test_help_lists_every_group_and_its_options(hx_run):
+    out = hx_run("--help").stdout
+    for line in ("env: chain", "method: disagreement, max, ours, random", "scale: paper, small, smoke"):
+        assert line in out
+    for group in ("model:", "reward:", "policy:", "experiment:"):
+        assert group in out

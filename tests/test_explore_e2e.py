@@ -1,0 +1,63 @@
+"""hx-run end to end at scale=smoke into a temporary MLflow store, read back with mlflow.search_runs."""
+from __future__ import annotations
+
+import mlflow
+from mlflow.tracking import MlflowClient
+
+
+def _runs(uri):
+    mlflow.set_tracking_uri(uri)
+    return mlflow.search_runs(experiment_names=["hx"], output_format="list")
+
+
+def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
+    proc = hx_run("env=chain", "method=ours", "seed=3", "scale=smoke", "model=ensemble", "reward=jsd")
+    assert "#/experiments/" in proc.stdout  # the last lines say where the run is
+    (run,) = _runs(hx_run.uri)
+    assert run.info.status == "FINISHED"
+    tags = run.data.tags
+    assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == ("ours", "chain", "ensemble", "jsd", "mcts")
+    assert (tags["seed"], tags["scale"]) == ("3", "smoke")
+    assert tags["mlflow.runName"] == "ours-chain-s3"
+    assert "git_commit" in tags
+    assert run.data.params["model.ensemble_size"] == "3"
+    assert run.data.params["env.kwargs.n_states"] == "40"
+    client = MlflowClient(hx_run.uri)
+    history = client.get_metric_history(run.info.run_id, "transitions_explored")
+    assert [m.step for m in history] == [1, 2]
+    values = [m.value for m in history]
+    assert 0 < values[0] <= values[1] <= 1
+    assert 0 < run.data.metrics["states_visited"] <= 1
+    artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
+    assert {"config.yaml", "overrides.yaml", "versions.json", "coverage.png"} <= artifacts
+    overrides = client.download_artifacts(run.info.run_id, "overrides.yaml")
+    assert "reward=jsd" in open(overrides).read()
+
+
+def test_random_method_runs_without_a_model(hx_run):
+    hx_run("method=random", "scale=smoke", "experiment.episodes=3")
+    (run,) = _runs(hx_run.uri)
+    assert run.info.status == "FINISHED"
+    assert "model_loss" not in run.data.metrics
+    assert len(MlflowClient(hx_run.uri).get_metric_history(run.info.run_id, "transitions_explored")) == 3
+
+
+def test_episodes_to_full_is_logged_when_every_transition_is_tried(hx_run):
+    # A 3-state chain is covered by random actions within a few episodes of 12 steps.
+    hx_run("method=random", "scale=smoke", "env.kwargs.n_states=3", "experiment.episodes=20")
+    (run,) = _runs(hx_run.uri)
+    history = MlflowClient(hx_run.uri).get_metric_history(run.info.run_id, "transitions_explored")
+    full = int(run.data.metrics["episodes_to_full"])
+    assert history[-1].value == 1.0 and history[-1].step == full  # stopped when complete
+    assert all(m.value < 1.0 for m in history[:-1])
+
+
+def test_multirun_nests_every_job_under_one_parent(hx_run):
+    hx_run("method=ours,random", "scale=smoke", "experiment.episodes=1", multirun=True)
+    runs = _runs(hx_run.uri)
+    parents = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId")]
+    assert len(parents) == 1 and len(children) == 2 and len(runs) == 3
+    assert {c.data.tags["mlflow.parentRunId"] for c in children} == {parents[0].info.run_id}
+    assert {c.data.tags["method"] for c in children} == {"ours", "random"}
+    assert parents[0].info.status == "FINISHED"
