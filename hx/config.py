@@ -27,9 +27,15 @@ def is_set(node: DictConfig | None) -> bool:
 
 
 def build(node: DictConfig, **kwargs: Any) -> Any:
-    """Instantiate a group node; `name` is the option's label, not a constructor argument."""
-    node = OmegaConf.masked_copy(node, [k for k in node.keys() if k != "name"])
-    return instantiate(node, **kwargs)
+    """Instantiate a group node with the run-time arguments (obs_dim, device, ...) given here.
+
+    `name` is the option's label, not a constructor argument; `_partial_` marks nodes that need
+    such run-time arguments and is honoured by passing them now.
+    """
+    spec = OmegaConf.to_container(node, resolve=True)
+    spec.pop("name", None)
+    spec.pop("_partial_", None)
+    return instantiate(spec, **kwargs)
 
 
 def choices() -> dict[str, str]:

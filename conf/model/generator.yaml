@@ -8,5 +8,5 @@ _target_: hx.models.generator.Generator
 name: generator
 z_dim: 32
 generator_hidden: [64, 64]
-repulsion: 1.0           # alpha: weight of SVGD's repulsive term (0 switches it off)
+repulsion: 0.03          # alpha: weight of SVGD's repulsive term (0 switches it off); see tests/test_models.py
 likelihood_scale: 1.0    # beta: log p = -beta * MSE on the minibatch

@@ -107,12 +107,12 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **cfg.env.kwargs)
     env.action_space.seed(cfg.seed)
-    obs_dim, n_actions = env.observation_space.shape[0], env.action_space.n
+    obs_dim, n_actions = int(env.observation_space.shape[0]), int(env.action_space.n)
 
     model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
     reward = build(cfg.reward) if is_set(cfg.reward) else None
     if model is None:
-        policy = build(cfg.policy, n_actions=n_actions, seed=cfg.seed)
+        policy = build(cfg.policy, action_space=n_actions, seed=cfg.seed)
     else:
         policy = build(cfg.policy)
     observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)

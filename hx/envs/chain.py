@@ -1,0 +1,145 @@
+"""The deterministic, randomized chain of the paper's toy experiment.
+
+NChain-v0 with 40 states instead of 10, and its stochastic "slip" replaced by a fixed, seeded
+flip per state of which action moves right [supp, "Toy Chain Environment"]; REFERENCE section 4.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+#: Reward for arriving in state 0 (the near, small reward of NChain).
+SMALL_REWARD = 0.001
+#: Reward for arriving in state N - 1 (the far, large reward).
+LARGE_REWARD = 1.0
+
+
+class ChainEnv(gymnasium.Env):
+    """A chain of ``n_states`` states; start in state 1; one action moves right, the other left.
+
+    Which of the two actions moves right is drawn once per state from
+    ``numpy.random.default_rng(layout_seed)`` (``right_action``, shape (N,)); the layout does not
+    depend on the seed given to ``reset``, so all episodes and all run seeds of one configuration
+    see the same chain. Moves clamp at both ends. The reward is ``SMALL_REWARD`` when the next
+    state is 0, ``LARGE_REWARD`` when it is N - 1, else 0. Observations are one-hot float32
+    vectors of length N. Episodes are truncated (never terminated) after ``episode_length`` steps.
+
+    Args:
+        n_states: number of states N (>= 2).
+        layout_seed: seed of the per-state flip.
+        episode_length: steps per episode; None means ``n_states + 9`` (49 for N = 40).
+        render_mode: None or ``"ansi"`` (a text picture of the chain).
+
+    Raises:
+        ValueError: on an argument out of range, naming it, its value and what is allowed.
+    """
+
+    metadata = {"render_modes": ["ansi"], "render_fps": 4}
+
+    def __init__(
+        self,
+        n_states: int = 40,
+        layout_seed: int = 0,
+        episode_length: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or n_states < 2:
+            raise ValueError(f"n_states must be an integer >= 2, got {n_states!r}")
+        if isinstance(layout_seed, bool) or not isinstance(layout_seed, (int, np.integer)) or layout_seed < 0:
+            raise ValueError(f"layout_seed must be a non-negative integer, got {layout_seed!r}")
+        if episode_length is not None and (
+            isinstance(episode_length, bool)
+            or not isinstance(episode_length, (int, np.integer))
+            or episode_length < 1
+        ):
+            raise ValueError(f"episode_length must be None or an integer >= 1, got {episode_length!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
+            )
+        self.n_states = int(n_states)
+        self.layout_seed = int(layout_seed)
+        self.episode_length = self.n_states + 9 if episode_length is None else int(episode_length)
+        self.render_mode = render_mode
+        self.start_state = 1
+
+        # right_action: (N,) the action (0 or 1) that moves right in each state.
+        layout_rng = np.random.default_rng(self.layout_seed)
+        self.right_action = layout_rng.integers(0, 2, size=self.n_states).astype(np.int64)
+        self._table = self._build_transition_table()  # (N, 2)
+
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(self.n_states,), dtype=np.float32)
+        self.action_space = spaces.Discrete(2)
+        self._state = self.start_state
+        self._steps = 0
+
+    def _build_transition_table(self) -> np.ndarray:
+        states = np.arange(self.n_states)
+        right = np.minimum(states + 1, self.n_states - 1)
+        left = np.maximum(states - 1, 0)
+        table = np.empty((self.n_states, 2), dtype=np.int64)
+        table[states, self.right_action] = right
+        table[states, 1 - self.right_action] = left
+        return table
+
+    # -- helpers ---------------------------------------------------------------------------
+    def observations(self) -> np.ndarray:
+        """All observations, (N, N) float32: row i is the one-hot observation of state i."""
+        return np.eye(self.n_states, dtype=np.float32)
+
+    def transition_table(self) -> np.ndarray:
+        """Next state per (state, action), (N, 2) int64 (a copy)."""
+        return self._table.copy()
+
+    def reward_of(self, next_state: int) -> float:
+        """Extrinsic reward for arriving in ``next_state``."""
+        if next_state == self.n_states - 1:
+            return LARGE_REWARD
+        if next_state == 0:
+            return SMALL_REWARD
+        return 0.0
+
+    def state_of(self, obs: np.ndarray) -> int:
+        """The state index of an observation (argmax of the one-hot vector)."""
+        obs = np.asarray(obs)
+        if obs.shape != (self.n_states,):
+            raise ValueError(f"obs must have shape ({self.n_states},), got {obs.shape}")
+        return int(np.argmax(obs))
+
+    def _obs(self) -> np.ndarray:
+        obs = np.zeros(self.n_states, dtype=np.float32)
+        obs[self._state] = 1.0
+        return obs
+
+    @property
+    def state(self) -> int:
+        """The current state index."""
+        return self._state
+
+    # -- gymnasium API -----------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._state = self.start_state
+        self._steps = 0
+        return self._obs(), {"state": self._state}
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be 0 or 1, got {action!r}")
+        self._state = int(self._table[self._state, int(action)])
+        self._steps += 1
+        reward = self.reward_of(self._state)
+        truncated = self._steps >= self.episode_length
+        return self._obs(), reward, False, truncated, {"state": self._state}
+
+    def render(self) -> str | None:
+        if self.render_mode != "ansi":
+            return None
+        cells = ["o"] * self.n_states
+        cells[self._state] = "X"
+        return "".join(cells)

@@ -1,0 +1,15 @@
+"""Dynamics models: static ensembles (deterministic and MAX's Gaussian) and the SVGD generator."""
+from hx.models.base import DynamicsModel, FitSchedule
+from hx.models.ensemble import Ensemble, StaticEnsemble
+from hx.models.generator import Generator
+from hx.models.layers import ensemble_forward
+from hx.models.max_ensemble import MaxEnsemble
+from hx.models.normalizer import Standardizer
+from hx.models.prediction import Prediction
+from hx.models.sampled import SampledModels
+from hx.models.sampler import IndexSampler
+
+__all__ = [
+    "DynamicsModel", "Ensemble", "FitSchedule", "Generator", "IndexSampler", "MaxEnsemble",
+    "Prediction", "SampledModels", "StaticEnsemble", "Standardizer", "ensemble_forward",
+]

@@ -1,0 +1,255 @@
+"""What every dynamics model shares: arguments, normalization, the refit schedule, the optimizer."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Sequence
+
+import torch
+from torch import nn
+
+from hx.models.layers import get_activation
+from hx.models.normalizer import Standardizer
+from hx.models.sampled import SampledModels
+from hx.models.sampler import IndexSampler
+
+TARGETS = ("delta", "next_state")
+
+
+@dataclass
+class FitSchedule:
+    """When and how long a model is refit.
+
+    Attributes:
+        every: environment steps between refits (read by the experiment loop via ``fit_every``).
+        epochs: passes over the data per refit (an epoch is ceil(N / batch_size) gradient steps);
+            exactly one of ``epochs`` and ``steps`` is set.
+        steps: gradient steps per refit; the minibatch streams continue across refits.
+        batch_size: minibatch size.
+        from_scratch: re-initialize weights and optimizer before each refit ([max]: yes, every 25
+            steps, 50 epochs); False continues training.
+        bootstrap: each member trains on its own resample with replacement instead of its own
+            permutation of the data.
+    """
+
+    every: int = 1
+    epochs: float | None = None
+    steps: int | None = 10
+    batch_size: int = 64
+    from_scratch: bool = False
+    bootstrap: bool = False
+
+    def __post_init__(self) -> None:
+        if (self.epochs is None) == (self.steps is None):
+            raise ValueError("FitSchedule: exactly one of epochs and steps must be set, "
+                             f"got epochs={self.epochs!r}, steps={self.steps!r}")
+        _check(isinstance(self.every, int) and self.every >= 1, "fit.every", self.every, "an int >= 1")
+        _check(isinstance(self.batch_size, int) and self.batch_size >= 1,
+               "fit.batch_size", self.batch_size, "an int >= 1")
+        if self.epochs is not None:
+            _check(_is_number(self.epochs) and self.epochs > 0, "fit.epochs", self.epochs, "a number > 0")
+        if self.steps is not None:
+            _check(isinstance(self.steps, int) and self.steps >= 1, "fit.steps", self.steps, "an int >= 1")
+
+    @classmethod
+    def create(cls, fit: FitSchedule | Mapping | None) -> FitSchedule:
+        """A FitSchedule from itself, a dict / DictConfig of its fields, or None (the defaults)."""
+        if fit is None:
+            return cls()
+        if isinstance(fit, cls):
+            return fit
+        if not isinstance(fit, Mapping):
+            raise ValueError(f"fit must be a FitSchedule or a mapping, got {type(fit).__name__}")
+        allowed = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(fit) - allowed)
+        if unknown:
+            raise ValueError(f"fit has unknown keys {unknown}; allowed: {sorted(allowed)}")
+        kwargs = dict(fit)
+        if "epochs" in kwargs and "steps" not in kwargs:
+            kwargs["steps"] = None  # giving epochs alone means epoch mode
+        return cls(**kwargs)
+
+
+def _check(ok: bool, name: str, value, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def resolve_device(device: str | torch.device) -> torch.device:
+    """``"auto"`` -> CUDA when available, else CPU; anything else as ``torch.device``."""
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(device)
+
+
+class DynamicsModel(nn.Module, ABC):
+    """Base of the dynamics models: E functions of ``(s, a)`` predicting the next state.
+
+    The networks see normalized ``cat(s, a)`` and predict the normalized target: the state delta
+    ``s' - s`` (``target="delta"``, [max]) or ``s'`` itself (``"next_state"``).
+
+    Args:
+        obs_dim: state dimension d.
+        act_dim: action dimension.
+        ensemble_size: E, the number of members (for the generator: models per SVGD step and the
+            default size of ``sample``).
+        hidden_sizes: widths of the hidden layers of each member.
+        activation: hidden activation, one of ``tanh``, ``relu``, ``swish``.
+        target: ``"delta"`` or ``"next_state"``.
+        normalize: standardize inputs and targets with statistics refit at each ``fit``.
+        lr: Adam learning rate.
+        weight_decay: weight decay.
+        decoupled_weight_decay: True (default): AdamW, which shrinks weights by ``lr * wd`` per step;
+            False: Adam's coupled L2 (``wd * w`` added to the gradient), which drives every weight
+            that gets no data gradient to ~0 at a rate of ~lr per step (REFERENCE section 1).
+        fit: the refit schedule, a :class:`FitSchedule` or a mapping of its fields.
+        device: ``"cpu"``, ``"cuda"``, ``"auto"``, ...
+    """
+
+    probabilistic: bool = False
+
+    def __init__(self, *, obs_dim: int, act_dim: int, ensemble_size: int,
+                 hidden_sizes: Sequence[int], activation: str, target: str, normalize: bool,
+                 lr: float, weight_decay: float, decoupled_weight_decay: bool = True,
+                 fit: FitSchedule | Mapping | None = None, device: str | torch.device = "cpu"):
+        super().__init__()
+        _check(isinstance(obs_dim, int) and obs_dim >= 1, "obs_dim", obs_dim, "an int >= 1")
+        _check(isinstance(act_dim, int) and act_dim >= 0, "act_dim", act_dim, "an int >= 0")
+        _check(isinstance(ensemble_size, int) and ensemble_size >= 1,
+               "ensemble_size", ensemble_size, ">= 1")
+        hidden_sizes = list(hidden_sizes)
+        _check(all(isinstance(h, int) and h >= 1 for h in hidden_sizes),
+               "hidden_sizes", hidden_sizes, "a list of ints >= 1")
+        get_activation(activation)  # raises ValueError naming the allowed ones
+        _check(target in TARGETS, "target", target, f"one of {list(TARGETS)}")
+        _check(_is_number(lr) and lr > 0, "lr", lr, "a number > 0")
+        _check(_is_number(weight_decay) and weight_decay >= 0,
+               "weight_decay", weight_decay, "a number >= 0")
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.in_dim, self.out_dim = obs_dim + act_dim, obs_dim
+        self.ensemble_size = ensemble_size
+        self.hidden_sizes = hidden_sizes
+        self.activation = activation
+        self.target = target
+        self.normalize = bool(normalize)
+        self.lr, self.weight_decay = float(lr), float(weight_decay)
+        self.decoupled_weight_decay = bool(decoupled_weight_decay)
+        self.schedule = FitSchedule.create(fit)
+        self.device = resolve_device(device)
+        self.input_norm = Standardizer(self.in_dim, device=self.device)  # of cat(s, a)
+        self.output_norm = Standardizer(self.out_dim, device=self.device)  # of the target
+        self.index_sampler = IndexSampler(self.num_streams(), self.schedule.batch_size,
+                                          self.schedule.bootstrap, self.device)
+        self._optimizer: torch.optim.Optimizer | None = None
+
+    # ---- what a family defines -------------------------------------------------------------
+    def num_streams(self) -> int:
+        """Independent minibatch streams: E (each member its own), or 1 (shared minibatch)."""
+        return self.ensemble_size
+
+    @abstractmethod
+    def reset_parameters(self) -> None:
+        """Re-initialize all trainable weights."""
+
+    @abstractmethod
+    def sample(self, m: int | None = None) -> SampledModels:
+        """m models (default ``ensemble_size``) to query; see :class:`SampledModels`."""
+
+    @abstractmethod
+    def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
+        """One gradient step on the minibatches ``x[idx], y[idx]``.
+
+        Args:
+            x: (N, in) normalized inputs; y: (N, d) normalized targets.
+            idx: (S, b) minibatch indices, one row per stream.
+
+        Returns:
+            Detached scalar tensors; ``"loss"`` at least.
+        """
+
+    # ---- shared machinery ------------------------------------------------------------------
+    @property
+    def fit_every(self) -> int:
+        """Environment steps between refits."""
+        return self.schedule.every
+
+    @property
+    def optimizer(self) -> torch.optim.Optimizer:
+        """Adam(W) over all parameters, built on first use (and after a from-scratch reset)."""
+        if self._optimizer is None:
+            self._optimizer = self._make_optimizer()
+        return self._optimizer
+
+    def _make_optimizer(self) -> torch.optim.Optimizer:
+        cls = torch.optim.AdamW if self.decoupled_weight_decay else torch.optim.Adam
+        params = list(self.parameters())
+        try:
+            return cls(params, lr=self.lr, weight_decay=self.weight_decay, fused=True)
+        except (RuntimeError, TypeError, ValueError):  # no fused kernel for this device/dtype
+            return cls(params, lr=self.lr, weight_decay=self.weight_decay)
+
+    def _data(self, obs, act, next_obs) -> tuple[torch.Tensor, torch.Tensor]:
+        """(N, in) inputs and (N, d) targets, in env units, on the model's device."""
+        obs, act, next_obs = (torch.as_tensor(t).to(device=self.device, dtype=torch.float32)
+                              for t in (obs, act, next_obs))
+        n = obs.shape[0]
+        for name, t, dim in (("obs", obs, self.obs_dim), ("act", act, self.act_dim),
+                             ("next_obs", next_obs, self.obs_dim)):
+            if t.ndim != 2 or t.shape != (n, dim):
+                raise ValueError(f"{name} must have shape ({n}, {dim}), got {tuple(t.shape)}")
+        y = next_obs - obs if self.target == "delta" else next_obs  # (N, d)
+        return torch.cat([obs, act], dim=1), y
+
+    def fit(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> dict[str, float]:
+        """One refit on all the data, as the :class:`FitSchedule` says.
+
+        Refits the normalizers on the data first (then they stay frozen until the next call),
+        re-initializes weights and optimizer if ``from_scratch``, then runs the gradient steps.
+
+        Args:
+            obs: (N, obs_dim); act: (N, act_dim); next_obs: (N, obs_dim), environment units.
+
+        Returns:
+            ``{"loss": mean training loss over the refit's steps, "steps": number of steps, ...}``.
+        """
+        x, y = self._data(obs, act, next_obs)
+        if self.normalize:
+            self.input_norm.fit(x)
+            self.output_norm.fit(y)
+        if self.schedule.from_scratch:
+            self.reset_parameters()
+            self._optimizer = None
+        xn, yn = self.input_norm.normalize(x), self.output_norm.normalize(y)
+        epoch_mode = self.schedule.epochs is not None
+        self.index_sampler.set_size(x.shape[0], restart=epoch_mode)
+        if epoch_mode:
+            steps = math.ceil(self.schedule.epochs * self.index_sampler.steps_per_pass())
+        else:
+            steps = self.schedule.steps
+        self.train()
+        sums: dict[str, torch.Tensor] = {}
+        for _ in range(steps):
+            info = self.train_step(xn, yn, self.index_sampler.next())
+            for k, v in info.items():
+                sums[k] = sums[k] + v if k in sums else v
+        stats = {k: float(v) / steps for k, v in sums.items()}
+        stats["steps"] = float(steps)
+        return stats
+
+    @torch.no_grad()
+    def evaluate(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> float:
+        """Held-out MSE of the members' mean prediction, in the normalized output space.
+
+        The prediction is the average over ``sample()``'s members of their (mean) outputs; the
+        error is averaged over samples and dimensions.
+        """
+        x, y = self._data(obs, act, next_obs)
+        mean, _ = self.sample().predict_normalized(self.input_norm.normalize(x))  # (E, N, d)
+        return float((mean.mean(0) - self.output_norm.normalize(y)).pow(2).mean())

@@ -1,0 +1,133 @@
+"""The paper's hypernetwork: one small generator per layer of the dynamics net, trained by SVGD.
+
+A model is a draw ``z ~ N(0, I)`` per target layer; a batch of m draws gives m models [supp]. The
+generator is trained by amortized SVGD in function space (main text eq. 4; REFERENCE section 1).
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import torch
+from torch import nn
+
+from hx.models.base import DynamicsModel, _check, _is_number
+from hx.models.layers import ensemble_forward, init_linear_, layer_dims, make_ensemble_params
+from hx.models.sampled import SampledModels
+from hx.models.svgd import svgd_direction
+
+# Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
+# (x in [-2,-1] U [1,2], y = sin x, target net 1-64-64-1 ReLU, m=16, batch 64, lr 3e-3, 500 steps,
+# 6 seeds): alpha=0.03 raised the models' variance in the gap 2.3-3.0x and beyond the data 2.4-7.2x
+# over alpha=0, at a held-out MSE (normalized) of 0.001-0.018 vs 0.001-0.009; alpha=0.01 gave only
+# 1.3-1.7x; alpha=0.1 hurt the fit. With log p = -beta * MSE both SVGD terms scale as 1/(n d), so the
+# batch size does not shift the balance; the spread kept on the data grows with alpha/beta (about
+# alpha/beta in normalized units on the toy, more with more output dims and more models).
+DEFAULT_REPULSION = 3e-2
+DEFAULT_LIKELIHOOD_SCALE = 1.0
+
+
+class Generator(DynamicsModel):
+    """Hypernetwork over the weights of the dynamics MLP ``in -> hidden_sizes -> d``.
+
+    Target layer l with shape (in_l, out_l) has its own generator
+    ``z (z_dim) -> 64 ReLU -> 64 ReLU -> in_l*out_l + out_l``; the hidden parts of all L generators run
+    as one batched network, the output heads (of different widths) one per layer.
+
+    Args:
+        z_dim: dimension of each layer's noise draw.
+        generator_hidden: hidden widths of each layer generator.
+        repulsion: alpha, the weight of SVGD's repulsive term; 0 switches it off.
+        likelihood_scale: beta in ``log p_i = -beta * MSE(f_i)`` on the minibatch. Only the ratio
+            ``repulsion / likelihood_scale`` matters much: both terms scale alike with the batch.
+        **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
+            of models drawn per SVGD step and by default in ``sample``.
+    """
+
+    probabilistic = False
+
+    def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
+                 repulsion: float = DEFAULT_REPULSION,
+                 likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE,
+                 activation: str = "relu", target: str = "delta", normalize: bool = True,
+                 lr: float = 1e-4, weight_decay: float = 1e-5, **kwargs):
+        super().__init__(activation=activation, target=target, normalize=normalize, lr=lr,
+                         weight_decay=weight_decay, **kwargs)
+        generator_hidden = list(generator_hidden)
+        _check(isinstance(z_dim, int) and z_dim >= 1, "z_dim", z_dim, "an int >= 1")
+        _check(len(generator_hidden) >= 1 and all(isinstance(h, int) and h >= 1 for h in generator_hidden),
+               "generator_hidden", generator_hidden, "a non-empty list of ints >= 1")
+        _check(_is_number(repulsion) and repulsion >= 0, "repulsion", repulsion, "a number >= 0")
+        _check(_is_number(likelihood_scale) and likelihood_scale > 0,
+               "likelihood_scale", likelihood_scale, "a number > 0")
+        self.z_dim, self.generator_hidden = z_dim, generator_hidden
+        self.repulsion, self.likelihood_scale = float(repulsion), float(likelihood_scale)
+        self.shapes = layer_dims(self.in_dim, self.hidden_sizes, self.out_dim)  # target net, L layers
+        n_layers, width = len(self.shapes), generator_hidden[-1]
+        # Hidden part of the L generators, stacked: (L, z_dim, 64), (L, 64, 64), biases (L, 1, .).
+        self.hidden_weights, self.hidden_biases = make_ensemble_params(
+            n_layers, layer_dims(z_dim, generator_hidden[:-1], width), self.device)
+        # Output heads: (64, in_l*out_l + out_l), one per target layer.
+        self.head_weights = nn.ParameterList(
+            nn.Parameter(torch.empty(width, i * o + o, device=self.device)) for i, o in self.shapes)
+        self.head_biases = nn.ParameterList(
+            nn.Parameter(torch.empty(i * o + o, device=self.device)) for i, o in self.shapes)
+        self.reset_parameters()
+
+    def num_streams(self) -> int:
+        return 1  # SVGD compares all models on the same minibatch
+
+    @torch.no_grad()
+    def reset_parameters(self) -> None:
+        """``nn.Linear`` init of the hidden part; heads scaled so generated weights start at about
+        the spread of an ``nn.Linear`` init of the target layer (std 1/sqrt(3 in_l)), zero mean."""
+        for w, b in zip(self.hidden_weights, self.hidden_biases):
+            init_linear_(w, b)
+        h = self._hidden(torch.randn(len(self.shapes), 256, self.z_dim, device=self.device))
+        h_sq = h.pow(2).sum(-1).mean(-1).clamp_min(1e-12)  # (L,) E||h||^2 per layer generator
+        for (fan_in, _), w, b, hsq in zip(self.shapes, self.head_weights, self.head_biases, h_sq):
+            bound = 1.0 / math.sqrt(fan_in * float(hsq))  # Var(generated) = E||h||^2 bound^2 / 3
+            w.uniform_(-bound, bound)
+            b.zero_()
+
+    def _hidden(self, z: torch.Tensor) -> torch.Tensor:
+        """(L, m, z_dim) noise -> (L, m, 64) last hidden features of every layer generator."""
+        layers = list(zip(self.hidden_weights, self.hidden_biases))
+        return torch.relu(ensemble_forward(z, layers, "relu"))
+
+    def generate(self, m: int) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """Weights of m fresh models, differentiable w.r.t. the generator.
+
+        Returns:
+            Per target layer ``(W: (m, in, out), b: (m, 1, out))``.
+        """
+        z = torch.randn(len(self.shapes), m, self.z_dim, device=self.device)  # (L, m, z) own draw per layer
+        feats = self._hidden(z).unbind(0)  # L x (m, 64)
+        layers = []
+        for (i, o), h, w, b in zip(self.shapes, feats, self.head_weights, self.head_biases):
+            flat = torch.addmm(b, h, w)  # (m, i*o + o)
+            wf, bf = torch.split(flat, [i * o, o], dim=1)  # split, not slicing: cheap backward
+            layers.append((wf.view(m, i, o), bf.view(m, 1, o)))
+        return layers
+
+    def sample(self, m: int | None = None) -> SampledModels:
+        """m freshly generated models (default ``ensemble_size``), detached from the generator."""
+        m = self.ensemble_size if m is None else m
+        if not (isinstance(m, int) and m >= 1):
+            raise ValueError(f"m must be an int >= 1, got {m!r}")
+        with torch.no_grad():
+            layers = self.generate(m)
+        return SampledModels(layers, self.activation, self.input_norm, self.output_norm,
+                             self.target, probabilistic=False)
+
+    def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
+        """One amortized SVGD step: m = ensemble_size fresh models on ONE shared minibatch."""
+        xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d)
+        m = self.ensemble_size
+        f = ensemble_forward(xb.expand(m, *xb.shape), self.generate(m), self.activation)  # (m, n, d)
+        phi, info = svgd_direction(f.detach(), yb, self.repulsion, self.likelihood_scale)
+        opt = self.optimizer
+        opt.zero_grad(set_to_none=True)
+        torch.autograd.backward(f, grad_tensors=-phi)  # descend on -phi: parameters move along +phi
+        opt.step()
+        return info

@@ -1,0 +1,94 @@
+"""Batched ensemble MLP math: E members as one tensor dimension, one ``baddbmm`` per layer.
+
+Weights are stored stacked, ``W: (E, in, out)`` and ``b: (E, 1, out)``, so that all members run in
+one batched matmul (the mbrl-lib / MAX layout). The same function runs the static ensembles and the
+weights that the generator produces.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+Weights = Sequence[tuple[torch.Tensor, torch.Tensor]]
+
+
+def swish(x: torch.Tensor) -> torch.Tensor:
+    """Swish ``x * sigmoid(x)`` (MAX's activation; identical to SiLU)."""
+    return F.silu(x)
+
+
+ACTIVATIONS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {
+    "tanh": torch.tanh,
+    "relu": torch.relu,
+    "swish": swish,
+}
+
+
+def get_activation(name: str) -> Callable[[torch.Tensor], torch.Tensor]:
+    """Look an activation up by name.
+
+    Raises:
+        ValueError: if ``name`` is not one of :data:`ACTIVATIONS`.
+    """
+    try:
+        return ACTIVATIONS[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"activation must be one of {sorted(ACTIVATIONS)}, got {name!r}"
+        ) from None
+
+
+def ensemble_forward(x: torch.Tensor, weights: Weights, activation: str) -> torch.Tensor:
+    """Run E MLPs at once.
+
+    Args:
+        x: (E, B, in) inputs, one batch per member (an expanded (B, in) tensor is fine).
+        weights: per layer ``(W: (E, in, out), b: (E, 1, out))``.
+        activation: name of the hidden activation; none is applied after the last layer.
+
+    Returns:
+        (E, B, out) outputs.
+    """
+    act = get_activation(activation)
+    last = len(weights) - 1
+    for i, (w, b) in enumerate(weights):
+        x = torch.baddbmm(b, x, w)  # (E, B, out)
+        if i < last:
+            x = act(x)
+    return x
+
+
+def layer_dims(in_dim: int, hidden_sizes: Sequence[int], out_dim: int) -> list[tuple[int, int]]:
+    """``[(in, h1), (h1, h2), ..., (hk, out)]``: the (in, out) shape of every layer."""
+    dims = [in_dim, *hidden_sizes, out_dim]
+    return list(zip(dims[:-1], dims[1:]))
+
+
+def init_linear_(w: torch.Tensor, b: torch.Tensor) -> None:
+    """In place, like ``nn.Linear``: W and b uniform in +-1/sqrt(fan_in); w: (..., in, out)."""
+    bound = 1.0 / math.sqrt(w.shape[-2])
+    with torch.no_grad():
+        w.uniform_(-bound, bound)
+        b.uniform_(-bound, bound)
+
+
+def make_ensemble_params(
+    members: int, shapes: Sequence[tuple[int, int]], device: torch.device | str | None = None
+) -> tuple[nn.ParameterList, nn.ParameterList]:
+    """Stacked, ``nn.Linear``-initialized parameters of ``members`` MLPs of the given layer shapes.
+
+    Returns:
+        ``(weights, biases)``: parameter lists of ``(E, in, out)`` and ``(E, 1, out)`` tensors.
+    """
+    ws, bs = nn.ParameterList(), nn.ParameterList()
+    for fan_in, fan_out in shapes:
+        w = torch.empty(members, fan_in, fan_out, device=device)  # (E, in, out)
+        b = torch.empty(members, 1, fan_out, device=device)  # (E, 1, out)
+        init_linear_(w, b)
+        ws.append(nn.Parameter(w))
+        bs.append(nn.Parameter(b))
+    return ws, bs

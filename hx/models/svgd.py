@@ -1,0 +1,60 @@
+"""The SVGD direction in function space, for m models evaluated on the same minibatch."""
+from __future__ import annotations
+
+import torch
+
+MIN_BANDWIDTH = 1e-8  # guard of the median bandwidth: identical models give h = 0
+
+
+def pairwise_sq_dists(flat: torch.Tensor) -> torch.Tensor:
+    """(m, D) -> (m, m) squared Euclidean distances from the Gram matrix (far cheaper than cdist)."""
+    gram = flat @ flat.T  # (m, m)
+    sq = gram.diagonal()  # (m,)
+    return (sq[:, None] + sq[None, :] - 2.0 * gram).clamp_min(0.0)
+
+
+def median_offdiag(d: torch.Tensor) -> torch.Tensor:
+    """Median of the m(m-1)/2 distinct off-diagonal entries of a symmetric (m, m) matrix."""
+    m = d.shape[0]
+    if m < 2:
+        return d.new_ones(())
+    iu = torch.triu_indices(m, m, offset=1, device=d.device)
+    return d[iu[0], iu[1]].median()
+
+
+def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihood_scale: float
+                   ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """SVGD update direction of every model's predictions (main text eq. 4, REFERENCE section 1).
+
+    ``log p_i = -beta * mean_{l, k} (f_i(x_l)_k - y_lk)^2``;
+    ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2``; ``K_ij = exp(-d_ij / h)`` with h the median
+    off-diagonal d (detached, >= 1e-8); ``phi_i = (1/m) sum_j [K_ij grad_{f_j} log p_j +
+    alpha grad_{f_j} K_ij]``, where ``sum_j grad_{f_j} K_ij = (2/(n h)) sum_j K_ij (f_i - f_j)``
+    points from the others towards f_i: it pushes the models apart.
+
+    Args:
+        f: (m, n, d) detached predictions of m models on the same n inputs.
+        y: (n, d) targets.
+        repulsion: alpha; 0 switches the repulsive term off.
+        likelihood_scale: beta.
+
+    Returns:
+        ``(phi: (m, n, d), info)``: the ascent direction, and detached scalars ``loss`` (mean MSE of
+        the models), ``bandwidth`` (h) and ``repulsion_ratio`` (|repulsive| / |driving| term).
+    """
+    m, n, d = f.shape
+    resid = f - y  # (m, n, d)
+    grad_logp = (-2.0 * likelihood_scale / (n * d)) * resid  # (m, n, d) grad_{f_j} log p_j
+    flat = f.reshape(m, n * d)  # (m, n*d)
+    dist = pairwise_sq_dists(flat) / n  # (m, m) d_ij
+    h = median_offdiag(dist).clamp_min(MIN_BANDWIDTH)  # ()
+    kernel = torch.exp(-dist / h)  # (m, m)
+    drive = (kernel @ grad_logp.reshape(m, n * d)) / m  # (m, n*d)
+    phi = drive
+    info = {"loss": resid.pow(2).mean(), "bandwidth": h}
+    if repulsion > 0:
+        rep = (2.0 / (n * h)) * (kernel.sum(1, keepdim=True) * flat - kernel @ flat)  # (m, n*d)
+        rep = (repulsion / m) * rep
+        phi = drive + rep
+        info["repulsion_ratio"] = rep.norm() / drive.norm().clamp_min(1e-30)
+    return phi.reshape(m, n, d), info

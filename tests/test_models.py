@@ -1,0 +1,344 @@
+"""Dynamics models: shapes, bounds, training, minibatch streams, weight decay, SVGD."""
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+import torch.nn.functional as F
+
+from hx.models import (Ensemble, FitSchedule, Generator, IndexSampler, MaxEnsemble, Prediction,
+                       Standardizer, ensemble_forward)
+from hx.models.generator import DEFAULT_LIKELIHOOD_SCALE, DEFAULT_REPULSION
+from hx.models.sampled import bounded_logvar
+from hx.models.svgd import pairwise_sq_dists, svgd_direction
+
+FAMILIES = [Ensemble, MaxEnsemble, Generator]
+
+
+def make(cls, *, obs_dim=3, act_dim=2, ensemble_size=4, hidden_sizes=(16, 16), **kw):
+    kw.setdefault("lr", 3e-3)
+    kw.setdefault("weight_decay", 0.0)
+    return cls(obs_dim=obs_dim, act_dim=act_dim, ensemble_size=ensemble_size,
+               hidden_sizes=list(hidden_sizes), **kw)
+
+
+def dynamics(n: int, g: torch.Generator, d: int = 2):
+    """s' = s + 0.1 sin(s) + 0.5 a."""
+    s = torch.randn(n, d, generator=g)
+    a = torch.rand(n, d, generator=g) * 2 - 1
+    return s, a, s + 0.1 * torch.sin(s) + 0.5 * a
+
+
+# ---- shapes and bounds --------------------------------------------------------------------
+@pytest.mark.parametrize("cls", FAMILIES)
+@pytest.mark.parametrize("target", ["delta", "next_state"])
+def test_predict_shapes_and_next_obs(cls, target):
+    torch.manual_seed(0)
+    model = make(cls, target=target, fit={"steps": 2})
+    g = torch.Generator().manual_seed(0)
+    obs, act, nxt = (t.repeat(1, 1) for t in (torch.randn(50, 3, generator=g),
+                                              torch.randn(50, 2, generator=g),
+                                              torch.randn(50, 3, generator=g)))
+    model.fit(obs, act, nxt)
+    pred = model.sample().predict(obs[:7], act[:7])
+    assert isinstance(pred, Prediction)
+    assert pred.mean.shape == (4, 7, 3) and pred.next_obs.shape == (4, 7, 3)
+    if cls.probabilistic:
+        assert pred.var.shape == (4, 7, 3) and bool((pred.var > 0).all())
+    else:
+        assert pred.var is None
+    out = model.output_norm.denormalize(pred.mean)
+    expected = obs[:7] + out if target == "delta" else out
+    torch.testing.assert_close(pred.next_obs, expected)
+    # per-model inputs (m, B, .) give the same as a shared batch when they are the same
+    if cls is not Generator:  # a generator's sample() draws fresh models
+        s = model.sample()
+        per = s.predict(obs[:7].expand(4, 7, 3), act[:7].expand(4, 7, 2))
+        torch.testing.assert_close(per.next_obs, s.predict(obs[:7], act[:7]).next_obs)
+
+
+def test_sample_sizes():
+    torch.manual_seed(0)
+    ens = make(Ensemble)
+    assert ens.sample().size == 4 and ens.sample(2).size == 2
+    with pytest.raises(ValueError, match="m must be"):
+        ens.sample(5)
+    gen = make(Generator)
+    assert gen.sample().size == 4 and gen.sample(9).size == 9
+    obs, act = torch.randn(5, 3), torch.randn(5, 2)
+    a, b = gen.sample(3).predict(obs, act).mean, gen.sample(3).predict(obs, act).mean
+    assert not torch.allclose(a, b)  # fresh z at every call
+
+
+def test_generator_weights_layout():
+    torch.manual_seed(0)
+    gen = make(Generator, hidden_sizes=(8,))
+    layers = gen.generate(6)
+    assert [(w.shape, b.shape) for w, b in layers] == [((6, 5, 8), (6, 1, 8)), ((6, 8, 3), (6, 1, 3))]
+    # initial generated weights have roughly the spread of an nn.Linear init (std 1/sqrt(3 in))
+    with torch.no_grad():
+        w0 = gen.generate(256)[0][0]
+    assert 0.5 < float(w0.std()) * math.sqrt(3 * 5) < 2.0
+
+
+def test_max_logvar_bounded():
+    torch.manual_seed(0)
+    model = make(MaxEnsemble)
+    with torch.no_grad():
+        model.weights[-1].mul_(1e3)  # drive the raw outputs far into both tails
+    pred = model.sample().predict(torch.randn(200, 3) * 10, torch.randn(200, 2) * 10)
+    logvar = pred.var.log()
+    assert float(logvar.min()) >= -5.0 - 1e-5 and float(logvar.max()) <= -1.0 + 1e-5
+    assert float(logvar.min()) < -4.9 and float(logvar.max()) > -1.1  # both bounds reached
+    raw = torch.tensor([-1e4, 0.0, 1e4])
+    torch.testing.assert_close(bounded_logvar(raw), torch.tensor([-5.0, -3.0, -1.0]))
+
+
+def test_max_ensemble_default_activation_and_override():
+    assert make(MaxEnsemble).activation == "swish"
+    assert make(MaxEnsemble, activation="tanh").activation == "tanh"
+
+
+def test_ensemble_forward_matches_per_member_linear():
+    torch.manual_seed(0)
+    x = torch.randn(3, 5, 4)
+    layers = [(torch.randn(3, 4, 6), torch.randn(3, 1, 6)), (torch.randn(3, 6, 2), torch.randn(3, 1, 2))]
+    out = ensemble_forward(x, layers, "swish")
+    for e in range(3):
+        h = F.silu(x[e] @ layers[0][0][e] + layers[0][1][e])
+        torch.testing.assert_close(out[e], h @ layers[1][0][e] + layers[1][1][e])
+
+
+def test_standardizer_state():
+    s = Standardizer(2)
+    x = torch.tensor([[1.0, 5.0], [3.0, 5.0]])
+    s.fit(x)
+    torch.testing.assert_close(s.mean, torch.tensor([2.0, 5.0]))
+    torch.testing.assert_close(s.std, torch.tensor([1.0, 1e-6]))  # constant dim clamped
+    torch.testing.assert_close(s.denormalize(s.normalize(x)), x)
+    assert {"mean", "std"} <= set(s.state_dict())
+    model = make(Ensemble)
+    assert "input_norm.mean" in model.state_dict() and "output_norm.std" in model.state_dict()
+
+
+# ---- training ----------------------------------------------------------------------------
+@pytest.mark.parametrize("cls", FAMILIES)
+def test_fit_lowers_heldout_error(cls):
+    torch.manual_seed(0)
+    g = torch.Generator().manual_seed(1)
+    train, test = dynamics(500, g), dynamics(300, g)
+    model = make(cls, obs_dim=2, act_dim=2, hidden_sizes=(32, 32), fit={"steps": 1})
+    model.fit(*train)  # fits the normalizers: later errors are in the same space
+    before = model.evaluate(*test)
+    model.schedule = FitSchedule(steps=300, batch_size=64)
+    stats = model.fit(*train)
+    after = model.evaluate(*test)
+    assert stats["steps"] == 300 and math.isfinite(stats["loss"])
+    assert after < 0.2 * before and after < 0.1
+
+
+def test_from_scratch_reinitializes():
+    torch.manual_seed(0)
+    g = torch.Generator().manual_seed(1)
+    data = dynamics(100, g)
+    model = make(Ensemble, obs_dim=2, act_dim=2, fit={"steps": 1, "from_scratch": True})
+    with torch.no_grad():
+        model.weights[0].zero_()
+    model.fit(*data)
+    assert float(model.weights[0].detach().abs().mean()) > 0.1  # re-drawn, not one step away from 0
+
+
+# ---- minibatch streams -------------------------------------------------------------------
+def test_index_sampler_own_permutation_per_stream():
+    torch.manual_seed(0)
+    s = IndexSampler(streams=5, batch_size=3)
+    s.set_size(10, restart=True)
+    assert s.steps_per_pass() == 4
+    batches = [s.next() for _ in range(4)]
+    assert [b.shape for b in batches] == [(5, 3), (5, 3), (5, 3), (5, 1)]
+    one_pass = torch.cat(batches, dim=1)  # (5, 10)
+    assert bool((one_pass.sort(dim=1).values == torch.arange(10)).all())  # each a permutation
+    assert len({tuple(r.tolist()) for r in one_pass}) == 5  # all different orders
+    second = torch.cat([s.next() for _ in range(4)], dim=1)
+    assert bool((second.sort(dim=1).values == torch.arange(10)).all())
+    assert not torch.equal(second, one_pass)  # fresh permutations each pass
+
+
+def test_index_sampler_bootstrap_has_replacement():
+    torch.manual_seed(0)
+    s = IndexSampler(streams=3, batch_size=50, bootstrap=True)
+    s.set_size(50, restart=True)
+    idx = s.next()  # (3, 50): one pass = each stream's own resample
+    assert idx.shape == (3, 50)
+    assert all(len(set(r.tolist())) < 50 for r in idx)
+
+
+def _record_batches(model):
+    seen = []
+    nxt = model.index_sampler.next
+
+    def record():
+        idx = nxt()
+        seen.append(idx.clone())
+        return idx
+
+    model.index_sampler.next = record
+    return seen
+
+
+def test_members_see_own_permutations_continuing_across_fits():
+    torch.manual_seed(0)
+    g = torch.Generator().manual_seed(1)
+    data = dynamics(12, g)
+    model = make(Ensemble, obs_dim=2, act_dim=2, fit={"steps": 2, "batch_size": 4})
+    seen = _record_batches(model)
+    model.fit(*data)
+    model.fit(*data)  # steps mode: the pass started in the first refit goes on
+    one_pass = torch.cat(seen[:3], dim=1)  # (E, 12)
+    assert bool((one_pass.sort(dim=1).values == torch.arange(12)).all())
+    assert len({tuple(r.tolist()) for r in one_pass}) == model.ensemble_size
+
+
+def test_epoch_mode_makes_whole_passes():
+    torch.manual_seed(0)
+    g = torch.Generator().manual_seed(1)
+    data = dynamics(10, g)
+    model = make(Ensemble, obs_dim=2, act_dim=2, fit={"epochs": 2, "batch_size": 4})
+    seen = _record_batches(model)
+    assert model.fit(*data)["steps"] == 6
+    for p in (torch.cat(seen[:3], 1), torch.cat(seen[3:], 1)):
+        assert bool((p.sort(dim=1).values == torch.arange(10)).all())
+    gen = make(Generator, obs_dim=2, act_dim=2, fit={"epochs": 1, "batch_size": 4})
+    gseen = _record_batches(gen)
+    gen.fit(*data)
+    assert all(b.shape[0] == 1 for b in gseen)  # one stream: all models share the minibatch
+
+
+# ---- weight decay (REFERENCE section 1) ----------------------------------------------------
+@pytest.mark.parametrize("decoupled", [False, True])
+def test_weight_decay_on_weights_without_gradient(decoupled):
+    """Coupled Adam L2 drives first-layer weights of never-seen one-hot inputs to ~0; AdamW not."""
+    torch.manual_seed(0)
+    n_states, seen_states = 32, 8
+    s = torch.randint(0, seen_states, (200,))
+    obs = F.one_hot(s, n_states).float()
+    act = torch.randint(0, 2, (200, 1)).float()
+    nxt = F.one_hot((s + 1) % n_states, n_states).float()
+    model = Ensemble(obs_dim=n_states, act_dim=1, ensemble_size=3, hidden_sizes=[32],
+                     activation="tanh", normalize=False, lr=1e-3, weight_decay=1e-6,
+                     decoupled_weight_decay=decoupled, fit={"steps": 300, "batch_size": 32})
+    assert isinstance(model.optimizer, torch.optim.AdamW if decoupled else torch.optim.Adam)
+    unseen = lambda: float(model.weights[0].detach()[:, seen_states:n_states].abs().mean())  # noqa: E731
+    before = unseen()
+    model.fit(obs, act, nxt)
+    if decoupled:
+        assert unseen() == pytest.approx(before, rel=1e-3)
+    else:
+        assert unseen() < 0.05 * before
+
+
+# ---- SVGD ----------------------------------------------------------------------------------
+def test_pairwise_sq_dists_match_cdist():
+    x = torch.randn(6, 20, dtype=torch.float64)
+    torch.testing.assert_close(pairwise_sq_dists(x), torch.cdist(x, x).pow(2))
+
+
+def test_svgd_direction_matches_autograd_and_repels():
+    torch.manual_seed(0)
+    m, n, d, alpha, beta = 5, 7, 2, 0.3, 2.0
+    f = torch.randn(m, n, d, dtype=torch.float64)
+    y = torch.randn(n, d, dtype=torch.float64)
+    phi, info = svgd_direction(f, y, alpha, beta)
+    # reference: autograd of sum_j K_ij log p_j-terms and of K, with h fixed
+    h = info["bandwidth"]
+    fj = f.clone().requires_grad_(True)
+    logp = -beta * (fj - y).pow(2).mean(dim=(1, 2))  # (m,)
+    (g_logp,) = torch.autograd.grad(logp.sum(), fj)
+    fj2 = f.clone().requires_grad_(True)
+    dist = (f.reshape(m, 1, -1) - fj2.reshape(1, m, -1)).pow(2).sum(-1) / n  # (i, j), grad to f_j
+    kernel = torch.exp(-dist / h)
+    rep = torch.stack([torch.autograd.grad(kernel[i].sum(), fj2, retain_graph=True)[0]
+                       for i in range(m)])  # (i, m, n, d) -> summed over j below
+    rep = rep.sum(1)
+    ref = (torch.einsum("ij,jnd->ind", kernel.detach(), g_logp) + alpha * rep) / m
+    torch.testing.assert_close(phi, ref)
+    # two models either side of the data: the likelihood term pulls them together onto y, the
+    # repulsive term (the difference made by alpha) pushes each away from the other
+    f2 = torch.stack([y + 0.1, y - 0.1])  # (2, n, d)
+    phi_rep, _ = svgd_direction(f2, y, 1.0, 1.0)
+    phi_0, info_0 = svgd_direction(f2, y, 0.0, 1.0)
+    assert "repulsion_ratio" not in info_0
+    apart = f2[0] - f2[1]
+    assert float((phi_0[0] * apart).sum()) < 0 and float((phi_0[1] * apart).sum()) > 0
+    rep = phi_rep - phi_0
+    assert float((rep[0] * apart).sum()) > 0 and float((rep[1] * apart).sum()) < 0
+
+
+def _gap_toy(n, g):
+    x = (torch.rand(n, 1, generator=g) + 1.0) * torch.where(torch.rand(n, 1, generator=g) < 0.5, -1.0, 1.0)
+    return x, torch.empty(n, 0), torch.sin(x)  # x in [-2, -1] U [1, 2], no action
+
+
+def _fit_gap_toy(repulsion: float):
+    torch.manual_seed(0)
+    g = torch.Generator().manual_seed(100)
+    train, test = _gap_toy(200, g), _gap_toy(500, g)
+    model = Generator(obs_dim=1, act_dim=0, ensemble_size=16, hidden_sizes=[64, 64],
+                      target="next_state", lr=3e-3, weight_decay=0.0, repulsion=repulsion,
+                      fit={"steps": 500, "batch_size": 64})
+    model.fit(*train)
+    gap, out = torch.linspace(-0.9, 0.9, 50)[:, None], torch.linspace(2.2, 3.0, 20)[:, None]
+    with torch.no_grad():  # variance across 16 sampled models, averaged over 8 draws
+        var = lambda x: sum(float(model.sample(16).predict(x, torch.empty(len(x), 0)).mean.var(0).mean())  # noqa: E731
+                            for _ in range(8)) / 8
+        return model.evaluate(*test), var(gap), var(out)
+
+
+def test_svgd_repulsion_keeps_models_apart_off_data():
+    """Default repulsion: clearly more spread in the gap and outside the data, fit still good."""
+    assert DEFAULT_REPULSION > 0 and DEFAULT_LIKELIHOOD_SCALE > 0
+    mse_rep, gap_rep, out_rep = _fit_gap_toy(DEFAULT_REPULSION)
+    mse_0, gap_0, out_0 = _fit_gap_toy(0.0)
+    assert gap_rep > 1.5 * gap_0, (gap_rep, gap_0)
+    assert out_rep > 1.5 * out_0, (out_rep, out_0)
+    assert mse_rep < 0.03 and mse_0 < 0.03, (mse_rep, mse_0)  # normalized targets: variance 1
+
+
+# ---- validation ----------------------------------------------------------------------------
+@pytest.mark.parametrize("cls", FAMILIES)
+@pytest.mark.parametrize("kw, name", [
+    ({"ensemble_size": 0}, "ensemble_size"),
+    ({"lr": -1.0}, "lr"),
+    ({"weight_decay": -1e-3}, "weight_decay"),
+    ({"activation": "gelu"}, "activation"),
+    ({"target": "reward"}, "target"),
+    ({"hidden_sizes": [16, 0]}, "hidden_sizes"),
+    ({"fit": {"epochs": 2, "steps": 10}}, "epochs"),
+    ({"fit": {"batch_size": 0}}, "batch_size"),
+    ({"fit": {"every": 0}}, "every"),
+    ({"fit": {"epoch": 3}}, "epoch"),
+])
+def test_validation_errors_name_the_argument(cls, kw, name):
+    with pytest.raises(ValueError, match=name):
+        make(cls, **kw)
+
+
+def test_validation_messages():
+    with pytest.raises(ValueError, match=r"ensemble_size must be >= 1, got 0"):
+        make(Ensemble, ensemble_size=0)
+    with pytest.raises(ValueError, match=r"lr must be a number > 0, got -1"):
+        make(Ensemble, lr=-1)
+    with pytest.raises(ValueError, match=r"activation must be one of \['relu', 'swish', 'tanh'\], got 'gelu'"):
+        make(Ensemble, activation="gelu")
+    with pytest.raises(ValueError, match="repulsion"):
+        make(Generator, repulsion=-1.0)
+    with pytest.raises(ValueError, match="likelihood_scale"):
+        make(Generator, likelihood_scale=0.0)
+
+
+def test_fit_schedule_from_mapping():
+    s = FitSchedule.create({"every": 25, "epochs": 50, "from_scratch": True})
+    assert (s.every, s.epochs, s.steps, s.from_scratch) == (25, 50, None, True)
+    assert make(Ensemble, fit={"every": 25, "epochs": 50}).fit_every == 25
+    assert FitSchedule.create(None) == FitSchedule()
