@@ -8,6 +8,7 @@ import torch
 from hx.envs import ChainEnv
 from hx.models.prediction import Prediction
 from hx.policies import MCTS, MCTSPolicy, ModelTable, RandomPolicy, rollout_returns, tabulate
+from hx.policies.table_values import horizon_values
 from hx.rewards import Variance
 
 LEFT, RIGHT = 0, 1
@@ -115,7 +116,7 @@ def test_tabulate_against_fake_model():
     expected[5, 1] = 2 * torch.arange(3.0).var(unbiased=False)  # both dims spread alike
     torch.testing.assert_close(table.reward, expected)
     # and the search on that table goes for the disagreement when it is one step away
-    policy = MCTSPolicy(MCTS(), seed=0)
+    policy = MCTSPolicy(seed=0)
     assert policy.act(table, 5, 20) == 1
 
 
@@ -147,3 +148,25 @@ def test_policies_seeded_and_validated():
         MCTS().search(table, 10, 5, np.random.default_rng(0))
     with pytest.raises(ValueError, match="reward shape"):
         ModelTable(torch.zeros(3, 2, dtype=torch.long), torch.zeros(3))
+
+
+def test_exact_leaf_values_find_novelty_far_beyond_random_rollouts():
+    """One novel transition 18 states to the right of the root (the chain's stall, REFERENCE 3):
+    random rollouts to the episode's end rarely reach it; exact leaf values always do."""
+    table = chain_table(40, {(21, RIGHT): 0.05}, default=1e-4)
+    exact = pick_rate(MCTS(leaf="values", depth=None), table, root=3, action=RIGHT)
+    rollouts = pick_rate(MCTS(depth=None), table, root=3, action=RIGHT)
+    assert exact == 1.0
+    assert rollouts < 0.8
+
+
+def test_horizon_values_is_backward_induction():
+    table = chain_table(6, {(4, RIGHT): 1.0})
+    values = horizon_values(table.next_state.numpy(), table.reward.numpy(), horizon=4)
+    assert values.shape == (5, 6)
+    # from state 1 the rewarding pair (4, right) takes 4 steps: reachable with h = 4, not h = 3
+    assert values[3, 1] == 0.0 and values[4, 1] == 1.0
+    # staying next to it collects it once per two steps (right, left, right, ...)
+    assert values[4, 4] == 2.0
+    discounted = horizon_values(table.next_state.numpy(), table.reward.numpy(), horizon=4, gamma=0.5)
+    assert discounted[4, 1] == pytest.approx(0.5**3)

@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import torch
 from omegaconf import DictConfig
 from tqdm.auto import tqdm
@@ -37,18 +36,17 @@ class ExploreResult:
 class Planner:
     """Chooses real actions: MCTS in a freshly sampled ensemble, or uniformly random without a model."""
 
-    def __init__(self, policy, model, reward, observations: torch.Tensor, n_actions: int, seed: int) -> None:
+    def __init__(self, policy, model, reward, observations: torch.Tensor, n_actions: int) -> None:
         self.policy, self.model, self.reward = policy, model, reward
         self.observations = observations  # (S, do): every observation the env can emit
         self.action_vectors = torch.eye(n_actions, device=observations.device)  # (A, A) one-hot
-        self.rng = np.random.default_rng(seed)
 
     def act(self, state: int, steps_left: int) -> int:
-        if self.model is None:
-            return int(self.policy.act())
-        with torch.no_grad():
-            table = tabulate(self.model.sample(), self.observations, self.action_vectors, self.reward)
-        return int(self.policy.search(table, state, steps_left, self.rng))
+        table = None
+        if self.model is not None:
+            with torch.no_grad():
+                table = tabulate(self.model.sample(), self.observations, self.action_vectors, self.reward)
+        return int(self.policy.act(table, state, steps_left))
 
 
 def explore_discrete(
@@ -111,12 +109,9 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
 
     model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
     reward = build(cfg.reward) if is_set(cfg.reward) else None
-    if model is None:
-        policy = build(cfg.policy, action_space=n_actions, seed=cfg.seed)
-    else:
-        policy = build(cfg.policy)
+    policy = build(cfg.policy) if model is not None else build(cfg.policy, action_space=n_actions)
     observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)
-    planner = Planner(policy, model, reward, observations, n_actions, seed=cfg.seed)
+    planner = Planner(policy, model, reward, observations, n_actions)
 
     result = explore_discrete(
         env,

@@ -12,8 +12,10 @@ import math
 import numpy as np
 
 from hx.policies.model_table import ModelTable
+from hx.policies.table_values import horizon_values
 
 BACKUPS = ("mean", "max")
+LEAVES = ("rollouts", "values")
 
 
 def rollout_returns(
@@ -108,6 +110,10 @@ class MCTS:
     - Backup: each node on the path receives the returns seen from its own edge
       (``r_edge + gamma * returns_below``). ``"mean"`` keeps the running mean of all of them (the
       faithful default); ``"max"`` keeps the largest (a rare novel transition is not averaged away).
+    - ``leaf="values"`` scores a new node by its exact best return in the table (backward induction
+      over the same horizon, :func:`~hx.policies.table_values.horizon_values`) instead of random
+      rollouts: random walks rarely reach novelty 15+ states away (REFERENCE section 3), exact
+      values always do. An option beyond the supplement, whose recipe is ``leaf="rollouts"``.
     - ``normalize_q`` min-max normalizes the children's Q inside UCB to [0, 1] (all 0 when equal):
       intrinsic rewards are far below c = sqrt(2), so without it UCB is close to uniform.
     - The action is the root child with the highest value (mean or max per ``backup``), ties at
@@ -121,6 +127,7 @@ class MCTS:
         backup: ``"mean"`` or ``"max"``.
         normalize_q: min-max normalize the children's Q values inside UCB.
         gamma: discount of the intrinsic rewards, in (0, 1].
+        leaf: ``"rollouts"`` (random trajectories, the supplement) or ``"values"`` (exact).
     """
 
     def __init__(
@@ -132,6 +139,7 @@ class MCTS:
         backup: str = "mean",
         normalize_q: bool = False,
         gamma: float = 1.0,
+        leaf: str = "rollouts",
     ) -> None:
         if int(iterations) < 1:
             raise ValueError(f"MCTS: iterations must be an integer >= 1, got {iterations!r}")
@@ -145,6 +153,9 @@ class MCTS:
             raise ValueError(f"MCTS: backup must be one of {BACKUPS}, got {backup!r}")
         if not 0.0 < gamma <= 1.0:
             raise ValueError(f"MCTS: gamma must be in (0, 1], got {gamma!r}")
+        if leaf not in LEAVES:
+            raise ValueError(f"MCTS: leaf must be one of {LEAVES}, got {leaf!r}")
+        self.leaf = leaf
         self.iterations = int(iterations)
         self.rollouts = int(rollouts)
         self.depth = None if depth is None else int(depth)
@@ -156,7 +167,8 @@ class MCTS:
     def __repr__(self) -> str:
         return (
             f"MCTS(iterations={self.iterations}, rollouts={self.rollouts}, depth={self.depth}, "
-            f"c={self.c:.4g}, backup={self.backup!r}, normalize_q={self.normalize_q}, gamma={self.gamma})"
+            f"c={self.c:.4g}, backup={self.backup!r}, normalize_q={self.normalize_q}, gamma={self.gamma}, "
+            f"leaf={self.leaf!r})"
         )
 
     def _select(self, node: _Node, rng: np.random.Generator) -> _Node:
@@ -192,6 +204,7 @@ class MCTS:
         next_state = table.next_state.detach().cpu().numpy()  # (S, A)
         reward = table.reward.detach().cpu().double().numpy()  # (S, A)
 
+        values = horizon_values(next_state, reward, steps_left, self.gamma) if self.leaf == "values" else None
         root_node = _Node(int(root), 0, 0.0, n_actions)
         for _ in range(self.iterations):
             node, path = root_node, [root_node]
@@ -211,7 +224,10 @@ class MCTS:
                 length = steps_left - child.depth
                 if self.depth is not None:
                     length = min(length, self.depth)
-                below = rollout_returns(next_state, reward, child.state, length, self.rollouts, self.gamma, rng)
+                if values is None:
+                    below = rollout_returns(next_state, reward, child.state, length, self.rollouts, self.gamma, rng)
+                else:
+                    below = values[length, child.state : child.state + 1]  # (1,) exact best return
                 returns = child.edge_reward + self.gamma * below  # (R,)
             else:  # a leaf at the episode's end: nothing below it
                 returns = np.full(self.rollouts, node.edge_reward)
@@ -233,12 +249,12 @@ class MCTSPolicy:
     """An MCTS with its own seeded random generator: ``act(table, state, steps_left) -> action``.
 
     Args:
-        mcts: the search (default ``MCTS()``, the paper's settings).
         seed: seed of the numpy Generator behind expansion order, rollouts and ties.
+        **search: the arguments of :class:`MCTS` (its defaults are the paper's settings).
     """
 
-    def __init__(self, mcts: MCTS | None = None, seed: int = 0) -> None:
-        self.mcts = MCTS() if mcts is None else mcts
+    def __init__(self, seed: int = 0, **search) -> None:
+        self.mcts = MCTS(**search)
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
 
