@@ -10,7 +10,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-DISCRETE_ONLY_POLICIES = {"mcts"}
+DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
 
 
 class ConfigError(ValueError):
@@ -79,18 +79,20 @@ def validate(cfg: DictConfig) -> None:
     policy_name = cfg.policy.get("name")
     if policy_name in DISCRETE_ONLY_POLICIES and env.family != "discrete":
         _fail("policy", policy_name, f"{policy_name} plans over a finite state set; env={env.name} is {env.family}")
-    if policy_name == "mcts":
+    if policy_name in DISCRETE_ONLY_POLICIES:
         for key in ("policy.iterations", "policy.rollouts"):
             _positive(cfg, key, integer=True)
         _positive(cfg, "policy.depth", integer=True)
         _positive(cfg, "policy.c", strict=False)
         if cfg.policy.backup not in ("mean", "max"):
             _fail("policy.backup", cfg.policy.backup, "expected mean or max")
+        if cfg.policy.leaf not in ("rollouts", "values"):
+            _fail("policy.leaf", cfg.policy.leaf, "expected rollouts or values")
 
     model, reward = cfg.model, cfg.reward
     if is_set(reward) and not is_set(model):
         _fail("reward", reward.name, "an intrinsic reward needs a model; pick model=ensemble|generator|max_ensemble")
-    if policy_name == "mcts" and not is_set(model):
+    if policy_name in DISCRETE_ONLY_POLICIES and not is_set(model):
         _fail("policy", policy_name, "MCTS plans in learned models; pick a model, or method=random")
     if is_set(model):
         _positive(cfg, "model.ensemble_size", integer=True)

@@ -37,6 +37,14 @@ def test_chain_paper_settings(compose_cfg):
     assert cfg.experiment.episodes == 30
 
 
+def test_supplement_planner_stays_reachable_as_a_preset(compose_cfg):
+    default, supplement = compose_cfg([]), compose_cfg(["policy=mcts_supplement"])
+    validate(supplement)
+    assert (supplement.policy.leaf, supplement.policy.backup, supplement.policy.depth) == ("rollouts", "mean", 10)
+    assert (supplement.policy.iterations, supplement.policy.rollouts) == (25, 10)
+    assert (default.policy.leaf, default.policy.backup, default.policy.depth) == ("values", "max", None)
+
+
 def test_command_line_groups_override_the_preset(compose_cfg):
     cfg = compose_cfg(["env=chain", "method=ours", "model=ensemble", "reward=jsd", "seed=3", "scale=smoke"])
     validate(cfg)
