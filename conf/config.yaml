@@ -9,7 +9,7 @@ defaults:
   - reward: variance
   - policy: mcts
   - env: chain
-  - method: ours
+  - method: disagreement   # the fastest model-based method on a CPU; method=ours is the paper's
   - experiment: explore
   - scale: paper
   - _self_
@@ -44,7 +44,8 @@ hydra:
       Pick an option per group with group=option; -m sweeps comma-separated values.
     footer: |
       Examples:
-        hx-run                                        # chain, method=ours, 30 episodes
+        hx-run                                        # chain, method=disagreement, up to 30 episodes
+        hx-run method=ours                            # the paper's method (slower on a CPU)
         hx-run env=chain method=max seed=3 scale=smoke
         hx-run env=chain method=ours model=ensemble reward=jsd
         hx-run -m env=chain method=ours,max,disagreement,random seed=0,1,2

@@ -12,15 +12,19 @@ env:
     layout_seed: 0        # seeds the fixed per-state flip of which action moves right
     episode_length: null  # null: n_states + 9
 
-# The supplement's chain models: E=5, 4 layers of 256, tanh, Adam lr 1e-4, weight decay 1e-6
-# (decoupled: REFERENCE.md section 1). Models predict the next state's one-hot.
+# The supplement's chain models: E=5, 4 layers of 256, tanh, weight decay 1e-6 (decoupled:
+# REFERENCE.md section 1); models predict the next state's one-hot. The supplement fits "10 epochs"
+# with lr 1e-4 after every step, which is quadratic in the run's length (REFERENCE.md section 3);
+# hx fits 10 minibatch steps per env step instead, with lr 1e-3 to make up for ~100x fewer updates
+# (measured: with lr 1e-4 the same schedule learns too slowly to leave the frontier).
+# env=chain_supplement is the supplement's literal recipe.
 model:
   ensemble_size: 5
   hidden_sizes: [256, 256, 256, 256]
   activation: tanh
   target: next_state
   normalize: false
-  lr: 1.0e-4
+  lr: 1.0e-3
   weight_decay: 1.0e-6
   decoupled_weight_decay: true
   fit:

@@ -8,5 +8,6 @@ _target_: hx.models.generator.Generator
 name: generator
 z_dim: 32
 generator_hidden: [64, 64]
-repulsion: 0.03          # alpha: weight of SVGD's repulsive term (0 switches it off); see tests/test_models.py
+repulsion: 1.0e-3        # alpha: SVGD's repulsive weight (0 = off). 0.03 kept more spread on the chain's
+                         # visited transitions than off them; see the README
 likelihood_scale: 1.0    # beta: log p = -beta * MSE on the minibatch
