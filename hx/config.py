@@ -38,6 +38,14 @@ def build(node: DictConfig, **kwargs: Any) -> Any:
     return instantiate(spec, **kwargs)
 
 
+ENV_KEYS = ("name", "id", "family")
+
+
+def env_kwargs(env: DictConfig) -> dict[str, Any]:
+    """The env node's keys that go to ``gymnasium.make(env.id, ...)``: all but name, id and family."""
+    return {k: v for k, v in OmegaConf.to_container(env, resolve=True).items() if k not in ENV_KEYS}
+
+
 def choices() -> dict[str, str]:
     """The option picked in each config group (method, env, model, ...), when run under Hydra."""
     if not HydraConfig.initialized():
@@ -67,10 +75,10 @@ def validate(cfg: DictConfig) -> None:
 
     env = cfg.env
     if env.name == "chain":
-        n = env.kwargs.get("n_states")
-        if not isinstance(n, int) or n < 2:
-            _fail("env.kwargs.n_states", n, "the chain needs an integer number of states >= 2")
-        _positive(cfg, "env.kwargs.episode_length", integer=True)
+        n = env.get("n_states")
+        if not isinstance(n, int) or isinstance(n, bool) or n < 2:
+            _fail("env.n_states", n, "the chain needs an integer number of states >= 2")
+        _positive(cfg, "env.episode_length", integer=True)
 
     exp = cfg.experiment
     if exp.name == "explore" and env.family == "discrete":

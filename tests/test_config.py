@@ -29,12 +29,22 @@ def test_method_presets_pick_model_reward_policy_on_the_chain(compose_cfg):
 
 def test_chain_paper_settings(compose_cfg):
     cfg = compose_cfg(["method=ours"])
-    assert cfg.env.kwargs.n_states == 40
+    assert cfg.env.n_states == 40
     m = cfg.model
     assert (m.ensemble_size, list(m.hidden_sizes), m.activation) == (5, [256] * 4, "tanh")
-    assert (m.lr, m.weight_decay, m.decoupled_weight_decay) == (1e-4, 1e-6, True)
+    assert (m.lr, m.weight_decay, m.decoupled_weight_decay) == (1e-3, 1e-6, True)
+    assert (m.fit.steps, m.fit.epochs, m.fit.every) == (10, None, 1)
     assert (cfg.policy.iterations, cfg.policy.rollouts) == (25, 10)
     assert cfg.experiment.episodes == 30
+
+
+def test_chain_supplement_is_the_literal_recipe(compose_cfg):
+    cfg = compose_cfg(["env=chain_supplement", "method=ours"])
+    validate(cfg)
+    m = cfg.model
+    assert (cfg.env.name, m.name, m.ensemble_size, list(m.hidden_sizes), m.activation) == ("chain", "generator", 5, [256] * 4, "tanh")
+    assert (m.lr, m.weight_decay, m.fit.epochs, m.fit.steps) == (1e-4, 1e-6, 10, None)
+    assert (cfg.policy.name, cfg.policy.leaf, cfg.policy.backup, cfg.policy.depth) == ("mcts_supplement", "rollouts", "mean", 10)
 
 
 def test_supplement_planner_stays_reachable_as_a_preset(compose_cfg):
@@ -57,7 +67,7 @@ def test_command_line_groups_override_the_preset(compose_cfg):
     [
         (["model.ensemble_size=1"], "model.ensemble_size=1", "at least 2"),
         (["model.lr=-0.001"], "model.lr=-0.001", "> 0"),
-        (["env.kwargs.n_states=1"], "env.kwargs.n_states=1", ">= 2"),
+        (["env.n_states=1"], "env.n_states=1", ">= 2"),
         (["experiment.episodes=0"], "experiment.episodes=0", "> 0"),
         (["policy.backup=median"], "policy.backup='median'", "mean or max"),
         (["model.activation=gelu"], "model.activation='gelu'", "tanh, relu or swish"),

@@ -21,7 +21,7 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert tags["mlflow.runName"] == "ours-chain-s3"
     assert "git_commit" in tags
     assert run.data.params["model.ensemble_size"] == "3"
-    assert run.data.params["env.kwargs.n_states"] == "40"
+    assert run.data.params["env.n_states"] == "40"
     client = MlflowClient(hx_run.uri)
     history = client.get_metric_history(run.info.run_id, "transitions_explored")
     assert [m.step for m in history] == [1, 2]
@@ -44,7 +44,7 @@ def test_random_method_runs_without_a_model(hx_run):
 
 def test_episodes_to_full_is_logged_when_every_transition_is_tried(hx_run):
     # A 3-state chain is covered by random actions within a few episodes of 12 steps.
-    hx_run("method=random", "scale=smoke", "env.kwargs.n_states=3", "experiment.episodes=20")
+    hx_run("method=random", "scale=smoke", "env.n_states=3", "experiment.episodes=20")
     (run,) = _runs(hx_run.uri)
     history = MlflowClient(hx_run.uri).get_metric_history(run.info.run_id, "transitions_explored")
     full = int(run.data.metrics["episodes_to_full"])

@@ -7,10 +7,10 @@ defaults:
 env:
   name: chain
   id: hx/Chain-v0
-  kwargs:
-    n_states: 40
-    layout_seed: 0        # seeds the fixed per-state flip of which action moves right
-    episode_length: null  # null: n_states + 9
+  # Every key but name, id and family is passed to gymnasium.make(id, ...).
+  n_states: 40
+  layout_seed: 0        # seeds the fixed per-state flip of which action moves right
+  episode_length: null  # null: n_states + 9
 
 # The supplement's chain models: E=5, 4 layers of 256, tanh, weight decay 1e-6 (decoupled:
 # REFERENCE.md section 1); models predict the next state's one-hot. The supplement fits "10 epochs"

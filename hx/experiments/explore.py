@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
-from hx.config import build, is_set
+from hx.config import build, env_kwargs, is_set
 from hx.envs.coverage import ChainCoverage
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.policies.model_table import tabulate
@@ -103,7 +103,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
     """Build env, model, reward and policy from the config, explore, log the results."""
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
-    env = gym.make(cfg.env.id, **cfg.env.kwargs)
+    env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
     env.action_space.seed(cfg.seed)
     obs_dim, n_actions = int(env.observation_space.shape[0]), int(env.action_space.n)
 
