@@ -26,6 +26,7 @@ test: install
 
 # The MLflow UI over the default store (sqlite:///<this directory>/mlflow.db), on loopback only.
 ui: install
+	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///$(CURDIR)/mlflow.db --host 127.0.0.1 --port 5000
 
 clean:

@@ -19,7 +19,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
-PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow", "mujoco")
+PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow-skinny", "mlflow", "mujoco")
 
 
 def resolve_uri(uri: str | None, launch_dir: str | os.PathLike) -> str:
