@@ -29,7 +29,7 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert 0 < values[0] <= values[1] <= 1
     assert 0 < run.data.metrics["states_visited"] <= 1
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
-    assert {"config.yaml", "overrides.yaml", "versions.json", "coverage.png"} <= artifacts
+    assert {"config.yaml", "overrides.yaml", "versions.json", "coverage.png", "visits.png"} <= artifacts
     overrides = client.download_artifacts(run.info.run_id, "overrides.yaml")
     assert "reward=jsd" in open(overrides).read()
 

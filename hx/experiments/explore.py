@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import torch
 from omegaconf import DictConfig
 from tqdm.auto import tqdm
@@ -18,7 +19,7 @@ import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
 from hx.config import build, env_kwargs, is_set
 from hx.envs.coverage import ChainCoverage
-from hx.experiments.plots import coverage_figure, save_figure
+from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.policies.model_table import tabulate
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
@@ -31,6 +32,7 @@ class ExploreResult:
     transitions_explored: list[float] = field(default_factory=list)
     states_visited: list[float] = field(default_factory=list)
     episodes_to_full: int | None = None
+    visits: np.ndarray | None = None  # (N, A) times each (state, action) pair was tried
 
 
 class Planner:
@@ -96,6 +98,7 @@ def explore_discrete(
             if stop_when_complete:
                 break
     bar.close()
+    result.visits = coverage.transition_counts.copy()
     return result
 
 
@@ -128,13 +131,12 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
         summary["episodes_to_full"] = result.episodes_to_full
     log.log_metrics(summary, step=len(result.transitions_explored))
 
-    figure = coverage_figure(
-        {"transitions explored": result.transitions_explored, "states visited": result.states_visited},
-        title=f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})",
-    )
-    path = out_dir / "hx" / "coverage.png"
-    save_figure(figure, path)
-    log.log_artifact(path)
+    curves = {"transitions explored": result.transitions_explored, "states visited": result.states_visited}
+    title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
+    figures = {"coverage.png": coverage_figure(curves, title), "visits.png": visits_figure(result.visits, title)}
+    for name, figure in figures.items():
+        save_figure(figure, out_dir / "hx" / name)
+        log.log_artifact(out_dir / "hx" / name)
     full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
     print(
         f"[hx] {cfg.method.name} on {cfg.env.name}: transitions explored {final:.3f}, states visited "

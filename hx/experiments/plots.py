@@ -22,6 +22,24 @@ def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "e
     return fig
 
 
+def visits_figure(counts, title: str):
+    """Heatmap of how often each (state, action) pair was tried: counts (N, A), log colour scale."""
+    import numpy as np
+    from matplotlib.colors import LogNorm
+
+    counts = np.asarray(counts)
+    fig, ax = plt.subplots(figsize=(max(5, counts.shape[0] / 6), 1.2 + 0.4 * counts.shape[1]))
+    shown = np.ma.masked_equal(counts.T, 0)  # untried pairs stay blank
+    image = ax.imshow(shown, aspect="auto", cmap="viridis", norm=LogNorm(vmin=1, vmax=max(2, counts.max())))
+    ax.set_xlabel("state")
+    ax.set_ylabel("action")
+    ax.set_yticks(range(counts.shape[1]))
+    ax.set_title(title)
+    fig.colorbar(image, ax=ax, label="times tried", pad=0.01)
+    fig.tight_layout()
+    return fig
+
+
 def save_figure(fig, path) -> None:
     """Write a figure to `path` and free it."""
     fig.savefig(path, dpi=120, bbox_inches="tight")
