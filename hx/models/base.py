@@ -116,8 +116,9 @@ class DynamicsModel(nn.Module, ABC):
     probabilistic: bool = False
 
     def __init__(self, *, obs_dim: int, act_dim: int, ensemble_size: int,
-                 hidden_sizes: Sequence[int], activation: str, target: str, normalize: bool,
-                 lr: float, weight_decay: float, decoupled_weight_decay: bool = True,
+                 hidden_sizes: Sequence[int], activation: str = "relu", target: str = "delta",
+                 normalize: bool = True, lr: float = 1e-4, weight_decay: float = 1e-5,
+                 decoupled_weight_decay: bool = True,
                  fit: FitSchedule | Mapping | None = None, device: str | torch.device = "cpu"):
         super().__init__()
         _check(isinstance(obs_dim, int) and obs_dim >= 1, "obs_dim", obs_dim, "an int >= 1")

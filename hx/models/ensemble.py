@@ -65,11 +65,6 @@ class Ensemble(StaticEnsemble):
 
     probabilistic = False
 
-    def __init__(self, *, activation: str = "relu", target: str = "delta", normalize: bool = True,
-                 lr: float = 1e-4, weight_decay: float = 1e-5, **kwargs):
-        super().__init__(activation=activation, target=target, normalize=normalize, lr=lr,
-                         weight_decay=weight_decay, **kwargs)
-
     def loss(self, out: torch.Tensor, y: torch.Tensor) -> dict[str, torch.Tensor]:
         """MSE, averaged over members, batch and dimensions."""
         return {"loss": (out - y).pow(2).mean()}

@@ -48,11 +48,8 @@ class Generator(DynamicsModel):
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,
-                 likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE,
-                 activation: str = "relu", target: str = "delta", normalize: bool = True,
-                 lr: float = 1e-4, weight_decay: float = 1e-5, **kwargs):
-        super().__init__(activation=activation, target=target, normalize=normalize, lr=lr,
-                         weight_decay=weight_decay, **kwargs)
+                 likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, **kwargs):
+        super().__init__(**kwargs)
         generator_hidden = list(generator_hidden)
         _check(isinstance(z_dim, int) and z_dim >= 1, "z_dim", z_dim, "an int >= 1")
         _check(len(generator_hidden) >= 1 and all(isinstance(h, int) and h >= 1 for h in generator_hidden),

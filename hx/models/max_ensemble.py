@@ -16,10 +16,8 @@ class MaxEnsemble(StaticEnsemble):
 
     probabilistic = True
 
-    def __init__(self, *, activation: str = "swish", target: str = "delta", normalize: bool = True,
-                 lr: float = 1e-4, weight_decay: float = 1e-5, **kwargs):
-        super().__init__(activation=activation, target=target, normalize=normalize, lr=lr,
-                         weight_decay=weight_decay, **kwargs)
+    def __init__(self, *, activation: str = "swish", **kwargs):
+        super().__init__(activation=activation, **kwargs)
 
     def loss(self, out: torch.Tensor, y: torch.Tensor) -> dict[str, torch.Tensor]:
         """Gaussian NLL (without the constant), averaged over members, batch and dimensions."""
