@@ -18,6 +18,14 @@ def test_every_method_and_scale_composes_and_validates(compose_cfg, method, scal
     assert cfg.scale.name == scale
 
 
+def test_defaults_are_the_quickstart_run(compose_cfg):
+    cfg = compose_cfg([])
+    validate(cfg)
+    assert (cfg.env.name, cfg.method.name, cfg.policy.name, cfg.experiment.name) == ("chain", "disagreement", "mcts", "explore")
+    assert (cfg.scale.name, cfg.model.ensemble_size, cfg.experiment.stop_when_complete) == ("paper", 5, True)
+    assert cfg.tracking.uri is None  # -> sqlite:///<launch dir>/mlflow.db, or $MLFLOW_TRACKING_URI
+
+
 def test_method_presets_pick_model_reward_policy_on_the_chain(compose_cfg):
     picks = {m: compose_cfg([f"method={m}"]) for m in METHODS}
     assert (picks["ours"].model.name, picks["ours"].reward.name, picks["ours"].policy.name) == ("generator", "variance", "mcts")
