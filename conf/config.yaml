@@ -58,7 +58,7 @@ hydra:
 
       $APP_CONFIG_GROUPS
 
-      Any value can be overridden too (key.sub=value), e.g. model.ensemble_size=8 policy.backup=max.
+      Any value can be overridden too (key.sub=value), e.g. model.ensemble_size=8 policy.leaf=rollouts.
       `hx-run --cfg job [overrides]` prints the whole composed config.
 
       ${hydra.help.footer}
