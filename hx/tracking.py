@@ -43,12 +43,6 @@ def artifact_root(uri: str, configured: str | None) -> str | None:
     return None
 
 
-def client_for(uri: str):
-    from mlflow.tracking import MlflowClient
-
-    return MlflowClient(tracking_uri=uri)
-
-
 def experiment_id(client, name: str, root: str | None) -> str:
     """Id of the MLflow experiment `name`, created (with an absolute artifact root) if missing."""
     exp = client.get_experiment_by_name(name)
@@ -115,10 +109,11 @@ class Run:
         parent_run_id: str | None = None,
         artifact_location: str | None = None,
     ) -> None:
+        from mlflow.tracking import MlflowClient
         from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
 
         self.uri = uri
-        self.client = client_for(uri)
+        self.client = MlflowClient(tracking_uri=uri)
         self.experiment_id = experiment_id(self.client, experiment, artifact_location)
         all_tags = dict(tags)
         all_tags[MLFLOW_RUN_NAME] = run_name

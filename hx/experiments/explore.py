@@ -107,7 +107,6 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
-    env.action_space.seed(cfg.seed)
     obs_dim, n_actions = int(env.observation_space.shape[0]), int(env.action_space.n)
 
     model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
