@@ -5,6 +5,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
 
 
 def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "episode"):
@@ -24,9 +26,6 @@ def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "e
 
 def visits_figure(counts, title: str):
     """Heatmap of how often each (state, action) pair was tried: counts (N, A), log colour scale."""
-    import numpy as np
-    from matplotlib.colors import LogNorm
-
     counts = np.asarray(counts)
     fig, ax = plt.subplots(figsize=(max(5, counts.shape[0] / 6), 1.2 + 0.4 * counts.shape[1]))
     shown = np.ma.masked_equal(counts.T, 0)  # untried pairs stay blank
