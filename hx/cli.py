@@ -21,7 +21,8 @@ def config_dir() -> str:
 
 def _run(cfg: DictConfig) -> float | None:
     # Imported here so that `hx-run --help` stays fast.
-    from hx.config import ConfigError, validate
+    from hx.config import ConfigError
+    from hx.validation import validate
     from hx.experiments import run_experiment
 
     try:

@@ -1,9 +1,13 @@
 """The config tree composes for every option, and bad values fail at start-up with a clear message."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-from hx.config import ConfigError, validate
+from hx.cli import config_dir
+from hx.config import ConfigError
+from hx.validation import validate
 
 METHODS = ["ours", "max", "disagreement", "random"]
 SCALES = ["paper", "small", "smoke"]
@@ -110,7 +114,7 @@ def test_out_of_range_value_stops_hx_run_before_any_run(hx_run, tmp_path):
 
 def test_help_lists_every_group_and_its_options(hx_run):
     out = hx_run("--help").stdout
-    for line in ("env: chain", "method: disagreement, max, ours, random", "scale: paper, small, smoke"):
-        assert line in out
-    for group in ("model:", "reward:", "policy:", "experiment:"):
-        assert group in out
+    conf = Path(config_dir())
+    for group in ("env", "method", "model", "reward", "policy", "experiment", "scale", "sac"):
+        options = sorted(p.stem for p in (conf / group).glob("*.yaml"))
+        assert f"{group}: {', '.join(options)}" in out

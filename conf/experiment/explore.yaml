@@ -1,4 +1,9 @@
 # Pure exploration: act with the policy, add to the buffer, refit the model every k steps, log coverage.
 name: explore
-episodes: 30              # discrete envs: stop after this many episodes...
+# Discrete envs (the chain), counted in episodes:
+episodes: 30              # stop after this many episodes...
 stop_when_complete: true  # ...or as soon as every (state, action) transition has been tried
+# Continuous envs, counted in environment steps [supp A.2, A.3; max]:
+steps: 10000              # real steps in all, the warm-up included
+warmup_steps: 256         # uniformly random actions before the first refit (MAX: 256)
+log_every: 250            # env steps between logged coverage values (and at the last step)

@@ -3,5 +3,6 @@
 defaults:
   - override /model: ensemble
   - override /reward: variance
+  - override /sac: exp       # Table 1: lr 1e-3, batch 4096, alpha 0.02, reward scale 1
 method:
   name: disagreement

@@ -1,11 +1,17 @@
 # @package _global_
-# CPU minutes: smaller models and searches, same code path.
+# CPU minutes: smaller models, searches and SAC schedules, same code path. Family-specific sizes
+# (models, fit schedule) are in conf/scale_family/small_<family>.yaml.
 scale:
   name: small
   mcts_iterations: 15
   mcts_rollouts: 8
-model:
-  ensemble_size: 5
-  hidden_sizes: [128, 128]
+  imagination:              # one persistent agent, trained a little after every refit
+    n_actors: 32
+    horizon: 25
+    episodes: 4
+    random_episodes: 1
+    updates_per_episode: 25
+    real_updates: 50
+    fresh_agent: false
 experiment:
   episodes: 15

@@ -1,11 +1,17 @@
 # @package _global_
-# Seconds, for tests: tiny models and searches, same code path.
+# Seconds, for tests: tiny models, searches and SAC schedules, same code path. Family-specific
+# sizes are in conf/scale_family/smoke_<family>.yaml.
 scale:
   name: smoke
   mcts_iterations: 4
   mcts_rollouts: 3
-model:
-  ensemble_size: 3
-  hidden_sizes: [32, 32]
+  imagination:
+    n_actors: 8
+    horizon: 5
+    episodes: 2
+    random_episodes: 1
+    updates_per_episode: 2
+    real_updates: 2
+    fresh_agent: true
 experiment:
   episodes: 2

@@ -66,3 +66,66 @@ class ChainCoverage:
     def metrics(self) -> dict[str, float]:
         """Both fractions, keyed for logging."""
         return {"transitions_explored": self.transitions_explored, "states_visited": self.states_visited}
+
+
+class BinCoverage:
+    """Cumulative coverage of a continuous env: the fraction of a fixed set of bins visited.
+
+    A subclass maps observations to bins with :meth:`bin_index` and may add env-specific values in
+    :meth:`extra_values` (e.g. the highest tip height). Every metric is a function of observations
+    only, so it can be recomputed from a saved exploration buffer.
+
+    Attributes (set by subclasses):
+        name: short label of the bins for the logged count, e.g. ``"cells"`` -> ``cells_visited``.
+        grid_shape: the bins as a grid (rows, cols) or (n,) ...; ``n_bins = prod(grid_shape)``.
+        axes: labels of the grid's axes (for the heatmap artifact), one per grid dimension.
+        extent: ``(x_min, x_max, y_min, y_max)`` of a 2-D grid in the axes' units, or None.
+    """
+
+    name: str = "bins"
+    grid_shape: tuple[int, ...] = ()
+    axes: tuple[str, ...] = ()
+    extent: tuple[float, float, float, float] | None = None
+
+    def __init__(self) -> None:
+        self.counts = np.zeros(int(np.prod(self.grid_shape)), dtype=np.int64)  # (n_bins,)
+
+    @property
+    def n_bins(self) -> int:
+        return self.counts.shape[0]
+
+    def bin_index(self, obs: np.ndarray) -> np.ndarray:
+        """(N, obs_dim) observations -> (N,) flat bin indices in [0, n_bins); -1 for none."""
+        raise NotImplementedError
+
+    def extra_values(self) -> dict[str, float]:
+        """Env-specific values beside the bin counts (override)."""
+        return {}
+
+    def observe_extra(self, obs: np.ndarray) -> None:
+        """Hook for env-specific running values, called by :meth:`update` with (N, obs_dim)."""
+
+    def update(self, obs: np.ndarray) -> None:
+        """Record observations: (obs_dim,) or (N, obs_dim)."""
+        obs = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        idx = np.asarray(self.bin_index(obs), dtype=np.int64)
+        idx = idx[idx >= 0]
+        np.add.at(self.counts, idx, 1)
+        self.observe_extra(obs)
+
+    @property
+    def visited(self) -> int:
+        return int((self.counts > 0).sum())
+
+    @property
+    def coverage(self) -> float:
+        """Fraction of the bins visited, in [0, 1]."""
+        return self.visited / self.n_bins
+
+    def values(self) -> dict[str, float]:
+        """``coverage`` plus ``<name>_visited`` and the env's extra values, keyed for logging."""
+        return {"coverage": self.coverage, f"{self.name}_visited": float(self.visited), **self.extra_values()}
+
+    def grid(self) -> np.ndarray:
+        """The visit counts shaped as ``grid_shape`` (for a heatmap)."""
+        return self.counts.reshape(self.grid_shape)

@@ -14,9 +14,13 @@ from hx.config import choices
 
 
 def _experiments():
-    from hx.experiments import explore
+    from hx.experiments import explore, explore_continuous
 
-    return {"explore": explore.run}
+    def explore_any(cfg, run, out_dir):
+        family = explore.run if cfg.env.family == "discrete" else explore_continuous.run
+        return family(cfg, run, out_dir)
+
+    return {"explore": explore_any}
 
 
 def run_experiment(cfg: DictConfig) -> float | None:

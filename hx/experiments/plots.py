@@ -9,11 +9,12 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 
-def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "episode"):
-    """Coverage fractions against episodes (or steps), one line per curve."""
+def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "episode", x=None):
+    """Coverage fractions against episodes 1, 2, ... (or the given x, e.g. env steps), one line each."""
     fig, ax = plt.subplots(figsize=(5, 3.2))
     for label, values in curves.items():
-        ax.plot(range(1, len(values) + 1), values, marker="o", markersize=3, label=label)
+        xs = range(1, len(values) + 1) if x is None else x
+        ax.plot(xs, values, marker="o" if len(values) <= 60 else None, markersize=3, label=label)
     ax.set_ylim(0, 1.02)
     ax.set_xlabel(xlabel)
     ax.set_ylabel("fraction")
@@ -35,6 +36,32 @@ def visits_figure(counts, title: str):
     ax.set_yticks(range(counts.shape[1]))
     ax.set_title(title)
     fig.colorbar(image, ax=ax, label="times tried", pad=0.01)
+    fig.tight_layout()
+    return fig
+
+
+def grid_figure(counts, axes: tuple[str, ...], title: str, extent=None):
+    """Visit counts of a coverage metric's bins: a heatmap for a 2-D grid, bars for a 1-D one.
+
+    A grid of more dimensions is shown summed over all but its first two.
+    """
+    counts = np.asarray(counts)
+    if counts.ndim > 2:
+        counts = counts.reshape(counts.shape[0], counts.shape[1], -1).sum(-1)
+    fig, ax = plt.subplots(figsize=(5, 4) if counts.ndim == 2 else (5, 3))
+    if counts.ndim == 2:
+        shown = np.ma.masked_equal(counts.T, 0)  # (y, x): unvisited bins stay blank
+        image = ax.imshow(shown, origin="lower", aspect="auto", cmap="viridis", extent=extent,
+                          norm=LogNorm(vmin=1, vmax=max(2, counts.max())))
+        fig.colorbar(image, ax=ax, label="visits", pad=0.01)
+        ax.set_ylabel(axes[1] if len(axes) > 1 else "")
+    else:
+        flat = counts.reshape(-1)
+        ax.bar(range(flat.shape[0]), flat)
+        ax.set_yscale("symlog")
+        ax.set_ylabel("visits")
+    ax.set_xlabel(axes[0] if axes else "bin")
+    ax.set_title(title)
     fig.tight_layout()
     return fig
 

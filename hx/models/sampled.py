@@ -86,4 +86,4 @@ class SampledModels:
         mean, var = self.predict_normalized(x)  # (m, B, d)
         out = self.output_norm.denormalize(mean)  # (m, B, d) env units
         next_obs = obs + out if self.target == "delta" else out
-        return Prediction(mean=mean, var=var, next_obs=next_obs)
+        return Prediction(mean=mean, var=var, next_obs=next_obs, scale=self.output_norm.std)

@@ -16,8 +16,11 @@ class IntrinsicReward:
         needs_variance: the reward reads ``pred.var`` (a probabilistic model, e.g. ``max_ensemble``).
         needs_next_obs: the reward needs the observed next observation ``s'``.
         min_members: the smallest ensemble size E for which the reward is defined.
+        needs_model: the reward reads a dynamics model's predictions (all but ``rnd``, which
+            carries its own networks and gets ``pred=None``).
     """
 
+    needs_model: bool = True
     needs_variance: bool = False
     needs_next_obs: bool = False
     min_members: int = 1

@@ -1,0 +1,15 @@
+# @package _global_
+# scale=small on continuous envs: 10k real steps as in the paper, with models and SAC sized for a
+# 2-core CPU (a 10k-step Ant Maze run in well under 45 minutes). Models continue training between
+# refits instead of refitting from scratch for 50 epochs (which is quadratic in the run's length).
+model:
+  ensemble_size: 8
+  hidden_sizes: [256, 256]
+  fit:
+    every: 50
+    epochs: null
+    steps: 100
+    batch_size: 256
+    from_scratch: false
+sac:
+  batch_size: 256

@@ -1,0 +1,95 @@
+"""Pure exploration on a continuous env [supp A.2, A.3; max]:
+
+act with the policy (uniformly random for the first ``warmup_steps``), store the transition, refit
+the model every k steps and retrain the policy on it, log the coverage metric with step = env
+steps; at the end save the exploration buffer and the final policy as artifacts.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from omegaconf import DictConfig
+
+import hx.envs  # noqa: F401  (registers hx/ envs)
+from hx.buffer import TransitionBuffer
+from hx.config import build, build_with, env_kwargs, is_set
+from hx.envs.wrappers import RecordTransitions
+from hx.experiments.plots import coverage_figure, grid_figure, save_figure
+from hx.experiments.recorder import Recorder
+from hx.tracking import Run
+from hx.utils import resolve_device, seed_everything
+
+
+def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int) -> None:
+    """Step ``env`` for ``steps`` real steps: random actions first, then ``policy.act(obs)``."""
+    env.action_space.seed(seed)
+    obs, _ = env.reset(seed=seed)
+    for t in range(steps):
+        action = env.action_space.sample() if t < warmup_steps else policy.act(obs)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs, _ = env.reset()
+
+
+def save_buffer(buffer: TransitionBuffer, path: Path) -> Path:
+    """The exploration buffer as ``.npz`` with arrays obs, act, next_obs (N, ...)."""
+    obs, act, next_obs = (t.cpu().numpy() for t in buffer.tensors())
+    np.savez_compressed(path, obs=obs, act=act, next_obs=next_obs)
+    return path
+
+
+def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
+    """Build env, metric, model, reward and policy from the config, explore, log the results."""
+    seed_everything(cfg.seed)
+    device = resolve_device(cfg.device)
+    env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
+    metric = build(cfg.env.metric)
+    obs_dim, act_dim = int(env.observation_space.shape[0]), int(env.action_space.shape[0])
+
+    model = build(cfg.model, obs_dim=obs_dim, act_dim=act_dim, device=device) if is_set(cfg.model) else None
+    reward = None
+    if is_set(cfg.reward):
+        reward = build_with(cfg.reward, obs_dim=obs_dim, device=device)
+    policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
+                        model=model, reward=reward, device=device)
+    learners = {"model": model} if model is not None else {}
+    if hasattr(reward, "fit"):
+        learners["rnd" if cfg.reward.name == "rnd" else "reward"] = reward
+
+    exp = cfg.experiment
+    buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=exp.steps)
+    recorder = Recorder(buffer, metric, learners, on_refit=getattr(policy, "update", None),
+                        warmup_steps=exp.warmup_steps, log_every=exp.log_every, total_steps=exp.steps, log=log)
+    tapped = RecordTransitions(env, recorder)
+    try:
+        if hasattr(policy, "run"):  # the policy's own loop (SB3's learn) drives the env
+            policy.run(tapped, steps=exp.steps, warmup_steps=exp.warmup_steps)
+        else:
+            drive(tapped, policy, steps=exp.steps, warmup_steps=exp.warmup_steps, seed=cfg.seed)
+    finally:
+        recorder.close()
+        env.close()
+
+    final = metric.values()
+    log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=recorder.step)
+    hx_dir = out_dir / "hx"
+    hx_dir.mkdir(parents=True, exist_ok=True)
+    log.log_artifact(save_buffer(buffer, hx_dir / "buffer.npz"))
+    saved = policy.save(hx_dir / "policy.zip") if hasattr(policy, "save") else None
+    if saved is not None:
+        log.log_artifact(saved)
+    title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
+    curves = {"coverage": [v["coverage"] for v in recorder.curves.values]}
+    figures = {
+        "coverage.png": coverage_figure(curves, title, xlabel="environment steps", x=recorder.curves.steps),
+        "visits.png": grid_figure(metric.grid(), metric.axes, title, extent=metric.extent),
+    }
+    for name, figure in figures.items():
+        save_figure(figure, hx_dir / name)
+        log.log_artifact(hx_dir / name)
+    shown = ", ".join(f"{k} {v:.3g}" for k, v in final.items())
+    print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {recorder.step} env steps; "
+          f"buffer{' and policy' if saved else ''} saved as run artifacts")
+    return final["coverage"]

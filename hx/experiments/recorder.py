@@ -1,0 +1,104 @@
+"""The bookkeeping of continuous exploration, fed by every real transition.
+
+Store the transition, update the coverage metric, refit what learns from the buffer every k steps
+(and retrain the policy after a refit of the model), log coverage every ``log_every`` steps and
+the task return of every episode, all with step = environment steps.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from hx.buffer import TransitionBuffer
+from hx.envs.coverage import BinCoverage
+from hx.tracking import Run
+
+
+@dataclass
+class Curves:
+    """What the run logged, kept for the figures and the summary."""
+
+    steps: list[int] = field(default_factory=list)
+    values: list[dict[str, float]] = field(default_factory=list)
+    episode_returns: list[float] = field(default_factory=list)
+
+
+class Recorder:
+    """Implements :class:`hx.envs.wrappers.TransitionSink` for the explore experiment.
+
+    Args:
+        buffer: the exploration buffer.
+        metric: the env's coverage metric.
+        learners: what is refit from the buffer, by label (``{"model": ..., "rnd": ...}``), each
+            with ``fit(obs, act, next_obs) -> dict`` and ``fit_every``; logged as ``<label>_loss``.
+        on_refit: called with the buffer after the first learner's refit (the policy's retraining);
+            returns stats to log, or None.
+        warmup_steps: random steps before the first refit (refits at warmup, warmup + k, ...).
+        log_every: env steps between metric logs (and at the last step).
+        total_steps: the run's length, for the progress bar and the last log.
+        log: the MLflow run.
+
+    A learner's loss that is NaN or inf stops the run with FloatingPointError naming the step.
+    """
+
+    def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,
+                 on_refit: Callable[[TransitionBuffer], dict | None] | None, warmup_steps: int,
+                 log_every: int, total_steps: int, log: Run) -> None:
+        self.buffer, self.metric, self.learners = buffer, metric, dict(learners)
+        self.on_refit = on_refit
+        self.warmup_steps, self.log_every, self.total_steps = warmup_steps, log_every, total_steps
+        self.log = log
+        self.step = 0
+        self.episode_return = 0.0
+        self.curves = Curves()
+        self.stats: dict[str, float] = {}
+        self.bar = tqdm(total=total_steps, unit="step", desc="explore", dynamic_ncols=True, mininterval=1.0)
+
+    # ---- TransitionSink ---------------------------------------------------------------------
+    def on_reset(self, obs: np.ndarray) -> None:
+        self.metric.update(obs)
+        self.episode_return = 0.0
+
+    def on_step(self, obs, action, next_obs, reward: float, episode_over: bool) -> None:
+        self.buffer.add(obs, action, next_obs)
+        self.metric.update(next_obs)
+        self.step += 1
+        self.episode_return += reward
+        if episode_over:
+            self.curves.episode_returns.append(self.episode_return)
+            self.log.log_metrics({"task_return": self.episode_return}, step=self.step)
+        if self.step >= self.warmup_steps:
+            self._refit()
+        if self.step % self.log_every == 0 or self.step == self.total_steps:
+            self._log()
+        self.bar.update(1)
+
+    # ---- the schedule -----------------------------------------------------------------------
+    def _refit(self) -> None:
+        since = self.step - self.warmup_steps
+        for i, (label, learner) in enumerate(self.learners.items()):
+            if since % learner.fit_every:
+                continue
+            info = learner.fit(*self.buffer.tensors())
+            loss = float(info["loss"])
+            if not math.isfinite(loss):
+                raise FloatingPointError(
+                    f"{type(learner).__name__} loss is {loss} at env step {self.step}: the fit diverged"
+                )
+            self.stats[f"{label}_loss"] = loss
+            if i == 0 and self.on_refit is not None:
+                self.stats.update(self.on_refit(self.buffer) or {})
+
+    def _log(self) -> None:
+        values = self.metric.values()
+        self.curves.steps.append(self.step)
+        self.curves.values.append(values)
+        self.log.log_metrics({**values, **self.stats}, step=self.step)
+        self.bar.set_postfix(coverage=f"{values['coverage']:.3f}")
+
+    def close(self) -> None:
+        self.bar.close()

@@ -1,0 +1,134 @@
+"""A model-backed SB3 VecEnv: many imagined actors stepped in one batch through sampled models.
+
+MAX-style imagination [max][authors]: every actor starts at a real state drawn from the
+exploration buffer, its next state is the prediction of one randomly chosen model, and its reward
+is the intrinsic reward of all the models' predictions at (s, a). Episodes last ``horizon`` steps
+and end by truncation (SB3 bootstraps through them).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
+
+from hx.models.sampled import SampledModels
+from hx.rewards.base import IntrinsicReward
+
+
+class ImaginationVecEnv(VecEnv):
+    """``n_actors`` imagined rollouts in sampled dynamics models, as one SB3 VecEnv.
+
+    Call :meth:`set_models` with the models, reward and real start states before the first reset
+    (and again after every refit). At each reset the start states are redrawn; the models stay
+    until the next ``set_models``.
+
+    Args:
+        observation_space: the real env's (flat Box) observation space.
+        action_space: the real env's Box action space.
+        n_actors: number of parallel imagined actors (SB3's ``num_envs``).
+        horizon: steps per imagined episode.
+        reward_scale: factor on the intrinsic reward handed to SB3 (SAC v1's reward scale).
+        seed: seeds the draws of start states and of the followed model.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, *, n_actors: int,
+                 horizon: int, reward_scale: float = 1.0, seed: int = 0) -> None:
+        if n_actors < 1 or horizon < 1:
+            raise ValueError(f"n_actors and horizon must be >= 1, got {n_actors}, {horizon}")
+        self.render_mode = None
+        super().__init__(n_actors, observation_space, action_space)
+        self.horizon = int(horizon)
+        self.reward_scale = float(reward_scale)
+        self.generator = torch.Generator().manual_seed(int(seed))
+        self.action_space.seed(int(seed))
+        self.models: SampledModels | None = None
+        self.reward: IntrinsicReward | None = None
+        self.starts: torch.Tensor | None = None  # (N, d) real states to start from
+        self._reward_sum, self._reward_count = 0.0, 0
+        self.state: torch.Tensor | None = None  # (n, d) current imagined states
+        self.t = 0
+        self._actions: np.ndarray | None = None
+
+    def set_models(self, models: SampledModels, reward: IntrinsicReward, starts: torch.Tensor) -> None:
+        """Imagine in ``models`` (m of them), score by ``reward``, start at rows of ``starts`` (N, d)."""
+        if starts.ndim != 2 or starts.shape[0] == 0:
+            raise ValueError(f"starts must be a non-empty (N, d) tensor, got shape {tuple(starts.shape)}")
+        self.models, self.reward, self.starts = models, reward, starts
+        self._reward_sum, self._reward_count = 0.0, 0
+
+    def mean_reward(self) -> float:
+        """Mean unscaled intrinsic reward of the imagined steps since the last ``set_models``."""
+        return self._reward_sum / max(1, self._reward_count)
+
+    @property
+    def _device(self) -> torch.device:
+        return self.models.input_norm.mean.device
+
+    def reset(self) -> np.ndarray:
+        if self.models is None or self.starts is None:
+            raise RuntimeError("ImaginationVecEnv.reset: call set_models(models, reward, starts) first")
+        rows = torch.randint(self.starts.shape[0], (self.num_envs,), generator=self.generator)
+        self.state = self.starts[rows.to(self.starts.device)].to(self._device, torch.float32)  # (n, d)
+        self.t = 0
+        return self.state.cpu().numpy().astype(np.float32)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    @torch.no_grad()
+    def imagine(self, state: torch.Tensor, action: torch.Tensor, followed: torch.Tensor
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        """One batched imagined step.
+
+        Args:
+            state: (n, d) current states; action: (n, a); followed: (n,) index of the model each
+                actor follows.
+
+        Returns:
+            ``(next_state (n, d), reward (n,))``: the followed model's predicted next state and the
+            unscaled intrinsic reward of all m predictions at (s, a).
+        """
+        pred = self.models.predict(state, action)  # next_obs: (m, n, d)
+        arange = torch.arange(state.shape[0], device=state.device)
+        next_state = pred.next_obs[followed, arange]  # (n, d)
+        reward = self.reward(pred, next_state)  # (n,)
+        return next_state, reward
+
+    def step_wait(self):
+        action = torch.as_tensor(self._actions, dtype=torch.float32, device=self._device)  # (n, a)
+        followed = torch.randint(self.models.size, (self.num_envs,), generator=self.generator).to(self._device)
+        next_state, reward = self.imagine(self.state, action, followed)
+        next_state = torch.nan_to_num(next_state, nan=0.0, posinf=1e6, neginf=-1e6)
+        reward = torch.nan_to_num(reward, nan=0.0, posinf=0.0, neginf=0.0)
+        self._reward_sum += float(reward.sum())
+        self._reward_count += reward.shape[0]
+        reward = reward * self.reward_scale
+        self.t += 1
+        obs = next_state.cpu().numpy().astype(np.float32)
+        rewards = reward.cpu().numpy().astype(np.float32)
+        if self.t < self.horizon:
+            self.state = next_state
+            return obs, rewards, np.zeros(self.num_envs, dtype=bool), [{} for _ in range(self.num_envs)]
+        infos = [{"terminal_observation": o, "TimeLimit.truncated": True} for o in obs]
+        return self.reset(), rewards, np.ones(self.num_envs, dtype=bool), infos
+
+    def close(self) -> None:
+        pass
+
+    # ---- VecEnv plumbing: there are no sub-envs to reach ------------------------------------
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        if attr_name == "render_mode":
+            return [None] * self.num_envs
+        raise AttributeError(f"ImaginationVecEnv has no sub-env attribute {attr_name!r}")
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        raise AttributeError("ImaginationVecEnv has no sub-envs to set attributes on")
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        raise AttributeError("ImaginationVecEnv has no sub-envs to call methods on")
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False] * self.num_envs

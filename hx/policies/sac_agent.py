@@ -1,0 +1,110 @@
+"""SB3 SAC built from one of the paper's hyper-parameter sets (conf/sac: Table 1's rows).
+
+hx never reimplements SAC: this module only maps the paper's names onto Stable-Baselines3's.
+SB3's SAC is SAC v2 (twin Q, no value network); the paper's task agent was SAC v1.
+
+Reward scale: the paper's SAC v1 multiplies rewards by a scale (5 on HalfCheetah) at a fixed
+temperature alpha. hx keeps that literally: the env (or the imagination VecEnv) multiplies the
+reward it hands to SB3 by ``reward_scale`` and SB3's ``ent_coef`` is ``alpha``.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from stable_baselines3 import SAC
+from stable_baselines3.common.logger import Logger
+
+
+@dataclass
+class SACSettings:
+    """SAC hyper-parameters in the paper's terms (Table 1).
+
+    Attributes:
+        learning_rate: Adam step size of actor, critics (and temperature when learned).
+        batch_size: minibatch size of each gradient step.
+        alpha: entropy temperature (SB3 ``ent_coef``); ``"auto"`` learns it (SB3's default).
+        hidden_sizes: widths of the actor's and critics' hidden layers.
+        gamma: discount.
+        tau: Polyak coefficient of the target critics.
+        reward_scale: factor on the reward SB3 sees (SAC v1's reward scale).
+        buffer_size: replay capacity in transitions.
+    """
+
+    learning_rate: float = 1e-3
+    batch_size: int = 4096
+    alpha: float | str = 0.02
+    hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
+    gamma: float = 0.99
+    tau: float = 5e-3
+    reward_scale: float = 1.0
+    buffer_size: int = 1_000_000
+
+    @classmethod
+    def create(cls, settings: SACSettings | Mapping | None) -> SACSettings:
+        """From itself, a mapping of its fields (a DictConfig too), or None (the defaults)."""
+        if settings is None:
+            return cls()
+        if isinstance(settings, cls):
+            return settings
+        allowed = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(settings) - allowed - {"name"})
+        if unknown:
+            raise ValueError(f"sac has unknown keys {unknown}; allowed: {sorted(allowed)}")
+        kwargs = {k: v for k, v in dict(settings).items() if k in allowed}
+        if "hidden_sizes" in kwargs:
+            kwargs["hidden_sizes"] = [int(h) for h in kwargs["hidden_sizes"]]
+        return cls(**kwargs)
+
+
+def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
+             train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1) -> SAC:
+    """An SB3 SAC on ``env`` with these settings, logging nowhere (hx logs to MLflow itself).
+
+    No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
+    built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
+    the process once (``hx.utils.seed_everything``) and the env's spaces itself.
+    """
+    agent = SAC(
+        "MlpPolicy",
+        env,
+        learning_rate=settings.learning_rate,
+        buffer_size=settings.buffer_size,
+        learning_starts=learning_starts,
+        batch_size=settings.batch_size,
+        tau=settings.tau,
+        gamma=settings.gamma,
+        train_freq=train_freq,
+        gradient_steps=gradient_steps,
+        ent_coef=settings.alpha,
+        policy_kwargs={"net_arch": list(settings.hidden_sizes)},
+        device=device,
+        verbose=0,
+    )
+    agent.set_logger(Logger(folder=None, output_formats=[]))
+    return agent
+
+
+def add_transitions(agent: SAC, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
+                    next_obs: np.ndarray) -> int:
+    """Append real transitions (N, ...) to ``agent``'s replay buffer, in rows of its n_envs.
+
+    SB3's buffer stores one row of ``n_envs`` transitions per add; the last N mod n_envs
+    transitions are dropped. Actions are given in the env's action space and stored as SB3 stores
+    its own (rescaled to [-1, 1]). None of them is marked done (the real episodes were truncated by
+    time, never terminated). Returns the number of transitions added.
+    """
+    n_envs = agent.replay_buffer.n_envs
+    rows = obs.shape[0] // n_envs
+    if rows == 0:
+        return 0
+    scaled = agent.policy.scale_action(actions)
+    no_done = np.zeros(n_envs, dtype=bool)
+    infos = [{} for _ in range(n_envs)]
+    for r in range(rows):
+        part = slice(r * n_envs, (r + 1) * n_envs)
+        agent.replay_buffer.add(obs[part], next_obs[part], scaled[part], rewards[part], no_done, infos)
+    return rows * n_envs

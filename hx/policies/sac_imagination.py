@@ -1,0 +1,121 @@
+"""MAX-style exploration policy: an SB3 SAC trained in imagination on the intrinsic reward.
+
+After every refit of the dynamics model (REFERENCE section 3, [max][authors]):
+1. a fresh agent (or the previous one, ``fresh_agent=false``);
+2. ``real_updates`` gradient steps on the real buffer, relabelled with the current model's
+   intrinsic reward;
+3. ``episodes`` imagined episodes of ``n_actors`` parallel actors x ``horizon`` steps in freshly
+   sampled models (the first ``random_episodes`` of a fresh agent with random actions), with
+   ``updates_per_episode`` gradient steps after each;
+then the real env is stepped with the resulting (stochastic) policy until the next refit.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from hx.buffer import TransitionBuffer
+from hx.models.base import DynamicsModel
+from hx.policies.imagination_env import ImaginationVecEnv
+from hx.policies.sac_agent import SACSettings, add_transitions, make_sac
+from hx.rewards.base import IntrinsicReward
+
+RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
+
+
+class ImaginationSAC:
+    """The ``sac_imagination`` policy.
+
+    Args:
+        observation_space, action_space: the real env's Box spaces.
+        model: the dynamics model imagination runs in.
+        reward: the intrinsic reward.
+        sac: SAC hyper-parameters (:class:`SACSettings` or a mapping of its fields).
+        n_actors, horizon, episodes, random_episodes, updates_per_episode, real_updates: the
+            schedule above.
+        fresh_agent: build a new agent after every refit (MAX) or keep training the last one.
+        seed: seeds the imagination's draws and the action space.
+        device: torch device of the agent.
+    """
+
+    def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
+                 model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
+                 n_actors: int = 128, horizon: int = 50, episodes: int = 50, random_episodes: int = 3,
+                 updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
+                 seed: int = 0, device: torch.device | str = "cpu") -> None:
+        if model is None or reward is None:
+            raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
+                             "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
+        for key, value in (("n_actors", n_actors), ("horizon", horizon), ("episodes", episodes),
+                           ("updates_per_episode", updates_per_episode)):
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"policy.{key} must be an integer >= 1, got {value!r}")
+        for key, value in (("random_episodes", random_episodes), ("real_updates", real_updates)):
+            if not isinstance(value, int) or value < 0:
+                raise ValueError(f"policy.{key} must be an integer >= 0, got {value!r}")
+        self.model, self.reward = model, reward
+        self.settings = SACSettings.create(sac)
+        self.n_actors, self.horizon, self.episodes = n_actors, horizon, episodes
+        self.random_episodes, self.updates_per_episode = random_episodes, updates_per_episode
+        self.real_updates, self.fresh_agent = real_updates, bool(fresh_agent)
+        self.device = torch.device(device)
+        self.venv = ImaginationVecEnv(observation_space, action_space, n_actors=n_actors,
+                                      horizon=horizon, reward_scale=self.settings.reward_scale, seed=seed)
+        self.action_space = action_space
+        self.agent = None
+        self.updates = 0
+
+    def _new_agent(self):
+        per_episode = self.horizon * self.n_actors
+        return make_sac(self.venv, self.settings, device=self.device,
+                        learning_starts=self.random_episodes * per_episode,
+                        train_freq=(self.horizon, "step"), gradient_steps=self.updates_per_episode)
+
+    @torch.no_grad()
+    def relabel(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """(N,) intrinsic rewards of real transitions under the current model, in chunks."""
+        models = self.model.sample()
+        parts = []
+        for i in range(0, obs.shape[0], RELABEL_CHUNK):
+            s, a, s2 = obs[i:i + RELABEL_CHUNK], act[i:i + RELABEL_CHUNK], next_obs[i:i + RELABEL_CHUNK]
+            parts.append(self.reward(models.predict(s, a), s2))
+        return torch.cat(parts)
+
+    def update(self, buffer: TransitionBuffer) -> dict[str, float]:
+        """Retrain the agent after a refit of the model; returns stats for logging."""
+        if self.agent is None or self.fresh_agent:
+            self.agent = self._new_agent()
+        else:
+            self.agent.learning_starts = 0  # random actions only for a fresh agent
+        obs, act, next_obs = buffer.tensors()
+        stats: dict[str, float] = {}
+        if self.real_updates > 0:
+            rewards = self.relabel(obs, act, next_obs) * self.settings.reward_scale
+            added = add_transitions(self.agent, obs.cpu().numpy(), act.cpu().numpy(),
+                                    rewards.cpu().numpy(), next_obs.cpu().numpy())
+            if added > 0:  # SB3 samples with replacement: any batch size works
+                self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
+            stats["real_reward"] = float(rewards.mean()) / self.settings.reward_scale
+        self.venv.set_models(self.model.sample(), self.reward, obs)
+        self.agent.learn(total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True)
+        stats["imagined_reward"] = self.venv.mean_reward()
+        self.updates += 1
+        return stats
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """A stochastic action of the current agent; uniformly random before the first update."""
+        if self.agent is None:
+            return self.action_space.sample()
+        action, _ = self.agent.predict(obs, deterministic=False)
+        return action
+
+    def save(self, path: Path) -> Path | None:
+        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``)."""
+        if self.agent is None:
+            return None
+        self.agent.save(path)
+        return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")

@@ -1,0 +1,64 @@
+"""Reactive exploration: SB3 SAC in the real env, rewarded by the current model's intrinsic reward."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from hx.models.base import DynamicsModel
+from hx.policies.reward_wrapper import IntrinsicRewardWrapper
+from hx.policies.sac_agent import SACSettings, make_sac
+from hx.rewards.base import IntrinsicReward
+
+
+class RewardSAC:
+    """The ``sac_reward`` policy: SB3's own ``learn`` loop drives the real env.
+
+    The env it is given already reports every transition to the experiment (which stores it and
+    refits the model every k steps); this policy only wraps the reward and lets SB3 train, with
+    ``warmup_steps`` uniformly random actions first (SB3's ``learning_starts``).
+
+    Args:
+        model: the dynamics model (None for ``rnd``, whose reward carries its own networks).
+        reward: the intrinsic reward.
+        sac: SAC hyper-parameters (:class:`SACSettings` or a mapping of its fields).
+        train_freq, gradient_steps: SB3's update schedule (one update per env step by default).
+        seed: seeds the env's action space (warm-up actions) and first reset.
+        device: torch device of the agent.
+    """
+
+    def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
+                 sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,
+                 seed: int = 0, device: torch.device | str = "cpu") -> None:
+        if reward is None:
+            raise ValueError("sac_reward needs an intrinsic reward (reward=variance|jrd|icm|rnd)")
+        self.model, self.reward = model, reward
+        self.settings = SACSettings.create(sac)
+        self.train_freq, self.gradient_steps = int(train_freq), int(gradient_steps)
+        self.seed, self.device = int(seed), torch.device(device)
+        self.agent = None
+
+    def run(self, env: gym.Env, steps: int, warmup_steps: int) -> None:
+        """Explore for ``steps`` real steps (the first ``warmup_steps`` random)."""
+        wrapped = IntrinsicRewardWrapper(env, self.reward, self.model, self.settings.reward_scale)
+        wrapped.action_space.seed(self.seed)
+        self.agent = make_sac(wrapped, self.settings, device=self.device, learning_starts=warmup_steps,
+                              train_freq=self.train_freq, gradient_steps=self.gradient_steps)
+        self.agent.env.seed(self.seed)
+        self.agent.learn(total_timesteps=steps)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.agent is None:
+            raise RuntimeError("RewardSAC.act: the agent exists once run() has started")
+        action, _ = self.agent.predict(obs, deterministic=False)
+        return action
+
+    def save(self, path: Path) -> Path | None:
+        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``)."""
+        if self.agent is None:
+            return None
+        self.agent.save(path)
+        return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")

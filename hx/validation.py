@@ -1,0 +1,183 @@
+"""Start-up validation of a composed config: every check runs before any run is opened or any
+compute starts, and fails with the key, the value and what is allowed."""
+from __future__ import annotations
+
+import importlib.util
+from typing import Any
+
+from hydra.utils import get_class
+from omegaconf import DictConfig, OmegaConf
+
+from hx.config import ConfigError, is_set
+
+DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
+CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward"}
+# Optional packages an env may list under env.requires, and how to get each.
+INSTALL_HINTS = {
+    "gymnasium_robotics": "pip install 'hx[robotics]' (`make install` includes it)",
+    "mujoco": "pip install mujoco==3.11.0",
+}
+
+
+def _fail(key: str, value: Any, allowed: str) -> None:
+    raise ConfigError(f"{key}={value!r} is not allowed: {allowed}.")
+
+
+def _number(cfg: DictConfig, key: str, integer: bool = False, minimum: float = 0.0, strict: bool = True,
+            maximum: float | None = None) -> None:
+    """``key`` is a number (an integer) above ``minimum`` (and at most ``maximum``), or null."""
+    value = OmegaConf.select(cfg, key)
+    if value is None:
+        return
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
+        _fail(key, value, f"expected {kind}")
+    if (value <= minimum) if strict else (value < minimum):
+        _fail(key, value, f"expected {kind} {'>' if strict else '>='} {minimum:g}")
+    if maximum is not None and value > maximum:
+        _fail(key, value, f"expected {kind} <= {maximum:g}")
+
+
+def validate(cfg: DictConfig) -> None:
+    """Raise ConfigError for values that cannot work; called by hx-run before any compute."""
+    _number(cfg, "seed", integer=True, minimum=0, strict=False)
+    device = str(cfg.get("device", "auto"))
+    if not (device in ("auto", "cpu") or device.startswith("cuda")):
+        _fail("device", device, "expected auto, cpu, cuda or cuda:N")
+    _check_env(cfg)
+    _check_experiment(cfg)
+    _check_policy(cfg)
+    _check_model_and_reward(cfg)
+
+
+def _check_env(cfg: DictConfig) -> None:
+    env = cfg.env
+    for package in env.get("requires") or []:
+        if importlib.util.find_spec(package) is None:
+            hint = INSTALL_HINTS.get(package, f"pip install {package}")
+            raise ConfigError(f"env={env.name} needs the Python package {package!r}, which is not "
+                              f"installed. Install it with: {hint}.")
+    if env.name == "chain":
+        n = env.get("n_states")
+        if not isinstance(n, int) or isinstance(n, bool) or n < 2:
+            _fail("env.n_states", n, "the chain needs an integer number of states >= 2")
+        _number(cfg, "env.episode_length", integer=True)
+    if env.family == "continuous" and not is_set(env.get("metric")):
+        _fail("env.metric", env.get("metric"), f"env={env.name} needs a coverage metric (_target_)")
+
+
+def _check_experiment(cfg: DictConfig) -> None:
+    env, exp = cfg.env, cfg.experiment
+    if exp.name != "explore":
+        return
+    if env.family == "discrete":
+        _number(cfg, "experiment.episodes", integer=True)
+        return
+    _number(cfg, "experiment.steps", integer=True)
+    _number(cfg, "experiment.warmup_steps", integer=True, strict=False)
+    _number(cfg, "experiment.log_every", integer=True)
+    if exp.warmup_steps >= exp.steps:
+        _fail("experiment.warmup_steps", exp.warmup_steps,
+              f"expected fewer random warm-up steps than experiment.steps={exp.steps}")
+
+
+def _check_policy(cfg: DictConfig) -> None:
+    env, policy = cfg.env, cfg.policy
+    name = policy.get("name")
+    if name in DISCRETE_ONLY_POLICIES and env.family != "discrete":
+        _fail("policy", name, f"policy={name} plans over a finite state set with discrete actions, but "
+                              f"env={env.name} has continuous actions; use policy=sac_imagination, "
+                              "sac_reward or random")
+    if name in CONTINUOUS_ONLY_POLICIES and env.family != "continuous":
+        _fail("policy", name, f"policy={name} trains SAC, which needs continuous (Box) actions, but "
+                              f"env={env.name} has discrete actions; use policy=mcts or random")
+    if name in DISCRETE_ONLY_POLICIES:
+        for key in ("policy.iterations", "policy.rollouts"):
+            _number(cfg, key, integer=True)
+        _number(cfg, "policy.depth", integer=True)
+        _number(cfg, "policy.c", strict=False)
+        if policy.backup not in ("mean", "max"):
+            _fail("policy.backup", policy.backup, "expected mean or max")
+        if policy.leaf not in ("rollouts", "values"):
+            _fail("policy.leaf", policy.leaf, "expected rollouts or values")
+        if not is_set(cfg.model):
+            _fail("policy", name, "MCTS plans in learned models; pick a model, or method=random")
+    if name == "sac_imagination":
+        if not is_set(cfg.model) or not is_set(cfg.reward):
+            _fail("policy", name, f"sac_imagination trains SAC in a learned model on an intrinsic reward, "
+                                  f"but model={cfg.model.name} reward={cfg.reward.name}; use "
+                                  "policy=sac_reward for a reward without a model (rnd)")
+        for key in ("n_actors", "horizon", "episodes", "updates_per_episode"):
+            _number(cfg, f"policy.{key}", integer=True)
+        for key in ("random_episodes", "real_updates"):
+            _number(cfg, f"policy.{key}", integer=True, strict=False)
+    if name == "sac_reward":
+        if not is_set(cfg.reward):
+            _fail("policy", name, "sac_reward replaces the env's reward by an intrinsic reward; pick one "
+                                  "(reward=variance|jrd|icm|rnd)")
+        _number(cfg, "policy.train_freq", integer=True)
+        _number(cfg, "policy.gradient_steps", integer=True)
+    if name in CONTINUOUS_ONLY_POLICIES:
+        _check_sac(cfg)
+
+
+def _check_sac(cfg: DictConfig) -> None:
+    _number(cfg, "sac.learning_rate")
+    _number(cfg, "sac.batch_size", integer=True)
+    _number(cfg, "sac.buffer_size", integer=True)
+    _number(cfg, "sac.reward_scale")
+    _number(cfg, "sac.gamma", maximum=1.0)
+    _number(cfg, "sac.tau", maximum=1.0)
+    alpha = cfg.sac.alpha
+    if alpha != "auto" and not (isinstance(alpha, (int, float)) and not isinstance(alpha, bool) and alpha > 0):
+        _fail("sac.alpha", alpha, "expected a number > 0 or auto")
+    hidden = cfg.sac.hidden_sizes
+    if not hidden or any(not isinstance(h, int) or isinstance(h, bool) or h < 1 for h in hidden):
+        _fail("sac.hidden_sizes", OmegaConf.to_container(hidden), "expected a non-empty list of positive integers")
+
+
+def _check_model_and_reward(cfg: DictConfig) -> None:
+    model, reward = cfg.model, cfg.reward
+    reward_cls = get_class(reward._target_) if is_set(reward) else None
+    if reward_cls is not None and getattr(reward_cls, "needs_model", True) and not is_set(model):
+        _fail("reward", reward.name, "this intrinsic reward reads a dynamics model's predictions; pick "
+                                     "model=ensemble|generator|max_ensemble (or reward=rnd, which needs none)")
+    if is_set(model):
+        _number(cfg, "model.ensemble_size", integer=True)
+        _number(cfg, "model.lr")
+        _number(cfg, "model.weight_decay", strict=False)
+        hidden = model.hidden_sizes
+        if not hidden or any(not isinstance(h, int) or h < 1 for h in hidden):
+            _fail("model.hidden_sizes", OmegaConf.to_container(hidden), "expected a non-empty list of positive integers")
+        if model.activation not in ("tanh", "relu", "swish"):
+            _fail("model.activation", model.activation, "expected tanh, relu or swish")
+        if model.target not in ("delta", "next_state"):
+            _fail("model.target", model.target, "expected delta or next_state")
+        _check_fit(cfg, "model.fit")
+        if model.name == "generator":
+            _number(cfg, "model.repulsion", strict=False)
+            _number(cfg, "model.likelihood_scale")
+    if reward_cls is None:
+        return
+    if reward.get("fit") is not None:
+        _check_fit(cfg, "reward.fit")
+    if is_set(model):
+        members = model.ensemble_size
+        if members < getattr(reward_cls, "min_members", 1):
+            _fail("model.ensemble_size", members,
+                  f"reward={reward.name} measures disagreement between members and needs at least "
+                  f"{reward_cls.min_members}")
+        if getattr(reward_cls, "needs_variance", False) and model.name != "max_ensemble":
+            _fail("reward", reward.name,
+                  f"{reward.name} needs predictive variances; use model=max_ensemble (got model={model.name})")
+
+
+def _check_fit(cfg: DictConfig, key: str) -> None:
+    fit = OmegaConf.select(cfg, key)
+    if (fit.get("epochs") is None) == (fit.get("steps") is None):
+        _fail(f"{key}.epochs / {key}.steps", (fit.get("epochs"), fit.get("steps")),
+              "set exactly one of them, the other null")
+    _number(cfg, f"{key}.epochs")
+    _number(cfg, f"{key}.steps", integer=True)
+    _number(cfg, f"{key}.every", integer=True)
+    _number(cfg, f"{key}.batch_size", integer=True)

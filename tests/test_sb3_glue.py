@@ -1,0 +1,143 @@
+"""hx's SB3 glue: the model-backed VecEnv, the intrinsic-reward wrapper, SAC from the paper's settings."""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+
+from hx.buffer import TransitionBuffer
+from hx.models.ensemble import Ensemble
+from hx.models.max_ensemble import MaxEnsemble
+from hx.policies.imagination_env import ImaginationVecEnv
+from hx.policies.reward_wrapper import IntrinsicRewardWrapper
+from hx.policies.sac_agent import SACSettings, add_transitions, make_sac
+from hx.policies.sac_imagination import ImaginationSAC
+from hx.rewards import JRD, Variance
+
+OBS, ACT = 3, 2
+
+
+def fitted(cls=Ensemble, members=4, seed=0):
+    torch.manual_seed(seed)
+    model = cls(obs_dim=OBS, act_dim=ACT, ensemble_size=members, hidden_sizes=[16, 16],
+                fit={"every": 1, "steps": 20, "batch_size": 32})
+    obs, act = torch.randn(200, OBS), torch.rand(200, ACT) * 2 - 1
+    next_obs = obs + 0.1 * torch.tanh(act @ torch.ones(ACT, OBS)) + 0.01 * torch.randn(200, OBS)
+    model.fit(obs, act, next_obs)
+    return model, obs, act, next_obs
+
+
+def box(dim):
+    return spaces.Box(-1.0, 1.0, (dim,), np.float32)
+
+
+@pytest.mark.parametrize("cls,reward", [(Ensemble, Variance()), (MaxEnsemble, JRD())])
+def test_batched_imagined_step_matches_one_actor_at_a_time(cls, reward):
+    model, obs, _, _ = fitted(cls)
+    models = model.sample()
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=6, horizon=4, seed=1)
+    venv.set_models(models, reward, obs)
+    state = torch.as_tensor(venv.reset())
+    action = torch.rand(6, ACT) * 2 - 1
+    followed = torch.tensor([0, 1, 2, 3, 0, 2])
+    next_state, r = venv.imagine(state, action, followed)
+    for i in range(6):
+        pred_i = models.predict(state[i:i + 1], action[i:i + 1])  # all members at actor i alone
+        expected_next = pred_i.next_obs[followed[i], 0]
+        torch.testing.assert_close(next_state[i], expected_next, rtol=1e-5, atol=1e-6)
+        torch.testing.assert_close(r[i], reward(pred_i, expected_next[None])[0], rtol=1e-5, atol=1e-6)
+    assert (r > 0).all()
+
+
+def test_vecenv_starts_at_real_states_and_truncates_at_the_horizon():
+    model, obs, _, _ = fitted()
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=5, horizon=3, reward_scale=2.0, seed=0)
+    venv.set_models(model.sample(), Variance(), obs)
+    start = venv.reset()
+    assert start.shape == (5, OBS) and start.dtype == np.float32
+    real = obs.numpy()
+    assert all(np.isclose(real, row, atol=1e-6).all(axis=1).any() for row in start)
+    seen = []
+    for t in range(3):
+        out, rewards, dones, infos = venv.step(np.zeros((5, ACT), np.float32))
+        seen.append(rewards)
+        assert rewards.shape == (5,) and (rewards > 0).all()
+        assert dones.all() == (t == 2)
+    assert all(info["TimeLimit.truncated"] and info["terminal_observation"].shape == (OBS,) for info in infos)
+    assert all(np.isclose(real, row, atol=1e-6).all(axis=1).any() for row in out)  # reset to real states
+    # SB3 sees the scaled reward; mean_reward reports the unscaled one.
+    assert venv.mean_reward() == pytest.approx(float(np.mean(seen)) / 2, rel=1e-5)
+
+
+class ToyEnv(gym.Env):
+    """s' = s + 0.1 a, reward = s'[0]: known dynamics for the wrapper test."""
+
+    observation_space = box(OBS)
+    action_space = box(ACT)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.s = self.np_random.uniform(-0.5, 0.5, OBS).astype(np.float32)
+        return self.s.copy(), {}
+
+    def step(self, action):
+        self.s = (self.s + 0.1 * np.resize(action, OBS)).astype(np.float32)
+        return self.s.copy(), float(self.s[0]), False, False, {}
+
+
+def test_reward_wrapper_returns_the_models_intrinsic_reward_for_the_same_transition():
+    model, *_ = fitted()
+    env = IntrinsicRewardWrapper(ToyEnv(), Variance(), model, reward_scale=3.0)
+    obs, _ = env.reset(seed=0)
+    action = np.array([0.5, -0.2], np.float32)
+    next_obs, reward, _, _, info = env.step(action)
+    with torch.no_grad():
+        pred = model.sample().predict(torch.as_tensor(obs)[None], torch.as_tensor(action)[None])
+        expected = 3.0 * float(Variance()(pred)[0])
+    assert reward == pytest.approx(expected, rel=1e-5)
+    assert info["task_reward"] == pytest.approx(float(next_obs[0]))
+
+
+def test_sac_built_from_the_papers_settings():
+    settings = SACSettings.create({"name": "exp", "learning_rate": 1e-3, "batch_size": 4096, "alpha": 0.02,
+                                   "hidden_sizes": [64, 64], "gamma": 0.99, "tau": 5e-3, "reward_scale": 1.0,
+                                   "buffer_size": 1000})
+    agent = make_sac(ToyEnv(), settings, device="cpu")
+    assert agent.learning_rate == 1e-3 and agent.batch_size == 4096
+    assert float(agent.ent_coef_tensor) == pytest.approx(0.02)
+    assert agent.gamma == 0.99 and agent.tau == 5e-3
+    assert [m.out_features for m in agent.actor.latent_pi if isinstance(m, torch.nn.Linear)] == [64, 64]
+    with pytest.raises(ValueError, match="unknown keys"):
+        SACSettings.create({"lr": 1e-3})
+
+
+def test_real_transitions_enter_the_agents_buffer_in_rows_of_n_envs():
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=4, horizon=3)
+    agent = make_sac(venv, SACSettings(batch_size=8, buffer_size=100, hidden_sizes=[8]), device="cpu")
+    obs, act = np.random.randn(10, OBS).astype(np.float32), np.random.uniform(-1, 1, (10, ACT)).astype(np.float32)
+    added = add_transitions(agent, obs, act, np.arange(10, dtype=np.float32), obs + 1)
+    assert added == 8 and agent.replay_buffer.pos == 2
+    np.testing.assert_allclose(agent.replay_buffer.rewards[:2].reshape(-1), np.arange(8))
+    np.testing.assert_allclose(agent.replay_buffer.actions[:2].reshape(-1, ACT), act[:8], rtol=1e-6)
+
+
+def test_imagination_policy_update_trains_an_agent_that_acts_in_the_real_action_space():
+    model, obs, act, next_obs = fitted()
+    buffer = TransitionBuffer(OBS, ACT, capacity=256)
+    for row in zip(obs, act, next_obs):
+        buffer.add(*row)
+    policy = ImaginationSAC(observation_space=box(OBS), action_space=box(ACT), model=model, reward=Variance(),
+                            sac={"batch_size": 16, "hidden_sizes": [16], "buffer_size": 2000},
+                            n_actors=4, horizon=5, episodes=2, random_episodes=1, updates_per_episode=3,
+                            real_updates=4, fresh_agent=False)
+    assert policy.act(obs[0].numpy()).shape == (ACT,)  # random before the first update
+    stats = policy.update(buffer)
+    first = policy.agent
+    assert stats["imagined_reward"] > 0 and stats["real_reward"] > 0
+    assert first._n_updates == 4 + 3  # real updates, then updates after the one learning episode
+    policy.update(buffer)
+    assert policy.agent is first and first._n_updates == 7 + 4 + 2 * 3  # kept: no random episode now
+    action = policy.act(obs[0].numpy())
+    assert action.shape == (ACT,) and np.all(np.abs(action) <= 1)
