@@ -6,6 +6,7 @@ resolve ``mlflow.db`` against whatever the working directory is); ``tracking.uri
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -41,6 +42,29 @@ def artifact_root(uri: str, configured: str | None) -> str | None:
     if uri.startswith("sqlite:///"):
         return (Path(uri[len("sqlite:///"):]).parent / "mlartifacts").as_uri()
     return None
+
+
+@contextlib.contextmanager
+def store_lock(uri: str):
+    """Hold an exclusive lock beside a SQLite store (``<db>.lock``) while opening it.
+
+    MLflow creates and migrates a SQLite store's tables when a client first opens it; two jobs doing
+    so at once fail ("table experiments already exists", "duplicate column name") or leave it
+    half-migrated. Other stores need no lock.
+    """
+    if not uri.startswith("sqlite:///"):
+        yield
+        return
+    import fcntl
+
+    path = Path(uri[len("sqlite:///"):])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(f"{path}.lock", "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def experiment_id(client, name: str, root: str | None) -> str:
@@ -113,8 +137,9 @@ class Run:
         from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
 
         self.uri = uri
-        self.client = MlflowClient(tracking_uri=uri)
-        self.experiment_id = experiment_id(self.client, experiment, artifact_location)
+        with store_lock(uri):  # parallel jobs must not create or migrate a new store's tables at once
+            self.client = MlflowClient(tracking_uri=uri)
+            self.experiment_id = experiment_id(self.client, experiment, artifact_location)
         all_tags = dict(tags)
         all_tags[MLFLOW_RUN_NAME] = run_name
         if parent_run_id:

@@ -34,3 +34,22 @@ def test_artifacts_sit_beside_the_sqlite_file(tmp_path):
 def test_flatten_config_to_params():
     flat = flatten({"model": {"fit": {"steps": 10}, "hidden_sizes": [2, 3]}, "seed": 0})
     assert flat == {"model.fit.steps": "10", "model.hidden_sizes": "[2, 3]", "seed": "0"}
+
+
+def test_parallel_jobs_opening_a_new_sqlite_store_all_get_their_run(tmp_path):
+    """Jobs that create the store's tables at the same moment race; every one must still open its run."""
+    import subprocess
+    import sys
+
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    code = ("import sys; from hx.tracking import Run; "
+            "Run(sys.argv[1], 'hx', run_name=sys.argv[2], tags={}).end()")
+    procs = [subprocess.Popen([sys.executable, "-c", code, uri, f"job{i}"], stderr=subprocess.PIPE, text=True)
+             for i in range(3)]
+    errors = [p.communicate(timeout=120)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0, 0], errors
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(uri)
+    runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
+    assert sorted(r.info.run_name for r in runs) == ["job0", "job1", "job2"]

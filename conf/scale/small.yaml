@@ -10,8 +10,8 @@ scale:
     horizon: 25
     episodes: 4
     random_episodes: 1
-    updates_per_episode: 25
-    real_updates: 50
+    updates_per_episode: 20
+    real_updates: 40
     fresh_agent: false
 experiment:
   episodes: 15

@@ -4,11 +4,11 @@
 # refits instead of refitting from scratch for 50 epochs (which is quadratic in the run's length).
 model:
   ensemble_size: 8
-  hidden_sizes: [256, 256]
+  hidden_sizes: [128, 128]
   fit:
     every: 50
     epochs: null
-    steps: 100
+    steps: 50
     batch_size: 256
     from_scratch: false
 sac:

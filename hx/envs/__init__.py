@@ -2,9 +2,13 @@
 
 Importing this package registers the envs (idempotently), after which
 ``gymnasium.make("hx/Chain-v0", n_states=10)`` works; ``gymnasium.make("hx.envs:hx/Chain-v0")``
-imports it on the fly.
+imports it on the fly. The continuous envs are registered by entry-point string, so their modules
+(and gymnasium-robotics, imported only inside the AntMaze / HandBlock constructors) load on first
+``make``. Every continuous env never terminates on its own; the TimeLimit set here truncates it.
 """
 from __future__ import annotations
+
+from typing import Any
 
 import gymnasium
 
@@ -12,15 +16,52 @@ from hx.envs.chain import ChainEnv
 from hx.envs.coverage import ChainCoverage
 
 CHAIN_ID = "hx/Chain-v0"
+ACROBOT_ID = "hx/Acrobot-v0"
+ANTMAZE_ID = "hx/AntMaze-v0"
+HAND_BLOCK_ID = "hx/HandBlock-v0"
+HALFCHEETAH_ID = "hx/HalfCheetah-v0"
 
 
-def _register(env_id: str, entry_point: str) -> None:
+class MissingDependency(ImportError):
+    """An env needs an optional package that is not installed; the message says how to install it."""
+
+
+def import_robotics(env_name: str) -> Any:
+    """Import gymnasium_robotics for ``env=<env_name>``, or raise :class:`MissingDependency`.
+
+    Its import prints a notice about the Adroit envs' rewards to stderr (a plain ``print``, not a
+    ``warnings`` warning), which is left alone.
+    """
+    try:
+        import gymnasium_robotics
+    except ImportError as err:
+        raise MissingDependency(
+            f"env={env_name} needs gymnasium-robotics: pip install 'hx[robotics]' (make install includes it)"
+        ) from err
+    return gymnasium_robotics
+
+
+def _register(env_id: str, entry_point: str, **kwargs: Any) -> None:
     """Register ``env_id`` unless it is already registered (re-imports, reloads)."""
     if env_id not in gymnasium.envs.registry:
-        gymnasium.register(id=env_id, entry_point=entry_point)
+        gymnasium.register(id=env_id, entry_point=entry_point, **kwargs)
 
 
-# The env truncates itself after its episode_length; no TimeLimit wrapper (max_episode_steps).
+# The chain truncates itself after its episode_length; no TimeLimit wrapper (max_episode_steps).
 _register(CHAIN_ID, "hx.envs.chain:ChainEnv")
+_register(ACROBOT_ID, "hx.envs.acrobot:ContinuousAcrobotEnv", max_episode_steps=500)
+_register(ANTMAZE_ID, "hx.envs.antmaze:AntMazeExploreEnv", max_episode_steps=300)
+_register(HAND_BLOCK_ID, "hx.envs.hand_block:HandBlockExploreEnv", max_episode_steps=300)
+_register(HALFCHEETAH_ID, "hx.envs.halfcheetah:HalfCheetahFloat32Env", max_episode_steps=1000)
 
-__all__ = ["CHAIN_ID", "ChainCoverage", "ChainEnv"]
+__all__ = [
+    "ACROBOT_ID",
+    "ANTMAZE_ID",
+    "CHAIN_ID",
+    "HALFCHEETAH_ID",
+    "HAND_BLOCK_ID",
+    "ChainCoverage",
+    "ChainEnv",
+    "MissingDependency",
+    "import_robotics",
+]

@@ -129,3 +129,11 @@ class BinCoverage:
     def grid(self) -> np.ndarray:
         """The visit counts shaped as ``grid_shape`` (for a heatmap)."""
         return self.counts.reshape(self.grid_shape)
+
+    def positions(self, obs: np.ndarray) -> np.ndarray | None:
+        """(N, 2) positions in the world to draw where the agent went (e.g. the ant's x, y), or None."""
+        return None
+
+    def layout(self) -> tuple[np.ndarray, tuple[float, float, float, float]] | None:
+        """``(walls (H, W) bool, extent)`` of the world behind :meth:`positions`, or None."""
+        return None

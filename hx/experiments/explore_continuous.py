@@ -16,7 +16,7 @@ import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
 from hx.config import build, build_with, env_kwargs, is_set
 from hx.envs.wrappers import RecordTransitions
-from hx.experiments.plots import coverage_figure, grid_figure, save_figure
+from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
 from hx.experiments.recorder import Recorder
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
@@ -86,6 +86,9 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
         "coverage.png": coverage_figure(curves, title, xlabel="environment steps", x=recorder.curves.steps),
         "visits.png": grid_figure(metric.grid(), metric.axes, title, extent=metric.extent),
     }
+    positions = metric.positions(buffer.tensors()[2].cpu().numpy())
+    if positions is not None:
+        figures["positions.png"] = positions_figure(positions, title, metric.layout())
     for name, figure in figures.items():
         save_figure(figure, hx_dir / name)
         log.log_artifact(hx_dir / name)

@@ -66,6 +66,27 @@ def grid_figure(counts, axes: tuple[str, ...], title: str, extent=None):
     return fig
 
 
+def positions_figure(xy, title: str, layout=None):
+    """Where the agent went: a 2-D histogram of positions (N, 2), over the walls of ``layout``."""
+    xy = np.asarray(xy)
+    fig, ax = plt.subplots(figsize=(4.5, 4.2))
+    extent = None
+    if layout is not None:
+        walls, extent = layout
+        ax.imshow(walls, cmap="Greys", vmin=0, vmax=1.5, extent=extent, origin="upper", alpha=0.6)
+    span = None if extent is None else [[extent[0], extent[1]], [extent[2], extent[3]]]
+    counts, xe, ye = np.histogram2d(xy[:, 0], xy[:, 1], bins=60, range=span)
+    shown = np.ma.masked_equal(counts.T, 0)
+    image = ax.imshow(shown, origin="lower", cmap="viridis", extent=(xe[0], xe[-1], ye[0], ye[-1]),
+                      norm=LogNorm(vmin=1, vmax=max(2, counts.max())))
+    fig.colorbar(image, ax=ax, label="steps", pad=0.01)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
 def save_figure(fig, path) -> None:
     """Write a figure to `path` and free it."""
     fig.savefig(path, dpi=120, bbox_inches="tight")

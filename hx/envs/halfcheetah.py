@@ -1,0 +1,69 @@
+"""HalfCheetah-v5 with float32 observations, and its coverage metric (REFERENCE.md section 4).
+
+gymnasium's HalfCheetah-v5 as is (17 observed values, the x position excluded; the standard
+task reward ``forward_reward_weight * x_velocity - 0.1 * ||a||^2``, which the explore loop logs
+per episode as the running-task return), except that observations are float32. The cheetah never
+terminates; the TimeLimit of the registration (1000 steps) truncates.
+"""
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
+
+from hx.envs.coverage import BinCoverage
+
+#: Observation index of the root's pitch angle (``rooty``, radians; unbounded: flips wind it up).
+PITCH = 1
+#: Observation index of the root's forward velocity (``rootx`` velocity, m/s).
+VELOCITY = 8
+#: Forward velocities binned by :class:`HalfCheetahCoverage` (m/s); outside values clip in.
+VELOCITY_RANGE = (-5.0, 15.0)
+
+
+class HalfCheetahFloat32Env(HalfCheetahEnv):
+    """HalfCheetah-v5 (every constructor argument of it accepted) observing float32."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        box = self.observation_space
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=box.shape, dtype=np.float32)
+
+    def _get_obs(self) -> np.ndarray:
+        return super()._get_obs().astype(np.float32)
+
+
+class HalfCheetahCoverage(BinCoverage):
+    """Fraction of a ``bins`` x ``bins`` grid over (pitch, forward velocity) visited.
+
+    Pitch ``obs[:, PITCH]`` is wrapped to [-pi, pi) and cut in ``bins`` equal bins (rows,
+    ``axes[0]``); the forward velocity ``obs[:, VELOCITY]`` is cut in ``bins`` equal bins of
+    ``velocity_range`` (columns), values below or above it counting in the first or last bin.
+    Flat index ``i * bins + j``.
+
+    Args:
+        bins: bins per axis (20).
+        velocity_range: (low, high) forward velocity in m/s (``VELOCITY_RANGE``).
+    """
+
+    name = "pitch_velocity_bins"
+    axes = ("pitch", "velocity")
+
+    def __init__(self, bins: int = 20, velocity_range: tuple[float, float] = VELOCITY_RANGE) -> None:
+        low, high = (float(v) for v in velocity_range)
+        if int(bins) < 1:
+            raise ValueError(f"bins must be an integer >= 1, got {bins!r}")
+        if not high > low:
+            raise ValueError(f"velocity_range must be (low, high) with high > low, got {velocity_range!r}")
+        self.bins = int(bins)
+        self.velocity_range = (low, high)
+        self.grid_shape = (self.bins, self.bins)
+        self.extent = (-np.pi, np.pi, low, high)
+        super().__init__()
+
+    def bin_index(self, obs: np.ndarray) -> np.ndarray:
+        pitch = np.mod(obs[:, PITCH] + np.pi, 2 * np.pi)  # in [0, 2 pi)
+        i = np.floor(pitch / (2 * np.pi) * self.bins).astype(np.int64) % self.bins
+        low, high = self.velocity_range
+        j = np.floor((obs[:, VELOCITY] - low) / (high - low) * self.bins).astype(np.int64)
+        return i * self.bins + np.clip(j, 0, self.bins - 1)
