@@ -22,6 +22,49 @@ def test_every_method_and_scale_composes_and_validates(compose_cfg, method, scal
     assert cfg.scale.name == scale
 
 
+CONTINUOUS_ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
+ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("scale", SCALES)
+@pytest.mark.parametrize("env", ["chain", *CONTINUOUS_ENVS])
+def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compose_cfg, env, scale):
+    for method in ALL_METHODS:
+        cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}"])
+        if env == "chain" and method == "rnd":  # RND's policy is SAC: continuous actions only
+            with pytest.raises(ConfigError, match="env=chain"):
+                validate(cfg)
+            continue
+        validate(cfg)
+        assert (cfg.env.name, cfg.method.name, cfg.scale.name) == (env, method, scale)
+
+
+@pytest.mark.parametrize("env", CONTINUOUS_ENVS)
+def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
+    picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
+    expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
+                "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
+                "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random")}
+    for method, names in expected.items():
+        cfg = picks[method]
+        assert (cfg.model.name, cfg.reward.name, cfg.policy.name) == names, method
+    for method in ("ours", "max", "disagreement", "icm"):
+        m = picks[method].model
+        assert (m.ensemble_size, list(m.hidden_sizes)) == (32, [512] * 4)
+        assert m.activation == ("swish" if method == "max" else "relu")
+        assert (m.lr, m.weight_decay, m.fit.batch_size, m.normalize, m.target) == (1e-4, 1e-5, 256, True, "delta")
+        assert (m.fit.every, m.fit.epochs, m.fit.from_scratch) == (25, 50, True)  # [max]
+        sac = picks[method].sac  # Table 1
+        assert (sac.learning_rate, sac.batch_size, sac.alpha, list(sac.hidden_sizes)) == (1e-3, 4096, 0.02, [256, 256])
+        assert (sac.gamma, sac.tau, sac.reward_scale) == (0.99, 5e-3, 1.0)
+        p = picks[method].policy  # MAX's imagination schedule
+        assert (p.n_actors, p.horizon, p.episodes, p.random_episodes, p.updates_per_episode, p.real_updates,
+                p.fresh_agent) == (128, 50, 50, 3, 50, 100, True)
+    g = picks["ours"].model
+    assert (g.z_dim, list(g.generator_hidden)) == (32, [64, 64])
+    assert (picks["ours"].experiment.steps, picks["ours"].experiment.warmup_steps) == (10000, 256)
+
+
 def test_defaults_are_the_quickstart_run(compose_cfg):
     cfg = compose_cfg([])
     validate(cfg)
