@@ -9,9 +9,9 @@ defaults:
   - reward: variance
   - policy: mcts
   - sac: exp            # SAC hyper-parameters of SAC-based policies (Table 1's rows); methods pick
+  - experiment: explore   # before env and method: env=halfcheetah and method=sac pick transfer
   - env: chain
   - method: disagreement   # the fastest model-based method on a CPU; method=ours is the paper's
-  - experiment: explore
   - scale: paper
   # Family-specific sizes of the scale preset (model sizes, fit schedule, steps): chosen, not picked.
   - optional scale_family: ${scale}_${family}

@@ -68,17 +68,43 @@ def _check_env(cfg: DictConfig) -> None:
 
 def _check_experiment(cfg: DictConfig) -> None:
     env, exp = cfg.env, cfg.experiment
-    if exp.name != "explore":
-        return
-    if env.family == "discrete":
+    policy = cfg.policy.get("name")
+    if exp.name == "transfer":
+        _check_transfer(cfg)
+    elif policy == "sac":
+        _fail("policy", policy, "policy=sac is no exploration policy (method=sac is the SAC baseline of "
+                                "experiment=transfer); pick an exploration policy or experiment=transfer")
+    if exp.name == "explore" and env.family == "discrete":
         _number(cfg, "experiment.episodes", integer=True)
         return
+    if exp.name == "transfer" and not is_set(cfg.policy):
+        return  # no exploration stage
     _number(cfg, "experiment.steps", integer=True)
     _number(cfg, "experiment.warmup_steps", integer=True, strict=False)
     _number(cfg, "experiment.log_every", integer=True)
     if exp.warmup_steps >= exp.steps:
         _fail("experiment.warmup_steps", exp.warmup_steps,
               f"expected fewer random warm-up steps than experiment.steps={exp.steps}")
+
+
+def _check_transfer(cfg: DictConfig) -> None:
+    env, tr, policy = cfg.env, cfg.transfer, cfg.policy.get("name")
+    if env.family != "continuous":
+        _fail("experiment", "transfer", f"transfer trains an SB3 SAC task agent, which needs continuous "
+                                        f"actions; env={env.name} has discrete ones")
+    if policy == "random":
+        _fail("policy", policy, f"experiment=transfer (the default of env={env.name}) needs an exploration "
+                                "policy with weights to transfer, and a random one has none; use "
+                                "experiment=explore for pure exploration, or method=sac for the baseline")
+    for key in ("total_steps", "eval_every", "eval_episodes"):
+        _number(cfg, f"transfer.{key}", integer=True)
+    _number(cfg, "transfer.warmup_steps", integer=True, strict=False)
+    explore_run = cfg.experiment.get("explore_run_id")
+    if explore_run is not None and (not isinstance(explore_run, str) or not explore_run.strip()):
+        _fail("experiment.explore_run_id", explore_run, "expected an MLflow run id (a string) or null")
+    for key in ("learning_rate", "reward_scale"):
+        _number(cfg, f"transfer.agent.{key}")
+    _number(cfg, "transfer.agent.batch_size", integer=True)
 
 
 def _check_policy(cfg: DictConfig) -> None:

@@ -31,10 +31,14 @@ ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yam
 def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compose_cfg, env, scale):
     for method in ALL_METHODS:
         cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}"])
-        if env == "chain" and method == "rnd":  # RND's policy is SAC: continuous actions only
+        if env == "chain" and method in ("rnd", "sac"):  # SAC needs continuous actions
             with pytest.raises(ConfigError, match="env=chain"):
                 validate(cfg)
             continue
+        if env == "halfcheetah" and method == "random":  # its default experiment is transfer
+            with pytest.raises(ConfigError, match="experiment=explore"):
+                validate(cfg)
+            cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}", "experiment=explore"])
         validate(cfg)
         assert (cfg.env.name, cfg.method.name, cfg.scale.name) == (env, method, scale)
 
@@ -44,7 +48,8 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
                 "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
-                "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random")}
+                "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
+                "sac": ("none", "none", "sac")}
     for method, names in expected.items():
         cfg = picks[method]
         assert (cfg.model.name, cfg.reward.name, cfg.policy.name) == names, method

@@ -39,7 +39,7 @@ def explore(compose_cfg, tmp_path, monkeypatch):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("env", ENVS)
 def test_every_env_and_method_explores_at_smoke_scale(explore, tmp_path, env, method):
-    client, run = explore(f"env={env}", f"method={method}", "scale=smoke")
+    client, run = explore(f"env={env}", f"method={method}", "scale=smoke", "experiment=explore")
     assert run.info.status == "FINISHED"
     assert run.data.tags["method"] == method and run.data.tags["env"] == env
     history = client.get_metric_history(run.info.run_id, "coverage")
@@ -59,7 +59,8 @@ def test_every_env_and_method_explores_at_smoke_scale(explore, tmp_path, env, me
 
 
 def test_halfcheetah_logs_the_running_return_of_each_episode(explore):
-    client, run = explore("env=halfcheetah", "method=random", "scale=smoke", "env.max_episode_steps=80")
+    client, run = explore("env=halfcheetah", "method=random", "scale=smoke", "experiment=explore",
+                          "env.max_episode_steps=80")
     returns = client.get_metric_history(run.info.run_id, "task_return")
     assert [m.step for m in returns] == [80, 160]
     assert all(np.isfinite(m.value) and m.value != 0 for m in returns)

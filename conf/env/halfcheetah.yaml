@@ -3,6 +3,7 @@
 defaults:
   - override /family: continuous
   - override /policy: sac_imagination
+  - override /experiment: transfer   # Table 2; experiment=explore for pure exploration
 
 env:
   name: halfcheetah

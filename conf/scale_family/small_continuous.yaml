@@ -13,3 +13,9 @@ model:
     from_scratch: false
 sac:
   batch_size: 256
+scale:
+  transfer:               # experiment=transfer on a CPU: the paper's exploration, 100k steps in all
+    warmup_steps: 5000
+    total_steps: 100000
+    eval_every: 5000
+    eval_episodes: 3

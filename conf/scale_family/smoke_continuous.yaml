@@ -17,3 +17,12 @@ experiment:
   steps: 200
   warmup_steps: 50
   log_every: 50
+scale:
+  transfer:               # experiment=transfer at smoke scale
+    explore_steps: 200
+    log_every: 50
+    warmup_steps: 100
+    total_steps: 500
+    eval_every: 100
+    eval_episodes: 1
+    buffer_size: 10000

@@ -14,13 +14,13 @@ from hx.config import choices
 
 
 def _experiments():
-    from hx.experiments import explore, explore_continuous
+    from hx.experiments import explore, explore_continuous, transfer
 
     def explore_any(cfg, run, out_dir):
         family = explore.run if cfg.env.family == "discrete" else explore_continuous.run
         return family(cfg, run, out_dir)
 
-    return {"explore": explore_any}
+    return {"explore": explore_any, "transfer": transfer.run}
 
 
 def run_experiment(cfg: DictConfig) -> float | None:

@@ -6,7 +6,9 @@ steps; at the end save the exploration buffer and the final policy as artifacts.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -15,9 +17,10 @@ from omegaconf import DictConfig
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
 from hx.config import build, build_with, env_kwargs, is_set
+from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
 from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
-from hx.experiments.recorder import Recorder
+from hx.experiments.recorder import Curves, Recorder
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 
@@ -40,9 +43,19 @@ def save_buffer(buffer: TransitionBuffer, path: Path) -> Path:
     return path
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
-    """Build env, metric, model, reward and policy from the config, explore, log the results."""
-    seed_everything(cfg.seed)
+@dataclass
+class Exploration:
+    """What an exploration stage leaves: the policy, the buffer, the metric and its curves."""
+
+    policy: Any
+    buffer: TransitionBuffer
+    metric: BinCoverage
+    curves: Curves
+    steps: int
+
+
+def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_every: int) -> Exploration:
+    """Build env, metric, model, reward and policy from the config and explore for ``steps``."""
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
     metric = build(cfg.env.metric)
@@ -58,22 +71,26 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
     if hasattr(reward, "fit"):
         learners["rnd" if cfg.reward.name == "rnd" else "reward"] = reward
 
-    exp = cfg.experiment
-    buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=exp.steps)
+    buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
     recorder = Recorder(buffer, metric, learners, on_refit=getattr(policy, "update", None),
-                        warmup_steps=exp.warmup_steps, log_every=exp.log_every, total_steps=exp.steps, log=log)
+                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, log=log)
     tapped = RecordTransitions(env, recorder)
     try:
         if hasattr(policy, "run"):  # the policy's own loop (SB3's learn) drives the env
-            policy.run(tapped, steps=exp.steps, warmup_steps=exp.warmup_steps)
+            policy.run(tapped, steps=steps, warmup_steps=warmup_steps)
         else:
-            drive(tapped, policy, steps=exp.steps, warmup_steps=exp.warmup_steps, seed=cfg.seed)
+            drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed)
     finally:
         recorder.close()
         env.close()
+    return Exploration(policy, buffer, metric, recorder.curves, recorder.step)
 
+
+def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Path) -> dict[str, float]:
+    """Log the final metric values, the buffer, the policy and the figures; returns the final values."""
+    metric, buffer, policy = found.metric, found.buffer, found.policy
     final = metric.values()
-    log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=recorder.step)
+    log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)
     hx_dir = out_dir / "hx"
     hx_dir.mkdir(parents=True, exist_ok=True)
     log.log_artifact(save_buffer(buffer, hx_dir / "buffer.npz"))
@@ -81,9 +98,9 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
     if saved is not None:
         log.log_artifact(saved)
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
-    curves = {"coverage": [v["coverage"] for v in recorder.curves.values]}
+    curves = {"coverage": [v["coverage"] for v in found.curves.values]}
     figures = {
-        "coverage.png": coverage_figure(curves, title, xlabel="environment steps", x=recorder.curves.steps),
+        "coverage.png": coverage_figure(curves, title, xlabel="environment steps", x=found.curves.steps),
         "visits.png": grid_figure(metric.grid(), metric.axes, title, extent=metric.extent),
     }
     positions = metric.positions(buffer.tensors()[2].cpu().numpy())
@@ -93,6 +110,14 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
         save_figure(figure, hx_dir / name)
         log.log_artifact(hx_dir / name)
     shown = ", ".join(f"{k} {v:.3g}" for k, v in final.items())
-    print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {recorder.step} env steps; "
+    print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {found.steps} env steps; "
           f"buffer{' and policy' if saved else ''} saved as run artifacts")
-    return final["coverage"]
+    return final
+
+
+def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
+    """Pure exploration: explore for ``experiment.steps`` and log the results."""
+    seed_everything(cfg.seed)
+    exp = cfg.experiment
+    found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every)
+    return save_exploration(found, cfg, log, out_dir)["coverage"]

@@ -9,15 +9,18 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 
-def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "episode", x=None):
-    """Coverage fractions against episodes 1, 2, ... (or the given x, e.g. env steps), one line each."""
+def coverage_figure(curves: dict[str, list[float]], title: str, xlabel: str = "episode", x=None,
+                    ylabel: str = "fraction", ylim: tuple[float, float] | None = (0, 1.02)):
+    """Curves against episodes 1, 2, ... (or the given x, e.g. env steps), one line each: coverage
+    fractions by default; pass ``ylabel`` and ``ylim=None`` for other values (returns)."""
     fig, ax = plt.subplots(figsize=(5, 3.2))
     for label, values in curves.items():
         xs = range(1, len(values) + 1) if x is None else x
         ax.plot(xs, values, marker="o" if len(values) <= 60 else None, markersize=3, label=label)
-    ax.set_ylim(0, 1.02)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("fraction")
+    ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")

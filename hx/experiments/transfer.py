@@ -1,0 +1,146 @@
+"""Policy transfer [supp A.4]: explore (or reuse an exploration run), then train a fresh SB3 SAC on the
+env's external reward with its actor initialized from the exploration policy.
+
+With warm-up, the frozen exploration policy first fills the fresh agent's empty buffer for
+``transfer.warmup_steps``; without, only the parameters move. The SAC baseline (``method=sac``) has no
+exploration stage; its warm-up is uniformly random steps. All steps - exploration, warm-up and
+training - count towards ``transfer.total_steps``; the deterministic policy is evaluated every
+``transfer.eval_every`` env steps (``eval/return``, step = env steps).
+"""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from omegaconf import DictConfig
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm.auto import tqdm
+
+import hx.envs  # noqa: F401  (registers hx/ envs)
+from hx.config import ConfigError, env_kwargs, is_set
+from hx.experiments.explore_continuous import explore, save_exploration
+from hx.experiments.plots import coverage_figure, save_figure
+from hx.policies.sac_agent import SACSettings, make_sac
+from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
+from hx.tracking import Run
+from hx.utils import resolve_device, seed_everything
+
+EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
+
+
+class Evaluations(BaseCallback):
+    """Evaluate every ``every`` env steps (counted from the run's start), log, keep the curve."""
+
+    def __init__(self, env: gym.Env, *, every: int, episodes: int, offset: int, total: int, seed: int,
+                 log: Run) -> None:
+        super().__init__()
+        self.env, self.every, self.episodes = env, every, episodes
+        self.offset, self.total, self.seed, self.log = offset, total, seed, log
+        self.steps: list[int] = []
+        self.returns: list[float] = []
+        self.bar = tqdm(total=total, initial=offset, unit="step", desc="transfer", dynamic_ncols=True,
+                        mininterval=1.0)
+
+    def evaluate_now(self, step: int) -> None:
+        mean = float(np.mean(evaluate(self.model, self.env, self.episodes, self.seed + EVAL_SEED_OFFSET)))
+        self.steps.append(step)
+        self.returns.append(mean)
+        self.log.log_metrics({"eval/return": mean}, step=step)
+        self.bar.set_postfix(eval_return=f"{mean:.1f}")
+
+    def _on_step(self) -> bool:
+        step = self.offset + self.num_timesteps
+        self.bar.update(1)
+        if step % self.every == 0 or step == self.total:
+            self.evaluate_now(step)
+        return True
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def load_exploration(log: Run, run_id: str, env_name: str, device) -> tuple[SAC, int]:
+    """The policy of an earlier exploration run (its ``policy.zip``) and its number of env steps."""
+    client = log.client
+    try:
+        source_run = client.get_run(run_id)
+    except Exception as err:
+        raise ConfigError(f"experiment.explore_run_id={run_id!r} is not allowed: no such run in the "
+                          f"store at {log.uri} ({type(err).__name__})") from None
+    if source_run.data.tags.get("env") != env_name:
+        raise ConfigError(f"experiment.explore_run_id={run_id!r} is not allowed: that run explored "
+                          f"env={source_run.data.tags.get('env')}, this one is env={env_name}")
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            policy = Path(client.download_artifacts(run_id, "policy.zip", tmp))
+            buffer = Path(client.download_artifacts(run_id, "buffer.npz", tmp))
+        except Exception as err:
+            raise ConfigError(f"experiment.explore_run_id={run_id!r} is not allowed: the run has no "
+                              f"policy.zip / buffer.npz artifacts ({err})") from None
+        agent = SAC.load(policy, device=device)
+        steps = int(np.load(buffer)["obs"].shape[0])
+    return agent, steps
+
+
+def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
+    """Explore (unless the method has no exploration policy), transfer, train, evaluate."""
+    seed_everything(cfg.seed)
+    device = resolve_device(cfg.device)
+    exp, tr = cfg.experiment, cfg.transfer
+    source, explored = None, 0
+    if is_set(cfg.policy):
+        if exp.explore_run_id:
+            source, explored = load_exploration(log, exp.explore_run_id, cfg.env.name, device)
+            log.set_tag("explore_run_id", exp.explore_run_id)
+        else:
+            found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every)
+            save_exploration(found, cfg, log, out_dir)
+            source, explored = found.policy.agent, found.steps
+
+    settings = SACSettings.create(tr.agent)
+    make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
+    env = make_env()
+    if settings.reward_scale != 1.0:
+        env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
+    env.action_space.seed(cfg.seed)
+    random_warmup = tr.warmup_steps if (tr.warmup and source is None) else 0
+    agent = make_sac(env, settings, device=device, learning_starts=random_warmup)
+    warmed = 0
+    if source is not None:
+        init_actor_from(agent, source)
+        if tr.warmup:
+            roll_into_buffer(source, env, agent, tr.warmup_steps, seed=cfg.seed)
+            warmed = tr.warmup_steps
+    offset = explored + warmed
+    remaining = tr.total_steps - offset
+    if remaining < 1:
+        raise ConfigError(f"transfer.total_steps={tr.total_steps} is not allowed: exploration ({explored}) "
+                          f"and warm-up ({warmed}) steps leave none to train")
+
+    evaluations = Evaluations(make_env(), every=tr.eval_every, episodes=tr.eval_episodes, offset=offset,
+                              total=tr.total_steps, seed=cfg.seed, log=log)
+    evaluations.init_callback(agent)
+    evaluations.evaluate_now(offset)  # the transferred policy before any task training
+    agent.env.seed(cfg.seed)
+    try:
+        agent.learn(total_timesteps=remaining, callback=evaluations)
+    finally:
+        evaluations.close()
+
+    returns = evaluations.returns
+    log.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=tr.total_steps)
+    hx_dir = out_dir / "hx"
+    hx_dir.mkdir(parents=True, exist_ok=True)
+    agent.save(hx_dir / "task_policy.zip")
+    log.log_artifact(hx_dir / "task_policy.zip")
+    title = f"{cfg.method.name} on {cfg.env.name}, warm-up {'on' if tr.warmup else 'off'} (seed {cfg.seed})"
+    figure = coverage_figure({"eval return": returns}, title, xlabel="environment steps", x=evaluations.steps,
+                             ylabel="return", ylim=None)
+    save_figure(figure, hx_dir / "returns.png")
+    log.log_artifact(hx_dir / "returns.png")
+    print(f"[hx] {cfg.method.name} transfer on {cfg.env.name}: final return {returns[-1]:.1f}, best "
+          f"{max(returns):.1f} after {tr.total_steps} env steps ({explored} exploring, {warmed} warm-up)")
+    return returns[-1]

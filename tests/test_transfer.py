@@ -1,0 +1,126 @@
+"""Policy transfer: actor initialization, warm-up rollouts, evaluation, and the experiment end to end."""
+from __future__ import annotations
+
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from mlflow.tracking import MlflowClient
+
+import hx.envs  # noqa: F401
+from hx.config import ConfigError
+from hx.experiments import run_experiment
+from hx.policies.sac_agent import SACSettings, make_sac
+from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
+from hx.validation import validate
+
+SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
+
+
+def cheetah(**kw):
+    return gym.make("hx/HalfCheetah-v0", max_episode_steps=30, **kw)
+
+
+def test_the_task_actor_starts_as_the_exploration_actor_and_the_critics_stay_fresh():
+    torch.manual_seed(0)
+    source, task = make_sac(cheetah(), SMALL, device="cpu"), make_sac(cheetah(), SMALL, device="cpu")
+    critic_before = {k: v.clone() for k, v in task.critic.state_dict().items()}
+    init_actor_from(task, source)
+    for key, value in source.actor.state_dict().items():
+        torch.testing.assert_close(task.actor.state_dict()[key], value)
+    for key, value in task.critic.state_dict().items():
+        torch.testing.assert_close(value, critic_before[key])
+    obs = np.zeros(17, np.float32)
+    assert np.allclose(task.predict(obs, deterministic=True)[0], source.predict(obs, deterministic=True)[0])
+    wider = make_sac(cheetah(), SACSettings(batch_size=16, hidden_sizes=[32, 32], buffer_size=500), device="cpu")
+    with pytest.raises(ValueError, match="hidden_sizes"):
+        init_actor_from(wider, source)
+
+
+def test_warm_up_rolls_the_frozen_policy_into_the_empty_buffer():
+    source, task = make_sac(cheetah(), SMALL, device="cpu"), make_sac(cheetah(), SMALL, device="cpu")
+    actor_before = {k: v.clone() for k, v in source.actor.state_dict().items()}
+    returns = roll_into_buffer(source, cheetah(), task, steps=70, seed=3)
+    assert task.replay_buffer.pos == 70 and len(returns) == 2  # two 30-step episodes ended
+    assert np.isfinite(returns).all()
+    assert task.replay_buffer.timeouts[:70].sum() == 2  # truncations, so SB3 still bootstraps
+    assert np.abs(task.replay_buffer.actions[:70]).max() <= 1
+    for key, value in source.actor.state_dict().items():  # frozen
+        torch.testing.assert_close(value, actor_before[key])
+
+
+def test_evaluation_replays_the_same_episodes():
+    agent = make_sac(cheetah(), SMALL, device="cpu")
+    first, second = evaluate(agent, cheetah(), 2, seed=5), evaluate(agent, cheetah(), 2, seed=5)
+    assert first == second and len(first) == 2
+
+
+@pytest.fixture
+def transfer(compose_cfg, tmp_path, monkeypatch):
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    monkeypatch.chdir(tmp_path)
+
+    def _transfer(*overrides):
+        cfg = compose_cfg(["env=halfcheetah", "scale=smoke", f"tracking.uri={uri}", *overrides])
+        validate(cfg)
+        run_experiment(cfg)
+        client = MlflowClient(uri)
+        runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id], order_by=["start_time DESC"])
+        return client, runs[0]
+
+    return _transfer
+
+
+def steps_of(client, run, key):
+    return [m.step for m in client.get_metric_history(run.info.run_id, key)]
+
+
+def test_halfcheetah_runs_the_transfer_by_default_with_warm_up(transfer):
+    client, run = transfer("method=disagreement")
+    assert run.info.status == "FINISHED" and run.data.tags["experiment"] == "transfer"
+    assert steps_of(client, run, "coverage")[-1] == 200  # the exploration stage
+    # evaluated after exploration (200) and warm-up (100), then every 100 steps up to total_steps
+    assert steps_of(client, run, "eval/return") == [300, 400, 500]
+    returns = [m.value for m in client.get_metric_history(run.info.run_id, "eval/return")]
+    assert run.data.metrics["final_return"] == returns[-1] and run.data.metrics["best_return"] == max(returns)
+    artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
+    assert {"buffer.npz", "policy.zip", "task_policy.zip", "returns.png"} <= artifacts
+
+
+def test_without_warm_up_only_the_parameters_move(transfer):
+    client, run = transfer("method=disagreement", "transfer.warmup=false")
+    assert steps_of(client, run, "eval/return") == [200, 300, 400, 500]
+
+
+def test_the_sac_baseline_has_no_exploration_stage(transfer):
+    client, run = transfer("method=sac")
+    assert steps_of(client, run, "coverage") == []
+    assert steps_of(client, run, "eval/return") == [0, 100, 200, 300, 400, 500]
+    assert run.data.params["transfer.agent.learning_rate"] == "0.0003"  # SAC v1 (Table 1)
+
+
+def test_an_earlier_exploration_run_is_reused(transfer):
+    client, explored = transfer("method=disagreement", "experiment=explore")
+    client, run = transfer("method=disagreement", f"experiment.explore_run_id={explored.info.run_id}")
+    assert run.info.run_id != explored.info.run_id
+    assert steps_of(client, run, "coverage") == []  # nothing explored again
+    assert steps_of(client, run, "eval/return") == [300, 400, 500]
+    assert run.data.tags["explore_run_id"] == explored.info.run_id
+
+
+def test_a_missing_exploration_run_fails_with_its_id(transfer):
+    with pytest.raises(ConfigError, match="explore_run_id='nope'"):
+        transfer("method=disagreement", "experiment.explore_run_id=nope")
+
+
+@pytest.mark.parametrize("overrides,text", [
+    (["env=chain", "experiment=transfer"], "env=chain"),
+    (["env=halfcheetah", "method=random"], "experiment=explore"),
+    (["env=acrobot", "method=sac", "experiment=explore"], "policy='sac'"),
+    (["env=halfcheetah", "transfer.eval_every=0"], "transfer.eval_every=0"),
+])
+def test_transfer_mismatches_fail_at_start_up(compose_cfg, overrides, text):
+    with pytest.raises(ConfigError, match=re.escape(text)):
+        validate(compose_cfg(overrides))
