@@ -186,11 +186,13 @@ class SweepParentRun(Callback):
         sweep_dir.mkdir(parents=True, exist_ok=True)
         uri = resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
         overrides = list(config.hydra.overrides.task)
+        name = config.experiment.get("sweep") or "sweep"  # experiment=chain|table1|table2 name theirs
         run = Run(
             uri,
             config.tracking.experiment,
-            run_name=f"sweep {sweep_dir.name}",
-            tags={"hx.sweep": "true", "hx.sweep_dir": str(sweep_dir.resolve()), "overrides": " ".join(overrides)},
+            run_name=f"{name} {sweep_dir.name}",
+            tags={"hx.sweep": "true", "hx.sweep_name": name, "hx.sweep_dir": str(sweep_dir.resolve()),
+                  "overrides": " ".join(overrides)},
             artifact_location=artifact_root(uri, config.tracking.artifact_root),
         )
         (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)

@@ -26,3 +26,6 @@ scale:
     eval_every: 100
     eval_episodes: 1
     buffer_size: 10000
+transfer:                 # the task agent's batch (in explore runs this node is unused)
+  agent:
+    batch_size: 64

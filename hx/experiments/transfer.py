@@ -141,6 +141,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
                              ylabel="return", ylim=None)
     save_figure(figure, hx_dir / "returns.png")
     log.log_artifact(hx_dir / "returns.png")
+    warm = f"{warmed} warm-up with the exploration policy" if warmed else f"{random_warmup} random warm-up"
     print(f"[hx] {cfg.method.name} transfer on {cfg.env.name}: final return {returns[-1]:.1f}, best "
-          f"{max(returns):.1f} after {tr.total_steps} env steps ({explored} exploring, {warmed} warm-up)")
+          f"{max(returns):.1f} after {tr.total_steps} env steps ({explored} exploring, {warm})")
     return returns[-1]
