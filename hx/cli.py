@@ -20,16 +20,38 @@ def config_dir() -> str:
 
 
 def _run(cfg: DictConfig) -> float | None:
-    # Imported here so that `hx-run --help` stays fast.
-    from hx.config import ConfigError
-    from hx.validation import validate
-    from hx.experiments import run_experiment
+    """Validate and run one job. In a multirun a failing job is recorded and the sweep goes on
+    (hx.failures); the sweep's end reports every failed job and exits non-zero."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
+    from hx.config import ConfigError
+
+    hydra_cfg = HydraConfig.get() if HydraConfig.initialized() else None
+    if hydra_cfg is None or hydra_cfg.mode != RunMode.MULTIRUN:
+        try:
+            return _validate_and_run(cfg)
+        except ConfigError as err:
+            print(f"hx-run: invalid configuration\n{err}", file=sys.stderr)
+            raise SystemExit(2) from None
     try:
-        validate(cfg)
-    except ConfigError as err:
-        print(f"hx-run: invalid configuration\n{err}", file=sys.stderr)
-        raise SystemExit(2) from None
+        return _validate_and_run(cfg)
+    except (KeyboardInterrupt, GeneratorExit):
+        raise
+    except BaseException as err:  # the other jobs still run
+        from hx.failures import record_failure, report_job_failure
+
+        record_failure(hydra_cfg.sweep.dir, hydra_cfg.job.num, list(hydra_cfg.overrides.task), err)
+        report_job_failure(hydra_cfg.job.num, err)
+        return None
+
+
+def _validate_and_run(cfg: DictConfig) -> float | None:
+    # Imported here so that `hx-run --help` stays fast.
+    from hx.experiments import run_experiment
+    from hx.validation import validate
+
+    validate(cfg)
     return run_experiment(cfg)
 
 

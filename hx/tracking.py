@@ -20,7 +20,8 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
-PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow-skinny", "mlflow", "mujoco")
+PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow-skinny", "mlflow", "mujoco",
+            "stable-baselines3", "gymnasium-robotics")
 
 
 def resolve_uri(uri: str | None, launch_dir: str | os.PathLike) -> str:
@@ -200,10 +201,18 @@ class SweepParentRun(Callback):
         print(f"[hx] sweep parent run {run.run_id} in {uri}")
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from hx.failures import read_failures, summary
+
+        failures = read_failures(config.hydra.sweep.dir)
         run = getattr(self, "_run", None)
         if run is not None:
-            run.end("FINISHED")
+            if failures:
+                run.set_tag("hx.failed_jobs", ", ".join(f"#{f['job']}" for f in failures))
+            run.end("FAILED" if failures else "FINISHED")
             print(f"[hx] sweep finished; runs table: {ui_link(run.experiment_id)} (after `make ui`)")
+        if failures:
+            print(summary(failures), file=sys.stderr)
+            raise SystemExit(1)
 
 
 def parent_run_id(sweep_dir: str | os.PathLike | None) -> str | None:

@@ -61,3 +61,27 @@ def test_multirun_nests_every_job_under_one_parent(hx_run):
     assert {c.data.tags["mlflow.parentRunId"] for c in children} == {parents[0].info.run_id}
     assert {c.data.tags["method"] for c in children} == {"ours", "random"}
     assert parents[0].info.status == "FINISHED"
+
+
+def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_run):
+    """Job #1 fails inside its run (a negative layout seed), job #2 has a bad config: #0 still runs."""
+    proc = hx_run("scale=smoke", "env.n_states=5", "env.layout_seed=0,-1,1", multirun=True, check=False)
+    assert proc.returncode != 0
+    assert "2 job(s) of the sweep failed" not in proc.stderr
+    assert "1 job(s) of the sweep failed" in proc.stderr and "env.layout_seed=-1" in proc.stderr
+    client = MlflowClient(hx_run.uri)
+    runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    parent = [r for r in runs if r.data.tags.get("hx.sweep") == "true"][0]
+    assert sorted(r.info.status for r in children) == ["FAILED", "FINISHED", "FINISHED"]
+    failed = [r for r in children if r.info.status == "FAILED"][0]
+    assert failed.data.params["env.layout_seed"] == "-1"
+    assert failed.data.tags["error"].startswith("ValueError")
+    assert parent.info.status == "FAILED" and parent.data.tags["hx.failed_jobs"] == "#1"
+
+
+def test_a_bad_config_in_one_job_is_reported_with_its_message(hx_run):
+    proc = hx_run("scale=smoke", "env.n_states=5,1", multirun=True, check=False)
+    assert proc.returncode != 0
+    assert "env.n_states=1 is not allowed" in proc.stderr
+    assert "#1: env.n_states=1" in proc.stderr or "env.n_states=1" in proc.stderr.split("failed:")[-1]

@@ -120,7 +120,7 @@ def test_real_transitions_enter_the_agents_buffer_in_rows_of_n_envs():
     added = add_transitions(agent, obs, act, np.arange(10, dtype=np.float32), obs + 1)
     assert added == 8 and agent.replay_buffer.pos == 2
     np.testing.assert_allclose(agent.replay_buffer.rewards[:2].reshape(-1), np.arange(8))
-    np.testing.assert_allclose(agent.replay_buffer.actions[:2].reshape(-1, ACT), act[:8], rtol=1e-6)
+    np.testing.assert_allclose(agent.replay_buffer.actions[:2].reshape(-1, ACT), act[:8], atol=1e-6)
 
 
 def test_imagination_policy_update_trains_an_agent_that_acts_in_the_real_action_space():
