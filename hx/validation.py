@@ -11,7 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 from hx.config import ConfigError, is_set
 
 DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
-CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward"}
+CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff"}
 # Optional packages an env may list under env.requires, and how to get each.
 INSTALL_HINTS = {
     "gymnasium_robotics": "pip install 'hx[robotics]' (`make install` includes it)",
