@@ -1,0 +1,30 @@
+"""Hydra launchers beyond the basic one: joblib (hydra/launcher=local), submitit (slurm, and its local
+executor, which runs the same code path without a cluster)."""
+from __future__ import annotations
+
+import pytest
+from hydra import compose, initialize_config_dir
+from mlflow.tracking import MlflowClient
+
+from hx.cli import config_dir
+
+
+@pytest.mark.parametrize("launcher", ["local", "submitit_local"])
+def test_parallel_launchers_nest_every_job_under_the_sweep(hx_run, launcher):
+    hx_run(f"hydra/launcher={launcher}", "scale=smoke", "env.n_states=5", "seed=0,1", multirun=True)
+    client = MlflowClient(hx_run.uri)
+    runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
+    parent = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert len(parent) == 1 and parent[0].info.status == "FINISHED"
+    assert sorted(r.info.run_name for r in children) == ["disagreement-chain-s0", "disagreement-chain-s1"]
+    assert all(r.data.tags["mlflow.parentRunId"] == parent[0].info.run_id for r in children)
+    assert all(r.info.status == "FINISHED" and "transitions_explored" in r.data.metrics for r in children)
+
+
+def test_the_slurm_preset_is_submitits_slurm_launcher():
+    with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["hydra/launcher=slurm"], return_hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("SlurmLauncher")
+    assert (launcher.gpus_per_node, launcher.timeout_min, launcher.max_num_timeout) == (1, 720, 0)
