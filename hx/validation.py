@@ -88,7 +88,7 @@ def _check_experiment(cfg: DictConfig) -> None:
 
 
 def _check_transfer(cfg: DictConfig) -> None:
-    env, tr, policy = cfg.env, cfg.transfer, cfg.policy.get("name")
+    env, policy = cfg.env, cfg.policy.get("name")
     if env.family != "continuous":
         _fail("experiment", "transfer", f"transfer trains an SB3 SAC task agent, which needs continuous "
                                         f"actions; env={env.name} has discrete ones")
@@ -137,6 +137,17 @@ def _check_policy(cfg: DictConfig) -> None:
             _number(cfg, f"policy.{key}", integer=True)
         for key in ("random_episodes", "real_updates"):
             _number(cfg, f"policy.{key}", integer=True, strict=False)
+    if name == "disagreement_diff":
+        if not is_set(cfg.model) or not is_set(cfg.reward):
+            _fail("policy", name, f"disagreement_diff differentiates an intrinsic reward through a learned "
+                                  f"model, but model={cfg.model.name} reward={cfg.reward.name}")
+        if getattr(get_class(cfg.reward._target_), "needs_next_obs", False):
+            _fail("reward", cfg.reward.name, "disagreement_diff ascends a reward of the predictions at "
+                                             "(s, pi(s)); this one needs the observed next state (use "
+                                             "reward=variance or jrd)")
+        for key in ("updates", "batch_size", "horizon"):
+            _number(cfg, f"policy.{key}", integer=True)
+        _number(cfg, "policy.entropy_coef", strict=False)
     if name == "sac_reward":
         if not is_set(cfg.reward):
             _fail("policy", name, "sac_reward replaces the env's reward by an intrinsic reward; pick one "

@@ -49,7 +49,8 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
                 "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
                 "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
-                "sac": ("none", "none", "sac")}
+                "sac": ("none", "none", "sac"),
+                "disagreement_diff": ("ensemble", "variance", "disagreement_diff")}
     for method, names in expected.items():
         cfg = picks[method]
         assert (cfg.model.name, cfg.reward.name, cfg.policy.name) == names, method

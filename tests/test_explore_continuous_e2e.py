@@ -12,7 +12,7 @@ from hx.experiments import run_experiment
 from hx.validation import validate
 
 ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
-METHODS = ["ours", "max", "disagreement", "icm", "rnd", "random"]
+METHODS = ["ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "random"]
 ENV_COUNT_METRIC = {"acrobot": "angle_bins_visited", "antmaze": "cells_visited",
                     "hand_block": "orientation_bins_visited", "halfcheetah": "pitch_velocity_bins_visited"}
 

@@ -16,17 +16,12 @@ from hx.policies.sac_agent import SACSettings, add_transitions, make_sac
 from hx.policies.sac_imagination import ImaginationSAC
 from hx.rewards import JRD, Variance
 
-OBS, ACT = 3, 2
+import toy
+
+OBS, ACT = toy.OBS, toy.ACT
 
 
-def fitted(cls=Ensemble, members=4, seed=0):
-    torch.manual_seed(seed)
-    model = cls(obs_dim=OBS, act_dim=ACT, ensemble_size=members, hidden_sizes=[16, 16],
-                fit={"every": 1, "steps": 20, "batch_size": 32})
-    obs, act = torch.randn(200, OBS), torch.rand(200, ACT) * 2 - 1
-    next_obs = obs + 0.1 * torch.tanh(act @ torch.ones(ACT, OBS)) + 0.01 * torch.randn(200, OBS)
-    model.fit(obs, act, next_obs)
-    return model, obs, act, next_obs
+fitted = toy.fitted
 
 
 def box(dim):

@@ -9,7 +9,7 @@ from hydra import compose, initialize_config_dir
 from hx.cli import config_dir
 from hx.validation import validate
 
-SWEEPS = {"chain": 20, "table1": 30, "table2": 24}
+SWEEPS = {"chain": 20, "table1": 30, "table2": 24, "extended_disagreement": 27}
 
 
 def sweep_params(name: str) -> dict[str, list[str]]:
@@ -28,7 +28,7 @@ def test_every_job_of_a_sweep_composes_and_validates(compose_cfg, name, jobs):
         cfg = compose_cfg([f"experiment={name}", "scale=smoke", *(f"{k}={v}" for k, v in job.items())])
         validate(cfg)
         assert cfg.experiment.sweep == name and cfg.method.name == job["method"] and cfg.seed == int(job["seed"])
-        seen.add((cfg.method.name, cfg.experiment.name, str(cfg.get("transfer", {}).get("warmup")),
+        seen.add((cfg.env.name, cfg.method.name, cfg.experiment.name, str(cfg.get("transfer", {}).get("warmup")),
                   cfg.get("transfer", {}).get("agent", {}).get("name"), cfg.seed))
     assert len(seen) == jobs  # no two jobs are the same run
 

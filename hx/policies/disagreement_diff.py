@@ -1,0 +1,166 @@
+"""Differentiable disagreement [supp A.2; Pathak et al. 2019]: the policy ascends the ensemble variance.
+
+No RL reward and no critic: the ensemble's disagreement at ``(s, pi(s))`` is a differentiable function
+of the action, so the actor is trained by gradient ascent on it, back-propagated through the frozen
+models (REFERENCE section 3). After every refit of the model:
+
+    repeat ``updates`` times:
+        s_0 ~ the real exploration buffer                                  (B, d)
+        for t < horizon:
+            a_t, log pi(a_t | s_t) = actor.rsample(s_t)   (reparameterized, tanh-squashed)
+            r_t = reward(models.predict(s_t, a_t))                          (B,)
+            s_{t+1} = the prediction of one randomly chosen model per row   (B, d)
+        loss = -mean_B(sum_t r_t) + entropy_coef * mean_{B,t}(log pi(a_t | s_t))
+        one step of the actor's own Adam optimizer
+
+The actor is an SB3 SAC agent's (``self.agent.actor``, built by :func:`make_sac` from the method's
+Table 1 settings), so its hidden sizes are Table 1's and ``experiment=transfer`` copies it into the
+task agent exactly as it copies ``sac_imagination``'s. The agent's critics and replay buffer are
+never used.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from hx.buffer import TransitionBuffer
+from hx.models.base import DynamicsModel
+from hx.policies.imagination_env import ImaginationVecEnv
+from hx.policies.sac_agent import SACSettings, make_sac
+from hx.rewards.base import IntrinsicReward
+
+# The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
+# so it is much smaller than Table 1's alpha = 0.02: enough to keep log_std off its floor, small
+# next to the variance reward of a model that still disagrees.
+DEFAULT_ENTROPY_COEF = 1e-3
+
+
+class DifferentiableDisagreement:
+    """The ``disagreement_diff`` policy.
+
+    Args:
+        observation_space, action_space: the real env's Box spaces (bounded actions).
+        model: the dynamics model whose sampled members are differentiated through (never trained here).
+        reward: a differentiable intrinsic reward of the predictions alone (``variance``, ``jrd``);
+            rewards that need the observed next state (``icm``) do not apply.
+        sac: SAC hyper-parameters (:class:`SACSettings` or a mapping of its fields): the actor's
+            hidden sizes and learning rate.
+        updates: gradient steps on the actor after every refit.
+        batch_size: real start states per gradient step (drawn with replacement from the buffer).
+        horizon: imagined steps per start state; the rewards along the trajectory are summed.
+        entropy_coef: weight of ``log pi(a|s)`` in the loss (a bonus on entropy); 0 disables it.
+        seed: seeds the draws of start states and followed models, and the action space.
+        device: torch device of the actor.
+    """
+
+    def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
+                 model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
+                 updates: int = 100, batch_size: int = 256, horizon: int = 1,
+                 entropy_coef: float = DEFAULT_ENTROPY_COEF, seed: int = 0,
+                 device: torch.device | str = "cpu") -> None:
+        if model is None or reward is None:
+            raise ValueError("policy=disagreement_diff differentiates an intrinsic reward through a "
+                             "dynamics model; it needs both (pick method=disagreement_diff, or a model "
+                             "and reward=variance|jrd)")
+        if getattr(reward, "needs_next_obs", False):
+            raise ValueError(f"policy=disagreement_diff ascends a reward of the predictions at (s, pi(s)); "
+                             f"{type(reward).__name__} needs the observed next state (use reward=variance|jrd)")
+        for key, value in (("updates", updates), ("batch_size", batch_size), ("horizon", horizon)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"policy.{key} must be an integer >= 1, got {value!r}")
+        if isinstance(entropy_coef, bool) or not isinstance(entropy_coef, (int, float)) or not entropy_coef >= 0:
+            raise ValueError(f"policy.entropy_coef must be a number >= 0, got {entropy_coef!r}")
+        if not isinstance(action_space, spaces.Box) or not np.all(np.isfinite(action_space.low)) \
+                or not np.all(np.isfinite(action_space.high)):
+            raise ValueError(f"policy=disagreement_diff needs a bounded Box action space, got {action_space}")
+        self.model, self.reward = model, reward
+        self.updates, self.batch_size, self.horizon = updates, batch_size, horizon
+        self.entropy_coef = float(entropy_coef)
+        self.device = torch.device(device)
+        self.generator = torch.Generator().manual_seed(int(seed))
+        self.action_space = action_space
+        self.action_space.seed(int(seed))
+        # SB3 needs an env to build an agent: a never-stepped imagination VecEnv carries the spaces.
+        # The replay buffer is never filled, so it is kept tiny.
+        settings = SACSettings.create(sac)
+        self.settings = dataclasses.replace(settings, buffer_size=1)
+        venv = ImaginationVecEnv(observation_space, action_space, n_actors=1, horizon=1, seed=seed)
+        self.agent = make_sac(venv, self.settings, device=self.device)
+        self.low = torch.as_tensor(action_space.low, dtype=torch.float32, device=self.device)  # (a,)
+        self.high = torch.as_tensor(action_space.high, dtype=torch.float32, device=self.device)  # (a,)
+        self.n_updates = 0  # refits trained on so far
+
+    def _to_env_actions(self, squashed: torch.Tensor) -> torch.Tensor:
+        """(B, a) actions in [-1, 1] -> the env's action space (SB3's ``unscale_action``, differentiable)."""
+        return self.low + 0.5 * (squashed + 1.0) * (self.high - self.low)
+
+    def objective(self, models, start: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The differentiable ``horizon``-step rollout of the actor from ``start``.
+
+        Args:
+            models: the m sampled models (``model.sample()``), weights detached.
+            start: (B, d) real start states.
+
+        Returns:
+            ``(rewards (horizon, B), log_probs (horizon, B))`` with gradients to the actor's
+            parameters, and the (B,) summed reward.
+        """
+        state = start.to(self.device, torch.float32)  # (B, d)
+        rows = torch.arange(state.shape[0], device=self.device)
+        rewards, log_probs = [], []
+        for t in range(self.horizon):
+            squashed, log_prob = self.agent.actor.action_log_prob(state)  # (B, a), (B,)
+            pred = models.predict(state, self._to_env_actions(squashed))  # next_obs: (m, B, d)
+            rewards.append(self.reward(pred).to(self.device))  # (B,)
+            log_probs.append(log_prob)
+            if t + 1 < self.horizon:  # each row follows one randomly chosen model, as in imagination
+                followed = torch.randint(models.size, (state.shape[0],), generator=self.generator)
+                state = pred.next_obs[followed.to(pred.next_obs.device), rows.to(pred.next_obs.device)]
+                state = torch.nan_to_num(state, nan=0.0, posinf=1e6, neginf=-1e6).to(self.device)  # (B, d)
+        rewards_t, log_probs_t = torch.stack(rewards), torch.stack(log_probs)  # (horizon, B) each
+        return rewards_t, log_probs_t, rewards_t.sum(dim=0)
+
+    def update(self, buffer: TransitionBuffer) -> dict[str, float]:
+        """``updates`` gradient steps of the actor after a refit of the model.
+
+        Returns:
+            ``{"diff_reward": r}``: the mean reward per imagined step (over the batch and the
+            horizon) at the last gradient step, unscaled.
+        """
+        obs, _, _ = buffer.tensors()  # (N, d)
+        if obs.shape[0] == 0:
+            raise ValueError("disagreement_diff.update needs a non-empty buffer of real states")
+        models = self.model.sample()
+        optimizer = self.agent.actor.optimizer
+        self.agent.actor.set_training_mode(True)
+        last = float("nan")
+        for _ in range(self.updates):
+            idx = torch.randint(obs.shape[0], (self.batch_size,), generator=self.generator)
+            rewards, log_probs, total = self.objective(models, obs[idx.to(obs.device)])
+            loss = -total.mean() + self.entropy_coef * log_probs.mean()
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            last = float(rewards.detach().mean())
+        self.agent.actor.set_training_mode(False)
+        self.n_updates += 1
+        return {"diff_reward": last}
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """A stochastic action of the actor; uniformly random before the first update."""
+        if self.n_updates == 0:
+            return self.action_space.sample()
+        action, _ = self.agent.predict(obs, deterministic=False)
+        return action
+
+    def save(self, path: Path) -> Path | None:
+        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""
+        if self.n_updates == 0:
+            return None
+        self.agent.save(path)
+        return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
