@@ -44,10 +44,29 @@ def validate(cfg: DictConfig) -> None:
     device = str(cfg.get("device", "auto"))
     if not (device in ("auto", "cpu") or device.startswith("cuda")):
         _fail("device", device, "expected auto, cpu, cuda or cuda:N")
+    _check_tracking(cfg)
     _check_env(cfg)
     _check_experiment(cfg)
     _check_policy(cfg)
     _check_model_and_reward(cfg)
+
+
+def _check_tracking(cfg: DictConfig) -> None:
+    """An http(s) tracking server must answer before any compute is spent on a run it cannot log."""
+    import os
+    import urllib.error
+    import urllib.request
+
+    uri = cfg.tracking.get("uri") or os.environ.get("MLFLOW_TRACKING_URI") or ""
+    if not uri.startswith(("http://", "https://")):
+        return
+    try:
+        with urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=5) as response:
+            response.read()
+    except (urllib.error.URLError, OSError, ValueError) as err:
+        raise ConfigError(f"tracking.uri={uri!r} is not allowed: no MLflow server answers there ({err}). "
+                          "Start one (`mlflow server --host 127.0.0.1 --port 5000`), or leave tracking.uri "
+                          "unset for the local SQLite store.") from None
 
 
 def _check_env(cfg: DictConfig) -> None:

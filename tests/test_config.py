@@ -167,3 +167,13 @@ def test_help_lists_every_group_and_its_options(hx_run):
     for group in ("env", "method", "model", "reward", "policy", "experiment", "scale", "sac"):
         options = sorted(p.stem for p in (conf / group).glob("*.yaml"))
         assert f"{group}: {', '.join(options)}" in out
+
+
+def test_an_unreachable_tracking_server_fails_at_start_up(compose_cfg):
+    import socket
+
+    with socket.socket() as probe:  # a loopback port nobody listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server"):
+        validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "scale=smoke"]))
