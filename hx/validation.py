@@ -11,7 +11,8 @@ from omegaconf import DictConfig, OmegaConf
 from hx.config import ConfigError, is_set
 
 DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
-CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff"}
+CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff", "psne"}
+TASK_AGENT_POLICIES = {"sac", "psne"}  # no exploration policy: how the transfer's task agent acts
 # Optional packages an env may list under env.requires, and how to get each.
 INSTALL_HINTS = {
     "gymnasium_robotics": "pip install 'hx[robotics]' (`make install` includes it)",
@@ -90,9 +91,9 @@ def _check_experiment(cfg: DictConfig) -> None:
     policy = cfg.policy.get("name")
     if exp.name == "transfer":
         _check_transfer(cfg)
-    elif policy == "sac":
-        _fail("policy", policy, "policy=sac is no exploration policy (method=sac is the SAC baseline of "
-                                "experiment=transfer); pick an exploration policy or experiment=transfer")
+    elif policy in TASK_AGENT_POLICIES:
+        _fail("policy", policy, f"policy={policy} is no exploration policy (method={policy} is a baseline "
+                                "of experiment=transfer); pick an exploration policy or experiment=transfer")
     if exp.name == "explore" and env.family == "discrete":
         _number(cfg, "experiment.episodes", integer=True)
         return
@@ -173,7 +174,13 @@ def _check_policy(cfg: DictConfig) -> None:
                                   "(reward=variance|jrd|icm|rnd)")
         _number(cfg, "policy.train_freq", integer=True)
         _number(cfg, "policy.gradient_steps", integer=True)
-    if name in CONTINUOUS_ONLY_POLICIES:
+    if name == "psne":
+        for key in ("initial_std", "target_distance"):
+            _number(cfg, f"policy.{key}")
+        _number(cfg, "policy.adaptation", minimum=1.0)
+        for key in ("adapt_every", "resample_every", "distance_batch"):
+            _number(cfg, f"policy.{key}", integer=True)
+    if name in CONTINUOUS_ONLY_POLICIES and name != "psne":
         _check_sac(cfg)
 
 

@@ -31,7 +31,7 @@ ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yam
 def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compose_cfg, env, scale):
     for method in ALL_METHODS:
         cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}"])
-        if env == "chain" and method in ("rnd", "sac", "disagreement_diff"):  # SAC actors: continuous actions
+        if env == "chain" and method in ("rnd", "sac", "psne", "disagreement_diff"):  # SAC: continuous actions
             with pytest.raises(ConfigError, match="env=chain"):
                 validate(cfg)
             continue
@@ -49,7 +49,7 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
                 "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
                 "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
-                "sac": ("none", "none", "sac"),
+                "sac": ("none", "none", "sac"), "psne": ("none", "none", "psne"),
                 "disagreement_diff": ("ensemble", "variance", "disagreement_diff")}
     for method, names in expected.items():
         cfg = picks[method]

@@ -94,8 +94,10 @@ def test_without_warm_up_only_the_parameters_move(transfer):
     assert steps_of(client, run, "eval/return") == [200, 300, 400, 500]
 
 
-def test_the_sac_baseline_has_no_exploration_stage(transfer):
-    client, run = transfer("method=sac")
+@pytest.mark.parametrize("method", ["sac", "psne"])
+def test_the_baselines_without_exploration_train_the_task_agent_alone(transfer, method):
+    client, run = transfer(f"method={method}")
+    assert run.info.status == "FINISHED"
     assert steps_of(client, run, "coverage") == []
     assert steps_of(client, run, "eval/return") == [0, 100, 200, 300, 400, 500]
     assert run.data.params["transfer.agent.learning_rate"] == "0.0003"  # SAC v1 (Table 1)

@@ -3,7 +3,8 @@ env's external reward with its actor initialized from the exploration policy.
 
 With warm-up, the frozen exploration policy first fills the fresh agent's empty buffer for
 ``transfer.warmup_steps``; without, only the parameters move. The SAC baseline (``method=sac``) has no
-exploration stage; its warm-up is uniformly random steps. All steps - exploration, warm-up and
+exploration stage; its warm-up is uniformly random steps; ``method=psne`` is that baseline acting
+with parameter-space noise on its actor. All steps - exploration, warm-up and
 training - count towards ``transfer.total_steps``; the deterministic policy is evaluated every
 ``transfer.eval_every`` env steps (``eval/return``, step = env steps).
 """
@@ -14,7 +15,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
@@ -23,6 +24,7 @@ import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.config import ConfigError, env_kwargs, is_set
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
+from hx.policies.psne import PSNESAC
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
 from hx.tracking import Run
@@ -107,7 +109,11 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
         env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
     env.action_space.seed(cfg.seed)
     random_warmup = tr.warmup_steps if (tr.warmup and source is None) else 0
-    agent = make_sac(env, settings, device=device, learning_starts=random_warmup)
+    extra = {}
+    if cfg.policy.name == "psne":  # the task agent itself explores, with parameter-space noise
+        extra = {k: v for k, v in OmegaConf.to_container(cfg.policy, resolve=True).items() if k not in ("_target_", "name")}
+        extra["cls"] = PSNESAC
+    agent = make_sac(env, settings, device=device, learning_starts=random_warmup, **extra)
     warmed = 0
     if source is not None:
         init_actor_from(agent, source)

@@ -61,14 +61,16 @@ class SACSettings:
 
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
-             train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1) -> SAC:
-    """An SB3 SAC on ``env`` with these settings, logging nowhere (hx logs to MLflow itself).
+             train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1, cls: type[SAC] = SAC,
+             **extra) -> SAC:
+    """An SB3 SAC (or subclass ``cls``, given ``extra`` arguments) on ``env`` with these settings,
+    logging nowhere (hx logs to MLflow itself).
 
     No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
     the process once (``hx.utils.seed_everything``) and the env's spaces itself.
     """
-    agent = SAC(
+    agent = cls(
         "MlpPolicy",
         env,
         learning_rate=settings.learning_rate,
@@ -83,6 +85,7 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
         policy_kwargs={"net_arch": list(settings.hidden_sizes)},
         device=device,
         verbose=0,
+        **extra,
     )
     agent.set_logger(Logger(folder=None, output_formats=[]))
     return agent

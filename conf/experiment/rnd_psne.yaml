@@ -1,0 +1,18 @@
+# @package _global_
+# Supplement A.3, Figure 2(a): HalfCheetah with external reward for ours, RND, PSNE and SAC, 3 seeds.
+# ours and rnd explore first (10k steps) and transfer; psne and sac train the task agent alone. The
+# pure-exploration half (Figure 2(b), Ant Maze) is experiment=rnd_psne_antmaze; launchers/rnd_psne.sh
+# runs both.   hx-run -m experiment=rnd_psne      (12 runs)
+defaults:
+  - transfer
+  - _self_
+
+experiment:
+  sweep: rnd_psne
+
+hydra:
+  sweeper:
+    params:
+      env: halfcheetah
+      method: ours,rnd,psne,sac
+      seed: 0,1,2
