@@ -18,6 +18,8 @@ defaults:
   - _self_
 
 seed: 0
+# With -m: list each job, its env steps and where it would log, and run nothing.
+dry_run: false
 # auto: CUDA when available, else CPU. Or cpu, cuda, cuda:1.
 device: auto
 

@@ -52,6 +52,11 @@ def _validate_and_run(cfg: DictConfig) -> float | None:
     from hx.validation import validate
 
     validate(cfg)
+    if cfg.get("dry_run"):
+        from hx.dry_run import describe_job
+
+        describe_job(cfg)
+        return None
     return run_experiment(cfg)
 
 

@@ -185,6 +185,11 @@ class SweepParentRun(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
+        if config.get("dry_run"):
+            from hx.dry_run import start
+
+            start(sweep_dir)
+            return  # nothing is logged
         uri = resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
         overrides = list(config.hydra.overrides.task)
         name = config.experiment.get("sweep") or "sweep"  # experiment=chain|table1|table2 name theirs
@@ -203,6 +208,10 @@ class SweepParentRun(Callback):
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from hx.failures import read_failures, summary
 
+        if config.get("dry_run"):
+            from hx.dry_run import summarize
+
+            summarize(config.hydra.sweep.dir)
         failures = read_failures(config.hydra.sweep.dir)
         run = getattr(self, "_run", None)
         if run is not None:

@@ -44,3 +44,27 @@ def test_table2_varies_the_task_agent_and_table1_keeps_each_methods_exploration_
     for method, lr in (("ours", 1e-3), ("max", 1e-3), ("icm", 1e-3), ("sac", 3e-4)):
         cfg = compose_cfg(["experiment=table1", "env=halfcheetah", f"method={method}"])
         assert cfg.sac.learning_rate == lr and cfg.transfer.total_steps == 1_000_000
+
+
+LAUNCHERS = {"chain.sh": [20], "table1.sh": [30], "table2.sh": [24], "extended_disagreement.sh": [27],
+             "rnd_psne.sh": [12, 6]}
+
+
+@pytest.mark.parametrize("script,jobs", LAUNCHERS.items())
+def test_each_launcher_lists_the_papers_jobs_with_dry_run(tmp_path, script, jobs):
+    """dry_run=true lists every job with its env steps and logs nothing."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "HX_RUN": str(Path(sys.executable).parent / "hx-run"), "MLFLOW_TRACKING_URI": ""}
+    proc = subprocess.run([str(repo / "launchers" / script), "dry_run=true", f"hydra.sweep.dir={tmp_path}/sweep",
+                           f"tracking.uri=sqlite:///{tmp_path}/mlflow.db"],
+                          capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    summaries = [line for line in proc.stdout.splitlines() if line.startswith("[hx] dry run:")]
+    assert [int(line.split()[3]) for line in summaries] == jobs
+    assert proc.stdout.count("[hx] dry run #") == sum(jobs)
+    assert not (tmp_path / "mlflow.db").exists()  # nothing logged

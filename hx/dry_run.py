@@ -1,0 +1,56 @@
+"""``dry_run=true``: list a sweep's jobs, their env steps and where they would log; run nothing."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+from hx import tracking
+
+JOBS_FILE = "dry_run_jobs.jsonl"
+
+
+def env_steps(cfg: DictConfig) -> int:
+    """The real env steps a job would take (the chain: an upper bound, every episode to its end)."""
+    if cfg.experiment.name == "transfer":
+        return int(cfg.transfer.total_steps)
+    if cfg.env.family == "discrete":
+        horizon = cfg.env.get("episode_length") or cfg.env.n_states + 9
+        return int(cfg.experiment.episodes) * int(horizon)
+    return int(cfg.experiment.steps)
+
+
+def describe_job(cfg: DictConfig) -> dict:
+    """Print one job's line and append it to the sweep's dry-run file."""
+    hydra_cfg = HydraConfig.get() if HydraConfig.initialized() else None
+    launch_dir = hydra_cfg.runtime.cwd if hydra_cfg else str(Path.cwd())
+    job = {
+        "job": hydra_cfg.job.num if hydra_cfg else 0,
+        "overrides": list(hydra_cfg.overrides.task) if hydra_cfg else [],
+        "env_steps": env_steps(cfg),
+        "uri": tracking.resolve_uri(cfg.tracking.uri, launch_dir),
+        "experiment": cfg.tracking.experiment,
+    }
+    print(f"[hx] dry run #{job['job']}: {' '.join(job['overrides'])} | {job['env_steps']} env steps | "
+          f"would log to {job['uri']} (experiment {job['experiment']})")
+    if hydra_cfg is not None and hydra_cfg.mode.name == "MULTIRUN":
+        with open(Path(hydra_cfg.sweep.dir) / JOBS_FILE, "a") as handle:
+            handle.write(json.dumps(job) + "\n")
+    return job
+
+
+def start(sweep_dir: str | os.PathLike) -> None:
+    """Forget the jobs listed by an earlier dry run into the same sweep directory."""
+    (Path(sweep_dir) / JOBS_FILE).unlink(missing_ok=True)
+
+
+def summarize(sweep_dir: str | os.PathLike) -> list[dict]:
+    """Print the sweep's job count and total env steps; returns the jobs."""
+    path = Path(sweep_dir) / JOBS_FILE
+    jobs = [json.loads(line) for line in path.read_text().splitlines()] if path.is_file() else []
+    total = sum(j["env_steps"] for j in jobs)
+    print(f"[hx] dry run: {len(jobs)} jobs, {total} env steps in all; nothing was run or logged")
+    return jobs
