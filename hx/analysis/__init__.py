@@ -1,0 +1,12 @@
+"""Analysis: the paper's tables and curves rebuilt from the MLflow store, beside the published numbers.
+
+- :mod:`hx.analysis.store`: find runs (by sweep, method, env, seed, experiment) and metric histories;
+- :mod:`hx.analysis.aggregate`: mean, sample std and count over seeds; mean +- std curves;
+- :mod:`hx.analysis.paper`: the supplement's Tables 1 and 2, as data, with their source;
+- :mod:`hx.analysis.tables`: Table 1, Table 2 and the chain table (terminal, Markdown, CSV);
+- :mod:`hx.analysis.curves`: supplement-style curves (matplotlib, Agg);
+- :mod:`hx.analysis.report`: the ``hx-report`` command.
+
+The submodules are imported on use (``from hx.analysis import tables``), so that importing this
+package stays cheap.
+"""

@@ -1,0 +1,211 @@
+"""``hx-report``: the paper's tables and curves from the MLflow store, beside the published numbers.
+
+    hx-report table1 [--parent RUN_ID | --sweep NAME]   SAC settings per method (configs, or runs' params)
+    hx-report table2 [--parent RUN_ID]                  Table 2 (+ return curves)
+    hx-report chain  [--parent RUN_ID]                  episodes to full coverage on the chain (+ curves)
+    hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
+
+Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m
+experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name.
+Each command prints its table and writes ``<out>/<name>.md``, ``.csv`` (and ``.png``) to ``--out``
+(default ``reports/<name>``); with a sweep parent run, the files are also logged on it as artifacts
+(under ``report/<name>``). The store: ``--uri``, else ``$MLFLOW_TRACKING_URI``, else ``./mlflow.db``.
+Exit status 1 when the store has no matching runs.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from hx.analysis import store
+from hx.analysis.store import NoRuns
+
+
+@dataclass
+class Selection:
+    runs: list
+    parent_id: str | None
+    source: str
+
+
+def _select(client, args, default_sweep: str | None, fallback: dict | None) -> Selection:
+    """The runs a command reads: ``--parent``'s children, else the newest ``--sweep`` (or the
+    command's default sweep), else - for the default only - every run matching ``fallback``."""
+    if args.parent:
+        try:
+            parent = client.get_run(args.parent)
+        except Exception:
+            raise NoRuns(f"no run {args.parent!r} in the store at {client.tracking_uri}") from None
+        runs = store.find_runs(client, args.experiment, parent=args.parent)
+        selection = Selection(runs, args.parent, f"the children of sweep run {store.describe(parent)}")
+    else:
+        name = args.sweep or default_sweep
+        parent = store.latest_sweep(client, name, args.experiment)  # name None: the newest of any name
+        if parent is not None:
+            runs = store.find_runs(client, args.experiment, parent=parent.info.run_id)
+            selection = Selection(runs, parent.info.run_id,
+                                  f"the children of the newest {parent.data.tags.get(store.SWEEP_NAME_TAG)} "
+                                  f"sweep, run {store.describe(parent)}")
+        elif fallback is not None and not args.sweep:
+            runs = store.find_runs(client, args.experiment, **fallback)
+            shown = ", ".join(f"{k}={v}" for k, v in fallback.items())
+            selection = Selection(runs, None, f"every run with {shown} (no {name} sweep in the store)")
+        else:
+            what = f"sweep named {name!r}" if name else "sweep"
+            raise NoRuns(f"no {what} in experiment {args.experiment!r} of the store at {client.tracking_uri}")
+    if not selection.runs:
+        raise NoRuns(f"no matching runs in experiment {args.experiment!r} of the store at {client.tracking_uri}: "
+                     f"looked for {selection.source}")
+    return selection
+
+
+def _write(name: str, out: Path, files: dict[str, str | bytes], figures: dict[str, object]) -> list[Path]:
+    from hx.analysis.curves import save
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for filename, text in files.items():
+        path = out / filename
+        path.write_text(text)
+        paths.append(path)
+    for filename, fig in figures.items():
+        paths.append(save(fig, out / filename))
+    return paths
+
+
+def _finish(client, args, name: str, text: str, paths: list[Path], parent_id: str | None) -> None:
+    print(text, end="")
+    print(f"[hx-report] wrote {', '.join(str(p) for p in paths)}")
+    if parent_id and not args.no_log:
+        try:
+            for path in paths:
+                client.log_artifact(parent_id, str(path), f"report/{name}")
+            print(f"[hx-report] logged them on sweep run {parent_id} (artifacts report/{name})")
+        except Exception as err:  # a read-only or remote store: the files are still written
+            print(f"[hx-report] could not log the files on run {parent_id}: {type(err).__name__}: {err}",
+                  file=sys.stderr)
+
+
+def _out(args, name: str) -> Path:
+    return Path(args.out) if args.out else Path("reports") / name
+
+
+def cmd_table1(args) -> None:
+    from hx.analysis.tables import table1
+
+    client, selection = None, None
+    if args.parent or args.sweep:
+        client = store.connect(args.uri)
+        selection = _select(client, args, None, None)
+        table = table1(runs=selection.runs, source=selection.source)
+    else:
+        table = table1()
+    paths = _write("table1", _out(args, "table1"), {"table1.md": table.markdown(), "table1.csv": table.csv()}, {})
+    _finish(client, args, "table1", table.text(), paths, selection.parent_id if selection else None)
+
+
+def cmd_table2(args) -> None:
+    from hx.analysis.curves import return_curves
+    from hx.analysis.tables import table2
+
+    client = store.connect(args.uri)
+    selection = _select(client, args, "table2", {"kind": "transfer", "env": "halfcheetah"})
+    table = table2(selection.runs, source=selection.source)
+    if not any(r["n"] for r in table.records):
+        raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is a finished run of a Table 2 cell "
+                     "(a transfer run of method ours or sac with final_return)\n" + table.text())
+    fig = return_curves(selection.runs, client=client, title="HalfCheetah: evaluation return after transfer")
+    md = table.markdown() + "\n![evaluation return vs environment steps](table2.png)\n"
+    paths = _write("table2", _out(args, "table2"), {"table2.md": md, "table2.csv": table.csv()}, {"table2.png": fig})
+    _finish(client, args, "table2", table.text(), paths, selection.parent_id)
+
+
+def cmd_chain(args) -> None:
+    from hx.analysis.curves import coverage_curves
+    from hx.analysis.tables import chain
+
+    client = store.connect(args.uri)
+    selection = _select(client, args, "chain", {"kind": "explore", "env": "chain"})
+    table = chain(selection.runs, source=selection.source)
+    if not table.rows:
+        raise NoRuns(f"none of {selection.source} logged final_transitions_explored (a chain explore run)")
+    fig = coverage_curves(selection.runs, "transitions_explored", client=client, title="The chain: transitions explored")
+    md = table.markdown() + "\n![transitions explored vs episodes](chain.png)\n"
+    paths = _write("chain", _out(args, "chain"), {"chain.md": md, "chain.csv": table.csv()}, {"chain.png": fig})
+    _finish(client, args, "chain", table.text(), paths, selection.parent_id)
+
+
+CURVES = (  # (metric, file stem, what)
+    ("coverage", "coverage", "coverage vs environment steps"),
+    ("transitions_explored", "chain_coverage", "transitions explored vs episodes (chain)"),
+    ("eval/return", "returns", "evaluation return vs environment steps"),
+)
+
+
+def cmd_curves(args) -> None:
+    from hx.analysis import curves as cv
+
+    client = store.connect(args.uri)
+    selection = _select(client, args, None, None)
+    figures, csv_parts, lines = {}, [], [f"### Curves of {selection.source}", ""]
+    for key, stem, what in CURVES:
+        runs = cv.runs_with(selection.runs, key)
+        if not runs:
+            continue
+        if key == "eval/return":
+            by, panel = ("method", "transfer.warmup"), "transfer.agent.name"
+            fig = cv.return_curves(runs, client=client)
+        else:
+            by, panel = ("method",), "env"
+            fig = cv.coverage_curves(runs, key, client=client)
+        figures[f"{stem}.png"] = fig
+        data = cv.collect(runs, key, client=client, by=by, panel=panel)
+        body = cv.to_csv(data, by).splitlines()
+        csv_parts += ([f"metric,{body[0]}"] if not csv_parts else []) + [f"{key},{line}" for line in body[1:]]
+        lines += [f"- {what}: {len(runs)} runs", "", f"![{what}]({stem}.png)", ""]
+    if not figures:
+        raise NoRuns(f"none of {selection.source} logged coverage, transitions_explored or eval/return")
+    text = "\n".join(lines) + "\n"
+    paths = _write("curves", _out(args, "curves"), {"curves.md": text, "curves.csv": "\n".join(csv_parts) + "\n"},
+                   figures)
+    _finish(client, args, "curves", text, paths, selection.parent_id)
+
+
+def parser() -> argparse.ArgumentParser:
+    doc = __doc__.replace("``", "")
+    top = argparse.ArgumentParser(prog="hx-report", description=doc.split("\n\n")[0][len("hx-report: "):],
+                                  formatter_class=argparse.RawDescriptionHelpFormatter,
+                                  epilog="\n\n".join(doc.split("\n\n")[1:]))
+    sub = top.add_subparsers(dest="command", required=True)
+    helps = {"table1": "Table 1: SAC hyper-parameters per method (from configs; from runs with --parent/--sweep)",
+             "table2": "Table 2: HalfCheetah return after transfer, beside the published values",
+             "chain": "episodes to full coverage of the chain per method",
+             "curves": "coverage and return curves (mean +- std over seeds) of one sweep"}
+    for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain),
+                          ("curves", cmd_curves)):
+        p = sub.add_parser(name, help=helps[name], description=helps[name])
+        p.add_argument("--uri", help="MLflow tracking URI (default: $MLFLOW_TRACKING_URI, else ./mlflow.db)")
+        p.add_argument("--experiment", default="hx", help="MLflow experiment (tracking.experiment; default hx)")
+        p.add_argument("--parent", metavar="RUN_ID", help="a sweep's parent run: read its children")
+        p.add_argument("--sweep", metavar="NAME", help="read the newest sweep of this name (chain, table1, table2, sweep)")
+        p.add_argument("--out", metavar="DIR", help=f"where to write the files (default reports/{name})")
+        p.add_argument("--no-log", action="store_true", help="do not log the files on the sweep's parent run")
+        p.set_defaults(func=command)
+    return top
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        args.func(args)
+    except NoRuns as err:
+        print(f"hx-report: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
