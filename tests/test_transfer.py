@@ -126,3 +126,34 @@ def test_a_missing_exploration_run_fails_with_its_id(transfer):
 def test_transfer_mismatches_fail_at_start_up(compose_cfg, overrides, text):
     with pytest.raises(ConfigError, match=re.escape(text)):
         validate(compose_cfg(overrides))
+
+
+@pytest.mark.parametrize("warmup,expected", [("true", 100), ("false", 0)])
+def test_the_task_agents_buffer_before_training_holds_exactly_the_warm_up(transfer, monkeypatch, warmup, expected):
+    """With warm-up: transfer.warmup_steps transitions of the frozen policy; without: nothing."""
+    from stable_baselines3 import SAC
+
+    seen = {}
+    original = SAC.learn
+
+    def learn(self, *args, **kwargs):
+        if "actor" in seen_source and "buffer" not in seen:  # the task agent (after the transfer)
+            seen["buffer"] = self.replay_buffer.size()
+            seen["actor_matches"] = all(torch.equal(a, b) for a, b in zip(self.actor.state_dict().values(),
+                                                                           seen_source["actor"].values()))
+        return original(self, *args, **kwargs)
+
+    seen_source = {}
+    from hx.policies import transfer as transfer_module
+
+    original_init = transfer_module.init_actor_from
+
+    def init_actor_from(task, source):
+        seen_source["actor"] = {k: v.clone() for k, v in source.actor.state_dict().items()}
+        original_init(task, source)
+
+    monkeypatch.setattr("hx.experiments.transfer.init_actor_from", init_actor_from)
+    monkeypatch.setattr(SAC, "learn", learn)
+    transfer("method=disagreement", f"transfer.warmup={warmup}")
+    assert seen["buffer"] == expected
+    assert seen["actor_matches"]  # training starts from the exploration policy's actor
