@@ -1,4 +1,4 @@
-"""Seeding and device selection."""
+"""Seeding, device selection and the optimizer every trained network of hx uses."""
 from __future__ import annotations
 
 import random
@@ -14,8 +14,19 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def resolve_device(device: str) -> torch.device:
+def resolve_device(device: str | torch.device) -> torch.device:
     """`auto` -> CUDA when present, else CPU; anything else is passed to torch.device."""
     if device == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(device)
+
+
+def make_adam(params, lr: float, weight_decay: float = 0.0, decoupled: bool = True) -> torch.optim.Optimizer:
+    """Adam over ``params``: AdamW (decoupled decay) or Adam's coupled L2, fused where the device
+    has a fused kernel (a memory-bound step several times faster on a CPU), else the default."""
+    cls = torch.optim.AdamW if decoupled else torch.optim.Adam
+    params = list(params)
+    try:
+        return cls(params, lr=lr, weight_decay=weight_decay, fused=True)
+    except (RuntimeError, TypeError, ValueError):  # no fused kernel for this device/dtype
+        return cls(params, lr=lr, weight_decay=weight_decay)

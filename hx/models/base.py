@@ -15,6 +15,7 @@ from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
 from hx.models.sampler import IndexSampler
+from hx.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
 
@@ -80,13 +81,6 @@ def _check(ok: bool, name: str, value, allowed: str) -> None:
 
 def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def resolve_device(device: str | torch.device) -> torch.device:
-    """``"auto"`` -> CUDA when available, else CPU; anything else as ``torch.device``."""
-    if device == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(device)
 
 
 class DynamicsModel(nn.Module, ABC):
@@ -189,12 +183,7 @@ class DynamicsModel(nn.Module, ABC):
         return self._optimizer
 
     def _make_optimizer(self) -> torch.optim.Optimizer:
-        cls = torch.optim.AdamW if self.decoupled_weight_decay else torch.optim.Adam
-        params = list(self.parameters())
-        try:
-            return cls(params, lr=self.lr, weight_decay=self.weight_decay, fused=True)
-        except (RuntimeError, TypeError, ValueError):  # no fused kernel for this device/dtype
-            return cls(params, lr=self.lr, weight_decay=self.weight_decay)
+        return make_adam(self.parameters(), self.lr, self.weight_decay, self.decoupled_weight_decay)
 
     def _data(self, obs, act, next_obs) -> tuple[torch.Tensor, torch.Tensor]:
         """(N, in) inputs and (N, d) targets, in env units, on the model's device."""

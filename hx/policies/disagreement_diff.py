@@ -31,7 +31,7 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.models.base import DynamicsModel
 from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, make_sac
+from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.rewards.base import IntrinsicReward
 
 # The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
@@ -160,7 +160,4 @@ class DifferentiableDisagreement:
 
     def save(self, path: Path) -> Path | None:
         """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""
-        if self.n_updates == 0:
-            return None
-        self.agent.save(path)
-        return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
+        return save_agent(self.agent if self.n_updates else None, path)

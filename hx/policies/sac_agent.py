@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -89,6 +90,15 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
     )
     agent.set_logger(Logger(folder=None, output_formats=[]))
     return agent
+
+
+def save_agent(agent: SAC | None, path) -> Path | None:
+    """Save an SB3 agent as a zip (loadable with ``stable_baselines3.SAC.load``); the path written,
+    or None when there is no agent yet."""
+    if agent is None:
+        return None
+    agent.save(path)
+    return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
 
 
 def add_transitions(agent: SAC, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,

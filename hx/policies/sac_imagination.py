@@ -21,7 +21,7 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.models.base import DynamicsModel
 from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, add_transitions, make_sac
+from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
 from hx.rewards.base import IntrinsicReward
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
@@ -114,8 +114,5 @@ class ImaginationSAC:
         return action
 
     def save(self, path: Path) -> Path | None:
-        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``)."""
-        if self.agent is None:
-            return None
-        self.agent.save(path)
-        return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
+        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""
+        return save_agent(self.agent, path)

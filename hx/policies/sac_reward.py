@@ -10,7 +10,7 @@ import torch
 
 from hx.models.base import DynamicsModel
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
-from hx.policies.sac_agent import SACSettings, make_sac
+from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.rewards.base import IntrinsicReward
 
 
@@ -57,8 +57,5 @@ class RewardSAC:
         return action
 
     def save(self, path: Path) -> Path | None:
-        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``)."""
-        if self.agent is None:
-            return None
-        self.agent.save(path)
-        return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
+        """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""
+        return save_agent(self.agent, path)

@@ -9,12 +9,13 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from hx.models.base import FitSchedule, resolve_device
+from hx.models.base import FitSchedule
 from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
 from hx.models.sampler import IndexSampler
 from hx.rewards.base import IntrinsicReward
+from hx.utils import make_adam, resolve_device
 
 # the fit schedule when none is given: one minibatch step per env step, as Burda et al. update the
 # predictor along with the policy (conf/reward/rnd.yaml says the same)
@@ -137,11 +138,7 @@ class RND(nn.Module, IntrinsicReward):
     def optimizer(self) -> torch.optim.Optimizer:
         """Adam over g_hat's parameters, built on first use (and after a from-scratch reset)."""
         if self._optimizer is None:
-            params = list(self.predictor.parameters())
-            try:
-                self._optimizer = torch.optim.Adam(params, lr=self.lr, fused=True)
-            except (RuntimeError, TypeError, ValueError):  # no fused kernel for this device/dtype
-                self._optimizer = torch.optim.Adam(params, lr=self.lr)
+            self._optimizer = make_adam(self.predictor.parameters(), self.lr, decoupled=False)
         return self._optimizer
 
     # ---- the reward ------------------------------------------------------------------------
