@@ -23,6 +23,13 @@ dry_run: false
 # auto: CUDA when available, else CPU. Or cpu, cuda, cuda:1.
 device: auto
 
+# Resume after a kill: rerun the same command with the same output directory (hydra.run.dir=...;
+# a sweep's jobs keep theirs). A checkpoint is written at the first episode end after every
+# `every` env steps (0: only when SIGTERM or SIGUSR1 arrives); the newest `keep` files stay.
+checkpoint:
+  every: 2000
+  keep: 2
+
 tracking:
   # null: sqlite:///<absolute launch directory>/mlflow.db, unless MLFLOW_TRACKING_URI is set.
   uri: null

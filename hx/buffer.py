@@ -36,3 +36,18 @@ class TransitionBuffer:
         """Views (obs (N, do), act (N, da), next_obs (N, do)) of the stored transitions."""
         n = self.size
         return self._obs[:n], self._act[:n], self._next[:n]
+
+    def get_state(self) -> dict:
+        """The stored transitions, for a checkpoint."""
+        obs, act, next_obs = self.tensors()
+        return {"obs": obs.cpu().clone(), "act": act.cpu().clone(), "next_obs": next_obs.cpu().clone()}
+
+    def set_state(self, state: dict) -> None:
+        """Replace the contents with a checkpoint's (the capacity grows to fit)."""
+        n = state["obs"].shape[0]
+        capacity = max(n, self._obs.shape[0])
+        self._obs, self._act, self._next = (
+            torch.zeros(capacity, t.shape[1], device=self.device) for t in (self._obs, self._act, self._next))
+        self._obs[:n], self._act[:n], self._next[:n] = (
+            state[k].to(self.device) for k in ("obs", "act", "next_obs"))
+        self.size = n

@@ -25,6 +25,7 @@ def _run(cfg: DictConfig) -> float | None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
+    from hx.checkpoint import Preempted
     from hx.config import ConfigError
 
     hydra_cfg = HydraConfig.get() if HydraConfig.initialized() else None
@@ -34,8 +35,12 @@ def _run(cfg: DictConfig) -> float | None:
         except ConfigError as err:
             print(f"hx-run: invalid configuration\n{err}", file=sys.stderr)
             raise SystemExit(2) from None
+        except Preempted as err:  # checkpoint saved; the shell sees the signal's usual status
+            raise SystemExit(128 + err.signum) from None
     try:
         return _validate_and_run(cfg)
+    except Preempted as err:  # the whole process is being stopped: so is the sweep
+        raise SystemExit(128 + err.signum) from None
     except (KeyboardInterrupt, GeneratorExit):
         raise
     except BaseException as err:  # the other jobs still run

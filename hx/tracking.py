@@ -123,7 +123,12 @@ def ui_link(exp_id: str, run_id: str | None = None) -> str:
 
 
 class Run:
-    """One MLflow run for one job, driven through MlflowClient (no global active-run state)."""
+    """One MLflow run for one job, driven through MlflowClient (no global active-run state).
+
+    With ``resume_run_id`` the run is reopened (status RUNNING again) instead of created, and any
+    metric whose step was logged already is not logged again: a resumed job replays no step twice.
+    Calls that meet SQLite's "database is locked" (parallel jobs on one file) are retried.
+    """
 
     def __init__(
         self,
@@ -133,46 +138,87 @@ class Run:
         tags: dict[str, str],
         parent_run_id: str | None = None,
         artifact_location: str | None = None,
+        resume_run_id: str | None = None,
     ) -> None:
         from mlflow.tracking import MlflowClient
         from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
 
         self.uri = uri
+        self.logged_steps: dict[str, int] = {}  # metric -> last step in the store (resumed runs)
         with store_lock(uri):  # parallel jobs must not create or migrate a new store's tables at once
             self.client = MlflowClient(tracking_uri=uri)
-            self.experiment_id = experiment_id(self.client, experiment, artifact_location)
+            self.experiment_id = retry_locked(experiment_id, self.client, experiment, artifact_location)
+        self.name = run_name
+        if resume_run_id:
+            self.run_id = resume_run_id
+            retry_locked(self.client.update_run, resume_run_id, status="RUNNING")
+            for key in retry_locked(self.client.get_run, resume_run_id).data.metrics:
+                history = retry_locked(self.client.get_metric_history, resume_run_id, key)
+                self.logged_steps[key] = max(m.step for m in history)
+            return
         all_tags = dict(tags)
         all_tags[MLFLOW_RUN_NAME] = run_name
         if parent_run_id:
             all_tags[MLFLOW_PARENT_RUN_ID] = parent_run_id
-        run = self.client.create_run(self.experiment_id, tags=all_tags, run_name=run_name)
+        run = retry_locked(self.client.create_run, self.experiment_id, tags=all_tags, run_name=run_name)
         self.run_id = run.info.run_id
-        self.name = run_name
 
     def log_params(self, params: dict[str, str]) -> None:
         from mlflow.entities import Param
 
         items = [Param(k, v[:6000]) for k, v in sorted(params.items())]
         for i in range(0, len(items), 100):
-            self.client.log_batch(self.run_id, params=items[i : i + 100])
+            retry_locked(self.client.log_batch, self.run_id, params=items[i : i + 100])
 
     def log_metrics(self, metrics: dict[str, float], step: int) -> None:
         from mlflow.entities import Metric
 
         now = int(time.time() * 1000)
-        self.client.log_batch(self.run_id, metrics=[Metric(k, float(v), now, step) for k, v in metrics.items()])
+        fresh = [Metric(k, float(v), now, step) for k, v in metrics.items() if step > self.logged_steps.get(k, -1)]
+        if fresh:
+            retry_locked(self.client.log_batch, self.run_id, metrics=fresh)
 
     def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
-        self.client.log_artifact(self.run_id, str(path), artifact_path)
+        retry_locked(self.client.log_artifact, self.run_id, str(path), artifact_path)
 
     def set_tag(self, key: str, value: str) -> None:
-        self.client.set_tag(self.run_id, key, value)
+        retry_locked(self.client.set_tag, self.run_id, key, value)
 
     def end(self, status: str = "FINISHED") -> None:
-        self.client.set_terminated(self.run_id, status=status)
+        retry_locked(self.client.set_terminated, self.run_id, status=status)
 
     def link(self) -> str:
         return ui_link(self.experiment_id, self.run_id)
+
+
+def run_status(uri: str, run_id: str) -> str | None:
+    """The status of run ``run_id`` in the store at ``uri`` (RUNNING, FINISHED, ...), None if absent."""
+    from mlflow.tracking import MlflowClient
+
+    with store_lock(uri):
+        client = MlflowClient(tracking_uri=uri)
+    try:
+        return retry_locked(client.get_run, run_id).info.status
+    except Exception as err:  # noqa: BLE001
+        if "database is locked" in str(err):
+            raise
+        return None
+
+
+LOCK_RETRIES = 30
+
+
+def retry_locked(call, *args, **kwargs):
+    """``call(*args, **kwargs)``, retried with growing pauses (up to ~1 min in all) while a SQLite
+    store answers "database is locked"; any other error is raised at once."""
+    for attempt in range(LOCK_RETRIES):
+        try:
+            return call(*args, **kwargs)
+        except Exception as err:  # MlflowException or SQLAlchemy's OperationalError
+            if "database is locked" not in str(err) or attempt == LOCK_RETRIES - 1:
+                raise
+            time.sleep(min(0.05 * 1.3 ** attempt, 5.0))
+    raise AssertionError("unreachable")
 
 
 class SweepParentRun(Callback):

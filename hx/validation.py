@@ -45,6 +45,10 @@ def validate(cfg: DictConfig) -> None:
     device = str(cfg.get("device", "auto"))
     if not (device in ("auto", "cpu") or device.startswith("cuda")):
         _fail("device", device, "expected auto, cpu, cuda or cuda:N")
+    if cfg.get("checkpoint") is None:
+        _fail("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
+    _number(cfg, "checkpoint.every", integer=True, minimum=0, strict=False)
+    _number(cfg, "checkpoint.keep", integer=True, minimum=1, strict=False)
     _check_tracking(cfg)
     _check_env(cfg)
     _check_experiment(cfg)

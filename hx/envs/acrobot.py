@@ -71,6 +71,7 @@ class AcrobotCoverage(BinCoverage):
     """
 
     name = "angle_bins"
+    running = ("max_tip_height",)
     axes = ("theta1", "theta2")
     extent = (-np.pi, np.pi, -np.pi, np.pi)
 

@@ -63,6 +63,13 @@ class ChainCoverage:
         """Whether every (state, action) pair has been tried."""
         return bool((self.transition_counts > 0).all())
 
+    def get_state(self) -> dict:
+        return {"transition_counts": self.transition_counts.copy(), "visited": self.visited.copy()}
+
+    def set_state(self, state: dict) -> None:
+        self.transition_counts = np.asarray(state["transition_counts"], dtype=np.int64).copy()
+        self.visited = np.asarray(state["visited"], dtype=bool).copy()
+
     def metrics(self) -> dict[str, float]:
         """Both fractions, keyed for logging."""
         return {"transitions_explored": self.transitions_explored, "states_visited": self.states_visited}
@@ -125,6 +132,18 @@ class BinCoverage:
     def values(self) -> dict[str, float]:
         """``coverage`` plus ``<name>_visited`` and the env's extra values, keyed for logging."""
         return {"coverage": self.coverage, f"{self.name}_visited": float(self.visited), **self.extra_values()}
+
+    # Attributes of a subclass that accumulate over the run (e.g. the highest tip height), kept in
+    # checkpoints beside the counts.
+    running: tuple[str, ...] = ()
+
+    def get_state(self) -> dict:
+        return {"counts": self.counts.copy(), **{k: getattr(self, k) for k in self.running}}
+
+    def set_state(self, state: dict) -> None:
+        self.counts = np.asarray(state["counts"], dtype=np.int64).copy()
+        for k in self.running:
+            setattr(self, k, state[k])
 
     def grid(self) -> np.ndarray:
         """The visit counts shaped as ``grid_shape`` (for a heatmap)."""

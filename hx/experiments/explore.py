@@ -17,10 +17,12 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
+from hx.checkpoint import env_rng_state, set_env_rng_state
 from hx.config import build, env_kwargs, is_set
 from hx.envs.coverage import ChainCoverage
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.policies.model_table import tabulate
+from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 
@@ -60,25 +62,50 @@ def explore_discrete(
     stop_when_complete: bool,
     seed: int,
     log: Run,
+    resume: Resume | None = None,
 ) -> ExploreResult:
-    """Act, store, refit, log: the exploration loop for a finite-state env."""
+    """Act, store, refit, log: the exploration loop for a finite-state env.
+
+    With ``resume``, a checkpoint is saved at the end of an episode when due (and then the loop
+    stops if a stop signal came); a resumed loop continues after the checkpoint's episode."""
     chain = env.unwrapped
     horizon = env.spec.max_episode_steps or chain.episode_length
     n_actions = env.action_space.n
     coverage = ChainCoverage(chain.n_states, n_actions)
     buffer = TransitionBuffer(env.observation_space.shape[0], n_actions, device=planner.observations.device)
     result = ExploreResult()
-    step, loss = 0, float("nan")
-    bar = tqdm(total=episodes * horizon, unit="step", desc="explore", dynamic_ncols=True, mininterval=1.0)
-    for episode in range(1, episodes + 1):
+    step, loss, done = 0, float("nan"), 0
+
+    def state() -> dict:
+        return {"episode": episode, "step": step, "loss": loss, "coverage": coverage.get_state(),
+                "buffer": buffer.get_state(), "model": None if model is None else model.get_state(),
+                "policy": planner.policy.get_state(), "env": env_rng_state(env),
+                "result": {"transitions_explored": result.transitions_explored,
+                           "states_visited": result.states_visited, "episodes_to_full": result.episodes_to_full}}
+
+    if resume is not None and resume.resumed:
+        saved = resume.state
+        done, step, loss = saved["episode"], saved["step"], saved["loss"]
+        coverage.set_state(saved["coverage"])
+        buffer.set_state(saved["buffer"])
+        if model is not None:
+            model.set_state(saved["model"])
+        planner.policy.set_state(saved["policy"])
+        result = ExploreResult(**saved["result"])
+        env.reset()  # a fresh env must be reset once; the generators below make this the next reset
+        set_env_rng_state(env, saved["env"])
+        restore_rng(resume)
+    bar = tqdm(total=episodes * horizon, initial=step, unit="step", desc="explore", dynamic_ncols=True,
+               mininterval=1.0)
+    for episode in range(done + 1, episodes + 1):
         obs, info = env.reset(seed=seed if episode == 1 else None)
         coverage.reset(info["state"])
         for t in range(horizon):
-            state = info["state"]
-            action = planner.act(state, steps_left=horizon - t)
+            state_id = info["state"]
+            action = planner.act(state_id, steps_left=horizon - t)
             next_obs, _, terminated, truncated, info = env.step(action)
             buffer.add(obs, planner.action_vectors[action], next_obs)
-            coverage.update(state, action, info["state"])
+            coverage.update(state_id, action, info["state"])
             step += 1
             if model is not None and step % model.fit_every == 0:
                 loss = model.fit(*buffer.tensors())["loss"]
@@ -97,12 +124,14 @@ def explore_discrete(
             result.episodes_to_full = episode
             if stop_when_complete:
                 break
+        if resume is not None and episode < episodes:
+            resume.checkpoints.at_boundary(step, state)
     bar.close()
     result.visits = coverage.transition_counts.copy()
     return result
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
+def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Build env, model, reward and policy from the config, explore, log the results."""
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
@@ -123,6 +152,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
         stop_when_complete=cfg.experiment.stop_when_complete,
         seed=cfg.seed,
         log=log,
+        resume=resume,
     )
     final = result.transitions_explored[-1]
     summary = {"final_transitions_explored": final, "final_states_visited": result.states_visited[-1]}

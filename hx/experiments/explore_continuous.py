@@ -6,6 +6,7 @@ steps; at the end save the exploration buffer and the final policy as artifacts.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,23 +17,33 @@ from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
+from hx.checkpoint import env_rng_state, set_env_rng_state
 from hx.config import build, build_with, env_kwargs, is_set
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
 from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
 from hx.experiments.recorder import Curves, Recorder
+from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 
 
-def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int) -> None:
-    """Step ``env`` for ``steps`` real steps: random actions first, then ``policy.act(obs)``."""
-    env.action_space.seed(seed)
-    obs, _ = env.reset(seed=seed)
-    for t in range(steps):
+def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, start: int = 0,
+          at_episode_end: Callable[[int], None] | None = None) -> None:
+    """Step ``env`` for ``steps`` real steps: random actions first, then ``policy.act(obs)``.
+
+    ``at_episode_end(t)`` is called after the step that ended an episode (``t`` steps done), before
+    the reset. ``start > 0`` continues a run stopped at such a point: the env's generators must
+    already be those of that moment; the first reset is then unseeded."""
+    if start == 0:
+        env.action_space.seed(seed)
+    obs, _ = env.reset(seed=seed if start == 0 else None)
+    for t in range(start, steps):
         action = env.action_space.sample() if t < warmup_steps else policy.act(obs)
         obs, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
+            if at_episode_end is not None and t + 1 < steps:
+                at_episode_end(t + 1)
             obs, _ = env.reset()
 
 
@@ -54,8 +65,12 @@ class Exploration:
     steps: int
 
 
-def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_every: int) -> Exploration:
-    """Build env, metric, model, reward and policy from the config and explore for ``steps``."""
+def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_every: int,
+            resume: Resume | None = None) -> Exploration:
+    """Build env, metric, model, reward and policy from the config and explore for ``steps``.
+
+    With ``resume``, a loop that this module drives (not SB3's own ``learn``) checkpoints at
+    episode ends when due and continues from the checkpoint it is given."""
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
     metric = build(cfg.env.metric)
@@ -77,9 +92,29 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     tapped = RecordTransitions(env, recorder)
     try:
         if hasattr(policy, "run"):  # the policy's own loop (SB3's learn) drives the env
+            if resume is not None:
+                print(f"[hx] policy={cfg.policy.name} runs inside SB3's learn loop, which hx does not "
+                      "checkpoint yet (issue 6): a rerun after a kill starts this stage over in the same "
+                      "MLflow run, logging only steps not logged before")
             policy.run(tapped, steps=steps, warmup_steps=warmup_steps)
         else:
-            drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed)
+            start = 0
+            if resume is not None and resume.resumed:
+                recorder.set_state(resume.state["recorder"])
+                policy.set_state(resume.state["policy"])
+                env.reset()  # a fresh env must be reset once (untapped: nothing is recorded); the
+                # generators set below make the next reset the one the stopped run would have made
+                set_env_rng_state(tapped, resume.state["env"])
+                restore_rng(resume)
+                start = recorder.step
+
+            def at_episode_end(step: int) -> None:
+                if resume is not None:
+                    resume.checkpoints.at_boundary(step, lambda: {
+                        "recorder": recorder.get_state(), "policy": policy.get_state(), "env": env_rng_state(tapped)})
+
+            drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed, start=start,
+                  at_episode_end=at_episode_end)
     finally:
         recorder.close()
         env.close()
@@ -115,9 +150,10 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     return final
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
+def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Pure exploration: explore for ``experiment.steps`` and log the results."""
     seed_everything(cfg.seed)
     exp = cfg.experiment
-    found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every)
+    found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
+                    resume=resume)
     return save_exploration(found, cfg, log, out_dir)["coverage"]

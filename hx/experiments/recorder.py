@@ -100,5 +100,25 @@ class Recorder:
         self.log.log_metrics({**values, **self.stats}, step=self.step)
         self.bar.set_postfix(coverage=f"{values['coverage']:.3f}")
 
+    # ---- checkpoints ------------------------------------------------------------------------
+    def get_state(self) -> dict:
+        """Counters, curves, last stats, the buffer, the metric and every learner."""
+        curves = self.curves
+        return {"step": self.step, "episode_return": self.episode_return, "stats": dict(self.stats),
+                "curves": {"steps": curves.steps, "values": curves.values, "episode_returns": curves.episode_returns},
+                "buffer": self.buffer.get_state(), "metric": self.metric.get_state(),
+                "learners": {label: learner.get_state() for label, learner in self.learners.items()}}
+
+    def set_state(self, state: dict) -> None:
+        self.step, self.episode_return = int(state["step"]), float(state["episode_return"])
+        self.stats = dict(state["stats"])
+        self.curves = Curves(**state["curves"])
+        self.buffer.set_state(state["buffer"])
+        self.metric.set_state(state["metric"])
+        for label, learner in self.learners.items():
+            learner.set_state(state["learners"][label])
+        self.bar.reset(total=self.total_steps)
+        self.bar.update(self.step)
+
     def close(self) -> None:
         self.bar.close()

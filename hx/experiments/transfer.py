@@ -27,6 +27,7 @@ from hx.experiments.plots import coverage_figure, save_figure
 from hx.policies.psne import PSNESAC
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
+from hx.resume import Resume
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 
@@ -87,8 +88,12 @@ def load_exploration(log: Run, run_id: str, env_name: str, device) -> tuple[SAC,
     return agent, steps
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
-    """Explore (unless the method has no exploration policy), transfer, train, evaluate."""
+def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+    """Explore (unless the method has no exploration policy), transfer, train, evaluate.
+
+    The exploration stage checkpoints and resumes like pure exploration; the task agent's training
+    runs inside SB3's ``learn`` and does not checkpoint yet (issue 6): a rerun after a kill there
+    redoes it from the end of exploration, in the same MLflow run, logging only new steps."""
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     exp, tr = cfg.experiment, cfg.transfer
@@ -98,7 +103,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path) -> float:
             source, explored = load_exploration(log, exp.explore_run_id, cfg.env.name, device)
             log.set_tag("explore_run_id", exp.explore_run_id)
         else:
-            found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every)
+            found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
+                            resume=resume)
             save_exploration(found, cfg, log, out_dir)
             source, explored = found.policy.agent, found.steps
 

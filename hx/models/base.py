@@ -11,6 +11,7 @@ from typing import Sequence
 import torch
 from torch import nn
 
+from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
@@ -83,7 +84,7 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-class DynamicsModel(nn.Module, ABC):
+class DynamicsModel(FittedState, nn.Module, ABC):
     """Base of the dynamics models: E functions of ``(s, a)`` predicting the next state.
 
     The networks see normalized ``cat(s, a)`` and predict the normalized target: the state delta

@@ -67,3 +67,12 @@ class IndexSampler:
         idx = self._order[:, self._pos:self._pos + self.batch_size]  # (S, b)
         self._pos += idx.shape[1]
         return idx
+
+    def get_state(self) -> dict:
+        """Where every stream is (for a checkpoint)."""
+        return {"n": self.n, "order": self._order, "pos": self._pos, "boot": self._boot}
+
+    def set_state(self, state: dict) -> None:
+        self.n, self._pos = int(state["n"]), int(state["pos"])
+        move = lambda t: None if t is None else t.to(self.device)  # noqa: E731
+        self._order, self._boot = move(state["order"]), move(state["boot"])

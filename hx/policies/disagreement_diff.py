@@ -29,9 +29,11 @@ import torch
 from gymnasium import spaces
 
 from hx.buffer import TransitionBuffer
+from hx.checkpoint import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
+from hx.policies.sac_state import agent_state, load_agent_state
 from hx.rewards.base import IntrinsicReward
 
 # The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
@@ -157,6 +159,18 @@ class DifferentiableDisagreement:
             return self.action_space.sample()
         action, _ = self.agent.predict(obs, deterministic=False)
         return action
+
+    def get_state(self) -> dict:
+        """The actor and its optimizer (inside the SB3 agent), the update count, the draws."""
+        return {"agent": agent_state(self.agent), "n_updates": self.n_updates,
+                "generator": generator_state(self.generator),
+                "action_space": generator_state(self.action_space.np_random)}
+
+    def set_state(self, state: dict) -> None:
+        load_agent_state(self.agent, state["agent"])
+        self.n_updates = int(state["n_updates"])
+        set_generator_state(self.generator, state["generator"])
+        set_generator_state(self.action_space.np_random, state["action_space"])
 
     def save(self, path: Path) -> Path | None:
         """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""

@@ -262,5 +262,12 @@ class MCTSPolicy:
         """Search a fresh tree at ``state`` in ``table`` and return the chosen action."""
         return self.mcts.search(table, state, steps_left, self.rng)
 
+    def get_state(self) -> dict:
+        """The generator's state (for a checkpoint)."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def set_state(self, state: dict) -> None:
+        self.rng.bit_generator.state = state["rng"]
+
     def __repr__(self) -> str:
         return f"MCTSPolicy({self.mcts!r}, seed={self.seed})"

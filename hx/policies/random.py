@@ -41,5 +41,12 @@ class RandomPolicy:
             return int(space.start + self.rng.integers(space.n))
         return self.rng.uniform(space.low, space.high).astype(space.dtype)
 
+    def get_state(self) -> dict:
+        """The generator's state (for a checkpoint)."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def set_state(self, state: dict) -> None:
+        self.rng.bit_generator.state = state["rng"]
+
     def __repr__(self) -> str:
         return f"RandomPolicy({self.action_space!r}, seed={self.seed})"

@@ -21,7 +21,9 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.models.base import DynamicsModel
 from hx.policies.imagination_env import ImaginationVecEnv
+from hx.checkpoint import generator_state, set_generator_state
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
+from hx.policies.sac_state import agent_state, load_agent_state
 from hx.rewards.base import IntrinsicReward
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
@@ -112,6 +114,21 @@ class ImaginationSAC:
             return self.action_space.sample()
         action, _ = self.agent.predict(obs, deterministic=False)
         return action
+
+    def get_state(self) -> dict:
+        """The agent (networks, optimizers, replay buffer), the schedule's counter, the draws."""
+        return {"agent": None if self.agent is None else agent_state(self.agent), "updates": self.updates,
+                "imagination": generator_state(self.venv.generator),
+                "action_space": generator_state(self.action_space.np_random)}
+
+    def set_state(self, state: dict) -> None:
+        self.updates = int(state["updates"])
+        self.agent = None
+        if state["agent"] is not None:
+            self.agent = self._new_agent()
+            load_agent_state(self.agent, state["agent"])
+        set_generator_state(self.venv.generator, state["imagination"])
+        set_generator_state(self.action_space.np_random, state["action_space"])
 
     def save(self, path: Path) -> Path | None:
         """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""

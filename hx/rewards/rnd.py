@@ -10,6 +10,7 @@ import torch
 from torch import nn
 
 from hx.models.base import FitSchedule
+from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
@@ -56,7 +57,7 @@ class MLP(nn.Module):
         return x
 
 
-class RND(nn.Module, IntrinsicReward):
+class RND(FittedState, nn.Module, IntrinsicReward):
     """``r(s') = mean_k (g_hat(n(s')) - g(n(s')))_k^2``: a fixed random target net g, a trained g_hat.
 
     ``g, g_hat: R^d -> R^k`` are MLPs of the same shape, initialized independently; g is frozen

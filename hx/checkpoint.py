@@ -1,0 +1,238 @@
+"""Checkpoints: what a run needs to continue exactly after a kill, written atomically, read safely.
+
+A checkpoint is one ``torch.save`` of a nested dict of tensors, numbers, strings, lists, tuples and
+dicts (numpy arrays become tensors on the way, see :func:`to_safe`), so it loads with
+``torch.load(weights_only=True)``: nothing in it can run code. Each is written to a temporary file
+in the same directory and renamed into place, so a file named ``step-<n>.pt`` is always whole;
+the newest ``keep`` stay. At resume the newest that loads is used; one that does not load is
+reported (printed, and returned in ``Checkpoints.rejected``) and the one before it is tried.
+
+Loops save at their natural boundaries (the end of an episode) once ``every`` env steps have passed
+since the last save, and at once when a SIGTERM or SIGUSR1 arrived (Slurm's and submitit's
+preemption signals): then they raise :class:`Preempted`, and rerunning the same command resumes.
+"""
+from __future__ import annotations
+
+import os
+import random
+import re
+import signal
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+FILE = re.compile(r"^step-(\d+)\.pt$")
+STOP_SIGNALS = ("SIGTERM", "SIGUSR1")
+
+
+class Preempted(BaseException):
+    """Raised by a loop after it saved a checkpoint because a stop signal arrived."""
+
+    def __init__(self, signum: int, step: int) -> None:
+        super().__init__(f"stopped by {signal.Signals(signum).name} at env step {step}; checkpoint saved")
+        self.signum, self.step = signum, step
+
+
+# ---- values a weights-only unpickler accepts -------------------------------------------------
+def to_safe(value: Any) -> Any:
+    """``value`` with every numpy array (and numpy scalar) turned into something weights-only
+    loading accepts: arrays become ``{"__ndarray__": tensor, "dtype": str}``."""
+    if isinstance(value, np.ndarray):
+        dtype = str(value.dtype)
+        data = value.astype(np.int64) if value.dtype == np.uint32 else value
+        return {"__ndarray__": torch.from_numpy(np.ascontiguousarray(data)).clone(), "dtype": dtype}
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, dict):
+        return {k: to_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        items = [to_safe(v) for v in value]
+        return items if isinstance(value, list) else tuple(items)
+    return value
+
+
+def from_safe(value: Any) -> Any:
+    """The inverse of :func:`to_safe`."""
+    if isinstance(value, dict):
+        if "__ndarray__" in value:
+            return value["__ndarray__"].numpy().astype(value["dtype"])
+        return {k: from_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        items = [from_safe(v) for v in value]
+        return items if isinstance(value, list) else tuple(items)
+    return value
+
+
+# ---- random number generators ----------------------------------------------------------------
+def global_rng_state() -> dict:
+    """The process-wide generators: python's, numpy's legacy global one, torch's (CPU, CUDA)."""
+    state = {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_global_rng_state(state: dict) -> None:
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    torch.set_rng_state(state["torch"])
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def generator_state(gen: np.random.Generator | torch.Generator) -> Any:
+    """The state of a numpy Generator (its bit generator's dict) or a torch Generator (a tensor)."""
+    if isinstance(gen, torch.Generator):
+        return gen.get_state()
+    return gen.bit_generator.state
+
+
+def set_generator_state(gen: np.random.Generator | torch.Generator, state: Any) -> None:
+    if isinstance(gen, torch.Generator):
+        gen.set_state(state)
+    else:
+        gen.bit_generator.state = state
+
+
+def _envs_within(env) -> list:
+    """``env.unwrapped`` and every gymnasium env it holds (an inner maze or hand env), depth first."""
+    import gymnasium as gym
+
+    found, todo = [], [env.unwrapped]
+    while todo:
+        e = todo.pop(0)
+        if any(e is f for f in found):
+            continue
+        found.append(e)
+        todo.extend(v.unwrapped for v in vars(e).values() if isinstance(v, gym.Env))
+    return found
+
+
+def env_rng_state(env) -> dict:
+    """The generators of a gymnasium env (and of the envs inside it) that a reset or an
+    action-space sample draws from."""
+    return {"envs": [None if e._np_random is None else generator_state(e._np_random) for e in _envs_within(env)],
+            "action_space": generator_state(env.action_space.np_random)}
+
+
+def set_env_rng_state(env, state: dict) -> None:
+    envs = _envs_within(env)
+    if len(envs) != len(state["envs"]):
+        raise ValueError(f"checkpoint holds the generators of {len(state['envs'])} envs, this env has {len(envs)}")
+    for e, s in zip(envs, state["envs"]):
+        if s is not None:
+            set_generator_state(e.np_random, s)
+    set_generator_state(env.action_space.np_random, state["action_space"])
+
+
+def optimizer_state(optimizer: torch.optim.Optimizer | None) -> dict | None:
+    return None if optimizer is None else optimizer.state_dict()
+
+
+# ---- the files -------------------------------------------------------------------------------
+class Checkpoints:
+    """The checkpoints of one run in ``directory``.
+
+    Args:
+        directory: where ``step-<n>.pt`` files go (``<run output dir>/hx/checkpoints``).
+        every: env steps between saves (0: only on a stop signal).
+        keep: how many of the newest files stay (>= 1).
+    """
+
+    def __init__(self, directory: str | os.PathLike, every: int, keep: int = 2) -> None:
+        self.directory = Path(directory)
+        self.every, self.keep = int(every), int(keep)
+        self.last_saved = 0
+        self.header: dict = {}  # saved with every checkpoint: the MLflow run id and the config
+        self.stop_signal: int | None = None
+        self.rejected: list[tuple[Path, str]] = []
+
+    # -- signals
+    def install_signal_handlers(self) -> None:
+        """SIGTERM / SIGUSR1 ask the loop to save and stop at its next boundary (main thread only)."""
+        if sys.platform == "win32":
+            return
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for name in STOP_SIGNALS:
+            signal.signal(getattr(signal, name), self._on_signal)
+
+    def _on_signal(self, signum, frame) -> None:
+        self.stop_signal = signum
+        print(f"[hx] {signal.Signals(signum).name}: saving a checkpoint at the next episode end, then "
+              "stopping; rerun the same command to resume", file=sys.stderr, flush=True)
+
+    # -- saving
+    def due(self, step: int) -> bool:
+        """Whether a loop at a boundary at env step ``step`` should save now."""
+        if self.stop_signal is not None:
+            return True
+        return self.every > 0 and step - self.last_saved >= self.every
+
+    def at_boundary(self, step: int, state_fn) -> None:
+        """At a loop's boundary (env step ``step``): if due, save the header, the process-wide
+        generators and ``state_fn()`` (the loop's objects); after a stop signal, then raise
+        :class:`Preempted`."""
+        if not self.due(step):
+            return
+        self.save(step, {**self.header, "rng": global_rng_state(), "experiment": state_fn()})
+        if self.stop_signal is not None:
+            raise Preempted(self.stop_signal, step)
+
+    def save(self, step: int, state: dict) -> Path:
+        """Write ``state`` as ``step-<step>.pt`` atomically, drop all but the newest ``keep``."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        path = self.directory / f"step-{step}.pt"
+        payload = {"step": int(step), "state": to_safe(state)}
+        fd, tmp = tempfile.mkstemp(dir=self.directory, prefix=f".step-{step}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as handle:
+                torch.save(payload, handle)
+                handle.flush()
+                os.fsync(handle.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self.last_saved = int(step)
+        for old in self.files()[:-self.keep]:
+            old.unlink(missing_ok=True)
+        return path
+
+    # -- loading
+    def files(self) -> list[Path]:
+        """The checkpoint files, oldest first."""
+        if not self.directory.is_dir():
+            return []
+        found = [(int(m.group(1)), p) for p in self.directory.iterdir() if (m := FILE.match(p.name))]
+        return [p for _, p in sorted(found)]
+
+    def load_latest(self) -> tuple[int, dict] | None:
+        """(step, state) of the newest checkpoint that loads, or None when there is none.
+
+        A file that fails to load (truncated, corrupt, not a checkpoint) is reported on stderr,
+        recorded in ``rejected``, and the one before it is tried."""
+        for path in reversed(self.files()):
+            try:
+                payload = torch.load(path, map_location="cpu", weights_only=True)
+                step, state = int(payload["step"]), from_safe(payload["state"])
+            except Exception as err:  # noqa: BLE001 - any failure to read means "not usable"
+                reason = f"{type(err).__name__}: {str(err).splitlines()[0][:200] if str(err) else ''}"
+                self.rejected.append((path, reason))
+                print(f"[hx] checkpoint {path} is unusable ({reason}); trying the one before it",
+                      file=sys.stderr, flush=True)
+                continue
+            self.last_saved = step
+            return step, state
+        return None
+
+    def clear(self) -> None:
+        """Remove every checkpoint (after the run finished)."""
+        for path in self.files():
+            path.unlink(missing_ok=True)

@@ -1,0 +1,92 @@
+"""Resume: rerunning a command with the same output directory continues the run that died there.
+
+A job writes ``<output dir>/hx/mlflow_run_id`` when its MLflow run opens, and its loop writes
+checkpoints to ``<output dir>/hx/checkpoints`` (:mod:`hx.checkpoint`). On start, a job that finds
+a usable checkpoint reopens that MLflow run and continues from the checkpoint's step; one that finds
+only the id of an unfinished run reopens it and starts over (the steps it logged before are not
+logged again). A checkpoint made with another configuration is refused with the keys that differ.
+Once a run finishes its checkpoints are removed: a later rerun there starts a new MLflow run.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from hx.checkpoint import Checkpoints, set_global_rng_state
+from hx.config import ConfigError
+
+RUN_ID_FILE = "mlflow_run_id"
+
+
+@dataclass
+class Resume:
+    """What a job starts from: the MLflow run to reopen (or None: a new one), and the checkpoint."""
+
+    run_id: str | None
+    checkpoints: Checkpoints
+    step: int | None = None
+    state: dict | None = None  # the experiment's part of the checkpoint
+    rng: dict | None = None  # the process-wide generators at the checkpoint
+
+    @property
+    def resumed(self) -> bool:
+        return self.state is not None
+
+
+def _diff(saved: dict, current: dict, prefix: str = "") -> list[str]:
+    keys = sorted(set(saved) | set(current))
+    out = []
+    for key in keys:
+        a, b = saved.get(key, "<missing>"), current.get(key, "<missing>")
+        if isinstance(a, dict) and isinstance(b, dict):
+            out.extend(_diff(a, b, f"{prefix}{key}."))
+        elif a != b:
+            out.append(f"{prefix}{key}: checkpoint {a!r}, now {b!r}")
+    return out
+
+
+def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
+    """Read the output directory: which MLflow run to continue, and from which checkpoint.
+
+    Args:
+        cfg: the job's config (``checkpoint.every``, ``checkpoint.keep``).
+        out_dir: the job's output directory.
+        run_status: ``run_id -> status or None`` (None: no such run in the store).
+    """
+    hx_dir = out_dir / "hx"
+    checkpoints = Checkpoints(hx_dir / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep)
+    id_file = hx_dir / RUN_ID_FILE
+    run_id = id_file.read_text().strip() if id_file.is_file() else None
+    if run_id and run_status(run_id) in (None, "FINISHED"):
+        run_id = None  # finished (or gone from the store): this is a new run
+        checkpoints.clear()
+    found = checkpoints.load_latest() if run_id else None
+    if found is None:
+        return Resume(run_id, checkpoints)
+    step, payload = found
+    current = OmegaConf.to_container(cfg, resolve=True)
+    differences = _diff(payload["config"], current)
+    if differences:
+        raise ConfigError(
+            f"the output directory {out_dir} holds a checkpoint (env step {step}) of a run with another "
+            "configuration, so it cannot be resumed with this one:\n  " + "\n  ".join(differences[:20])
+            + "\nRerun with the same overrides to resume it, or give another output directory "
+            "(hydra.run.dir=...)")
+    return Resume(payload["run_id"], checkpoints, step, payload["experiment"], payload["rng"])
+
+
+def begin(resume: Resume, cfg: DictConfig, run_id: str, out_dir: Path) -> None:
+    """Record the run's id in its output directory and give the checkpoints their header."""
+    hx_dir = out_dir / "hx"
+    hx_dir.mkdir(parents=True, exist_ok=True)
+    (hx_dir / RUN_ID_FILE).write_text(run_id)
+    resume.checkpoints.header = {"run_id": run_id, "config": OmegaConf.to_container(cfg, resolve=True)}
+    resume.checkpoints.install_signal_handlers()
+
+
+def restore_rng(resume: Resume) -> None:
+    """Set the process-wide generators as they were at the checkpoint: last, after every object
+    was rebuilt (building one draws from them)."""
+    set_global_rng_state(resume.rng)
