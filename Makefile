@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TORCH  := torch==2.13.0
 
-.PHONY: install run test ui lint clean
+.PHONY: install run test bench ui lint clean
 
 install: $(STAMP)
 
@@ -23,6 +23,11 @@ run: install
 
 test: install
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# The benchmark suite (benchmarks/, issue 7): one process, every figure a ratio against a reference
+# measured in the same run; writes benchmarks/results.json and prints a table. ARGS=--quick: seconds.
+bench: install
+	$(BIN)/python -m benchmarks.run $(ARGS)
 
 # The MLflow UI over the default store (sqlite:///<this directory>/mlflow.db), on loopback only.
 ui: install

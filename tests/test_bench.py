@@ -1,0 +1,117 @@
+"""The benchmark suite runs: ``python -m benchmarks.run --quick`` writes a well-formed results JSON.
+
+Benchmarks are not tests: nothing here asserts a timing, only that every figure is there, is a
+positive finite number and that its statistics are ordered.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SECTIONS = {
+    "ensemble_step": ["step_ms", "gemm_floor_ms", "ensemble_vs_gemm_floor", "ensemble_vs_square_gemm",
+                      "achieved_gflops", "gemm_gflops", "square_gemm_gflops", "gflop_per_step"],
+    "generator_step": ["step_ms", "ensemble_step_ms", "sample_ms", "generator_vs_ensemble"],
+    "mcts_step": ["action_ms", "default_action_ms", "tabulate_ms", "refit_ms", "chain_run"],
+    "imagination": ["transitions_per_s", "step_ms", "gemm_floor_step_ms", "imagination_vs_gemm_floor"],
+    "sac_wrapper_overhead": ["plain_steps_per_s", "wrapped_steps_per_s", "reward_wrapper_vs_plain"],
+    "scaling": ["ensemble_sizes", "batch_sizes", "rows"],
+}
+TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain"]
+STAT_KEYS = {"median", "min", "max", "q1", "q3", "n", "unit"}
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """(results dict, stdout) of one quick run into a temporary file."""
+    out = tmp_path_factory.mktemp("bench") / "results.json"
+    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.run", "--quick", "--out", str(out)],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return json.loads(out.read_text()), proc.stdout
+
+
+def numbers(node, path=""):
+    """Every (path, number) in a JSON tree, booleans excluded."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from numbers(v, f"{path}.{k}")
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from numbers(v, f"{path}[{i}]")
+    elif isinstance(node, (int, float)) and not isinstance(node, bool):
+        yield path, node
+
+
+def stat_dicts(node):
+    """Every statistics dict (median, min, max, ...) in a JSON tree."""
+    if isinstance(node, dict):
+        if STAT_KEYS <= set(node):
+            yield node
+        for v in node.values():
+            yield from stat_dicts(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from stat_dicts(v)
+
+
+def test_every_section_and_figure_is_there(quick):
+    results, _ = quick
+    assert results["mode"] == "quick"
+    for section, keys in SECTIONS.items():
+        assert section in results, section
+        missing = [k for k in keys if k not in results[section]]
+        assert not missing, f"{section} lacks {missing}"
+    chain = results["mcts_step"]["chain_run"]
+    assert {"wall_s", "episodes", "env_steps", "env_steps_per_s", "command"} <= set(chain)
+
+
+def test_every_measured_number_is_positive_and_finite(quick):
+    results, _ = quick
+    found = 0
+    for section in SECTIONS:
+        for path, value in numbers(results[section], section):
+            assert math.isfinite(value) and value > 0, f"{path} = {value}"
+            found += 1
+    assert found > 50
+    assert results["total_s"] > 0
+
+
+def test_statistics_are_ordered_and_ratios_unitless(quick):
+    results, _ = quick
+    stats = list(stat_dicts({k: results[k] for k in SECTIONS}))
+    assert len(stats) > 20
+    for s in stats:
+        assert s["min"] <= s["q1"] <= s["median"] <= s["q3"] <= s["max"], s
+        assert isinstance(s["n"], int) and s["n"] >= 1
+    for section, key in [("ensemble_step", "ensemble_vs_gemm_floor"), ("generator_step", "generator_vs_ensemble"),
+                         ("imagination", "imagination_vs_gemm_floor"),
+                         ("sac_wrapper_overhead", "reward_wrapper_vs_plain")]:
+        assert results[section][key]["unit"] == "x"
+
+
+def test_scaling_table_has_a_row_per_size_pair(quick):
+    scaling = quick[0]["scaling"]
+    pairs = {(r["ensemble_size"], r["batch_size"]) for r in scaling["rows"]}
+    assert pairs == {(e, b) for e in scaling["ensemble_sizes"] for b in scaling["batch_sizes"]}
+    for row in scaling["rows"]:
+        assert {"generator_step_ms", "sample_ms", "predict_reward_ms", "variance_reward_ms"} <= set(row)
+
+
+def test_machine_info_and_targets(quick):
+    results, stdout = quick
+    machine = results["machine"]
+    assert machine["cpu"] and machine["cpu_count"] >= 1 and machine["torch_threads"] >= 1
+    assert machine["torch"] and machine["device"]
+    assert set(results["targets"]) == set(TARGETS)
+    for name, t in results["targets"].items():
+        assert isinstance(t["met"], bool) and math.isfinite(t["value"]) and t["target"][:2] in ("<=", ">=")
+        assert name in stdout  # the printed table lists every target
