@@ -27,6 +27,7 @@ import torch
 
 FILE = re.compile(r"^step-(\d+)\.pt$")
 STOP_SIGNALS = ("SIGTERM", "SIGUSR1")
+HANDOFF_S = 60  # seconds a submitit job waits for an episode end before it requeues anyway
 
 
 class Preempted(BaseException):
@@ -35,6 +36,15 @@ class Preempted(BaseException):
     def __init__(self, signum: int, step: int) -> None:
         super().__init__(f"stopped by {signal.Signals(signum).name} at env step {step}; checkpoint saved")
         self.signum, self.step = signum, step
+
+
+def _submitit_role(handler) -> str | None:
+    """``"requeue"`` for submitit's checkpoint-and-requeue handler, ``"bypass"`` for the one with
+    which it ignores a signal, None for anything else."""
+    owner = getattr(handler, "__self__", None)
+    if owner is None or not type(owner).__module__.startswith("submitit"):
+        return None
+    return "requeue" if handler.__name__ == "checkpoint_and_try_requeue" else "bypass"
 
 
 # ---- values a weights-only unpickler accepts -------------------------------------------------
@@ -149,19 +159,45 @@ class Checkpoints:
         self.last_saved = 0
         self.header: dict = {}  # saved with every checkpoint: the MLflow run id and the config
         self.stop_signal: int | None = None
+        self._handoff = None  # submitit's requeue handler, once its signal arrived
         self.rejected: list[tuple[Path, str]] = []
 
     # -- signals
     def install_signal_handlers(self) -> None:
-        """SIGTERM / SIGUSR1 ask the loop to save and stop at its next boundary (main thread only)."""
-        if sys.platform == "win32":
-            return
+        """SIGTERM / SIGUSR1 ask the loop to save and stop at its next boundary (main thread only).
+
+        Under submitit (a Slurm job of ``hydra/launcher=slurm``) its own handlers stay: SIGTERM is
+        ignored as submitit ignores it, and its preemption signal (USR2) first lets the loop save at
+        its next boundary, then hands over to submitit, which requeues the job (``max_num_timeout``)
+        - or does so after ``HANDOFF_S`` seconds if no boundary came (the last periodic checkpoint
+        is then the one resumed from)."""
         import threading
 
-        if threading.current_thread() is not threading.main_thread():
+        if sys.platform == "win32" or threading.current_thread() is not threading.main_thread():
             return
-        for name in STOP_SIGNALS:
-            signal.signal(getattr(signal, name), self._on_signal)
+        for name in (*STOP_SIGNALS, "SIGUSR2"):
+            sig = getattr(signal, name)
+            current = signal.getsignal(sig)
+            role = _submitit_role(current)
+            if role == "requeue":
+                self.hand_off_to(sig, current)
+            elif role is None and name in STOP_SIGNALS:
+                signal.signal(sig, self._on_signal)
+
+    def hand_off_to(self, sig: int, handler) -> None:
+        """On ``sig``: save at the next boundary, then call ``handler(sig, None)`` (which exits)."""
+        def on_signal(signum, frame):
+            self._on_signal(signum, frame)
+            self._handoff = handler
+            signal.signal(signal.SIGALRM, lambda *_: self._hand_off())
+            signal.alarm(HANDOFF_S)
+
+        signal.signal(sig, on_signal)
+
+    def _hand_off(self) -> None:
+        signal.alarm(0)
+        handler, self._handoff = self._handoff, None
+        handler(self.stop_signal, None)
 
     def _on_signal(self, signum, frame) -> None:
         self.stop_signal = signum
@@ -183,6 +219,8 @@ class Checkpoints:
             return
         self.save(step, {**self.header, "rng": global_rng_state(), "experiment": state_fn()})
         if self.stop_signal is not None:
+            if self._handoff is not None:
+                self._hand_off()  # submitit requeues the job and exits
             raise Preempted(self.stop_signal, step)
 
     def save(self, step: int, state: dict) -> Path:

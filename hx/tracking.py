@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, read_write
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
 PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow-skinny", "mlflow", "mujoco",
@@ -231,6 +231,10 @@ class SweepParentRun(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
+        # Pin the directory: a job requeued hours later by submitit must find its checkpoints in
+        # the same place, not in a new ${now:...}.
+        with read_write(config.hydra.sweep):
+            config.hydra.sweep.dir = str(sweep_dir)
         if config.get("dry_run"):
             from hx.dry_run import start
 

@@ -1,0 +1,132 @@
+"""Kill a running hx-run after its first checkpoint, rerun the same command, and compare with an
+uninterrupted run of the same seed: one MLflow run, no metric step twice, the same values."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+# Long enough that the kill lands before the end, short enough for the suite: checkpoints at every
+# episode end (the chain's episodes are 49 steps; acrobot's are cut to 40).
+CASES = {
+    "chain": ["scale=smoke", "experiment.episodes=10", "experiment.stop_when_complete=false",
+              "checkpoint.every=49"],
+    "acrobot": ["env=acrobot", "scale=smoke", "env.max_episode_steps=40", "experiment.steps=600",
+                "checkpoint.every=50"],
+}
+
+
+def _command(tmp: Path, run_dir: str, overrides: list[str]) -> list[str]:
+    return [sys.executable, "-m", "hx.cli", f"hydra.run.dir={tmp / run_dir}",
+            f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}", *overrides]
+
+
+def _env() -> dict:
+    return {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
+
+
+def _run(tmp: Path, run_dir: str, overrides: list[str], check: bool = True) -> subprocess.CompletedProcess:
+    proc = subprocess.run(_command(tmp, run_dir, overrides), cwd=tmp, env=_env(), capture_output=True,
+                          text=True, timeout=600)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"hx-run failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def _start_and_wait_for_checkpoint(tmp: Path, run_dir: str, overrides: list[str]) -> subprocess.Popen:
+    proc = subprocess.Popen(_command(tmp, run_dir, overrides), cwd=tmp, env=_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    checkpoints = tmp / run_dir / "hx" / "checkpoints"
+    deadline = time.time() + 300
+    while not list(checkpoints.glob("step-*.pt")):
+        if proc.poll() is not None:
+            raise AssertionError(f"hx-run ended ({proc.returncode}) before its first checkpoint:\n{proc.stderr.read()}")
+        assert time.time() < deadline, "no checkpoint within 300 s"
+        time.sleep(0.05)
+    return proc
+
+
+def _histories(uri: str) -> dict[str, dict]:
+    """run name -> {run, metrics: {key: [(step, value), ...]}} of every run in the store."""
+    client = MlflowClient(uri)
+    out = {}
+    for run in client.search_runs(client.get_experiment_by_name("hx").experiment_id):
+        metrics = {}
+        for key in run.data.metrics:
+            history = client.get_metric_history(run.info.run_id, key)
+            steps = [m.step for m in history]
+            assert len(steps) == len(set(steps)), f"{key} logged a step twice: {sorted(steps)}"
+            metrics[key] = sorted((m.step, m.value) for m in history)
+        out[run.info.run_id] = {"run": run, "metrics": metrics}
+    return out
+
+
+def _split(histories: dict) -> tuple[dict, dict]:
+    resumed = [h for h in histories.values() if "hx.resumed_from" in h["run"].data.tags]
+    plain = [h for h in histories.values() if "hx.resumed_from" not in h["run"].data.tags]
+    assert len(resumed) == 1 and len(plain) == 1, f"expected one resumed and one plain run, got {len(histories)}"
+    return resumed[0], plain[0]
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, case):
+    overrides = CASES[case]
+    _run(tmp_path, "reference", overrides)
+    proc = _start_and_wait_for_checkpoint(tmp_path, "killed", overrides)
+    proc.kill()
+    proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    assert list((tmp_path / "killed" / "hx" / "checkpoints").glob("step-*.pt")), "the run ended before the kill"
+
+    again = _run(tmp_path, "killed", overrides)
+    assert "[hx] resuming MLflow run" in again.stdout
+    resumed, reference = _split(_histories(f"sqlite:///{tmp_path / 'mlflow.db'}"))
+    assert resumed["run"].info.status == "FINISHED"
+    assert resumed["run"].data.tags["hx.resumed_from"].startswith("env step ")
+    assert resumed["metrics"] == reference["metrics"]  # every step of every metric, exactly
+    assert len(resumed["metrics"]) >= 3
+    assert not list((tmp_path / "killed" / "hx" / "checkpoints").glob("*.pt"))  # removed once finished
+
+
+def test_sigterm_saves_a_checkpoint_stops_and_the_rerun_finishes_the_same_run(tmp_path):
+    overrides = CASES["chain"]
+    _run(tmp_path, "reference", overrides)
+    proc = _start_and_wait_for_checkpoint(tmp_path, "stopped", overrides)
+    first = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert "Rerun the same command" in stderr
+    saved = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
+    assert saved - first, "SIGTERM saved no new checkpoint"
+    histories = _histories(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    stopped = [h["run"] for h in histories.values() if "hx.preempted" in h["run"].data.tags]
+    assert len(stopped) == 1 and stopped[0].info.status == "KILLED"
+
+    _run(tmp_path, "stopped", overrides)
+    resumed, reference = _split(_histories(f"sqlite:///{tmp_path / 'mlflow.db'}"))
+    assert resumed["run"].info.run_id == stopped[0].info.run_id
+    assert resumed["run"].info.status == "FINISHED"
+    assert resumed["metrics"] == reference["metrics"]
+
+
+def test_a_rerun_with_other_overrides_is_refused_and_logs_nothing(tmp_path):
+    overrides = CASES["chain"]
+    proc = _start_and_wait_for_checkpoint(tmp_path, "killed", overrides)
+    proc.kill()
+    proc.wait(timeout=60)
+    client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    before = client.search_runs(client.get_experiment_by_name("hx").experiment_id)
+    other = _run(tmp_path, "killed", [*overrides, "seed=7"], check=False)
+    assert other.returncode == 2
+    assert "seed: checkpoint 0, now 7" in other.stderr
+    assert "hydra.run.dir" in other.stderr
+    after = client.search_runs(client.get_experiment_by_name("hx").experiment_id)
+    assert [r.info.run_id for r in after] == [r.info.run_id for r in before]
+    assert after[0].info.status == "RUNNING"  # the killed run is untouched, still resumable
