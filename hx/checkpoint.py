@@ -30,6 +30,20 @@ STOP_SIGNALS = ("SIGTERM", "SIGUSR1")
 HANDOFF_S = 60  # seconds a submitit job waits for an episode end before it requeues anyway
 
 
+class Diverged(FloatingPointError):
+    """A loss became NaN or inf; the message names what and the env step."""
+
+
+def check_loss(loss: float, what: str, step: int) -> float:
+    """``loss`` if finite, else :class:`Diverged` naming ``what`` and ``step``."""
+    import math
+
+    if not math.isfinite(loss):
+        raise Diverged(f"{what} loss is {loss} at env step {step}: the fit diverged (a smaller learning "
+                       "rate, or inputs without NaN, would avoid it)")
+    return loss
+
+
 class Preempted(BaseException):
     """Raised by a loop after it saved a checkpoint because a stop signal arrived."""
 
@@ -243,6 +257,16 @@ class Checkpoints:
             old.unlink(missing_ok=True)
         return path
 
+    def save_failed(self, step: int, state: dict) -> Path:
+        """The state at a failure (e.g. a diverged fit) as ``failed-step-<n>.pt``, for a post-mortem:
+        it is never resumed from (resuming uses the last good ``step-<n>.pt``)."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        path = self.directory / f"failed-step-{step}.pt"
+        tmp = path.with_suffix(".tmp")
+        torch.save({"step": int(step), "state": to_safe({**self.header, "experiment": state})}, tmp)
+        os.replace(tmp, path)
+        return path
+
     # -- loading
     def files(self) -> list[Path]:
         """The checkpoint files, oldest first."""
@@ -271,6 +295,6 @@ class Checkpoints:
         return None
 
     def clear(self) -> None:
-        """Remove every checkpoint (after the run finished)."""
+        """Remove the checkpoints to resume from (after the run finished); failure states stay."""
         for path in self.files():
             path.unlink(missing_ok=True)

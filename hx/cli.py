@@ -25,7 +25,7 @@ def _run(cfg: DictConfig) -> float | None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from hx.checkpoint import Preempted
+    from hx.checkpoint import Diverged, Preempted
     from hx.config import ConfigError
 
     hydra_cfg = HydraConfig.get() if HydraConfig.initialized() else None
@@ -37,6 +37,9 @@ def _run(cfg: DictConfig) -> float | None:
             raise SystemExit(2) from None
         except Preempted as err:  # checkpoint saved; the shell sees the signal's usual status
             raise SystemExit(128 + err.signum) from None
+        except Diverged as err:
+            print(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED", file=sys.stderr)
+            raise SystemExit(1) from None
     try:
         return _validate_and_run(cfg)
     except Preempted as err:  # the whole process is being stopped: so is the sweep

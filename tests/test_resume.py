@@ -130,3 +130,31 @@ def test_a_rerun_with_other_overrides_is_refused_and_logs_nothing(tmp_path):
     after = client.search_runs(client.get_experiment_by_name("hx").experiment_id)
     assert [r.info.run_id for r in after] == [r.info.run_id for r in before]
     assert after[0].info.status == "RUNNING"  # the killed run is untouched, still resumable
+
+
+@pytest.mark.parametrize("env", ["chain", "acrobot"])
+def test_a_diverged_fit_stops_the_run_failed_with_its_step_and_a_saved_state(tmp_path, env):
+    import torch
+
+    proc = _run(tmp_path, "nan", [f"env={env}", "scale=smoke", "model.lr=1e30"], check=False)
+    assert proc.returncode == 1
+    assert "loss is nan at env step" in proc.stderr and "failed-step-" in proc.stderr
+    (run,) = _histories(f"sqlite:///{tmp_path / 'mlflow.db'}").values()
+    assert run["run"].info.status == "FAILED"
+    assert "loss is nan at env step" in run["run"].data.tags["error"]
+    (saved,) = (tmp_path / "nan" / "hx" / "checkpoints").glob("failed-step-*.pt")
+    payload = torch.load(saved, weights_only=True)
+    assert payload["state"]["run_id"] == run["run"].info.run_id
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_same_seed_twice_gives_the_same_metrics_and_another_seed_does_not(tmp_path, case):
+    overrides = [*CASES[case], "checkpoint.every=0"]
+    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
+        _run(tmp_path, name, [*overrides, f"seed={seed}"])
+    by_seed: dict[str, list] = {}
+    for h in _histories(f"sqlite:///{tmp_path / 'mlflow.db'}").values():
+        by_seed.setdefault(h["run"].data.tags["seed"], []).append(h["metrics"])
+    (a, b), (c,) = by_seed["0"], by_seed["1"]
+    assert a == b
+    assert a != c

@@ -17,7 +17,7 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import env_rng_state, set_env_rng_state
+from hx.checkpoint import Diverged, check_loss, env_rng_state, set_env_rng_state
 from hx.config import build, env_kwargs, is_set
 from hx.envs.coverage import ChainCoverage
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
@@ -108,7 +108,12 @@ def explore_discrete(
             coverage.update(state_id, action, info["state"])
             step += 1
             if model is not None and step % model.fit_every == 0:
-                loss = model.fit(*buffer.tensors())["loss"]
+                try:
+                    loss = check_loss(model.fit(*buffer.tensors())["loss"], type(model).__name__, step)
+                except Diverged as err:
+                    if resume is not None:
+                        err.args = (f"{err} (its state: {resume.checkpoints.save_failed(step, state())})",)
+                    raise
             obs = next_obs
             bar.update(1)
             if terminated or truncated:

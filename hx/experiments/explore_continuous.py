@@ -17,7 +17,7 @@ from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import env_rng_state, set_env_rng_state
+from hx.checkpoint import Diverged, env_rng_state, set_env_rng_state
 from hx.config import build, build_with, env_kwargs, is_set
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
@@ -113,8 +113,15 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
                     resume.checkpoints.at_boundary(step, lambda: {
                         "recorder": recorder.get_state(), "policy": policy.get_state(), "env": env_rng_state(tapped)})
 
-            drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed, start=start,
-                  at_episode_end=at_episode_end)
+            try:
+                drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed, start=start,
+                      at_episode_end=at_episode_end)
+            except Diverged as err:
+                if resume is not None:
+                    saved = resume.checkpoints.save_failed(recorder.step, {
+                        "recorder": recorder.get_state(), "policy": policy.get_state()})
+                    err.args = (f"{err} (its state: {saved})",)
+                raise
     finally:
         recorder.close()
         env.close()

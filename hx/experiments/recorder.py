@@ -6,7 +6,6 @@ the task return of every episode, all with step = environment steps.
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -14,6 +13,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from hx.buffer import TransitionBuffer
+from hx.checkpoint import check_loss
 from hx.envs.coverage import BinCoverage
 from hx.tracking import Run
 
@@ -42,7 +42,7 @@ class Recorder:
         total_steps: the run's length, for the progress bar and the last log.
         log: the MLflow run.
 
-    A learner's loss that is NaN or inf stops the run with FloatingPointError naming the step.
+    A learner's loss that is NaN or inf stops the run with :class:`hx.checkpoint.Diverged` naming the step.
     """
 
     def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,
@@ -84,11 +84,7 @@ class Recorder:
             if since % learner.fit_every:
                 continue
             info = learner.fit(*self.buffer.tensors())
-            loss = float(info["loss"])
-            if not math.isfinite(loss):
-                raise FloatingPointError(
-                    f"{type(learner).__name__} loss is {loss} at env step {self.step}: the fit diverged"
-                )
+            loss = check_loss(float(info["loss"]), type(learner).__name__, self.step)
             self.stats[f"{label}_loss"] = loss
             if i == 0 and self.on_refit is not None:
                 self.stats.update(self.on_refit(self.buffer) or {})

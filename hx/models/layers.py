@@ -28,6 +28,16 @@ ACTIVATIONS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {
 }
 
 
+# Activations applied in place to the fresh output of each layer's baddbmm: one (E, B, out) tensor
+# less to allocate (and, on a CPU, to page in) per hidden layer. Autograd allows it: baddbmm's
+# backward does not read its output, and relu's and tanh's backward read only theirs. Swish's reads
+# its input, so it stays out of place.
+INPLACE_ACTIVATIONS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {
+    "tanh": torch.tanh_,
+    "relu": torch.relu_,
+}
+
+
 def get_activation(name: str) -> Callable[[torch.Tensor], torch.Tensor]:
     """Look an activation up by name.
 
@@ -53,7 +63,7 @@ def ensemble_forward(x: torch.Tensor, weights: Weights, activation: str) -> torc
     Returns:
         (E, B, out) outputs.
     """
-    act = get_activation(activation)
+    act = INPLACE_ACTIVATIONS.get(activation) or get_activation(activation)
     last = len(weights) - 1
     for i, (w, b) in enumerate(weights):
         x = torch.baddbmm(b, x, w)  # (E, B, out)
