@@ -174,6 +174,7 @@ class Checkpoints:
         self.header: dict = {}  # saved with every checkpoint: the MLflow run id and the config
         self.stop_signal: int | None = None
         self._handoff = None  # submitit's requeue handler, once its signal arrived
+        self._previous: dict = {}  # signal -> the handler before install_signal_handlers
         self.rejected: list[tuple[Path, str]] = []
 
     # -- signals
@@ -189,6 +190,9 @@ class Checkpoints:
 
         if sys.platform == "win32" or threading.current_thread() is not threading.main_thread():
             return
+        for name in (*STOP_SIGNALS, "SIGUSR2", "SIGALRM"):
+            sig = getattr(signal, name)
+            self._previous.setdefault(sig, signal.getsignal(sig))
         for name in (*STOP_SIGNALS, "SIGUSR2"):
             sig = getattr(signal, name)
             current = signal.getsignal(sig)
@@ -197,6 +201,14 @@ class Checkpoints:
                 self.hand_off_to(sig, current)
             elif role is None and name in STOP_SIGNALS:
                 signal.signal(sig, self._on_signal)
+
+    def restore_signal_handlers(self) -> None:
+        """Put back the handlers found by :meth:`install_signal_handlers` (the run is over)."""
+        if self._previous:
+            signal.alarm(0)
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous.clear()
 
     def hand_off_to(self, sig: int, handler) -> None:
         """On ``sig``: save at the next boundary, then call ``handler(sig, None)`` (which exits)."""

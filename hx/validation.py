@@ -248,3 +248,30 @@ def _check_fit(cfg: DictConfig, key: str) -> None:
     _number(cfg, f"{key}.steps", integer=True)
     _number(cfg, f"{key}.every", integer=True)
     _number(cfg, f"{key}.batch_size", integer=True)
+
+
+def check_store_references(cfg: DictConfig, uri: str) -> None:
+    """What the config names in the tracking store exists: ``experiment.explore_run_id`` is a run of
+    the same env with the ``policy.zip`` and ``buffer.npz`` a transfer reuses. Called before the
+    job's own run is opened."""
+    run_id = cfg.experiment.get("explore_run_id")
+    if cfg.experiment.name != "transfer" or not run_id:
+        return
+    from mlflow.tracking import MlflowClient
+
+    from hx.tracking import retry_locked
+
+    client = MlflowClient(tracking_uri=uri)
+    key = "experiment.explore_run_id"
+    try:
+        source = retry_locked(client.get_run, run_id)
+    except Exception as err:  # noqa: BLE001 - any lookup failure means the id is unusable here
+        _fail(key, run_id, f"expected the id of an exploration run in the store at {uri}; there is no "
+                           f"such run ({type(err).__name__})")
+    if source.data.tags.get("env") != cfg.env.name:
+        _fail(key, run_id, f"expected an exploration run of env={cfg.env.name}; that run explored "
+                           f"env={source.data.tags.get('env')}")
+    names = {a.path for a in retry_locked(client.list_artifacts, run_id)}
+    missing = sorted({"policy.zip", "buffer.npz"} - names)
+    if missing:
+        _fail(key, run_id, f"expected a finished exploration run with policy.zip and buffer.npz; it lacks {missing}")

@@ -112,9 +112,16 @@ def test_an_earlier_exploration_run_is_reused(transfer):
     assert run.data.tags["explore_run_id"] == explored.info.run_id
 
 
-def test_a_missing_exploration_run_fails_with_its_id(transfer):
-    with pytest.raises(ConfigError, match="explore_run_id='nope'"):
+def test_a_missing_or_unfit_exploration_run_fails_before_any_run_opens(transfer, tmp_path):
+    with pytest.raises(ConfigError, match="explore_run_id='nope' is not allowed: expected the id of an exploration run"):
         transfer("method=disagreement", "experiment.explore_run_id=nope")
+    client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("hx")
+    assert experiment is None or client.search_runs([experiment.experiment_id]) == []
+    client, other = transfer("env=acrobot", "experiment=explore", "method=random")
+    with pytest.raises(ConfigError, match="expected an exploration run of env=halfcheetah; that run explored env=acrobot"):
+        transfer("method=disagreement", f"experiment.explore_run_id={other.info.run_id}")
+    assert [r.info.run_id for r in client.search_runs([other.info.experiment_id])] == [other.info.run_id]
 
 
 @pytest.mark.parametrize("overrides,text", [

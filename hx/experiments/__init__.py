@@ -14,6 +14,7 @@ from hx import tracking
 from hx.checkpoint import Preempted
 from hx.config import choices
 from hx.resume import begin, prepare
+from hx.validation import check_store_references
 
 
 def _experiments():
@@ -51,6 +52,7 @@ def run_experiment(cfg: DictConfig) -> float | None:
     }
     tags.update({f"choice.{k}": str(v) for k, v in picked.items()})
     uri = tracking.resolve_uri(cfg.tracking.uri, launch_dir)
+    check_store_references(cfg, uri)
     resume = prepare(cfg, out_dir, lambda run_id: tracking.run_status(uri, run_id))
     run = tracking.Run(
         uri,
@@ -86,6 +88,8 @@ def run_experiment(cfg: DictConfig) -> float | None:
         run.log_artifact(out_dir / "hx" / "error.txt")
         run.end("KILLED" if isinstance(err, KeyboardInterrupt) else "FAILED")
         raise
+    finally:
+        resume.checkpoints.restore_signal_handlers()
     run.end("FINISHED")
     resume.checkpoints.clear()
     print(

@@ -65,24 +65,12 @@ class Evaluations(BaseCallback):
         self.bar.close()
 
 
-def load_exploration(log: Run, run_id: str, env_name: str, device) -> tuple[SAC, int]:
-    """The policy of an earlier exploration run (its ``policy.zip``) and its number of env steps."""
-    client = log.client
-    try:
-        source_run = client.get_run(run_id)
-    except Exception as err:
-        raise ConfigError(f"experiment.explore_run_id={run_id!r} is not allowed: no such run in the "
-                          f"store at {log.uri} ({type(err).__name__})") from None
-    if source_run.data.tags.get("env") != env_name:
-        raise ConfigError(f"experiment.explore_run_id={run_id!r} is not allowed: that run explored "
-                          f"env={source_run.data.tags.get('env')}, this one is env={env_name}")
+def load_exploration(log: Run, run_id: str, device) -> tuple[SAC, int]:
+    """The policy of an earlier exploration run (its ``policy.zip``) and its number of env steps;
+    the run was checked at start-up (:func:`hx.validation.check_store_references`)."""
     with tempfile.TemporaryDirectory() as tmp:
-        try:
-            policy = Path(client.download_artifacts(run_id, "policy.zip", tmp))
-            buffer = Path(client.download_artifacts(run_id, "buffer.npz", tmp))
-        except Exception as err:
-            raise ConfigError(f"experiment.explore_run_id={run_id!r} is not allowed: the run has no "
-                              f"policy.zip / buffer.npz artifacts ({err})") from None
+        policy = Path(log.client.download_artifacts(run_id, "policy.zip", tmp))
+        buffer = Path(log.client.download_artifacts(run_id, "buffer.npz", tmp))
         agent = SAC.load(policy, device=device)
         steps = int(np.load(buffer)["obs"].shape[0])
     return agent, steps
@@ -100,7 +88,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     source, explored = None, 0
     if is_set(cfg.policy):
         if exp.explore_run_id:
-            source, explored = load_exploration(log, exp.explore_run_id, cfg.env.name, device)
+            source, explored = load_exploration(log, exp.explore_run_id, device)
             log.set_tag("explore_run_id", exp.explore_run_id)
         else:
             found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
