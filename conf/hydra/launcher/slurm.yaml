@@ -12,4 +12,6 @@ tasks_per_node: 1
 cpus_per_task: 8
 gpus_per_node: 1
 mem_gb: 32
-max_num_timeout: 0      # requeues of a preempted job (resuming it is issue 6's checkpointing)
+# Requeues of a preempted or timed-out job; a requeued job resumes from its last checkpoint into the
+# same MLflow run (hx.checkpoint: the run saves at its next episode end, then submitit requeues).
+max_num_timeout: 0
