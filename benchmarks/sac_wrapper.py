@@ -30,7 +30,7 @@ class Sizes:
     repeats: int
 
 
-FULL = Sizes(PAPER, warmup=300, steps=100, repeats=4)
+FULL = Sizes(PAPER, warmup=256, steps=25, repeats=6)
 QUICK = Sizes(SMOKE, warmup=50, steps=20, repeats=2)
 
 
@@ -54,7 +54,7 @@ def run(*, quick: bool, device: torch.device) -> dict:
         agents[name].learn(total_timesteps=sizes.warmup)  # fill the buffer: updates start next
     fns = {name: (lambda a=a: a.learn(total_timesteps=sizes.steps, reset_num_timesteps=False))
            for name, a in agents.items()}
-    rounds = interleaved(fns, repeats=sizes.repeats, warmup=0, device=device)
+    rounds = interleaved(fns, repeats=sizes.repeats, device=device)
     for env in envs.values():
         env.close()
     rate = {name: inverted(stats(samples, "s"), sizes.steps, "steps/s") for name, samples in rounds.items()}

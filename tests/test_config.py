@@ -135,6 +135,9 @@ def test_command_line_groups_override_the_preset(compose_cfg):
         (["model.fit.epochs=3"], "model.fit.epochs / model.fit.steps", "exactly one"),
         (["reward=jrd"], "reward='jrd'", "max_ensemble"),
         (["method=random", "policy=mcts"], "policy='mcts'", "learned models"),
+        (["env=acrobot", "policy=mcts"], "policy='mcts'", "finite state set"),
+        (["checkpoint.every=-5"], "checkpoint.every=-5", "an integer >= 0"),
+        (["checkpoint.keep=0"], "checkpoint.keep=0", "an integer >= 1"),
     ],
 )
 def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):
