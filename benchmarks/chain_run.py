@@ -19,10 +19,11 @@ from benchmarks.builders import compose_config
 
 RUN = ["env=chain", "method=disagreement", "experiment.stop_when_complete=false"]
 QUICK = [*RUN, "scale=smoke", "experiment.episodes=2", "env.n_states=10"]
+TIMEOUT_S = 420  # a run this slow misses the 3-minute target anyway; keeps make bench under 10 minutes
 
 
 def run(*, quick: bool, device: torch.device) -> dict:
-    """Run ``hx-run`` once and return its wall time and throughput."""
+    """Run ``hx-run`` once (stopped after ``TIMEOUT_S``) and return its wall time and throughput."""
     overrides = [*(QUICK if quick else RUN), f"device={device}"]
     cfg = compose_config(overrides)
     env_cfg = cfg.env
@@ -32,11 +33,17 @@ def run(*, quick: bool, device: torch.device) -> dict:
                 f"tracking.uri=sqlite:///{Path(tmp) / 'mlflow.db'}"]
         env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "TQDM_DISABLE": "1"}
         start = time.perf_counter()
-        proc = subprocess.run(args, cwd=tmp, env=env, capture_output=True, text=True)
+        try:
+            proc = subprocess.run(args, cwd=tmp, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            proc = None
         wall = time.perf_counter() - start
+    steps = int(cfg.experiment.episodes) * int(steps_per_episode)
+    result = {"command": "hx-run " + " ".join(overrides), "episodes": int(cfg.experiment.episodes),
+              "env_steps": steps, "wall_s": wall, "env_steps_per_s": steps / wall, "timed_out": proc is None}
+    if proc is None:  # stopped at TIMEOUT_S: wall_s is a lower bound, env_steps_per_s an upper one
+        return result
     if proc.returncode != 0:
         raise RuntimeError(f"hx-run failed ({proc.returncode}): {' '.join(args)}\n"
                            f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    steps = int(cfg.experiment.episodes) * int(steps_per_episode)
-    return {"command": "hx-run " + " ".join(overrides), "episodes": int(cfg.experiment.episodes),
-            "env_steps": steps, "wall_s": wall, "env_steps_per_s": steps / wall}
+    return result

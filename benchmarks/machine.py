@@ -9,6 +9,9 @@ import numpy as np
 import torch
 
 
+THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "LD_PRELOAD")  # recorded when set, with MALLOC_*
+
+
 def cpu_model() -> str:
     """The CPU's model name (``/proc/cpuinfo`` on Linux, else what ``platform`` says)."""
     cpuinfo = Path("/proc/cpuinfo")
@@ -39,7 +42,7 @@ def machine_info(device: torch.device) -> dict:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "device": str(device),
-        "thread_env": {k: os.environ[k] for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS") if k in os.environ},
+        "env": {k: v for k, v in os.environ.items() if k in THREAD_ENV or k.startswith("MALLOC_")},
         "load_average_start": load_average(),
     }
     if device.type == "cuda":

@@ -86,8 +86,9 @@ def format_table(results: dict) -> str:
             lines.append(f"{label:34} {med:>9}  {spread:26} {unit}")
     chain = lookup(results, ("mcts_step", "chain_run"))
     if chain:
+        note = ", timed out" if chain.get("timed_out") else ""
         lines.append(f"{'chain run, ' + str(chain['episodes']) + ' episodes':34} {_fmt(chain['wall_s']):>9}  "
-                     f"{'n=1':26} s ({_fmt(chain['env_steps_per_s'])} env steps/s)")
+                     f"{'n=1':26} s ({_fmt(chain['env_steps_per_s'])} env steps/s{note})")
     targets = results.get("targets", {})
     if targets:
         lines += ["", f"{'target':26} {'value':>9}  {'bound':10} met"]
