@@ -44,7 +44,7 @@ def _run(cfg: DictConfig) -> float | None:
         return _validate_and_run(cfg)
     except Preempted as err:  # the whole process is being stopped: so is the sweep
         raise SystemExit(128 + err.signum) from None
-    except (KeyboardInterrupt, GeneratorExit):
+    except (KeyboardInterrupt, GeneratorExit, SystemExit):  # SystemExit: e.g. submitit requeueing the job
         raise
     except BaseException as err:  # the other jobs still run
         from hx.failures import record_failure, report_job_failure

@@ -158,3 +158,24 @@ def test_the_same_seed_twice_gives_the_same_metrics_and_another_seed_does_not(tm
     (a, b), (c,) = by_seed["0"], by_seed["1"]
     assert a == b
     assert a != c
+
+
+def test_submitit_requeues_a_timed_out_job_and_it_resumes_into_the_same_run(tmp_path):
+    # submitit's local executor signals USR2 30 s before timeout_min=1 runs out and requeues the job
+    # (up to 3 times); a chain of 150 smoke episodes needs longer than those 30 s.
+    episodes = 150
+    env = {**_env(), "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "hx.cli", "-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=1",
+         "scale=smoke", f"experiment.episodes={episodes}", "experiment.stop_when_complete=false",
+         "checkpoint.every=0", f"hydra.sweep.dir={tmp_path / 'sweep'}", f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    logs = "".join(p.read_text() for p in (tmp_path / "sweep" / ".submitit").rglob("*_log.*"))
+    assert "Requeued job" in logs and "[hx] resuming MLflow run" in logs
+    runs = [h for h in _histories(f"sqlite:///{tmp_path / 'mlflow.db'}").values()
+            if h["run"].data.tags.get("hx.sweep") != "true"]
+    (job,) = runs
+    assert job["run"].info.status == "FINISHED"
+    assert "submitit requeues" in job["run"].data.tags["hx.preempted"]
+    assert [s for s, _ in job["metrics"]["transitions_explored"]] == list(range(1, episodes + 1))

@@ -77,10 +77,11 @@ def run_experiment(cfg: DictConfig) -> float | None:
     start = time.time()
     try:
         result = experiment(cfg, run, out_dir, resume)
-    except Preempted as err:
-        run.set_tag("hx.preempted", str(err))
+    except (Preempted, SystemExit) as err:  # SystemExit: submitit requeues the job after our checkpoint
+        why = str(err) if isinstance(err, Preempted) else f"exit {err.code} after the checkpoint (submitit requeues)"
+        run.set_tag("hx.preempted", why)
         run.end("KILLED")
-        print(f"[hx] {err}. Rerun the same command (same output directory {out_dir}) to resume.", file=sys.stderr)
+        print(f"[hx] {why}. Rerun the same command (same output directory {out_dir}) to resume.", file=sys.stderr)
         raise
     except BaseException as err:
         run.set_tag("error", f"{type(err).__name__}: {err}"[:5000])
