@@ -52,6 +52,19 @@ def _start_and_wait_for_checkpoint(tmp: Path, run_dir: str, overrides: list[str]
     return proc
 
 
+def _children(pid: int) -> list[int]:
+    """The pids of the processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
 def _histories(uri: str) -> dict[str, dict]:
     """run name -> {run, metrics: {key: [(step, value), ...]}} of every run in the store."""
     client = MlflowClient(uri)
@@ -67,17 +80,29 @@ def _histories(uri: str) -> dict[str, dict]:
     return out
 
 
-def _split(histories: dict) -> tuple[dict, dict]:
-    resumed = [h for h in histories.values() if "hx.resumed_from" in h["run"].data.tags]
-    plain = [h for h in histories.values() if "hx.resumed_from" not in h["run"].data.tags]
-    assert len(resumed) == 1 and len(plain) == 1, f"expected one resumed and one plain run, got {len(histories)}"
-    return resumed[0], plain[0]
+def _only_run(tmp: Path) -> dict:
+    (only,) = _histories(f"sqlite:///{tmp / 'mlflow.db'}").values()
+    return only
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """reference(case) -> the metrics of an uninterrupted run of that case (run once per module)."""
+    done: dict[str, dict] = {}
+
+    def _reference(case: str) -> dict:
+        if case not in done:
+            tmp = tmp_path_factory.mktemp(f"reference-{case}")
+            _run(tmp, "run", CASES[case])
+            done[case] = _only_run(tmp)["metrics"]
+        return done[case]
+
+    return _reference
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, case):
+def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, case, reference):
     overrides = CASES[case]
-    _run(tmp_path, "reference", overrides)
     proc = _start_and_wait_for_checkpoint(tmp_path, "killed", overrides)
     proc.kill()
     proc.wait(timeout=60)
@@ -86,17 +111,16 @@ def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_pat
 
     again = _run(tmp_path, "killed", overrides)
     assert "[hx] resuming MLflow run" in again.stdout
-    resumed, reference = _split(_histories(f"sqlite:///{tmp_path / 'mlflow.db'}"))
+    resumed = _only_run(tmp_path)
     assert resumed["run"].info.status == "FINISHED"
     assert resumed["run"].data.tags["hx.resumed_from"].startswith("env step ")
-    assert resumed["metrics"] == reference["metrics"]  # every step of every metric, exactly
+    assert resumed["metrics"] == reference(case)  # every step of every metric, exactly
     assert len(resumed["metrics"]) >= 3
     assert not list((tmp_path / "killed" / "hx" / "checkpoints").glob("*.pt"))  # removed once finished
 
 
-def test_sigterm_saves_a_checkpoint_stops_and_the_rerun_finishes_the_same_run(tmp_path):
+def test_sigterm_saves_a_checkpoint_stops_and_the_rerun_finishes_the_same_run(tmp_path, reference):
     overrides = CASES["chain"]
-    _run(tmp_path, "reference", overrides)
     proc = _start_and_wait_for_checkpoint(tmp_path, "stopped", overrides)
     first = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
     proc.send_signal(signal.SIGTERM)
@@ -110,10 +134,10 @@ def test_sigterm_saves_a_checkpoint_stops_and_the_rerun_finishes_the_same_run(tm
     assert len(stopped) == 1 and stopped[0].info.status == "KILLED"
 
     _run(tmp_path, "stopped", overrides)
-    resumed, reference = _split(_histories(f"sqlite:///{tmp_path / 'mlflow.db'}"))
+    resumed = _only_run(tmp_path)
     assert resumed["run"].info.run_id == stopped[0].info.run_id
     assert resumed["run"].info.status == "FINISHED"
-    assert resumed["metrics"] == reference["metrics"]
+    assert resumed["metrics"] == reference("chain")
 
 
 def test_a_rerun_with_other_overrides_is_refused_and_logs_nothing(tmp_path):
@@ -148,34 +172,42 @@ def test_a_diverged_fit_stops_the_run_failed_with_its_step_and_a_saved_state(tmp
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_the_same_seed_twice_gives_the_same_metrics_and_another_seed_does_not(tmp_path, case):
-    overrides = [*CASES[case], "checkpoint.every=0"]
-    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
-        _run(tmp_path, name, [*overrides, f"seed={seed}"])
-    by_seed: dict[str, list] = {}
-    for h in _histories(f"sqlite:///{tmp_path / 'mlflow.db'}").values():
-        by_seed.setdefault(h["run"].data.tags["seed"], []).append(h["metrics"])
-    (a, b), (c,) = by_seed["0"], by_seed["1"]
-    assert a == b
-    assert a != c
+def test_the_same_seed_twice_gives_the_same_metrics_and_another_seed_does_not(tmp_path, case, reference):
+    for name, seed in (("again", 0), ("other", 1)):
+        (tmp_path / name).mkdir()
+        _run(tmp_path / name, "run", [*CASES[case], f"seed={seed}"])
+    assert _only_run(tmp_path / "again")["metrics"] == reference(case)
+    assert _only_run(tmp_path / "other")["metrics"] != reference(case)
 
 
-def test_submitit_requeues_a_timed_out_job_and_it_resumes_into_the_same_run(tmp_path):
-    # submitit's local executor signals USR2 30 s before timeout_min=1 runs out and requeues the job
-    # (up to 3 times); a chain of 150 smoke episodes needs longer than those 30 s.
-    episodes = 150
-    env = {**_env(), "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run(
-        [sys.executable, "-m", "hx.cli", "-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=1",
-         "scale=smoke", f"experiment.episodes={episodes}", "experiment.stop_when_complete=false",
-         "checkpoint.every=0", f"hydra.sweep.dir={tmp_path / 'sweep'}", f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    logs = "".join(p.read_text() for p in (tmp_path / "sweep" / ".submitit").rglob("*_log.*"))
-    assert "Requeued job" in logs and "[hx] resuming MLflow run" in logs
+def test_submitit_requeues_a_preempted_job_and_it_resumes_into_the_same_run(tmp_path):
+    # submitit's local executor runs the job in a child of a controller whose pid is the job id;
+    # USR2 is submitit's preemption signal: the job saves at its next episode end, submitit requeues
+    # it, and the requeued job resumes from that checkpoint.
+    episodes = 60
+    args = [sys.executable, "-m", "hx.cli", "-m", "hydra/launcher=submitit_local", "scale=smoke",
+            f"experiment.episodes={episodes}", "experiment.stop_when_complete=false", "checkpoint.every=0",
+            f"hydra.sweep.dir={tmp_path / 'sweep'}", f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"]
+    sweep = subprocess.Popen(args, cwd=tmp_path, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             text=True)
+    jobs, deadline = tmp_path / "sweep" / ".submitit", time.time() + 300
+    while True:  # until the job has logged a few episodes
+        logs = [p for p in jobs.rglob("*_log.err") if p.parent.name.isdigit()] if jobs.is_dir() else []
+        if logs and "episode=3," in logs[0].read_text():
+            break
+        assert sweep.poll() is None, f"the sweep ended early:\n{sweep.stderr.read()[-3000:]}"
+        assert time.time() < deadline, "the job logged no episodes within 300 s"
+        time.sleep(0.1)
+    (task,) = _children(int(logs[0].parent.name))
+    os.kill(task, signal.SIGUSR2)
+    _, stderr = sweep.communicate(timeout=600)
+    assert sweep.returncode == 0, stderr[-3000:]
+    text = "".join(p.read_text() for p in jobs.rglob("*_log.*"))
+    assert "Requeued job" in text and "[hx] resuming MLflow run" in text
     runs = [h for h in _histories(f"sqlite:///{tmp_path / 'mlflow.db'}").values()
             if h["run"].data.tags.get("hx.sweep") != "true"]
     (job,) = runs
     assert job["run"].info.status == "FINISHED"
     assert "submitit requeues" in job["run"].data.tags["hx.preempted"]
+    assert job["run"].data.tags["hx.resumed_from"].startswith("env step ")
     assert [s for s, _ in job["metrics"]["transitions_explored"]] == list(range(1, episodes + 1))
