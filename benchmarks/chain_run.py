@@ -19,7 +19,7 @@ from benchmarks.builders import compose_config
 
 RUN = ["env=chain", "method=disagreement", "experiment.stop_when_complete=false"]
 QUICK = [*RUN, "scale=smoke", "experiment.episodes=2", "env.n_states=10"]
-TIMEOUT_S = 420  # a run this slow misses the 3-minute target anyway; keeps make bench under 10 minutes
+TIMEOUT_S = 300  # a run this slow misses the 3-minute target anyway; bounds make bench on a loaded machine
 
 
 def run(*, quick: bool, device: torch.device) -> dict:

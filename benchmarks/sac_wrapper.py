@@ -30,7 +30,7 @@ class Sizes:
     repeats: int
 
 
-FULL = Sizes(PAPER, warmup=256, steps=25, repeats=6)
+FULL = Sizes(PAPER, warmup=256, steps=20, repeats=5)
 QUICK = Sizes(SMOKE, warmup=50, steps=20, repeats=2)
 
 
