@@ -19,7 +19,12 @@ CASES = {
               "checkpoint.every=49"],
     "acrobot": ["env=acrobot", "scale=smoke", "env.max_episode_steps=40", "experiment.steps=600",
                 "checkpoint.every=50"],
+    # exploration (200 steps, checkpointed in hx's loop), warm-up, then the task agent inside SB3's
+    # learn (checkpointed there): the kill lands in the training stage
+    "transfer": ["env=halfcheetah", "method=disagreement", "scale=smoke", "env.max_episode_steps=50",
+                 "transfer.total_steps=1500", "checkpoint.every=50"],
 }
+FIRST_CHECKPOINT_AFTER = {"transfer": 300}  # kill only after a checkpoint of that step or later
 
 
 def _command(tmp: Path, run_dir: str, overrides: list[str]) -> list[str]:
@@ -39,12 +44,16 @@ def _run(tmp: Path, run_dir: str, overrides: list[str], check: bool = True) -> s
     return proc
 
 
-def _start_and_wait_for_checkpoint(tmp: Path, run_dir: str, overrides: list[str]) -> subprocess.Popen:
+def _checkpoint_steps(directory: Path) -> list[int]:
+    return [int(p.stem.split("-")[1]) for p in directory.glob("step-*.pt")]
+
+
+def _start_and_wait_for_checkpoint(tmp: Path, run_dir: str, overrides: list[str], after: int = 0) -> subprocess.Popen:
     proc = subprocess.Popen(_command(tmp, run_dir, overrides), cwd=tmp, env=_env(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     checkpoints = tmp / run_dir / "hx" / "checkpoints"
     deadline = time.time() + 300
-    while not list(checkpoints.glob("step-*.pt")):
+    while not [s for s in _checkpoint_steps(checkpoints) if s >= after]:
         if proc.poll() is not None:
             raise AssertionError(f"hx-run ended ({proc.returncode}) before its first checkpoint:\n{proc.stderr.read()}")
         assert time.time() < deadline, "no checkpoint within 300 s"
@@ -103,7 +112,7 @@ def reference(tmp_path_factory):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, case, reference):
     overrides = CASES[case]
-    proc = _start_and_wait_for_checkpoint(tmp_path, "killed", overrides)
+    proc = _start_and_wait_for_checkpoint(tmp_path, "killed", overrides, FIRST_CHECKPOINT_AFTER.get(case, 0))
     proc.kill()
     proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL
@@ -171,7 +180,7 @@ def test_a_diverged_fit_stops_the_run_failed_with_its_step_and_a_saved_state(tmp
     assert payload["state"]["run_id"] == run["run"].info.run_id
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("case", ["acrobot", "chain"])
 def test_the_same_seed_twice_gives_the_same_metrics_and_another_seed_does_not(tmp_path, case, reference):
     for name, seed in (("again", 0), ("other", 1)):
         (tmp_path / name).mkdir()

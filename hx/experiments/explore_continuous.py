@@ -92,11 +92,16 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     tapped = RecordTransitions(env, recorder)
     try:
         if hasattr(policy, "run"):  # the policy's own loop (SB3's learn) drives the env
-            if resume is not None:
-                print(f"[hx] policy={cfg.policy.name} runs inside SB3's learn loop, which hx does not "
-                      "checkpoint yet (issue 6): a rerun after a kill starts this stage over in the same "
-                      "MLflow run, logging only steps not logged before")
-            policy.run(tapped, steps=steps, warmup_steps=warmup_steps)
+            resumed = resume.state if resume is not None and resume.resumed else None
+
+            def restore() -> None:
+                recorder.set_state(resumed["recorder"])
+                set_env_rng_state(tapped, resumed["env"])
+                restore_rng(resume)
+
+            policy.run(tapped, steps=steps, warmup_steps=warmup_steps,
+                       checkpoints=None if resume is None else resume.checkpoints,
+                       snapshot=lambda: {"recorder": recorder.get_state()}, resumed=resumed, restore=restore)
         else:
             start = 0
             if resume is not None and resume.resumed:

@@ -21,13 +21,16 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
+from hx.checkpoint import set_env_rng_state
 from hx.config import ConfigError, env_kwargs, is_set
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.policies.psne import PSNESAC
 from hx.policies.sac_agent import SACSettings, make_sac
+from hx.policies.learn_checkpoint import LearnCheckpoints
+from hx.policies.sac_state import load_agent_state
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
-from hx.resume import Resume
+from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 
@@ -79,14 +82,16 @@ def load_exploration(log: Run, run_id: str, device) -> tuple[SAC, int]:
 def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Explore (unless the method has no exploration policy), transfer, train, evaluate.
 
-    The exploration stage checkpoints and resumes like pure exploration; the task agent's training
-    runs inside SB3's ``learn`` and does not checkpoint yet (issue 6): a rerun after a kill there
-    redoes it from the end of exploration, in the same MLflow run, logging only new steps."""
+    Both stages checkpoint (exploration as pure exploration does; the task training inside SB3's
+    ``learn``, hx.policies.learn_checkpoint); a resumed run continues the stage it was stopped in."""
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     exp, tr = cfg.experiment, cfg.transfer
-    source, explored = None, 0
-    if is_set(cfg.policy):
+    training = resume.state if resume is not None and resume.resumed and "task" in resume.state else None
+    source, explored, warmed = None, 0, 0
+    if training is not None:
+        explored, warmed = training["task"]["explored"], training["task"]["warmed"]
+    elif is_set(cfg.policy):
         if exp.explore_run_id:
             source, explored = load_exploration(log, exp.explore_run_id, device)
             log.set_tag("explore_run_id", exp.explore_run_id)
@@ -101,14 +106,22 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     env = make_env()
     if settings.reward_scale != 1.0:
         env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
-    env.action_space.seed(cfg.seed)
-    random_warmup = tr.warmup_steps if (tr.warmup and source is None) else 0
+    if training is None:
+        env.action_space.seed(cfg.seed)
+    random_warmup = tr.warmup_steps if (tr.warmup and not is_set(cfg.policy)) else 0
     extra = {}
     if cfg.policy.name == "psne":  # the task agent itself explores, with parameter-space noise
         extra = {k: v for k, v in OmegaConf.to_container(cfg.policy, resolve=True).items() if k not in ("_target_", "name")}
         extra["cls"] = PSNESAC
+    evaluations: Evaluations | None = None
+    checkpointing = None
+    if resume is not None:
+        checkpointing = LearnCheckpoints(resume.checkpoints, snapshot=lambda: {"task": {
+            "explored": explored, "warmed": warmed,
+            "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)}}},
+            step=lambda n: explored + warmed + n)
+        env = checkpointing.wrap(env)
     agent = make_sac(env, settings, device=device, learning_starts=random_warmup, **extra)
-    warmed = 0
     if source is not None:
         init_actor_from(agent, source)
         if tr.warmup:
@@ -123,10 +136,20 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     evaluations = Evaluations(make_env(), every=tr.eval_every, episodes=tr.eval_episodes, offset=offset,
                               total=tr.total_steps, seed=cfg.seed, log=log)
     evaluations.init_callback(agent)
-    evaluations.evaluate_now(offset)  # the transferred policy before any task training
-    agent.env.seed(cfg.seed)
+    if training is None:
+        evaluations.evaluate_now(offset)  # the transferred policy before any task training
+        agent.env.seed(cfg.seed)
+    else:
+        load_agent_state(agent, training["agent"])
+        done = training["task"]["evaluations"]
+        evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
+        evaluations.bar.update(agent.num_timesteps)
+        set_env_rng_state(env, training["env"])
+        restore_rng(resume)
+    callbacks = [evaluations] + ([checkpointing] if checkpointing is not None else [])
     try:
-        agent.learn(total_timesteps=remaining, callback=evaluations)
+        agent.learn(total_timesteps=remaining - agent.num_timesteps, callback=callbacks,
+                    reset_num_timesteps=training is None)
     finally:
         evaluations.close()
 

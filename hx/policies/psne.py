@@ -45,6 +45,18 @@ class PSNESAC(SAC):
         self.perturbed = None
         self.last_distance = float("nan")
 
+    def extra_state(self) -> dict:
+        """The noise scale and the current perturbed actor (checkpoints, hx.policies.sac_state)."""
+        perturbed = None if self.perturbed is None else self.perturbed.state_dict()
+        return {"noise_std": self.noise_std, "last_distance": self.last_distance, "perturbed": perturbed}
+
+    def load_extra_state(self, state: dict) -> None:
+        self.noise_std, self.last_distance = float(state["noise_std"]), float(state["last_distance"])
+        self.perturbed = None
+        if state["perturbed"] is not None:
+            self.perturbed = copy.deepcopy(self.actor)
+            self.perturbed.load_state_dict(state["perturbed"])
+
     @torch.no_grad()
     def perturb(self) -> None:
         """Redraw the perturbed actor: a copy of the actor with N(0, sigma^2) added to every weight."""

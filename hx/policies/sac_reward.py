@@ -1,16 +1,19 @@
 """Reactive exploration: SB3 SAC in the real env, rewarded by the current model's intrinsic reward."""
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch
 
+from hx.checkpoint import Checkpoints
 from hx.models.base import DynamicsModel
+from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
+from hx.policies.sac_state import load_agent_state
 from hx.rewards.base import IntrinsicReward
 
 
@@ -41,14 +44,31 @@ class RewardSAC:
         self.seed, self.device = int(seed), torch.device(device)
         self.agent = None
 
-    def run(self, env: gym.Env, steps: int, warmup_steps: int) -> None:
-        """Explore for ``steps`` real steps (the first ``warmup_steps`` random)."""
+    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoints: Checkpoints | None = None,
+            snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
+            restore: Callable[[], None] | None = None) -> None:
+        """Explore for ``steps`` real steps (the first ``warmup_steps`` random).
+
+        With ``checkpoints``, SB3's loop checkpoints after episode ends (``snapshot()``: the
+        caller's part); with ``resumed`` (such a checkpoint) the agent continues from it, once
+        ``restore()`` has put back the caller's part and the generators."""
         wrapped = IntrinsicRewardWrapper(env, self.reward, self.model, self.settings.reward_scale)
-        wrapped.action_space.seed(self.seed)
+        if resumed is None:
+            wrapped.action_space.seed(self.seed)
+        callback = None
+        if checkpoints is not None:
+            callback = LearnCheckpoints(checkpoints, snapshot)
+            wrapped = callback.wrap(wrapped)
         self.agent = make_sac(wrapped, self.settings, device=self.device, learning_starts=warmup_steps,
                               train_freq=self.train_freq, gradient_steps=self.gradient_steps)
-        self.agent.env.seed(self.seed)
-        self.agent.learn(total_timesteps=steps)
+        if resumed is not None:
+            load_agent_state(self.agent, resumed["agent"])
+            if restore is not None:
+                restore()
+        else:
+            self.agent.env.seed(self.seed)
+        done = self.agent.num_timesteps
+        self.agent.learn(total_timesteps=steps - done, callback=callback, reset_num_timesteps=resumed is None)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.agent is None:

@@ -24,6 +24,7 @@ def agent_state(agent: SAC) -> dict:
                      "episode_num": agent._episode_num, "learning_starts": agent.learning_starts},
         "replay": {"pos": rb.pos, "full": rb.full,
                    **{k: getattr(rb, k)[:n].copy() for k in REPLAY_ARRAYS if getattr(rb, k, None) is not None}},
+        "extra": agent.extra_state() if hasattr(agent, "extra_state") else None,  # a subclass's own
     }
 
 
@@ -45,3 +46,5 @@ def load_agent_state(agent: SAC, state: dict) -> None:
             n = replay[key].shape[0]
             getattr(rb, key)[:n] = replay[key]
     rb.pos, rb.full = int(replay["pos"]), bool(replay["full"])
+    if state.get("extra") is not None:
+        agent.load_extra_state(state["extra"])
