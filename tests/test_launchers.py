@@ -28,3 +28,20 @@ def test_the_slurm_preset_is_submitits_slurm_launcher():
     launcher = cfg.hydra.launcher
     assert launcher._target_.endswith("SlurmLauncher")
     assert (launcher.gpus_per_node, launcher.timeout_min, launcher.max_num_timeout) == (1, 720, 0)
+
+
+@pytest.mark.parametrize("launcher", ["submitit_local", "ray"])
+def test_a_two_job_slice_of_table2_runs_under_submitit_and_ray(hx_run, launcher):
+    # Table 2's sweep with everything pinned but the task agent's SAC set: 2 transfer jobs.
+    hx_run("experiment=table2", f"hydra/launcher={launcher}", "scale=smoke", "method=ours",
+           "transfer.warmup=true", "seed=0", multirun=True)
+    client = MlflowClient(hx_run.uri)
+    runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
+    (parent,) = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert parent.data.tags["hx.sweep_name"] == "table2" and parent.info.status == "FINISHED"
+    assert len(children) == 2 and all(r.info.status == "FINISHED" for r in children)
+    assert sorted(r.data.params["transfer.agent.learning_rate"] for r in children) == ["0.0003", "0.001"]
+    for run in children:
+        assert "final_return" in run.data.metrics
+        assert client.get_metric_history(run.info.run_id, "eval/return")
