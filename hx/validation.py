@@ -11,8 +11,8 @@ from omegaconf import DictConfig, OmegaConf
 from hx.config import ConfigError, is_set
 
 DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
-CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff", "psne"}
-TASK_AGENT_POLICIES = {"sac", "psne"}  # no exploration policy: how the transfer's task agent acts
+CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff", "psne", "rnd_bonus"}
+TASK_AGENT_POLICIES = {"sac", "psne", "rnd_bonus"}  # no exploration policy: how the transfer's task agent acts
 # Optional packages an env may list under env.requires, and how to get each.
 INSTALL_HINTS = {
     "gymnasium_robotics": "pip install 'hx[robotics]' (`make install` includes it)",
@@ -184,7 +184,12 @@ def _check_policy(cfg: DictConfig) -> None:
         _number(cfg, "policy.adaptation", minimum=1.0)
         for key in ("adapt_every", "resample_every", "distance_batch"):
             _number(cfg, f"policy.{key}", integer=True)
-    if name in CONTINUOUS_ONLY_POLICIES and name != "psne":
+    if name == "rnd_bonus":
+        if cfg.reward.get("name") != "rnd":
+            _fail("reward", cfg.reward.get("name"), "policy=rnd_bonus adds RND's bonus to the task reward; "
+                                                   "it needs reward=rnd (method=rnd_bonus picks it)")
+        _number(cfg, "policy.bonus_scale", strict=False)
+    if name in CONTINUOUS_ONLY_POLICIES and name not in ("psne", "rnd_bonus"):
         _check_sac(cfg)
 
 

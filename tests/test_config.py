@@ -31,7 +31,7 @@ ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yam
 def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compose_cfg, env, scale):
     for method in ALL_METHODS:
         cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}"])
-        if env == "chain" and method in ("rnd", "sac", "psne", "disagreement_diff"):  # SAC: continuous actions
+        if env == "chain" and method in ("rnd", "rnd_bonus", "sac", "psne", "disagreement_diff"):  # SAC: continuous actions
             with pytest.raises(ConfigError, match="env=chain"):
                 validate(cfg)
             continue

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from omegaconf import OmegaConf
@@ -192,3 +193,31 @@ def test_reward_configs_build():
     assert rnd.hidden_sizes == [256, 256] and rnd.out_dim == 64 and rnd.lr == 1e-4
     assert (rnd.fit_every, rnd.schedule.steps, rnd.schedule.batch_size) == (1, 1, 256)
     assert rnd(None, torch.zeros(3, 5)).shape == (3,)
+
+
+def test_the_rnd_bonus_adds_the_weighted_novelty_to_the_task_reward_and_refits_as_it_goes():
+    import gymnasium as gym
+
+    import hx.envs  # noqa: F401
+    from hx.policies.rnd_bonus import RNDBonus
+    from hx.rewards.rnd import RND
+
+    torch.manual_seed(0)
+    env = gym.make("hx/HalfCheetah-v0", max_episode_steps=50)
+    rnd = RND(obs_dim=17, hidden_sizes=[32], out_dim=8, lr=1e-3, fit={"every": 1, "steps": 5, "batch_size": 16})
+    wrapped = RNDBonus(env, rnd, bonus_scale=2.0)
+    twin = gym.make("hx/HalfCheetah-v0", max_episode_steps=50)  # the same episode without the bonus
+    wrapped.reset(seed=1)
+    twin.reset(seed=1)
+    bonuses = []
+    for _ in range(40):
+        action = np.full(6, 0.3, np.float32)
+        obs, reward, *_, info = wrapped.step(action)
+        _, task_reward, *_ = twin.step(action)
+        assert reward == pytest.approx(task_reward + 2.0 * info["rnd_bonus"])
+        assert info["rnd_bonus"] == pytest.approx(float(rnd(next_obs=torch.as_tensor(obs)[None])[0]))
+        bonuses.append(info["rnd_bonus"])
+    assert wrapped.steps == 40 and len(wrapped.visited) == 40
+    assert np.mean(bonuses[-5:]) < np.mean(bonuses[:5])  # visited states become familiar
+    with pytest.raises(ValueError, match="bonus_scale"):
+        RNDBonus(env, rnd, bonus_scale=-1)

@@ -94,7 +94,7 @@ def test_without_warm_up_only_the_parameters_move(transfer):
     assert steps_of(client, run, "eval/return") == [200, 300, 400, 500]
 
 
-@pytest.mark.parametrize("method", ["sac", "psne"])
+@pytest.mark.parametrize("method", ["sac", "psne", "rnd_bonus"])
 def test_the_baselines_without_exploration_train_the_task_agent_alone(transfer, method):
     client, run = transfer(f"method={method}")
     assert run.info.status == "FINISHED"

@@ -1,6 +1,7 @@
 # @package _global_
 # Supplement A.3, Figure 2(a): HalfCheetah with external reward for ours, RND, PSNE and SAC, 3 seeds.
-# ours and rnd explore first (10k steps) and transfer; psne and sac train the task agent alone. The
+# ours explores first (10k steps) and transfers; rnd_bonus (SAC on the task reward plus RND's bonus),
+# psne and sac train the task agent alone. The
 # pure-exploration half (Figure 2(b), Ant Maze) is experiment=rnd_psne_antmaze; launchers/rnd_psne.sh
 # runs both.   hx-run -m experiment=rnd_psne      (12 runs)
 defaults:
@@ -14,5 +15,5 @@ hydra:
   sweeper:
     params:
       env: halfcheetah
-      method: ours,rnd,psne,sac
+      method: ours,rnd_bonus,psne,sac
       seed: 0,1,2

@@ -21,7 +21,7 @@ from typing import Sequence
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize
 
-METHOD_ORDER = ("ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "psne", "sac", "random")
+METHOD_ORDER = ("ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "rnd_bonus", "psne", "sac", "random")
 MARK = "*"
 
 

@@ -22,10 +22,11 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.checkpoint import set_env_rng_state
-from hx.config import ConfigError, env_kwargs, is_set
+from hx.config import ConfigError, build_with, env_kwargs, is_set
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.policies.psne import PSNESAC
+from hx.policies.rnd_bonus import RNDBonus
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.sac_state import load_agent_state
@@ -104,6 +105,10 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     settings = SACSettings.create(tr.agent)
     make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
     env = make_env()
+    bonus = None
+    if cfg.policy.name == "rnd_bonus":  # the task reward plus RND's bonus, RND refit as the agent goes
+        rnd = build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
+        env = bonus = RNDBonus(env, rnd, cfg.policy.bonus_scale)
     if settings.reward_scale != 1.0:
         env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
     if training is None:
@@ -118,7 +123,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     if resume is not None:
         checkpointing = LearnCheckpoints(resume.checkpoints, snapshot=lambda: {"task": {
             "explored": explored, "warmed": warmed,
-            "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)}}},
+            "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)},
+            "bonus": None if bonus is None else bonus.get_state()}},
             step=lambda n: explored + warmed + n)
         env = checkpointing.wrap(env)
     agent = make_sac(env, settings, device=device, learning_starts=random_warmup, **extra)
@@ -141,6 +147,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         agent.env.seed(cfg.seed)
     else:
         load_agent_state(agent, training["agent"])
+        if bonus is not None:
+            bonus.set_state(training["task"]["bonus"])
         done = training["task"]["evaluations"]
         evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
         evaluations.bar.update(agent.num_timesteps)

@@ -1,0 +1,56 @@
+"""The task reward plus an RND exploration bonus, for the SAC task agent itself [supp A.3]:
+
+``r' = r + bonus_scale * rnd(s')``, with RND's predictor refit on the visited next states as its
+schedule says (every step by default). ``method=rnd_bonus`` trains SB3 SAC on it from scratch (no
+exploration stage), which is how the supplement runs RND on HalfCheetah with external reward.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from hx.buffer import TransitionBuffer
+from hx.checkpoint import check_loss
+from hx.rewards.rnd import RND
+
+
+class RNDBonus(gym.Wrapper):
+    """Adds ``bonus_scale`` times RND's novelty of the next observation to the env's reward.
+
+    Args:
+        env: the task env.
+        rnd: the RND reward (fit on the visited next states; ``fit_every`` steps between fits).
+        bonus_scale: weight of the bonus against the task reward (>= 0).
+
+    ``info["rnd_bonus"]`` carries the unweighted bonus of each step.
+    """
+
+    def __init__(self, env: gym.Env, rnd: RND, bonus_scale: float = 1.0) -> None:
+        super().__init__(env)
+        if isinstance(bonus_scale, bool) or not isinstance(bonus_scale, (int, float)) or not bonus_scale >= 0:
+            raise ValueError(f"policy.bonus_scale must be a number >= 0, got {bonus_scale!r}")
+        self.rnd, self.bonus_scale = rnd, float(bonus_scale)
+        dim = int(env.observation_space.shape[0])
+        self.visited = TransitionBuffer(dim, 0, device=rnd.device)  # next states only (act: 0 wide)
+        self.steps = 0
+
+    def step(self, action):
+        next_obs, reward, terminated, truncated, info = self.env.step(action)
+        self.visited.add(next_obs, np.zeros(0, np.float32), next_obs)
+        self.steps += 1
+        if self.steps % self.rnd.fit_every == 0:
+            obs, act, seen = self.visited.tensors()
+            check_loss(self.rnd.fit(obs, act, seen)["loss"], "RND", self.steps)
+        bonus = float(self.rnd(next_obs=torch.as_tensor(next_obs, dtype=torch.float32)[None])[0])
+        info = {**info, "rnd_bonus": bonus}
+        return next_obs, float(reward) + self.bonus_scale * bonus, terminated, truncated, info
+
+    def get_state(self) -> dict:
+        """RND's networks and the visited states (checkpoints)."""
+        return {"rnd": self.rnd.get_state(), "visited": self.visited.get_state(), "steps": self.steps}
+
+    def set_state(self, state: dict) -> None:
+        self.rnd.set_state(state["rnd"])
+        self.visited.set_state(state["visited"])
+        self.steps = int(state["steps"])
