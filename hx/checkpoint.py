@@ -153,10 +153,6 @@ def set_env_rng_state(env, state: dict) -> None:
     set_generator_state(env.action_space.np_random, state["action_space"])
 
 
-def optimizer_state(optimizer: torch.optim.Optimizer | None) -> dict | None:
-    return None if optimizer is None else optimizer.state_dict()
-
-
 # ---- the files -------------------------------------------------------------------------------
 class Checkpoints:
     """The checkpoints of one run in ``directory``.

@@ -69,8 +69,8 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
             resume: Resume | None = None) -> Exploration:
     """Build env, metric, model, reward and policy from the config and explore for ``steps``.
 
-    With ``resume``, a loop that this module drives (not SB3's own ``learn``) checkpoints at
-    episode ends when due and continues from the checkpoint it is given."""
+    With ``resume``, the loop checkpoints at episode ends when due (hx's own loop, :func:`drive`, or
+    SB3's ``learn`` through hx.policies.learn_checkpoint) and continues from the checkpoint it is given."""
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
     metric = build(cfg.env.metric)

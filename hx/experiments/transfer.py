@@ -25,10 +25,10 @@ from hx.checkpoint import set_env_rng_state
 from hx.config import ConfigError, build_with, env_kwargs, is_set
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
+from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.psne import PSNESAC
 from hx.policies.rnd_bonus import RNDBonus
 from hx.policies.sac_agent import SACSettings, make_sac
-from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.sac_state import load_agent_state
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
 from hx.resume import Resume, restore_rng

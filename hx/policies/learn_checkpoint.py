@@ -39,9 +39,10 @@ class EpisodeEnds(gym.Wrapper):
 class LearnCheckpoints(BaseCallback):
     """Saves ``{**snapshot(), "env": <generators>, "agent": <agent state>}`` when due.
 
+    Give SB3 the env through :meth:`wrap`, which adds the episode-end hook.
+
     Args:
         checkpoints: where and how often.
-        env: the env the agent steps (unwrapped by SB3's VecEnv); wrap it with :meth:`wrap` first.
         snapshot: the caller's state at an episode end (e.g. the exploration recorder's), or None.
         step: env steps of the whole run at the moment (default: the agent's ``num_timesteps``).
     """

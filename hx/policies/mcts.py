@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from hx.checkpoint import generator_state, set_generator_state
 from hx.policies.model_table import ModelTable
 from hx.policies.table_values import horizon_values
 
@@ -264,10 +265,10 @@ class MCTSPolicy:
 
     def get_state(self) -> dict:
         """The generator's state (for a checkpoint)."""
-        return {"rng": self.rng.bit_generator.state}
+        return {"rng": generator_state(self.rng)}
 
     def set_state(self, state: dict) -> None:
-        self.rng.bit_generator.state = state["rng"]
+        set_generator_state(self.rng, state["rng"])
 
     def __repr__(self) -> str:
         return f"MCTSPolicy({self.mcts!r}, seed={self.seed})"

@@ -6,6 +6,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from hx.checkpoint import generator_state, set_generator_state
+
 
 class RandomPolicy:
     """Draws actions uniformly at random, ignoring everything it is given.
@@ -43,10 +45,10 @@ class RandomPolicy:
 
     def get_state(self) -> dict:
         """The generator's state (for a checkpoint)."""
-        return {"rng": self.rng.bit_generator.state}
+        return {"rng": generator_state(self.rng)}
 
     def set_state(self, state: dict) -> None:
-        self.rng.bit_generator.state = state["rng"]
+        set_generator_state(self.rng, state["rng"])
 
     def __repr__(self) -> str:
         return f"RandomPolicy({self.action_space!r}, seed={self.seed})"

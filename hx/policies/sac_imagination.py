@@ -19,9 +19,9 @@ import torch
 from gymnasium import spaces
 
 from hx.buffer import TransitionBuffer
+from hx.checkpoint import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.policies.imagination_env import ImaginationVecEnv
-from hx.checkpoint import generator_state, set_generator_state
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
 from hx.rewards.base import IntrinsicReward
