@@ -229,6 +229,16 @@ def _check_model_and_reward(cfg: DictConfig) -> None:
         if model.name == "generator":
             _number(cfg, "model.repulsion", strict=False)
             _number(cfg, "model.likelihood_scale")
+            points = model.get("prior_points", "none")
+            if points not in ("none", "domain"):
+                _fail("model.prior_points", points, "expected none or domain")
+            if points == "domain":
+                if cfg.env.family != "discrete":
+                    _fail("model.prior_points", points,
+                          f"domain needs an env with a finite set of inputs (the chain), and env={cfg.env.name} "
+                          "is continuous; use model.prior_points=none")
+                _number(cfg, "model.prior_repulsion", strict=False)
+                _number(cfg, "model.prior_scale")
     if reward_cls is None:
         return
     if reward.get("fit") is not None:

@@ -305,6 +305,44 @@ def test_svgd_repulsion_keeps_models_apart_off_data():
     assert mse_rep < 0.03 and mse_0 < 0.03, (mse_rep, mse_0)  # normalized targets: variance 1
 
 
+def _fit_onehot_toy(prior_points: str):
+    """A 12-state one-hot toy like the chain: data on states 0-5 only; returns the models' variance
+    (summed over outputs, mean over inputs) on the visited and on the unvisited inputs."""
+    torch.manual_seed(0)
+    n_states, eye = 12, torch.eye(12)
+    g = torch.Generator().manual_seed(3)
+    s = torch.randint(0, 6, (200,), generator=g)
+    a = torch.randint(0, 2, (200,), generator=g)
+    obs, act, nxt = eye[s], torch.eye(2)[a], eye[(s + 2 * a - 1).clamp(0, n_states - 1)]
+    model = Generator(obs_dim=n_states, act_dim=2, ensemble_size=5, hidden_sizes=[64, 64],
+                      activation="tanh", target="next_state", normalize=False, lr=1e-3,
+                      weight_decay=1e-6, repulsion=0.0, prior_points=prior_points,
+                      fit={"steps": 1500, "batch_size": 32})
+    all_s = torch.arange(n_states).repeat_interleave(2)
+    all_obs, all_act = eye[all_s], torch.eye(2).repeat(n_states, 1)
+    model.set_input_domain(all_obs, all_act)
+    model.fit(obs, act, nxt)
+    with torch.no_grad():
+        var = model.sample(64).predict(all_obs, all_act).mean.var(0).sum(-1)  # (24,)
+    return float(var[all_s < 6].mean()), float(var[all_s >= 6].mean())
+
+
+def test_domain_prior_keeps_the_generator_apart_off_the_data():
+    """prior_points=domain: the spread on unvisited inputs survives the fit, on visited ones it
+    collapses; plain SVGD on the minibatch collapses both (README, "Chain")."""
+    visited, unvisited = _fit_onehot_toy("domain")
+    visited_0, unvisited_0 = _fit_onehot_toy("none")
+    assert unvisited > 10 * visited, (visited, unvisited)
+    assert unvisited > 3 * unvisited_0, (unvisited, unvisited_0)
+
+
+def test_domain_prior_needs_the_domain():
+    model = make(Generator, prior_points="domain")
+    x = torch.zeros(8, model.obs_dim)
+    with pytest.raises(RuntimeError, match="prior_points=domain needs the env's finite input set"):
+        model.fit(x, torch.zeros(8, model.act_dim), x)
+
+
 # ---- validation ----------------------------------------------------------------------------
 @pytest.mark.parametrize("cls", FAMILIES)
 @pytest.mark.parametrize("kw, name", [
@@ -335,6 +373,10 @@ def test_validation_messages():
         make(Generator, repulsion=-1.0)
     with pytest.raises(ValueError, match="likelihood_scale"):
         make(Generator, likelihood_scale=0.0)
+    with pytest.raises(ValueError, match=r"prior_points must be one of \['none', 'domain'\], got 'all'"):
+        make(Generator, prior_points="all")
+    with pytest.raises(ValueError, match="prior_scale"):
+        make(Generator, prior_scale=0.0)
 
 
 def test_fit_schedule_from_mapping():

@@ -148,6 +148,9 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     policy = build(cfg.policy) if model is not None else build(cfg.policy, action_space=n_actions)
     observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)
     planner = Planner(policy, model, reward, observations, n_actions)
+    if model is not None:  # every (state, action) input: the generator's prior_points=domain reads it
+        model.set_input_domain(observations.repeat_interleave(n_actions, dim=0),
+                               planner.action_vectors.repeat(observations.shape[0], 1))
 
     result = explore_discrete(
         env,

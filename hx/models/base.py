@@ -144,6 +144,7 @@ class DynamicsModel(FittedState, nn.Module, ABC):
         self.index_sampler = IndexSampler(self.num_streams(), self.schedule.batch_size,
                                           self.schedule.bootstrap, self.device)
         self._optimizer: torch.optim.Optimizer | None = None
+        self.domain: torch.Tensor | None = None  # (P, in) the env's whole input set, if it has one
 
     # ---- what a family defines -------------------------------------------------------------
     def num_streams(self) -> int:
@@ -197,6 +198,13 @@ class DynamicsModel(FittedState, nn.Module, ABC):
                 raise ValueError(f"{name} must have shape ({n}, {dim}), got {tuple(t.shape)}")
         y = next_obs - obs if self.target == "delta" else next_obs  # (N, d)
         return torch.cat([obs, act], dim=1), y
+
+    def set_input_domain(self, obs: torch.Tensor, act: torch.Tensor) -> None:
+        """Give the env's whole input set, where it is finite: (P, obs_dim) and (P, act_dim) in env
+        units (on the chain every one-hot state with every one-hot action). The generator's
+        ``prior_points="domain"`` reads it; the other models ignore it."""
+        x, _ = self._data(obs, act, obs)
+        self.domain = x  # (P, in)
 
     def fit(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> dict[str, float]:
         """One refit on all the data, as the :class:`FitSchedule` says.

@@ -25,6 +25,7 @@ from hx.models.svgd import svgd_direction
 # alpha/beta in normalized units on the toy, more with more output dims and more models).
 DEFAULT_REPULSION = 3e-2
 DEFAULT_LIKELIHOOD_SCALE = 1.0
+PRIOR_POINTS = ("none", "domain")
 
 
 class Generator(DynamicsModel):
@@ -40,6 +41,15 @@ class Generator(DynamicsModel):
         repulsion: alpha, the weight of SVGD's repulsive term; 0 switches it off.
         likelihood_scale: beta in ``log p_i = -beta * MSE(f_i)`` on the minibatch. Only the ratio
             ``repulsion / likelihood_scale`` matters much: both terms scale alike with the batch.
+        prior_points: ``"none"`` (the supplement's SVGD on the minibatch only) or ``"domain"``: every
+            step also runs SVGD on the env's whole input set (:meth:`set_input_domain`) towards a
+            zero-mean Gaussian prior on the predictions, ``log p0_i = -prior_scale * MSE(f_i, 0)``,
+            with repulsion ``prior_repulsion`` [ours; the function-space prior of fSVGD, Wang et al.
+            2019]. It keeps the models apart where there is no data, which plain amortized SVGD does
+            not: its shared generator collapses the spread off the data with the spread on it
+            (measured on the chain, see the README).
+        prior_repulsion: alpha of the SVGD step on the domain points.
+        prior_scale: beta0, the prior's precision relative to the likelihood's beta.
         **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
             of models drawn per SVGD step and by default in ``sample``.
     """
@@ -48,7 +58,8 @@ class Generator(DynamicsModel):
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,
-                 likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, **kwargs):
+                 likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, prior_points: str = "none",
+                 prior_repulsion: float = 1e-3, prior_scale: float = 0.1, **kwargs):
         super().__init__(**kwargs)
         generator_hidden = list(generator_hidden)
         _check(isinstance(z_dim, int) and z_dim >= 1, "z_dim", z_dim, "an int >= 1")
@@ -57,6 +68,12 @@ class Generator(DynamicsModel):
         _check(_is_number(repulsion) and repulsion >= 0, "repulsion", repulsion, "a number >= 0")
         _check(_is_number(likelihood_scale) and likelihood_scale > 0,
                "likelihood_scale", likelihood_scale, "a number > 0")
+        _check(prior_points in PRIOR_POINTS, "prior_points", prior_points, f"one of {list(PRIOR_POINTS)}")
+        _check(_is_number(prior_repulsion) and prior_repulsion >= 0, "prior_repulsion", prior_repulsion,
+               "a number >= 0")
+        _check(_is_number(prior_scale) and prior_scale > 0, "prior_scale", prior_scale, "a number > 0")
+        self.prior_points = prior_points
+        self.prior_repulsion, self.prior_scale = float(prior_repulsion), float(prior_scale)
         self.z_dim, self.generator_hidden = z_dim, generator_hidden
         self.repulsion, self.likelihood_scale = float(repulsion), float(likelihood_scale)
         self.shapes = layer_dims(self.in_dim, self.hidden_sizes, self.out_dim)  # target net, L layers
@@ -118,13 +135,32 @@ class Generator(DynamicsModel):
                              self.target, probabilistic=False)
 
     def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
-        """One amortized SVGD step: m = ensemble_size fresh models on ONE shared minibatch."""
+        """One amortized SVGD step: m = ensemble_size fresh models on ONE shared minibatch (and, with
+        ``prior_points="domain"``, on the env's input domain towards the prior)."""
         xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d)
         m = self.ensemble_size
-        f = ensemble_forward(xb.expand(m, *xb.shape), self.generate(m), self.activation)  # (m, n, d)
+        layers = self.generate(m)
+        f = ensemble_forward(xb.expand(m, *xb.shape), layers, self.activation)  # (m, n, d)
         phi, info = svgd_direction(f.detach(), yb, self.repulsion, self.likelihood_scale)
+        outputs, directions = [f], [-phi]  # descend on -phi: parameters move along +phi
+        if self.prior_points == "domain":
+            xp = self.input_norm.normalize(self._domain())  # (P, in)
+            fp = ensemble_forward(xp.expand(m, *xp.shape), layers, self.activation)  # (m, P, d)
+            zero = torch.zeros_like(fp[0])  # (P, d): the prior's mean
+            phi_p, prior_info = svgd_direction(fp.detach(), zero, self.prior_repulsion, self.prior_scale)
+            outputs.append(fp)
+            directions.append(-phi_p)
+            info["prior_bandwidth"] = prior_info["bandwidth"]
         opt = self.optimizer
         opt.zero_grad(set_to_none=True)
-        torch.autograd.backward(f, grad_tensors=-phi)  # descend on -phi: parameters move along +phi
+        torch.autograd.backward(outputs, grad_tensors=directions)
         opt.step()
         return info
+
+    def _domain(self) -> torch.Tensor:
+        if self.domain is None:
+            raise RuntimeError(
+                "model.prior_points=domain needs the env's finite input set, which this experiment did "
+                "not give (set_input_domain); only discrete envs such as the chain have one: use "
+                "model.prior_points=none")
+        return self.domain
