@@ -15,9 +15,6 @@ defaults:
   - scale: paper
   # Family-specific sizes of the scale preset (model sizes, fit schedule, steps): chosen, not picked.
   - optional scale_family: ${scale}_${family}
-  # Env-specific settings of one model family: conf/model_env/<model>_<env>.yaml, where there is one
-  # (generator_chain: the domain prior that lets the generator explore the chain).
-  - optional model_env: ${model}_${env}
   - _self_
 
 seed: 0

@@ -11,6 +11,10 @@ env:
   n_states: 40
   layout_seed: 0        # seeds the fixed per-state flip of which action moves right
   episode_length: null  # null: n_states + 9
+  # model=generator's model.prior_points here (not passed to gymnasium.make): domain runs SVGD on every
+  # (state, action) input towards a N(0, .) prior, which keeps the generator's models apart off the
+  # data (README, "Chain"); none is the supplement's SVGD on the minibatch alone.
+  generator_prior: domain
 
 # The supplement's chain models: E=5, 4 layers of 256, tanh, weight decay 1e-6 (decoupled:
 # REFERENCE.md section 1); models predict the next state's one-hot. The supplement fits "10 epochs"

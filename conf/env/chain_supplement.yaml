@@ -7,6 +7,9 @@ defaults:
   - override /policy: mcts_supplement
   - _self_
 
+env:
+  generator_prior: none   # the generator's plain amortized SVGD on the minibatch
+
 model:
   lr: 1.0e-4
   fit:

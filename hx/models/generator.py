@@ -47,7 +47,9 @@ class Generator(DynamicsModel):
             with repulsion ``prior_repulsion`` [ours; the function-space prior of fSVGD, Wang et al.
             2019]. It keeps the models apart where there is no data, which plain amortized SVGD does
             not: its shared generator collapses the spread off the data with the spread on it
-            (measured on the chain, see the README).
+            (measured on the chain, see the README). The domain holds every input the data can
+            have, so the repulsion acts there and ``repulsion`` (on the minibatch) is unused: with
+            both, the minibatch repulsion kept the visited spread 13x higher on the chain.
         prior_repulsion: alpha of the SVGD step on the domain points.
         prior_scale: beta0, the prior's precision relative to the likelihood's beta.
         **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
@@ -141,9 +143,10 @@ class Generator(DynamicsModel):
         m = self.ensemble_size
         layers = self.generate(m)
         f = ensemble_forward(xb.expand(m, *xb.shape), layers, self.activation)  # (m, n, d)
-        phi, info = svgd_direction(f.detach(), yb, self.repulsion, self.likelihood_scale)
+        with_prior = self.prior_points == "domain"  # then the repulsion acts on the domain points
+        phi, info = svgd_direction(f.detach(), yb, 0.0 if with_prior else self.repulsion, self.likelihood_scale)
         outputs, directions = [f], [-phi]  # descend on -phi: parameters move along +phi
-        if self.prior_points == "domain":
+        if with_prior:
             xp = self.input_norm.normalize(self._domain())  # (P, in)
             fp = ensemble_forward(xp.expand(m, *xp.shape), layers, self.activation)  # (m, P, d)
             zero = torch.zeros_like(fp[0])  # (P, d): the prior's mean
