@@ -46,6 +46,7 @@ def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compo
 @pytest.mark.parametrize("env", CONTINUOUS_ENVS)
 def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
+    assert picks["ours"].model.prior_points == "none"  # the domain prior is for finite input sets
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
                 "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
                 "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
@@ -97,6 +98,7 @@ def test_chain_paper_settings(compose_cfg):
     assert (m.fit.steps, m.fit.epochs, m.fit.every) == (10, None, 1)
     assert (cfg.policy.iterations, cfg.policy.rollouts) == (25, 10)
     assert cfg.experiment.episodes == 30
+    assert (m.prior_points, m.prior_repulsion, m.prior_scale) == ("domain", 1e-3, 0.1)  # README, "Chain"
 
 
 def test_chain_supplement_is_the_literal_recipe(compose_cfg):
@@ -106,6 +108,7 @@ def test_chain_supplement_is_the_literal_recipe(compose_cfg):
     assert (cfg.env.name, m.name, m.ensemble_size, list(m.hidden_sizes), m.activation) == ("chain", "generator", 5, [256] * 4, "tanh")
     assert (m.lr, m.weight_decay, m.fit.epochs, m.fit.steps) == (1e-4, 1e-6, 10, None)
     assert (cfg.policy.name, cfg.policy.leaf, cfg.policy.backup, cfg.policy.depth) == ("mcts_supplement", "rollouts", "mean", 10)
+    assert (m.prior_points, m.repulsion) == ("none", 1e-3)  # amortized SVGD on the minibatch alone
 
 
 def test_supplement_planner_stays_reachable_as_a_preset(compose_cfg):
@@ -138,6 +141,10 @@ def test_command_line_groups_override_the_preset(compose_cfg):
         (["env=acrobot", "policy=mcts"], "policy='mcts'", "finite state set"),
         (["checkpoint.every=-5"], "checkpoint.every=-5", "an integer >= 0"),
         (["checkpoint.keep=0"], "checkpoint.keep=0", "an integer >= 1"),
+        (["method=ours", "model.prior_points=all"], "model.prior_points='all'", "none or domain"),
+        (["env=acrobot", "method=ours", "model.prior_points=domain"], "model.prior_points='domain'",
+         "finite set of inputs"),
+        (["method=ours", "model.prior_scale=0"], "model.prior_scale=0", "> 0"),
     ],
 )
 def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):
