@@ -9,6 +9,7 @@ from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from hx.config import ConfigError, is_set
+from hx.models.generator import PRIOR_POINTS
 
 DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
 CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff", "psne", "rnd_bonus"}
@@ -230,8 +231,8 @@ def _check_model_and_reward(cfg: DictConfig) -> None:
             _number(cfg, "model.repulsion", strict=False)
             _number(cfg, "model.likelihood_scale")
             points = model.get("prior_points", "none")
-            if points not in ("none", "domain"):
-                _fail("model.prior_points", points, "expected none or domain")
+            if points not in PRIOR_POINTS:
+                _fail("model.prior_points", points, f"expected {' or '.join(PRIOR_POINTS)}")
             if points == "domain":
                 if cfg.env.family != "discrete":
                     _fail("model.prior_points", points,

@@ -21,7 +21,7 @@ from hx.checkpoint import Diverged, check_loss, env_rng_state, set_env_rng_state
 from hx.config import build, env_kwargs, is_set
 from hx.envs.coverage import ChainCoverage
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
-from hx.policies.model_table import tabulate
+from hx.policies.model_table import all_inputs, tabulate
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
@@ -149,8 +149,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)
     planner = Planner(policy, model, reward, observations, n_actions)
     if model is not None:  # every (state, action) input: the generator's prior_points=domain reads it
-        model.set_input_domain(observations.repeat_interleave(n_actions, dim=0),
-                               planner.action_vectors.repeat(observations.shape[0], 1))
+        model.set_input_domain(*all_inputs(observations, planner.action_vectors))
 
     result = explore_discrete(
         env,

@@ -69,6 +69,14 @@ def nearest_rows(points: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
     return sq.argmin(dim=-1)
 
 
+def all_inputs(observations: torch.Tensor, action_vectors: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Every (observation, action) input, row ``b = s * A + a``: ``(S*A, do)`` and ``(S*A, da)``."""
+    n_states, n_actions = observations.shape[0], action_vectors.shape[0]
+    obs_in = observations.repeat_interleave(n_actions, dim=0)  # (S*A, do)
+    act_in = action_vectors.to(observations.device).repeat(n_states, 1)  # (S*A, da)
+    return obs_in, act_in
+
+
 @torch.no_grad()
 def tabulate(
     models: PredictsBatch,
@@ -106,9 +114,7 @@ def tabulate(
             f"and {tuple(action_vectors.shape)}"
         )
     n_states, n_actions = observations.shape[0], action_vectors.shape[0]
-    obs_in = observations.repeat_interleave(n_actions, dim=0)  # (S*A, do)
-    act_in = action_vectors.to(observations.device).repeat(n_states, 1)  # (S*A, da)
-    pred = models.predict(obs_in, act_in)
+    pred = models.predict(*all_inputs(observations, action_vectors))
     reward = reward_fn(pred)  # (S*A,)
     if reward.shape != (n_states * n_actions,):
         raise ValueError(f"reward_fn must return shape ({n_states * n_actions},), got {tuple(reward.shape)}")
