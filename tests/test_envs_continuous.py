@@ -40,7 +40,7 @@ def test_env_api_spaces_and_no_termination(name):
     assert np.all(act_space.low == -1.0) and np.all(act_space.high == 1.0)
     obs, _ = env.reset(seed=0)
     act_space.seed(0)
-    metric = instantiate(OmegaConf.to_container(cfg.metric))  # built from config: no arguments
+    metric = instantiate(OmegaConf.to_container(cfg.metric, resolve=True))  # built from config alone
     metric.update(obs)
     for t in range(1, limit + 1):
         obs, reward, terminated, truncated, _ = env.step(act_space.sample())
@@ -102,44 +102,103 @@ def ant():
     env.close()
 
 
-def test_antmaze_cells_follow_the_maze_geometry(ant):
-    maze = ant.unwrapped.maze
-    assert maze.maze_size_scaling == antmaze.CELL_SIZE
+def max_state_block(x: float, y: float):
+    """MAX's ``get_state_block`` (envs/ant.py), restated: blocks with edges at -1, 1, 3, 5 on both
+    axes; it names seven of the nine and falls through (None) on the other two. Off the blocks it
+    raises."""
+    def third(v):
+        for k, (lo, hi) in enumerate(((-1, 1), (1, 3), (3, 5))):
+            if lo < v < hi:
+                return k
+        raise ValueError(v)
+
+    named = {(0, 0): 0, (0, 1): 1, (0, 2): 2, (1, 2): 3, (2, 2): 4, (2, 1): 5, (2, 0): 6}
+    return named.get((third(x), third(y)))
+
+
+def block_geoms(env):
+    import mujoco
+
+    model = env.unwrapped.maze_env.ant_env.model
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(model.ngeom)]
+    return [(model.geom_pos[i], model.geom_size[i]) for i, n in enumerate(names) if n and n.startswith("block")]
+
+
+def test_antmaze_has_maxs_walls_and_open_cells(ant):
+    """MAX's ant_maze.xml: 2 x 2 blocks 6 high (half-size 1, 1, 3 at z = 3); with positions measured
+    from the start, its open cells are centred at (0,0) (2,0) (4,0) (4,2) (0,4) (2,4) (4,4)."""
+    blocks = block_geoms(ant)
+    assert len(blocks) == 25 - 7
+    for pos, size in blocks:
+        np.testing.assert_allclose(size, [1.0, 1.0, 3.0])
+        assert pos[2] == pytest.approx(3.0)
+    origin = ant.unwrapped.origin
+    walls = {tuple(np.round(pos[:2] - origin, 6)) for pos, _ in blocks}
+    grid = {(float(x), float(y)) for x in range(-2, 7, 2) for y in range(-2, 7, 2)}
+    assert grid - walls == {(0.0, 0.0), (2.0, 0.0), (4.0, 0.0), (4.0, 2.0), (0.0, 4.0), (2.0, 4.0), (4.0, 4.0)}
+
+
+def test_antmaze_cell_count_equals_maxs_get_state_block_count():
     m = antmaze.AntMazeCoverage()
-    cells = antmaze.open_cells(antmaze.U_MAZE_7)
-    assert len(cells) == 7 and m.grid_shape == (7,)
-    centres = np.array([maze.cell_rowcol_to_xy(np.array(c)) for c in cells])
-    obs = np.zeros((7, 29))
-    obs[:, antmaze.XY_SLICE] = centres
-    np.testing.assert_array_equal(m.bin_index(obs), np.arange(7))
-    m.update(obs)
-    assert m.values() == {"coverage": 1.0, "cells_visited": 7.0}
+    assert m.grid_shape == (7,) and len(antmaze.open_cells(antmaze.U_MAZE_7)) == 7
+    centres = np.array([(0, 0), (2, 0), (4, 0), (4, 2), (0, 4), (2, 4), (4, 4)], dtype=float)
+    rng = np.random.default_rng(0)
+    for trial in range(40):
+        picked = centres[rng.choice(7, size=rng.integers(1, 12))]
+        xy = picked + rng.uniform(-0.99, 0.99, size=picked.shape)  # inside the picked cells
+        obs = np.zeros((len(xy), 29))
+        obs[:, antmaze.XY_SLICE] = xy
+        m = antmaze.AntMazeCoverage()
+        m.update(obs)
+        assert m.values()["cells_visited"] == len({max_state_block(x, y) for x, y in xy})
     walls = np.zeros((4, 29))
-    walls[:, antmaze.XY_SLICE] = [maze.cell_rowcol_to_xy(np.array([2, 1])), (0.0, 0.0), (-11.0, 0.0), (4.0, 10.5)]
-    np.testing.assert_array_equal(m.bin_index(walls), -1)
-    xy = np.random.default_rng(0).uniform(-10, 10, size=(500, 2))  # inside the 5 x 5 map
-    obs = np.zeros((500, 29))
-    obs[:, antmaze.XY_SLICE] = xy
-    ours = m.bin_index(obs)
-    for p, k in zip(xy, ours):
-        rc = tuple(int(v) for v in maze.cell_xy_to_rowcol(p))
-        assert k == (cells.index(rc) if rc in cells else -1)
-    np.testing.assert_array_equal(np.isnan(m.map_counts()), [[v == 1 for v in row] for row in antmaze.U_MAZE_7])
+    walls[:, antmaze.XY_SLICE] = [(0.0, 2.0), (2.0, 2.0), (-2.0, 0.0), (6.5, 4.0)]  # two inner walls, two outside
+    np.testing.assert_array_equal(antmaze.AntMazeCoverage().bin_index(walls), -1)
+    edges = np.zeros((2, 29))
+    edges[:, antmaze.XY_SLICE] = [(0.999, 0.0), (1.001, 0.0)]  # the edge between cells at x = 1
+    first, second = antmaze.AntMazeCoverage().bin_index(edges)
+    assert first != second and first >= 0 and second >= 0
 
 
-def test_antmaze_observation_starts_in_the_reset_cell_without_goal(ant):
-    m = antmaze.AntMazeCoverage()
-    inner = ant.unwrapped.maze_env
+def test_antmaze_starts_at_the_origin_with_maxs_noise():
+    env = gymnasium.make("hx/AntMaze-v0", obs_noise=0.0)
+    inner = env.unwrapped.maze_env
+    starts = []
     for seed in range(5):
-        obs, _ = ant.reset(seed=seed)
+        obs, _ = env.reset(seed=seed)
         assert obs.shape == (29,)
-        assert m.bin_index(obs[None].astype(np.float64))[0] == 0  # (1, 1), the 'r' cell
-        np.testing.assert_allclose(obs[antmaze.XY_SLICE], inner.data.qpos[:2], rtol=1e-6)
+        np.testing.assert_allclose(obs[antmaze.XY_SLICE], inner.data.qpos[:2] - env.unwrapped.origin, atol=1e-6)
+        starts.append(obs[:2])
+    starts = np.array(starts)
+    assert np.abs(starts).max() <= 0.1 + 1e-6 and np.abs(starts).max() > 0  # MAX: U(-0.1, 0.1)
     goal = inner.goal.copy()
     for _ in range(20):
-        obs, *_ = ant.step(ant.action_space.sample())
+        obs, *_ = env.step(env.action_space.sample())
     np.testing.assert_array_equal(inner.goal, goal)  # never reset
-    np.testing.assert_allclose(obs, np.concatenate([inner.data.qpos, inner.data.qvel]), rtol=1e-6, atol=1e-6)
+    qpos = inner.data.qpos.copy()
+    qpos[:2] -= env.unwrapped.origin
+    np.testing.assert_allclose(obs, np.concatenate([qpos, inner.data.qvel]), rtol=1e-5, atol=1e-5)
+    env.close()
+    noisy = gymnasium.make("hx/AntMaze-v0")  # obs_noise 0.02 by default (MAX's env_noise_stdev)
+    noisy.reset(seed=0)
+    obs, *_ = noisy.step(np.zeros(8, np.float32))
+    inner = noisy.unwrapped.maze_env
+    clean = np.concatenate([inner.data.qpos - np.r_[noisy.unwrapped.origin, np.zeros(13)], inner.data.qvel])
+    assert 0.01 < float(np.std(obs - clean)) < 0.03
+    noisy.close()
+
+
+def test_antmaze_wide_keeps_gymnasium_robotics_geometry():
+    cfg = OmegaConf.load(CONF / "antmaze_wide.yaml").env
+    kwargs = {k: cfg[k] for k in ("cell_size", "wall_height", "position_noise", "reset_noise_scale", "obs_noise")}
+    env = gymnasium.make("hx/AntMaze-v0", **kwargs)
+    for pos, size in block_geoms(env):
+        np.testing.assert_allclose(size, [2.0, 2.0, 1.0])  # 4-unit cells, walls 2 high
+    m = antmaze.AntMazeCoverage(cell_size=4.0)
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        assert m.bin_index(obs[None].astype(np.float64))[0] == m.cells.index(m.start)
+    env.close()
 
 
 def test_missing_robotics_raises_install_hint(monkeypatch):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -59,7 +60,7 @@ def test_jrd_is_not_clamped_variance_only_disagreement_can_be_negative():
     (small) negative JRD. The reward reports the exact value (as MAX does), unclamped."""
     mean = torch.zeros(E, B, D, dtype=torch.float64)
     log_v = 0.5 * torch.linspace(-1.0, 1.0, E, dtype=torch.float64).view(E, 1, 1).expand(E, B, D)
-    out = JRD()(Prediction(mean=mean, var=log_v.exp(), next_obs=mean))
+    out = JRD(decay=1.0)(Prediction(mean=mean, var=log_v.exp(), next_obs=mean))
     assert (out < 0).all() and (out > -0.1).all()
     # spreading the means on top of it makes it positive and growing
     pred = spread_prediction(1.0)
@@ -75,7 +76,7 @@ def test_jrd_matches_monte_carlo():
     e, b, d, n = 4, 3, 2, 200_000
     mean = torch.randn(e, b, d, dtype=torch.float64)
     var = torch.rand(e, b, d, dtype=torch.float64) * 0.5 + 0.1
-    exact = JRD()(Prediction(mean=mean, var=var, next_obs=mean))  # (b,)
+    exact = JRD(decay=1.0)(Prediction(mean=mean, var=var, next_obs=mean))  # (b,): no rescaling
 
     comp = torch.randint(e, (n, b))  # (n, b) which member each sample comes from
     idx = comp.unsqueeze(-1).expand(n, b, d)
@@ -91,6 +92,47 @@ def test_jrd_matches_monte_carlo():
     mc = h2_mix - h2_parts
     assert (exact > 0.05).all()
     torch.testing.assert_close(exact, mc, rtol=0.03, atol=0.0)
+
+
+def maxs_jrd(mu, var, decay=0.1, max_log_var=-1.0):
+    """MAX's JensenRenyiDivergenceUtilityMeasure, restated with numpy on (n_actors, E, d) inputs
+    already in the renormalized delta space: rescale the variances, then the closed form with
+    MAX's constants (entropy of the mixture without the (2 pi)^(d/2) factor, of the parts with
+    d log(2) / 2)."""
+    top = np.exp(max_log_var)
+    var = top - decay * (top - var)
+    diff = mu[:, :, None] - mu[:, None, :]  # (n, E, E, d)
+    var_sum = var[:, :, None] + var[:, None, :]
+    log_z = -0.5 * ((diff ** 2 / var_sum).sum(-1) + np.log(var_sum).sum(-1))  # (n, E, E)
+    log_z = log_z.reshape(len(mu), -1)
+    top_z = log_z.max(1, keepdims=True)
+    h_mix = (-top_z - np.log(np.exp(log_z - top_z).mean(1, keepdims=True)))[:, 0]
+    h_parts = np.log(var).sum(-1).mean(1) / 2 + mu.shape[-1] * np.log(2) / 2
+    return h_mix - h_parts
+
+
+def test_rescaled_jrd_equals_maxs_formula_on_given_numbers():
+    rng = np.random.default_rng(3)
+    n, e, d = 6, 5, 4
+    mu = rng.normal(size=(n, e, d))
+    var = np.exp(rng.uniform(-5.0, -1.0, size=(n, e, d)))  # inside the ensemble's bounds
+    pred = Prediction(mean=torch.as_tensor(mu).transpose(0, 1), var=torch.as_tensor(var).transpose(0, 1),
+                      next_obs=torch.as_tensor(mu).transpose(0, 1))
+    for decay in (0.1, 0.5, 1.0):
+        ours = JRD(decay=decay)(pred).numpy()
+        np.testing.assert_allclose(ours, maxs_jrd(mu, var, decay=decay), rtol=1e-10, atol=1e-10)
+    # the rescaling changes what is rewarded: on unequal variances the two orders differ
+    assert not np.array_equal(np.argsort(JRD(decay=0.1)(pred).numpy()), np.argsort(JRD(decay=1.0)(pred).numpy()))
+    with pytest.raises(ValueError, match=r"reward.decay"):
+        JRD(decay=0.0)
+
+
+def test_variance_in_next_state_units_or_the_models_output_space():
+    pred = spread_prediction(1.0)
+    pred.next_obs = 3.0 * pred.mean + 1.0  # env units: the normalized output times its scale, plus s
+    torch.testing.assert_close(Variance()(pred), 9.0 * Variance(space="output")(pred))
+    with pytest.raises(ValueError, match=r"reward.space"):
+        Variance(space="delta")
 
 
 def test_jrd_requires_variance():

@@ -128,11 +128,102 @@ def test_imagination_policy_update_trains_an_agent_that_acts_in_the_real_action_
                             n_actors=4, horizon=5, episodes=2, random_episodes=1, updates_per_episode=3,
                             real_updates=4, fresh_agent=False)
     assert policy.act(obs[0].numpy()).shape == (ACT,)  # random before the first update
-    stats = policy.update(buffer)
+    stats = policy.update(buffer, obs[0].numpy())
     first = policy.agent
     assert stats["imagined_reward"] > 0 and stats["real_reward"] > 0
     assert first._n_updates == 4 + 3  # real updates, then updates after the one learning episode
-    policy.update(buffer)
+    policy.update(buffer, obs[1].numpy())
     assert policy.agent is first and first._n_updates == 7 + 4 + 2 * 3  # kept: no random episode now
     action = policy.act(obs[0].numpy())
     assert action.shape == (ACT,) and np.all(np.abs(action) <= 1)
+
+
+def small_policy(model, **kwargs) -> ImaginationSAC:
+    args = dict(sac={"batch_size": 16, "hidden_sizes": [16], "buffer_size": 2000}, n_actors=6, horizon=4,
+                episodes=2, random_episodes=1, updates_per_episode=2, real_updates=3)
+    return ImaginationSAC(observation_space=box(OBS), action_space=box(ACT), model=model, reward=Variance(),
+                          **{**args, **kwargs})
+
+
+def test_every_imagined_actor_starts_at_the_given_real_state(monkeypatch):
+    """MAX's update_init_state: with start=current all actors of every imagined episode start at
+    the real state the agent acts from next, never at other buffer states."""
+    model, obs, act, next_obs = fitted()
+    policy = small_policy(model)
+    resets = []
+    real_reset = ImaginationVecEnv.reset
+
+    def spy(self):
+        out = real_reset(self)
+        resets.append(out.copy())
+        return out
+
+    monkeypatch.setattr(ImaginationVecEnv, "reset", spy)
+    here = (obs[3] + 0.25).numpy()  # a state that is in no row of the buffer
+    policy.update(toy.buffer_of(obs, act, next_obs), here)
+    assert len(resets) >= 2  # one reset per imagined episode
+    for start in resets:
+        np.testing.assert_allclose(start, np.broadcast_to(here, start.shape), atol=1e-6)
+    # start=buffer draws the actors from the buffer's states instead
+    resets.clear()
+    small_policy(model, start="buffer").update(toy.buffer_of(obs, act, next_obs), here)
+    real = obs.numpy()
+    assert all(np.isclose(real, row, atol=1e-6).all(axis=1).any() for start in resets for row in start)
+
+
+def test_the_replay_holds_no_real_transition_when_imagined_training_starts(monkeypatch):
+    """MAX's agent.reset_replay(): the 100 reactive updates use the relabelled real buffer, then the
+    replay is emptied, so that imagined training sees imagined data only."""
+    model, obs, act, next_obs = fitted()
+    seen = {}
+
+    def record(policy):
+        def learn(*args, **kwargs):
+            rb = policy.agent.replay_buffer
+            seen["size"] = rb.size()
+            seen["updates"] = policy.agent._n_updates
+            return real_learn(*args, **kwargs)
+        return learn
+
+    for reset, expected in ((True, 0), (False, None)):
+        policy = small_policy(model, reset_replay=reset)
+        policy.agent = policy._new_agent()
+        real_learn = policy.agent.learn
+        policy.fresh_agent = False  # keep the agent whose learn is spied on
+        monkeypatch.setattr(policy.agent, "learn", record(policy))
+        policy.update(toy.buffer_of(obs, act, next_obs), obs[0].numpy())
+        assert seen["updates"] == 3  # the real updates ran before imagination
+        if expected is None:
+            assert seen["size"] > 0  # the real transitions stayed in
+        else:
+            assert seen["size"] == expected
+
+
+def test_the_real_env_is_stepped_with_the_deterministic_action():
+    model, obs, act, next_obs = fitted()
+    policy = small_policy(model)
+    policy.update(toy.buffer_of(obs, act, next_obs), obs[0].numpy())
+    state = obs[2].numpy()
+    first = policy.act(state)
+    assert all(np.array_equal(first, policy.act(state)) for _ in range(5))
+    expected, _ = policy.agent.predict(state, deterministic=True)
+    np.testing.assert_array_equal(first, expected)
+    policy.deterministic = False
+    assert not all(np.array_equal(first, policy.act(state)) for _ in range(5))
+
+
+def test_resample_step_draws_new_models_at_every_imagined_step():
+    from hx.models.generator import Generator
+
+    gen = Generator(obs_dim=OBS, act_dim=ACT, ensemble_size=3, hidden_sizes=[8], z_dim=4, generator_hidden=[8])
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=2, horizon=3, seed=0)
+    _, obs, _, _ = fitted()
+    for resample, distinct in ((gen.sample, 3), (None, 1)):
+        venv.set_models(gen.sample(), Variance(), obs, resample=resample)
+        venv.reset()
+        weights = []
+        for _ in range(3):
+            venv.step(np.zeros((2, ACT), np.float32))
+            weights.append(venv.models.weights[0][0].clone())
+        pairs = {(i, j) for i in range(3) for j in range(i) if not torch.equal(weights[i], weights[j])}
+        assert len(pairs) == (3 if distinct == 3 else 0)  # every pair of steps differs, or none does

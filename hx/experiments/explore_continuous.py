@@ -88,7 +88,8 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
 
     buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
     recorder = Recorder(buffer, metric, learners, on_refit=getattr(policy, "update", None),
-                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, log=log)
+                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, log=log,
+                        retrain_each_episode=getattr(policy, "retrain_each_episode", False))
     tapped = RecordTransitions(env, recorder)
     try:
         if hasattr(policy, "run"):  # the policy's own loop (SB3's learn) drives the env

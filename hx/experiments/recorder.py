@@ -1,8 +1,9 @@
 """The bookkeeping of continuous exploration, fed by every real transition.
 
 Store the transition, update the coverage metric, refit what learns from the buffer every k steps
-(and retrain the policy after a refit of the model), log coverage every ``log_every`` steps and
-the task return of every episode, all with step = environment steps.
+and retrain the policy after a refit of the model, from the real state it acts from next (when the
+refit's step ended an episode: from the reset state, as MAX does), log coverage every ``log_every``
+steps and the task return of every episode, all with step = environment steps.
 """
 from __future__ import annotations
 
@@ -35,8 +36,11 @@ class Recorder:
         metric: the env's coverage metric.
         learners: what is refit from the buffer, by label (``{"model": ..., "rnd": ...}``), each
             with ``fit(obs, act, next_obs) -> dict`` and ``fit_every``; logged as ``<label>_loss``.
-        on_refit: called with the buffer after the first learner's refit (the policy's retraining);
-            returns stats to log, or None.
+        on_refit: ``on_refit(buffer, state)`` after the first learner's refit (the policy's
+            retraining), with ``state`` the real observation the policy acts from next; returns
+            stats to log, or None.
+        retrain_each_episode: also call ``on_refit`` at every episode start once the first refit
+            is done (MAX trains a fresh agent from every episode's start).
         warmup_steps: random steps before the first refit (refits at warmup, warmup + k, ...).
         log_every: env steps between metric logs (and at the last step).
         total_steps: the run's length, for the progress bar and the last log.
@@ -46,10 +50,13 @@ class Recorder:
     """
 
     def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,
-                 on_refit: Callable[[TransitionBuffer], dict | None] | None, warmup_steps: int,
-                 log_every: int, total_steps: int, log: Run) -> None:
+                 on_refit: Callable[[TransitionBuffer, np.ndarray], dict | None] | None, warmup_steps: int,
+                 log_every: int, total_steps: int, log: Run, retrain_each_episode: bool = False) -> None:
         self.buffer, self.metric, self.learners = buffer, metric, dict(learners)
         self.on_refit = on_refit
+        self.retrain_each_episode = bool(retrain_each_episode)
+        self.refits = 0  # refits of the first learner so far
+        self.pending = False  # a retraining waits for the next reset's state
         self.warmup_steps, self.log_every, self.total_steps = warmup_steps, log_every, total_steps
         self.log = log
         self.step = 0
@@ -62,6 +69,11 @@ class Recorder:
     def on_reset(self, obs: np.ndarray) -> None:
         self.metric.update(obs)
         self.episode_return = 0.0
+        if self.step >= self.total_steps:  # the reset after the run's last step: nothing acts again
+            return
+        if self.pending or (self.retrain_each_episode and self.refits > 0):
+            self.pending = False
+            self._retrain(obs)
 
     def on_step(self, obs, action, next_obs, reward: float, episode_over: bool) -> None:
         self.buffer.add(obs, action, next_obs)
@@ -72,13 +84,13 @@ class Recorder:
             self.curves.episode_returns.append(self.episode_return)
             self.log.log_metrics({"task_return": self.episode_return}, step=self.step)
         if self.step >= self.warmup_steps:
-            self._refit()
+            self._refit(next_obs, episode_over)
         if self.step % self.log_every == 0 or self.step == self.total_steps:
             self._log()
         self.bar.update(1)
 
     # ---- the schedule -----------------------------------------------------------------------
-    def _refit(self) -> None:
+    def _refit(self, state: np.ndarray, episode_over: bool) -> None:
         since = self.step - self.warmup_steps
         for i, (label, learner) in enumerate(self.learners.items()):
             if since % learner.fit_every:
@@ -86,8 +98,16 @@ class Recorder:
             info = learner.fit(*self.buffer.tensors())
             loss = check_loss(float(info["loss"]), type(learner).__name__, self.step)
             self.stats[f"{label}_loss"] = loss
-            if i == 0 and self.on_refit is not None:
-                self.stats.update(self.on_refit(self.buffer) or {})
+            if i == 0:
+                self.refits += 1
+                if episode_over:  # the policy acts next from the reset state: retrain there
+                    self.pending = True
+                else:
+                    self._retrain(state)
+
+    def _retrain(self, state: np.ndarray) -> None:
+        if self.on_refit is not None:
+            self.stats.update(self.on_refit(self.buffer, np.asarray(state)) or {})
 
     def _log(self) -> None:
         values = self.metric.values()
@@ -101,6 +121,7 @@ class Recorder:
         """Counters, curves, last stats, the buffer, the metric and every learner."""
         curves = self.curves
         return {"step": self.step, "episode_return": self.episode_return, "stats": dict(self.stats),
+                "refits": self.refits, "pending": self.pending,
                 "curves": {"steps": curves.steps, "values": curves.values, "episode_returns": curves.episode_returns},
                 "buffer": self.buffer.get_state(), "metric": self.metric.get_state(),
                 "learners": {label: learner.get_state() for label, learner in self.learners.items()}}
@@ -108,6 +129,7 @@ class Recorder:
     def set_state(self, state: dict) -> None:
         self.step, self.episode_return = int(state["step"]), float(state["episode_return"])
         self.stats = dict(state["stats"])
+        self.refits, self.pending = int(state.get("refits", 0)), bool(state.get("pending", False))
         self.curves = Curves(**state["curves"])
         self.buffer.set_state(state["buffer"])
         self.metric.set_state(state["metric"])

@@ -31,6 +31,7 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.checkpoint import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
+from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
@@ -42,7 +43,7 @@ from hx.rewards.base import IntrinsicReward
 DEFAULT_ENTROPY_COEF = 1e-3
 
 
-class DifferentiableDisagreement:
+class DifferentiableDisagreement(ExplorationPolicy):
     """The ``disagreement_diff`` policy.
 
     Args:
@@ -127,8 +128,9 @@ class DifferentiableDisagreement:
         rewards_t, log_probs_t = torch.stack(rewards), torch.stack(log_probs)  # (horizon, B) each
         return rewards_t, log_probs_t, rewards_t.sum(dim=0)
 
-    def update(self, buffer: TransitionBuffer) -> dict[str, float]:
-        """``updates`` gradient steps of the actor after a refit of the model.
+    def update(self, buffer: TransitionBuffer, state: np.ndarray | None = None) -> dict[str, float]:
+        """``updates`` gradient steps of the actor after a refit of the model, from start states
+        drawn from the whole buffer (``state``, the current real state, is not used).
 
         Returns:
             ``{"diff_reward": r}``: the mean reward per imagined step (over the batch and the

@@ -1,12 +1,14 @@
 """A model-backed SB3 VecEnv: many imagined actors stepped in one batch through sampled models.
 
-MAX-style imagination [max][authors]: every actor starts at a real state drawn from the
-exploration buffer, its next state is the prediction of one randomly chosen model, and its reward
-is the intrinsic reward of all the models' predictions at (s, a). Episodes last ``horizon`` steps
-and end by truncation (SB3 bootstraps through them).
+MAX-style imagination [max][authors]: every actor starts at a row of the given start states (MAX:
+the one current real state; or states drawn from the exploration buffer), its next state is the
+prediction of one randomly chosen model, and its reward is the intrinsic reward of all the models'
+predictions at (s, a). Episodes last ``horizon`` steps and end by truncation (SB3 bootstraps
+through them).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -45,6 +47,7 @@ class ImaginationVecEnv(VecEnv):
         self.generator = torch.Generator().manual_seed(int(seed))
         self.action_space.seed(int(seed))
         self.models: SampledModels | None = None
+        self.resample: Callable[[], SampledModels] | None = None
         self.reward: IntrinsicReward | None = None
         self.starts: torch.Tensor | None = None  # (N, d) real states to start from
         self._reward_sum, self._reward_count = 0.0, 0
@@ -52,11 +55,14 @@ class ImaginationVecEnv(VecEnv):
         self.t = 0
         self._actions: np.ndarray | None = None
 
-    def set_models(self, models: SampledModels, reward: IntrinsicReward, starts: torch.Tensor) -> None:
-        """Imagine in ``models`` (m of them), score by ``reward``, start at rows of ``starts`` (N, d)."""
+    def set_models(self, models: SampledModels, reward: IntrinsicReward, starts: torch.Tensor,
+                   resample: Callable[[], SampledModels] | None = None) -> None:
+        """Imagine in ``models`` (m of them), score by ``reward``, start at rows of ``starts`` (N, d);
+        with ``resample``, replace the models by ``resample()`` before every imagined step."""
         if starts.ndim != 2 or starts.shape[0] == 0:
             raise ValueError(f"starts must be a non-empty (N, d) tensor, got shape {tuple(starts.shape)}")
         self.models, self.reward, self.starts = models, reward, starts
+        self.resample = resample
         self._reward_sum, self._reward_count = 0.0, 0
 
     def mean_reward(self) -> float:
@@ -98,6 +104,8 @@ class ImaginationVecEnv(VecEnv):
         return next_state, reward
 
     def step_wait(self):
+        if self.resample is not None:
+            self.models = self.resample()
         action = torch.as_tensor(self._actions, dtype=torch.float32, device=self._device)  # (n, a)
         followed = torch.randint(self.models.size, (self.num_envs,), generator=self.generator).to(self._device)
         next_state, reward = self.imagine(self.state, action, followed)

@@ -7,9 +7,10 @@ import numpy as np
 from gymnasium import spaces
 
 from hx.checkpoint import generator_state, set_generator_state
+from hx.policies.base import ExplorationPolicy
 
 
-class RandomPolicy:
+class RandomPolicy(ExplorationPolicy):
     """Draws actions uniformly at random, ignoring everything it is given.
 
     Args:

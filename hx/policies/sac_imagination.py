@@ -1,13 +1,17 @@
 """MAX-style exploration policy: an SB3 SAC trained in imagination on the intrinsic reward.
 
-After every refit of the dynamics model (REFERENCE section 3, [max][authors]):
+After every refit of the dynamics model and at every real episode start, as MAX's ``act`` does
+([max] ``main.py``; docs/fidelity.md lists each option's source):
 1. a fresh agent (or the previous one, ``fresh_agent=false``);
 2. ``real_updates`` gradient steps on the real buffer, relabelled with the current model's
-   intrinsic reward;
-3. ``episodes`` imagined episodes of ``n_actors`` parallel actors x ``horizon`` steps in freshly
-   sampled models (the first ``random_episodes`` of a fresh agent with random actions), with
-   ``updates_per_episode`` gradient steps after each;
-then the real env is stepped with the resulting (stochastic) policy until the next refit.
+   intrinsic reward; then the agent's replay is emptied (``reset_replay``), so that what follows
+   trains on imagined data only;
+3. ``episodes`` imagined episodes of ``n_actors`` parallel actors x ``horizon`` steps, every actor
+   starting at the current real state (``start=current``), in sampled models (drawn anew at every
+   imagined step, ``resample=step``; the first ``random_episodes`` of a fresh agent act randomly),
+   with ``updates_per_episode`` gradient steps after each;
+then the real env is stepped with the agent's deterministic action (``deterministic``) until the
+next retraining.
 """
 from __future__ import annotations
 
@@ -21,15 +25,18 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.checkpoint import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
+from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
 from hx.rewards.base import IntrinsicReward
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
+STARTS = ("current", "buffer")
+RESAMPLE = ("step", "retrain")
 
 
-class ImaginationSAC:
+class ImaginationSAC(ExplorationPolicy):
     """The ``sac_imagination`` policy.
 
     Args:
@@ -40,6 +47,18 @@ class ImaginationSAC:
         n_actors, horizon, episodes, random_episodes, updates_per_episode, real_updates: the
             schedule above.
         fresh_agent: build a new agent after every refit (MAX) or keep training the last one.
+        start: ``"current"`` (MAX): every imagined episode starts all actors at the real state the
+            agent acts from next; ``"buffer"``: each actor at a uniformly drawn state of the whole
+            exploration buffer.
+        reset_replay: empty the agent's replay after the real updates, before imagining (MAX's
+            ``agent.reset_replay()``); False keeps the relabelled real transitions in it.
+        deterministic: step the real env with the agent's deterministic (mean) action (MAX's
+            ``eval=True``); False samples from the stochastic policy.
+        resample: ``"step"`` draws a fresh set of models at every imagined step (the authors'
+            generator draws new codes at every forward call; a static ensemble is the same set
+            every time); ``"retrain"`` draws one set per retraining.
+        retrain_each_episode: retrain (a fresh agent, when ``fresh_agent``) at every real episode
+            start too, from the reset state (MAX discards its agent at every episode end).
         seed: seeds the imagination's draws and the action space.
         device: torch device of the agent.
     """
@@ -48,6 +67,8 @@ class ImaginationSAC:
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  n_actors: int = 128, horizon: int = 50, episodes: int = 50, random_episodes: int = 3,
                  updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
+                 start: str = "current", reset_replay: bool = True, deterministic: bool = True,
+                 resample: str = "step", retrain_each_episode: bool = True,
                  seed: int = 0, device: torch.device | str = "cpu") -> None:
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
@@ -59,6 +80,13 @@ class ImaginationSAC:
         for key, value in (("random_episodes", random_episodes), ("real_updates", real_updates)):
             if not isinstance(value, int) or value < 0:
                 raise ValueError(f"policy.{key} must be an integer >= 0, got {value!r}")
+        if start not in STARTS:
+            raise ValueError(f"policy.start must be one of {list(STARTS)}, got {start!r}")
+        if resample not in RESAMPLE:
+            raise ValueError(f"policy.resample must be one of {list(RESAMPLE)}, got {resample!r}")
+        self.start, self.resample = start, resample
+        self.reset_replay, self.deterministic = bool(reset_replay), bool(deterministic)
+        self.retrain_each_episode = bool(retrain_each_episode)
         self.model, self.reward = model, reward
         self.settings = SACSettings.create(sac)
         self.n_actors, self.horizon, self.episodes = n_actors, horizon, episodes
@@ -87,8 +115,9 @@ class ImaginationSAC:
             parts.append(self.reward(models.predict(s, a), s2))
         return torch.cat(parts)
 
-    def update(self, buffer: TransitionBuffer) -> dict[str, float]:
-        """Retrain the agent after a refit of the model; returns stats for logging."""
+    def update(self, buffer: TransitionBuffer, state: np.ndarray) -> dict[str, float]:
+        """Retrain the agent after a refit of the model (or at an episode start), imagining from
+        ``state`` (d,), the real state it acts from next (``start=current``); returns stats."""
         if self.agent is None or self.fresh_agent:
             self.agent = self._new_agent()
         else:
@@ -102,17 +131,22 @@ class ImaginationSAC:
             if added > 0:  # SB3 samples with replacement: any batch size works
                 self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
             stats["real_reward"] = float(rewards.mean()) / self.settings.reward_scale
-        self.venv.set_models(self.model.sample(), self.reward, obs)
+        if self.reset_replay:
+            self.agent.replay_buffer.reset()
+        starts = obs if self.start == "buffer" else torch.as_tensor(np.asarray(state), dtype=torch.float32,
+                                                                   device=obs.device).reshape(1, -1)
+        self.venv.set_models(self.model.sample(), self.reward, starts,
+                             resample=self.model.sample if self.resample == "step" else None)
         self.agent.learn(total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True)
         stats["imagined_reward"] = self.venv.mean_reward()
         self.updates += 1
         return stats
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """A stochastic action of the current agent; uniformly random before the first update."""
+        """The agent's action (deterministic or sampled); uniformly random before the first update."""
         if self.agent is None:
             return self.action_space.sample()
-        action, _ = self.agent.predict(obs, deterministic=False)
+        action, _ = self.agent.predict(obs, deterministic=self.deterministic)
         return action
 
     def get_state(self) -> dict:

@@ -6,6 +6,7 @@ import math
 import torch
 
 from hx.models.prediction import Prediction
+from hx.models.sampled import LOGVAR_MAX
 from hx.rewards.base import IntrinsicReward
 
 
@@ -47,10 +48,23 @@ def renyi2_gaussian_entropy(var: torch.Tensor) -> torch.Tensor:
     return 0.5 * torch.log(var).sum(dim=-1) + 0.5 * d * math.log(4.0 * math.pi)
 
 
-class JRD(IntrinsicReward):
-    """``r = H2(mixture) - mean_i H2(N_i)`` of the E Gaussians ``N(mu_i, diag v_i)`` (REFERENCE 2).
+def rescale_variance(var: torch.Tensor, decay: float, max_log_var: float = LOGVAR_MAX) -> torch.Tensor:
+    """MAX's damping of predicted variances before the divergence [max, ``rescale_var``]:
+    ``v -> exp(max_log_var) - decay * (exp(max_log_var) - v)``, which pulls every variance towards
+    the largest one the model can predict. ``decay = 1`` leaves ``v`` as it is."""
+    top = math.exp(max_log_var)
+    return top - decay * (top - var)
 
-    Computed in the space the model predicts in (the normalized delta for ``max_ensemble``). The
+
+class JRD(IntrinsicReward):
+    """``r = H2(mixture) - mean_i H2(N_i)`` of the E Gaussians ``N(mu_i, diag v_i)`` [max].
+
+    Computed in the space the model predicts in (the normalized delta for ``max_ensemble``, as MAX
+    renormalizes its deltas by their std). Before the divergence every variance is rescaled as MAX
+    does (:func:`rescale_variance` with ``decay``, MAX's ``renyi_decay``, 0.1 by default, and
+    ``max_log_var`` = -1, the upper bound of the ensemble's log-variance): with decay 0.1 the
+    variances all sit in ``[0.9 e^-1, e^-1]`` and the reward is driven by the means' spread.
+    ``decay = 1`` is the exact divergence of the predicted Gaussians. The
     full normalizing constants are kept in both terms (they cancel only when all variances are
     equal). Memory is O(E^2 * B * d): chunk B at the caller for very large batches.
 
@@ -58,6 +72,10 @@ class JRD(IntrinsicReward):
     mean but differ in variance can give a small negative JRD (e.g. -0.03 nats for E = 5, d = 3,
     log-variances spread over [-0.5, 0.5]); it is 0 when all members agree and grows as the means
     spread, which is what exploration reads.
+
+    Args:
+        decay: MAX's ``renyi_decay`` in (0, 1]; 1 = no rescaling.
+        max_log_var: the log-variance every variance is pulled towards.
 
     Raises:
         ValueError: if the prediction carries no variances (``pred.var is None``).
@@ -67,10 +85,21 @@ class JRD(IntrinsicReward):
     needs_next_obs = False
     min_members = 2
 
+    def __init__(self, decay: float = 0.1, max_log_var: float = LOGVAR_MAX) -> None:
+        if isinstance(decay, bool) or not isinstance(decay, (int, float)) or not 0 < decay <= 1:
+            raise ValueError(f"reward.decay must be a number in (0, 1] (1 = no rescaling), got {decay!r}")
+        if isinstance(max_log_var, bool) or not isinstance(max_log_var, (int, float)):
+            raise ValueError(f"reward.max_log_var must be a number, got {max_log_var!r}")
+        self.decay, self.max_log_var = float(decay), float(max_log_var)
+
     def __call__(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> torch.Tensor:
         """Returns: (B,) the Jensen-Renyi divergence in nats."""
         self.check(pred, next_obs)
         assert pred.var is not None  # checked above
-        mix = renyi2_mixture_entropy(pred.mean, pred.var)  # (B,)
-        parts = renyi2_gaussian_entropy(pred.var).mean(dim=0)  # (E, B) -> (B,)
+        var = pred.var if self.decay == 1.0 else rescale_variance(pred.var, self.decay, self.max_log_var)
+        mix = renyi2_mixture_entropy(pred.mean, var)  # (B,)
+        parts = renyi2_gaussian_entropy(var).mean(dim=0)  # (E, B) -> (B,)
         return mix - parts
+
+    def __repr__(self) -> str:
+        return f"JRD(decay={self.decay}, max_log_var={self.max_log_var})"
