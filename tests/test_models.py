@@ -215,7 +215,40 @@ def test_epoch_mode_makes_whole_passes():
     assert all(b.shape[0] == 1 for b in gseen)  # one stream: all models share the minibatch
 
 
-# ---- weight decay (REFERENCE section 1) ----------------------------------------------------
+# ---- MAX's training options: gradient clipping and init ------------------------------------
+@pytest.mark.parametrize("cls", FAMILIES)
+def test_grad_clip_bounds_every_gradient_element(cls):
+    g = torch.Generator().manual_seed(1)
+    obs, act, nxt = dynamics(64, g, d=3)
+    act = act[:, :2]
+    largest = {}
+    for clip in (None, 1e-4):
+        torch.manual_seed(0)
+        model = make(cls, fit={"steps": 1, "batch_size": 32}, grad_clip=clip)
+        model.fit(obs, act, nxt)
+        largest[clip] = max(float(p.grad.abs().max()) for p in model.parameters() if p.grad is not None)
+    assert largest[None] > 1e-3  # unclipped gradients are larger than the bound...
+    assert largest[1e-4] <= 1e-4 + 1e-12  # ...and clipped ones are not
+    with pytest.raises(ValueError, match="grad_clip"):
+        make(cls, grad_clip=0)
+
+
+def test_max_init_has_zero_biases_and_xavier_scales():
+    torch.manual_seed(0)
+    model = make(MaxEnsemble, ensemble_size=8, hidden_sizes=(256, 256), init="max")
+    layers = model.layers()
+    assert all(float(b.detach().abs().max()) == 0.0 for _, b in layers)
+    w0 = layers[0][0].detach()  # (E, 5, 256), swish: Xavier-uniform
+    assert float(w0.abs().max()) <= math.sqrt(6 / (5 + 256)) + 1e-6
+    w_out = layers[-1][0].detach()  # (E, 256, 6), linear output: Xavier-normal
+    assert float(w_out.std()) == pytest.approx(math.sqrt(2 / (256 + 6)), rel=0.1)
+    torch_init = make(MaxEnsemble, ensemble_size=8, hidden_sizes=(256, 256))
+    assert float(torch_init.layers()[0][1].detach().abs().max()) > 0  # nn.Linear's init: uniform biases
+    with pytest.raises(ValueError, match="init"):
+        make(Ensemble, init="xavier")
+
+
+# ---- weight decay (docs/methods.md section 1) ----------------------------------------------------
 @pytest.mark.parametrize("decoupled", [False, True])
 def test_weight_decay_on_weights_without_gradient(decoupled):
     """Coupled Adam L2 drives first-layer weights of never-seen one-hot inputs to ~0; AdamW not."""

@@ -7,11 +7,13 @@ name: ensemble
 ensemble_size: 32
 hidden_sizes: [512, 512, 512, 512]
 activation: relu
-target: delta            # delta: normalized s' - s (REFERENCE.md section 1); next_state: s' itself
+target: delta            # delta: normalized s' - s (docs/methods.md section 1); next_state: s' itself
 normalize: true
 lr: 1.0e-4
 weight_decay: 1.0e-5
 decoupled_weight_decay: true   # AdamW; false = torch Adam's coupled L2 (erases off-data disagreement)
+grad_clip: null          # clip each gradient element to +-grad_clip (MAX's code: 5); null = none (supplement)
+init: torch              # torch: nn.Linear's init; max: MAX's (Xavier / Kaiming weights, zero biases)
 fit:
   every: 25              # env steps between refits
   epochs: 50             # passes over the buffer per refit (or set steps and epochs: null)

@@ -12,7 +12,7 @@ import torch
 from torch import nn
 
 from hx.models.fitted_state import FittedState
-from hx.models.layers import get_activation
+from hx.models.layers import INITS, get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
 from hx.models.sampler import IndexSampler
@@ -105,6 +105,11 @@ class DynamicsModel(FittedState, nn.Module, ABC):
             False: Adam's coupled L2 (``wd * w`` added to the gradient), which drives every weight
             that gets no data gradient to ~0 at a rate of ~lr per step (REFERENCE section 1).
         fit: the refit schedule, a :class:`FitSchedule` or a mapping of its fields.
+        grad_clip: clip every gradient element to ``[-grad_clip, grad_clip]`` before each step
+            (MAX's ``clip_grad_value_``, 5 in its code); None: no clipping (the supplement).
+        init: ``"torch"`` (``nn.Linear``'s uniform init) or ``"max"`` (MAX's ensemble layers:
+            Xavier / Kaiming weights, zero biases); the generator's weights come from its
+            generators, which are always initialized as ``nn.Linear``.
         device: ``"cpu"``, ``"cuda"``, ``"auto"``, ...
     """
 
@@ -114,7 +119,8 @@ class DynamicsModel(FittedState, nn.Module, ABC):
                  hidden_sizes: Sequence[int], activation: str = "relu", target: str = "delta",
                  normalize: bool = True, lr: float = 1e-4, weight_decay: float = 1e-5,
                  decoupled_weight_decay: bool = True,
-                 fit: FitSchedule | Mapping | None = None, device: str | torch.device = "cpu"):
+                 fit: FitSchedule | Mapping | None = None, grad_clip: float | None = None,
+                 init: str = "torch", device: str | torch.device = "cpu"):
         super().__init__()
         _check(isinstance(obs_dim, int) and obs_dim >= 1, "obs_dim", obs_dim, "an int >= 1")
         _check(isinstance(act_dim, int) and act_dim >= 0, "act_dim", act_dim, "an int >= 0")
@@ -128,6 +134,11 @@ class DynamicsModel(FittedState, nn.Module, ABC):
         _check(_is_number(lr) and lr > 0, "lr", lr, "a number > 0")
         _check(_is_number(weight_decay) and weight_decay >= 0,
                "weight_decay", weight_decay, "a number >= 0")
+        _check(grad_clip is None or (_is_number(grad_clip) and grad_clip > 0),
+               "grad_clip", grad_clip, "null or a number > 0")
+        _check(init in INITS, "init", init, f"one of {list(INITS)}")
+        self.grad_clip = None if grad_clip is None else float(grad_clip)
+        self.init = init
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.in_dim, self.out_dim = obs_dim + act_dim, obs_dim
         self.ensemble_size = ensemble_size
@@ -186,6 +197,11 @@ class DynamicsModel(FittedState, nn.Module, ABC):
 
     def _make_optimizer(self) -> torch.optim.Optimizer:
         return make_adam(self.parameters(), self.lr, self.weight_decay, self.decoupled_weight_decay)
+
+    def clip_gradients(self) -> None:
+        """Clip every gradient element to +-``grad_clip`` (when set), before the optimizer's step."""
+        if self.grad_clip is not None:
+            torch.nn.utils.clip_grad_value_(self.parameters(), self.grad_clip)
 
     def _data(self, obs, act, next_obs) -> tuple[torch.Tensor, torch.Tensor]:
         """(N, in) inputs and (N, d) targets, in env units, on the model's device."""

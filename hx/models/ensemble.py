@@ -4,7 +4,7 @@ from __future__ import annotations
 import torch
 
 from hx.models.base import DynamicsModel
-from hx.models.layers import ensemble_forward, init_linear_, layer_dims, make_ensemble_params
+from hx.models.layers import ensemble_forward, init_layers_, layer_dims, make_ensemble_params
 from hx.models.sampled import SampledModels
 
 
@@ -19,14 +19,15 @@ class StaticEnsemble(DynamicsModel):
         out = self.out_dim * (2 if self.probabilistic else 1)
         self.shapes = layer_dims(self.in_dim, self.hidden_sizes, out)
         self.weights, self.biases = make_ensemble_params(self.ensemble_size, self.shapes, self.device)
+        if self.init != "torch":
+            self.reset_parameters()
 
     def layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """Per layer ``(W: (E, in, out), b: (E, 1, out))``, the live parameters."""
         return list(zip(self.weights, self.biases))
 
     def reset_parameters(self) -> None:
-        for w, b in self.layers():
-            init_linear_(w, b)
+        init_layers_(self.layers(), self.init, self.activation)
 
     def sample(self, m: int | None = None) -> SampledModels:
         """All E members (``m`` None or E), or a random subset of m distinct members."""
@@ -52,6 +53,7 @@ class StaticEnsemble(DynamicsModel):
         opt = self.optimizer
         opt.zero_grad(set_to_none=True)
         losses["loss"].backward()
+        self.clip_gradients()
         opt.step()
         return {k: v.detach() for k, v in losses.items()}
 

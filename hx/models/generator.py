@@ -157,6 +157,7 @@ class Generator(DynamicsModel):
         opt = self.optimizer
         opt.zero_grad(set_to_none=True)
         torch.autograd.backward(outputs, grad_tensors=directions)
+        self.clip_gradients()
         opt.step()
         return info
 

@@ -86,6 +86,36 @@ def init_linear_(w: torch.Tensor, b: torch.Tensor) -> None:
         b.uniform_(-bound, bound)
 
 
+INITS = ("torch", "max")
+
+
+def init_max_(w: torch.Tensor, b: torch.Tensor, activation: str, output: bool) -> None:
+    """In place, as MAX's ``EnsembleDenseLayer`` [max]: every member's hidden weights Xavier-uniform
+    (swish) or Kaiming-normal (relu, tanh), the linear output layer's Xavier-normal, biases zero;
+    w: (E, in, out), the fans of each member's (in, out) matrix."""
+    fan_in, fan_out = w.shape[-2], w.shape[-1]
+    with torch.no_grad():
+        if output:
+            w.normal_(0.0, math.sqrt(2.0 / (fan_in + fan_out)))
+        elif activation == "swish":
+            bound = math.sqrt(6.0 / (fan_in + fan_out))
+            w.uniform_(-bound, bound)
+        else:  # torch's kaiming_normal_ on an (in, out) matrix takes its fan_in from dim 1
+            w.normal_(0.0, math.sqrt(2.0 / fan_out))
+        b.zero_()
+
+
+def init_layers_(layers, init: str, activation: str) -> None:
+    """Re-initialize ``[(W: (E, in, out), b: (E, 1, out)), ...]`` in place: ``"torch"`` as
+    ``nn.Linear`` does, ``"max"`` as MAX's ensemble does (:func:`init_max_`)."""
+    layers = list(layers)
+    for k, (w, b) in enumerate(layers):
+        if init == "max":
+            init_max_(w, b, activation, output=k == len(layers) - 1)
+        else:
+            init_linear_(w, b)
+
+
 def make_ensemble_params(
     members: int, shapes: Sequence[tuple[int, int]], device: torch.device | str | None = None
 ) -> tuple[nn.ParameterList, nn.ParameterList]:
