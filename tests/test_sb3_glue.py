@@ -32,7 +32,7 @@ def box(dim):
 def test_batched_imagined_step_matches_one_actor_at_a_time(cls, reward):
     model, obs, _, _ = fitted(cls)
     models = model.sample()
-    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=6, horizon=4, seed=1)
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=6, horizon=4, next_state="mean", seed=1)
     venv.set_models(models, reward, obs)
     state = torch.as_tensor(venv.reset())
     action = torch.rand(6, ACT) * 2 - 1
@@ -227,3 +227,25 @@ def test_resample_step_draws_new_models_at_every_imagined_step():
             weights.append(venv.models.weights[0][0].clone())
         pairs = {(i, j) for i in range(3) for j in range(i) if not torch.equal(weights[i], weights[j])}
         assert len(pairs) == (3 if distinct == 3 else 0)  # every pair of steps differs, or none does
+
+
+def test_a_gaussian_models_imagined_next_state_is_drawn_from_the_followed_member():
+    """MAX's Imagination.step: s' ~ N(mean_j, var_j) of the followed member j, in env units."""
+    model, obs, _, _ = fitted(MaxEnsemble)
+    models = model.sample()
+    n = 4000
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=n, horizon=2, seed=0)
+    venv.set_models(models, JRD(), obs)
+    state = obs[:1].expand(n, OBS)
+    action = torch.zeros(n, ACT)
+    followed = torch.full((n,), 2)
+    drawn, _ = venv.imagine(state, action, followed)  # (n, d)
+    pred = models.predict(obs[:1], action[:1])
+    mean = pred.next_obs[2, 0]
+    std = pred.var[2, 0].sqrt() * pred.scale
+    torch.testing.assert_close(drawn.mean(0), mean, atol=4 * float(std.max()) / n ** 0.5, rtol=0)
+    torch.testing.assert_close(drawn.std(0), std, rtol=0.06, atol=0)
+    by_mean = ImaginationVecEnv(box(OBS), box(ACT), n_actors=n, horizon=2, next_state="mean")
+    by_mean.set_models(models, JRD(), obs)
+    deterministic, _ = by_mean.imagine(state, action, followed)
+    torch.testing.assert_close(deterministic, mean.expand(n, OBS))

@@ -19,4 +19,5 @@ reset_replay: true             # empty SAC's replay after the real updates (MAX)
 deterministic: true            # act in the real env with the mean action (MAX); false: sample
 resample: step                 # step: new models at every imagined step (authors); retrain: once per retraining
 retrain_each_episode: true     # retrain at every real episode start too (MAX); false: after refits only
+next_state: sample             # sample: a Gaussian model's imagined s' drawn from it (MAX); mean: its mean
 seed: ${seed}

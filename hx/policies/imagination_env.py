@@ -3,8 +3,9 @@
 MAX-style imagination [max][authors]: every actor starts at a row of the given start states (MAX:
 the one current real state; or states drawn from the exploration buffer), its next state is the
 prediction of one randomly chosen model, and its reward is the intrinsic reward of all the models'
-predictions at (s, a). Episodes last ``horizon`` steps and end by truncation (SB3 bootstraps
-through them).
+predictions at (s, a). For a probabilistic model the next state is drawn from the followed
+member's Gaussian (MAX's ``model.sample``; ``next_state="mean"`` takes its mean). Episodes last
+``horizon`` steps and end by truncation (SB3 bootstraps through them).
 """
 from __future__ import annotations
 
@@ -20,6 +21,9 @@ from hx.models.sampled import SampledModels
 from hx.rewards.base import IntrinsicReward
 
 
+NEXT_STATES = ("sample", "mean")
+
+
 class ImaginationVecEnv(VecEnv):
     """``n_actors`` imagined rollouts in sampled dynamics models, as one SB3 VecEnv.
 
@@ -33,13 +37,18 @@ class ImaginationVecEnv(VecEnv):
         n_actors: number of parallel imagined actors (SB3's ``num_envs``).
         horizon: steps per imagined episode.
         reward_scale: factor on the intrinsic reward handed to SB3 (SAC v1's reward scale).
-        seed: seeds the draws of start states and of the followed model.
+        next_state: ``"sample"`` (MAX): a probabilistic model's next state is drawn from the followed
+            member's Gaussian; ``"mean"``: its mean. Deterministic models give their prediction either way.
+        seed: seeds the draws of start states, of the followed model and of sampled next states.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, *, n_actors: int,
-                 horizon: int, reward_scale: float = 1.0, seed: int = 0) -> None:
+                 horizon: int, reward_scale: float = 1.0, next_state: str = "sample", seed: int = 0) -> None:
         if n_actors < 1 or horizon < 1:
             raise ValueError(f"n_actors and horizon must be >= 1, got {n_actors}, {horizon}")
+        if next_state not in NEXT_STATES:
+            raise ValueError(f"policy.next_state must be one of {list(NEXT_STATES)}, got {next_state!r}")
+        self.sample_next = next_state == "sample"
         self.render_mode = None
         super().__init__(n_actors, observation_space, action_space)
         self.horizon = int(horizon)
@@ -94,12 +103,17 @@ class ImaginationVecEnv(VecEnv):
                 actor follows.
 
         Returns:
-            ``(next_state (n, d), reward (n,))``: the followed model's predicted next state and the
-            unscaled intrinsic reward of all m predictions at (s, a).
+            ``(next_state (n, d), reward (n,))``: the followed model's predicted next state (drawn
+            from its Gaussian for a probabilistic model, ``next_state="sample"``) and the unscaled
+            intrinsic reward of all m predictions at (s, a).
         """
         pred = self.models.predict(state, action)  # next_obs: (m, n, d)
         arange = torch.arange(state.shape[0], device=state.device)
         next_state = pred.next_obs[followed, arange]  # (n, d)
+        if self.sample_next and pred.var is not None:  # var: (m, n, d) in the normalized output space
+            std = pred.var[followed, arange].sqrt() * (1.0 if pred.scale is None else pred.scale)  # (n, d) env units
+            noise = torch.randn(next_state.shape, generator=self.generator).to(next_state.device)
+            next_state = next_state + std * noise
         reward = self.reward(pred, next_state)  # (n,)
         return next_state, reward
 

@@ -59,6 +59,9 @@ class ImaginationSAC(ExplorationPolicy):
             every time); ``"retrain"`` draws one set per retraining.
         retrain_each_episode: retrain (a fresh agent, when ``fresh_agent``) at every real episode
             start too, from the reset state (MAX discards its agent at every episode end).
+        next_state: ``"sample"`` (MAX): a probabilistic model's imagined next state is drawn from the
+            followed member's Gaussian; ``"mean"`` (the authors, whose models are deterministic):
+            its mean.
         seed: seeds the imagination's draws and the action space.
         device: torch device of the agent.
     """
@@ -68,7 +71,7 @@ class ImaginationSAC(ExplorationPolicy):
                  n_actors: int = 128, horizon: int = 50, episodes: int = 50, random_episodes: int = 3,
                  updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
                  start: str = "current", reset_replay: bool = True, deterministic: bool = True,
-                 resample: str = "step", retrain_each_episode: bool = True,
+                 resample: str = "step", retrain_each_episode: bool = True, next_state: str = "sample",
                  seed: int = 0, device: torch.device | str = "cpu") -> None:
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
@@ -94,7 +97,8 @@ class ImaginationSAC(ExplorationPolicy):
         self.real_updates, self.fresh_agent = real_updates, bool(fresh_agent)
         self.device = torch.device(device)
         self.venv = ImaginationVecEnv(observation_space, action_space, n_actors=n_actors,
-                                      horizon=horizon, reward_scale=self.settings.reward_scale, seed=seed)
+                                      horizon=horizon, reward_scale=self.settings.reward_scale,
+                                      next_state=next_state, seed=seed)
         self.action_space = action_space
         self.agent = None
         self.updates = 0
