@@ -22,7 +22,7 @@ def test_every_method_and_scale_composes_and_validates(compose_cfg, method, scal
     assert cfg.scale.name == scale
 
 
-CONTINUOUS_ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
+CONTINUOUS_ENVS = ["acrobot", "antmaze", "antmaze_wide", "hand_block", "halfcheetah"]
 ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yaml"))
 
 
@@ -187,3 +187,33 @@ def test_an_unreachable_tracking_server_fails_at_start_up(compose_cfg):
         port = probe.getsockname()[1]
     with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server"):
         validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "scale=smoke"]))
+
+
+@pytest.mark.parametrize("scale", SCALES)
+def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
+    """hx-run --cfg job env=antmaze method=max scale=paper: current-state starts, replay reset,
+    deterministic acting, episode-start retraining, sampled Gaussian next states, JRD decay 0.1,
+    MAX's maze - the same procedure at every scale."""
+    cfg = compose_cfg(["env=antmaze", "method=max", f"scale={scale}"])
+    validate(cfg)
+    p = cfg.policy
+    assert (p.start, p.reset_replay, p.deterministic, p.retrain_each_episode, p.next_state, p.resample) == (
+        "current", True, True, True, "sample", "step")
+    assert (cfg.reward.name, cfg.reward.decay, cfg.reward.max_log_var) == ("jrd", 0.1, -1.0)
+    e = cfg.env
+    assert (e.cell_size, e.wall_height, e.obs_noise, e.reset_noise_scale, e.position_noise) == (2.0, 6.0, 0.02, 0.1, 0.0)
+    assert e.metric.cell_size == 2.0
+    if scale == "paper":
+        assert (p.n_actors, p.horizon, p.episodes, p.random_episodes, p.real_updates, p.fresh_agent) == (
+            128, 50, 50, 3, 100, True)
+    ours = compose_cfg(["env=antmaze", "method=ours", f"scale={scale}"])
+    assert ours.reward.space == "next_state"  # the authors' variance, in env units
+    wide = compose_cfg(["env=antmaze_wide", "method=max", f"scale={scale}"])
+    assert (wide.env.cell_size, wide.env.wall_height, wide.env.obs_noise, wide.env.metric.cell_size) == (4.0, 2.0, 0.0, 4.0)
+
+
+def test_maxs_own_ensemble_training_is_one_override_away(compose_cfg):
+    m = compose_cfg(["env=antmaze", "method=max", "model=max_ensemble_code"]).model
+    assert (m.lr, m.weight_decay, m.grad_clip, m.init, m.activation) == (1e-3, 0.0, 5.0, "max", "swish")
+    m = compose_cfg(["env=antmaze", "method=max"]).model
+    assert (m.lr, m.weight_decay, m.grad_clip, m.init) == (1e-4, 1e-5, None, "torch")  # the supplement's

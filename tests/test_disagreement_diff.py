@@ -14,6 +14,9 @@ import toy
 
 OBS, ACT = toy.OBS, toy.ACT
 SAC = {"hidden_sizes": [32, 32], "learning_rate": 1e-3, "batch_size": 64, "buffer_size": 100}
+# The toy's deltas are ~0.1 in env units, so its next-state variance is ~100x below the entropy
+# bonus these tests weigh it against; in the model's normalized output space it is of order 1.
+REWARD = Variance(space="output")
 
 
 def fitted(members=4, seed=0):
@@ -28,7 +31,7 @@ def box(dim, low=-1.0, high=1.0):
 def policy_for(model, action_space=None, **kwargs):
     args = {"updates": 30, "batch_size": 64, "seed": 0, **kwargs}
     return DifferentiableDisagreement(observation_space=box(OBS), action_space=action_space or box(ACT),
-                                      model=model, reward=Variance(), sac=SAC, **args)
+                                      model=model, reward=REWARD, sac=SAC, **args)
 
 
 def mean_reward(policy, models, obs):
@@ -44,7 +47,7 @@ def best_reward(models, obs, n=21):
     grid = torch.cartesian_prod(g, g)  # (n^2, 2)
     with torch.no_grad():
         pred = models.predict(obs.repeat_interleave(len(grid), 0), grid.repeat(len(obs), 1))
-        return float(Variance()(pred).reshape(len(obs), len(grid)).max(dim=1).values.mean())
+        return float(REWARD(pred).reshape(len(obs), len(grid)).max(dim=1).values.mean())
 
 
 def test_updates_raise_the_variance_of_the_actors_actions_and_leave_the_model_frozen():
@@ -123,7 +126,7 @@ def test_it_needs_a_model_and_a_reward_of_the_predictions():
     model, _ = fitted(members=2)
     with pytest.raises(ValueError, match="disagreement_diff"):
         DifferentiableDisagreement(observation_space=box(OBS), action_space=box(ACT), model=None,
-                                   reward=Variance(), sac=SAC)
+                                   reward=REWARD, sac=SAC)
 
     class NeedsNext(Variance):
         needs_next_obs = True

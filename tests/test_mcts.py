@@ -151,7 +151,7 @@ def test_policies_seeded_and_validated():
 
 
 def test_exact_leaf_values_find_novelty_far_beyond_random_rollouts():
-    """One novel transition 18 states to the right of the root (the chain's stall, REFERENCE 3):
+    """One novel transition 18 states to the right of the root (the chain's stall, docs/methods.md section 3):
     random rollouts to the episode's end rarely reach it; exact leaf values always do."""
     table = chain_table(40, {(21, RIGHT): 0.05}, default=1e-4)
     exact = pick_rate(MCTS(leaf="values", depth=None), table, root=3, action=RIGHT)

@@ -1,5 +1,5 @@
 # @package _global_
-# Acrobot with a continuous torque in [-1, 1] (gymnasium's Acrobot-v1 dynamics): REFERENCE.md section 4.
+# Acrobot with a continuous torque in [-1, 1] (gymnasium's Acrobot-v1 dynamics): docs/methods.md section 4.
 defaults:
   - override /family: continuous
   - override /policy: sac_imagination

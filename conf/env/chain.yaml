@@ -1,5 +1,5 @@
 # @package _global_
-# The 40-state chain of the supplement (NChain-v0 made longer and deterministic): REFERENCE.md section 4.
+# The 40-state chain of the supplement (NChain-v0 made longer and deterministic): docs/methods.md section 4.
 defaults:
   - override /family: discrete
   - override /policy: mcts
@@ -17,8 +17,8 @@ env:
   generator_prior: domain
 
 # The supplement's chain models: E=5, 4 layers of 256, tanh, weight decay 1e-6 (decoupled:
-# REFERENCE.md section 1); models predict the next state's one-hot. The supplement fits "10 epochs"
-# with lr 1e-4 after every step, which is quadratic in the run's length (REFERENCE.md section 3);
+# docs/methods.md section 1); models predict the next state's one-hot. The supplement fits "10 epochs"
+# with lr 1e-4 after every step, which is quadratic in the run's length (docs/methods.md section 3);
 # hx fits 10 minibatch steps per env step instead, with lr 1e-3 to make up for ~100x fewer updates
 # (measured: with lr 1e-4 the same schedule learns too slowly to leave the frontier).
 # env=chain_supplement is the supplement's literal recipe.

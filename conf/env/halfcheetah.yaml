@@ -1,5 +1,5 @@
 # @package _global_
-# gymnasium HalfCheetah-v5 (float32 observations), standard forward reward: REFERENCE.md section 4.
+# gymnasium HalfCheetah-v5 (float32 observations), standard forward reward: docs/methods.md section 4.
 defaults:
   - override /family: continuous
   - override /policy: sac_imagination

@@ -1,5 +1,5 @@
 # @package _global_
-# Shadow hand with a block (gymnasium-robotics HandManipulateBlock-v1), no goal, no reward: REFERENCE.md section 4.
+# Shadow hand with a block (gymnasium-robotics HandManipulateBlock-v1), no goal, no reward: docs/methods.md section 4.
 defaults:
   - override /family: continuous
   - override /policy: sac_imagination

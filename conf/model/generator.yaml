@@ -1,6 +1,6 @@
 # The paper's model: per-layer generators (z in R^32 -> 64 ReLU -> 64 ReLU -> in*out + out), an
 # independent z per layer, a fresh ensemble of ensemble_size models sampled at every env step,
-# trained by amortized SVGD (REFERENCE.md section 1). hx.models.generator.Generator.
+# trained by amortized SVGD (docs/methods.md section 1). hx.models.generator.Generator.
 defaults:
   - ensemble
   - _self_

@@ -1,7 +1,7 @@
 # Differentiable disagreement [supp A.2; Pathak et al. 2019] (continuous envs): no RL reward and no
 # critic. After every refit, `updates` gradient steps of an SB3 SAC agent's actor on the intrinsic
 # reward at (s, pi(s)) - the ensemble variance - back-propagated through the frozen sampled models,
-# from `batch_size` real states of the buffer (REFERENCE.md section 3). The actor's sizes and
+# from `batch_size` real states of the buffer (docs/methods.md section 3). The actor's sizes and
 # learning rate are the method's Table 1 row (conf/sac), so experiment=transfer copies it as it
 # copies sac_imagination's. A scale preset may size the schedule under scale.diff.{updates,batch_size}.
 _target_: hx.policies.disagreement_diff.DifferentiableDisagreement

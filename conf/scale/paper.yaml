@@ -4,7 +4,7 @@ scale:
   name: paper
   mcts_iterations: 25
   mcts_rollouts: 10
-  imagination:              # MAX's schedule after every refit (REFERENCE.md section 3)
+  imagination:              # MAX's schedule after every refit (docs/methods.md section 3)
     n_actors: 128
     horizon: 50
     episodes: 50

@@ -84,7 +84,7 @@ TABLE2: dict[tuple[str, str, bool], tuple[float, float]] = {
 TABLE2_STEPS = 1_000_000  # env steps of every Table 2 run, exploration and warm-up included
 TABLE2_TRIALS = 3
 
-#: Said wherever hx's returns are compared with Table 2 (REFERENCE.md section 5).
+#: Said wherever hx's returns are compared with Table 2 (docs/methods.md section 5).
 SAC_VERSION_NOTE = (
     "hx trains with Stable-Baselines3's SAC, which is SAC v2 (no value network); the paper's SAC v1 had one."
 )

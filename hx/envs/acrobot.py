@@ -1,4 +1,4 @@
-"""Acrobot with a continuous torque, and its coverage metric (REFERENCE.md section 4, [ours]).
+"""Acrobot with a continuous torque, and its coverage metric (docs/methods.md section 4, [ours]).
 
 Gymnasium's Acrobot-v1 dynamics ("book" equations of Sutton & Barto, RK4 over ``dt = 0.2`` s,
 angles wrapped to [-pi, pi), velocities bounded by 4 pi and 9 pi) with the three discrete torques
@@ -67,7 +67,7 @@ class AcrobotCoverage(BinCoverage):
     Extra value ``max_tip_height``: the highest :func:`tip_height` seen (-inf before any update).
 
     Args:
-        bins: bins per angle (20 in REFERENCE.md section 4).
+        bins: bins per angle (20 in docs/methods.md section 4).
     """
 
     name = "angle_bins"

@@ -1,7 +1,7 @@
 """The deterministic, randomized chain of the paper's toy experiment.
 
 NChain-v0 with 40 states instead of 10, and its stochastic "slip" replaced by a fixed, seeded
-flip per state of which action moves right [supp, "Toy Chain Environment"]; REFERENCE section 4.
+flip per state of which action moves right [supp, "Toy Chain Environment"]; docs/methods.md section 4.
 """
 from __future__ import annotations
 

@@ -8,7 +8,7 @@ class ChainCoverage:
     """Cumulative coverage of a tabular environment with ``n_states`` x ``n_actions`` transitions.
 
     The counts accumulate over the whole run (all episodes); read the properties at the end of
-    each episode for the per-episode curve of REFERENCE section 4. Call ``reset(state)`` with the
+    each episode for the per-episode curve of docs/methods.md section 4. Call ``reset(state)`` with the
     state an episode starts in (the start state counts as visited once it is recorded) and
     ``update(state, action, next_state)`` after every step.
 

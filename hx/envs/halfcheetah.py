@@ -1,4 +1,4 @@
-"""HalfCheetah-v5 with float32 observations, and its coverage metric (REFERENCE.md section 4).
+"""HalfCheetah-v5 with float32 observations, and its coverage metric (docs/methods.md section 4).
 
 gymnasium's HalfCheetah-v5 as is (17 observed values, the x position excluded; the standard
 task reward ``forward_reward_weight * x_velocity - 0.1 * ||a||^2``, which the explore loop logs

@@ -1,4 +1,4 @@
-"""The Shadow hand with a block, goal removed, no reward (REFERENCE.md section 4, [authors]).
+"""The Shadow hand with a block, goal removed, no reward (docs/methods.md section 4, [authors]).
 
 Built on gymnasium-robotics' ``HandManipulateBlock-v1`` env class (``MujocoHandBlockEnv``,
 target position random, target rotation xyz; imported only in the constructor; without the

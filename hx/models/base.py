@@ -103,7 +103,7 @@ class DynamicsModel(FittedState, nn.Module, ABC):
         weight_decay: weight decay.
         decoupled_weight_decay: True (default): AdamW, which shrinks weights by ``lr * wd`` per step;
             False: Adam's coupled L2 (``wd * w`` added to the gradient), which drives every weight
-            that gets no data gradient to ~0 at a rate of ~lr per step (REFERENCE section 1).
+            that gets no data gradient to ~0 at a rate of ~lr per step (docs/methods.md section 1).
         fit: the refit schedule, a :class:`FitSchedule` or a mapping of its fields.
         grad_clip: clip every gradient element to ``[-grad_clip, grad_clip]`` before each step
             (MAX's ``clip_grad_value_``, 5 in its code); None: no clipping (the supplement).

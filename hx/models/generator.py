@@ -1,7 +1,7 @@
 """The paper's hypernetwork: one small generator per layer of the dynamics net, trained by SVGD.
 
 A model is a draw ``z ~ N(0, I)`` per target layer; a batch of m draws gives m models [supp]. The
-generator is trained by amortized SVGD in function space (main text eq. 4; REFERENCE section 1).
+generator is trained by amortized SVGD in function space (main text eq. 4; docs/methods.md section 1).
 """
 from __future__ import annotations
 

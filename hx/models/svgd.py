@@ -24,7 +24,7 @@ def median_offdiag(d: torch.Tensor) -> torch.Tensor:
 
 def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihood_scale: float
                    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-    """SVGD update direction of every model's predictions (main text eq. 4, REFERENCE section 1).
+    """SVGD update direction of every model's predictions (main text eq. 4, docs/methods.md section 1).
 
     ``log p_i = -beta * mean_{l, k} (f_i(x_l)_k - y_lk)^2``;
     ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2``; ``K_ij = exp(-d_ij / h)`` with h the median

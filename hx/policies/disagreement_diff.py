@@ -2,7 +2,7 @@
 
 No RL reward and no critic: the ensemble's disagreement at ``(s, pi(s))`` is a differentiable function
 of the action, so the actor is trained by gradient ascent on it, back-propagated through the frozen
-models (REFERENCE section 3). After every refit of the model:
+models (docs/methods.md section 3). After every refit of the model:
 
     repeat ``updates`` times:
         s_0 ~ the real exploration buffer                                  (B, d)

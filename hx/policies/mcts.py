@@ -1,4 +1,4 @@
-"""Monte Carlo tree search in a tabulated model, scored by intrinsic reward [supp]; REFERENCE 3.
+"""Monte Carlo tree search in a tabulated model, scored by intrinsic reward [supp]; docs/methods.md section 3.
 
 At every real step a fresh tree is grown at the current state (``iterations`` times: select with
 UCB-1, expand one untried action, score the new node by ``rollouts`` random trajectories in the
@@ -98,7 +98,7 @@ def _argmax_random(values: np.ndarray, rng: np.random.Generator) -> int:
 class MCTS:
     """UCB-1 tree search with random rollouts in a ModelTable.
 
-    Choices (REFERENCE section 3; the supplement fixes only 25 iterations, 10 random
+    Choices (docs/methods.md section 3; the supplement fixes only 25 iterations, 10 random
     trajectories, UCB-1 and "the child with the highest value"):
 
     - Selection descends from the root with UCB-1, ``Q + c * sqrt(ln N_parent / N_child)``, while
@@ -113,7 +113,7 @@ class MCTS:
       faithful default); ``"max"`` keeps the largest (a rare novel transition is not averaged away).
     - ``leaf="values"`` scores a new node by its exact best return in the table (backward induction
       over the same horizon, :func:`~hx.policies.table_values.horizon_values`) instead of random
-      rollouts: random walks rarely reach novelty 15+ states away (REFERENCE section 3), exact
+      rollouts: random walks rarely reach novelty 15+ states away (docs/methods.md section 3), exact
       values always do. An option beyond the supplement, whose recipe is ``leaf="rollouts"``.
     - ``normalize_q`` min-max normalizes the children's Q inside UCB to [0, 1] (all 0 when equal):
       intrinsic rewards are far below c = sqrt(2), so without it UCB is close to uniform.

@@ -8,7 +8,7 @@ from hx.rewards.base import IntrinsicReward
 
 
 class ICM(IntrinsicReward):
-    """``r(s, a, s') = sum_d ((mean_i s'_i - s')_d / scale_d)^2`` (REFERENCE 2, ICM).
+    """``r(s, a, s') = sum_d ((mean_i s'_i - s')_d / scale_d)^2`` (docs/methods.md section 2, ICM).
 
     ``s'_i = pred.next_obs[i]`` is member i's predicted next observation (env units), ``s'`` the
     observed one and ``scale = pred.scale`` the model's output-normalizer std (of the delta for

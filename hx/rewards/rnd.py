@@ -68,7 +68,7 @@ class RND(FittedState, nn.Module, IntrinsicReward):
     defined from the first step.
 
     The reward is the squared error averaged (not summed) over the k outputs, as in Burda et al.'s
-    code, so its scale does not depend on ``out_dim``; REFERENCE's ``||.||^2`` is k times it. The
+    code, so its scale does not depend on ``out_dim``; the supplement's ``||.||^2`` is k times it. The
     training loss is the same quantity averaged over the minibatch. Burda et al. also divide the
     reward by a running std of the intrinsic return; that is left to the policy side.
 
