@@ -11,6 +11,7 @@ from mlflow.tracking import MlflowClient
 from hx.analysis import paper, store, tables
 from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
 from hx.analysis.curves import coverage_curves, return_curves, save
+from hx.analysis.exploration import exploration
 from hx.analysis.report import main
 from hx.tracking import Run, artifact_root, flatten
 
@@ -307,3 +308,30 @@ def test_hx_report_without_matching_runs_exits_1(filled, tmp_path, capsys):
     assert main(["table2", "--uri", uri, "--parent", filled[1]["chain"], "--out", str(tmp_path / "x")]) == 1
     assert "is a finished run of a Table 2 cell" in capsys.readouterr().err  # a chain sweep: no cell has runs
     assert not (tmp_path / "x").exists()
+
+
+# --- the pure-exploration table -------------------------------------------------------------------
+def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
+    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    root = artifact_root(uri, None)
+    finals = {("antmaze", "ours"): [5, 4, 6], ("antmaze", "random"): [3, 3], ("acrobot", "max"): [120]}
+    for (env, method), counts in finals.items():
+        for seed, count in enumerate(counts):
+            run = _run(uri, f"{method}-{env}-s{seed}", _tags(method, env, "explore", seed), root=root)
+            key = "final_cells_visited" if env == "antmaze" else "final_angle_bins_visited"
+            run.log_metrics({key: float(count), "final_coverage": count / 7}, step=10000)
+            run.end()
+    running = _run(uri, "max-antmaze-s0", _tags("max", "antmaze", "explore", 0), root=root)  # unfinished
+    running.log_metrics({"coverage": 0.5}, step=250)
+    table = exploration(store.find_runs(MlflowClient(uri), kind="explore"))
+    rows = {(r[0], r[1]): r for r in table.rows}
+    assert list(rows) == [("acrobot", "max"), ("antmaze", "ours"), ("antmaze", "random")]
+    assert rows["antmaze", "ours"][2:5] == ["cells_visited", "s0: 5, s1: 4, s2: 6", "5.00 +- 1.00 (n=3)"]
+    assert rows["antmaze", "random"][4] == "3.00 +- 0.00 (n=2)"
+    assert rows["acrobot", "max"][4] == "120.00 (n=1)"
+    assert any("1 run(s) without a final count" in n for n in table.notes)
+    assert main(["explore", "--uri", uri, "--env", "antmaze", "--out", str(tmp_path / "rep")]) == 0
+    out = capsys.readouterr().out
+    assert "antmaze  ours" in out and "acrobot" not in out.split("\n\n")[1]
+    assert (tmp_path / "rep" / "explore.csv").read_text().startswith("env,method,metric,n,mean")
+    assert main(["explore", "--uri", uri, "--env", "hand_block", "--out", str(tmp_path / "none")]) == 1

@@ -4,9 +4,11 @@
     hx-report table2 [--parent RUN_ID]                  Table 2 (+ return curves)
     hx-report chain  [--parent RUN_ID]                  episodes to full coverage on the chain (+ curves)
     hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
+    hx-report explore [--parent RUN_ID] [--env ENV]     final count per env and method (pure exploration)
 
 Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m
-experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name.
+experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name;
+explore reads every exploration run of the continuous envs (of ``--env`` only, if given).
 Each command prints its table and writes ``<out>/<name>.md``, ``.csv`` (and ``.png``) to ``--out``
 (default ``reports/<name>``); with a sweep parent run, the files are also logged on it as artifacts
 (under ``report/<name>``). The store: ``--uri``, else ``$MLFLOW_TRACKING_URI``, else ``./mlflow.db``.
@@ -138,6 +140,24 @@ def cmd_chain(args) -> None:
     _finish(client, args, "chain", table.text(), paths, selection.parent_id)
 
 
+def cmd_explore(args) -> None:
+    from hx.analysis.exploration import exploration
+
+    client = store.connect(args.uri)
+    if args.parent or args.sweep:
+        selection = _select(client, args, None, None)
+    else:
+        runs = store.find_runs(client, args.experiment, kind="explore", env=args.env)
+        where = f"every explore run{f' of env={args.env}' if args.env else ''} in experiment {args.experiment!r}"
+        selection = Selection(runs, None, where)
+    runs = [r for r in selection.runs if not args.env or r.data.tags.get("env") == args.env]
+    table = exploration(runs, source=selection.source)
+    if not table.rows:
+        raise NoRuns(f"none of {selection.source} is a finished exploration run of a continuous env")
+    paths = _write("explore", _out(args, "explore"), {"explore.md": table.markdown(), "explore.csv": table.csv()}, {})
+    _finish(client, args, "explore", table.text(), paths, selection.parent_id)
+
+
 CURVES = (  # (metric, file stem, what)
     ("coverage", "coverage", "coverage vs environment steps"),
     ("transitions_explored", "chain_coverage", "transitions explored vs episodes (chain)"),
@@ -183,9 +203,10 @@ def parser() -> argparse.ArgumentParser:
     helps = {"table1": "Table 1: SAC hyper-parameters per method (from configs; from runs with --parent/--sweep)",
              "table2": "Table 2: HalfCheetah return after transfer, beside the published values",
              "chain": "episodes to full coverage of the chain per method",
-             "curves": "coverage and return curves (mean +- std over seeds) of one sweep"}
+             "curves": "coverage and return curves (mean +- std over seeds) of one sweep",
+             "explore": "final count per env and method of pure-exploration runs (mean +- std over seeds)"}
     for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain),
-                          ("curves", cmd_curves)):
+                          ("curves", cmd_curves), ("explore", cmd_explore)):
         p = sub.add_parser(name, help=helps[name], description=helps[name])
         p.add_argument("--uri", help="MLflow tracking URI (default: $MLFLOW_TRACKING_URI, else ./mlflow.db)")
         p.add_argument("--experiment", default="hx", help="MLflow experiment (tracking.experiment; default hx)")
@@ -193,6 +214,8 @@ def parser() -> argparse.ArgumentParser:
         p.add_argument("--sweep", metavar="NAME", help="read the newest sweep of this name (chain, table1, table2, sweep)")
         p.add_argument("--out", metavar="DIR", help=f"where to write the files (default reports/{name})")
         p.add_argument("--no-log", action="store_true", help="do not log the files on the sweep's parent run")
+        if name == "explore":
+            p.add_argument("--env", help="only this env's runs")
         p.set_defaults(func=command)
     return top
 

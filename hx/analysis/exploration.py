@@ -1,0 +1,58 @@
+"""The pure-exploration table: per env and method, the env's own count at the end of each run.
+
+The count is the metric ``final_<bins>_visited`` an env's coverage metric logs at a run's end
+(``final_cells_visited`` of the Ant Maze, ``final_angle_bins_visited`` of Acrobot, ...), shown per
+seed and as mean +- sample std over the seeds, beside the final coverage fraction.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+from hx.analysis.aggregate import summarize
+from hx.analysis.tables import Table, method_sort_key
+
+
+def count_metric(run) -> str | None:
+    """The run's ``final_<bins>_visited`` metric, or None (a run that did not finish)."""
+    found = [k for k in run.data.metrics if k.startswith("final_") and k.endswith("_visited")]
+    return found[0] if len(found) == 1 else None
+
+
+def _seed(run) -> int:
+    try:
+        return int(run.data.tags.get("seed", "0"))
+    except ValueError:
+        return 0
+
+
+def exploration(runs: Sequence, source: str = "") -> Table:
+    """One row per (env, method) over the finished explore runs among ``runs``."""
+    groups: dict[tuple[str, str], list] = {}
+    unfinished = 0
+    for run in runs:
+        if run.data.tags.get("experiment", "explore") != "explore" or run.data.tags.get("env") == "chain":
+            continue
+        if count_metric(run) is None or "final_coverage" not in run.data.metrics:
+            unfinished += 1
+            continue
+        groups.setdefault((run.data.tags.get("env", "?"), run.data.tags.get("method", "?")), []).append(run)
+    header = ["env", "method", "count", "per seed", "mean +- std", "coverage mean +- std", "scale"]
+    rows, records = [], []
+    for env, method in sorted(groups, key=lambda k: (k[0], method_sort_key(k[1]))):
+        rs = sorted(groups[env, method], key=_seed)
+        key = count_metric(rs[0])
+        counts = [r.data.metrics[key] for r in rs]
+        stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
+        seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts))
+        scales = ",".join(sorted({r.data.tags.get("scale", "?") for r in rs}))
+        rows.append([env, method, key[len("final_"):], seeds, stats.format(2), coverage.format(3), scales])
+        records.append({"env": env, "method": method, "metric": key, "n": stats.n, "mean": stats.mean,
+                        "std": stats.std, "per_seed": seeds, "coverage_mean": coverage.mean, "scale": scales})
+    notes = ["Count: the env's own final count (cells of 7, angle bins of 400, ...); mean +- sample std "
+             "(ddof=1) over the seeds shown."]
+    if source:
+        notes.append(f"From {source}.")
+    if unfinished:
+        notes.append(f"{unfinished} run(s) without a final count (failed or still running) left out.")
+    return Table("explore", "Pure exploration: the final count per env and method", header, rows, notes,
+                 records or None)
