@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TORCH  := torch==2.13.0
 
-.PHONY: install run test bench ui lint clean
+.PHONY: install run test bench ui server lint clean
 
 install: $(STAMP)
 
@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(TORCH)
-	$(BIN)/python -m pip install --quiet -e '.[dev,robotics,cluster,ray]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,robotics,cluster,ray,server]'
 	touch $(STAMP)
 
 run: install
@@ -33,6 +33,11 @@ bench: install
 ui: install
 	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///$(CURDIR)/mlflow.db --host 127.0.0.1 --port 5000
+
+# MLflow on PostgreSQL with served artifacts (hx/server.py, docs/tracking.md); data in ./hx-server.
+# ARGS="--host 0.0.0.0 --port 5000" for a cluster's nodes. Prints the tracking.uri to pass to hx-run.
+server: install
+	$(BIN)/hx-server $(ARGS)
 
 clean:
 	rm -rf outputs multirun .pytest_cache

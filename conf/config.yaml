@@ -36,6 +36,9 @@ tracking:
   experiment: hx
   # null: <directory of the sqlite file>/mlartifacts for sqlite stores; the server's default otherwise.
   artifact_root: null
+  # How long a job keeps retrying a store that is away (an http server restarting, its database
+  # down, a locked SQLite file) before it fails with its checkpoint kept (docs/tracking.md).
+  retry_timeout_s: 300
 
 hydra:
   job:
