@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -205,20 +206,61 @@ def run_status(uri: str, run_id: str) -> str | None:
         return None
 
 
-LOCK_RETRIES = 30
+RETRY_TIMEOUT_S = 300.0  # tracking.retry_timeout_s; SweepParentRun.on_job_start sets it in each job
+# The store did not process the request (any call may be resent), or it may have (resent unless
+# create_run, which would make a second run; hx's other calls are idempotent: a metric carries its
+# timestamp, and MLflow drops an identical copy).
+_UNSENT = re.compile(r"database is locked|TEMPORARILY_UNAVAILABLE|Failed to establish a new connection|refused")
+_MAYBE_SENT = re.compile(r"Connection aborted|RemoteDisconnected|Connection reset|Read timed out|"
+                         r"(error code|too many) 50[234]")
+_gave_up: set[str] = set()  # stores that stayed away past the timeout: later calls try once
+
+
+class TrackingUnavailable(RuntimeError):
+    """The store stayed unreachable (or locked) for longer than tracking.retry_timeout_s."""
+
+
+def set_retry_timeout(seconds: Any) -> None:
+    """Set ``RETRY_TIMEOUT_S`` to ``tracking.retry_timeout_s`` (a number of seconds >= 0)."""
+    global RETRY_TIMEOUT_S
+    try:
+        value = float(seconds)
+    except (TypeError, ValueError):
+        value = -1.0
+    if not value >= 0:  # NaN too
+        raise ValueError(f"tracking.retry_timeout_s={seconds!r}: expected a number of seconds >= 0")
+    RETRY_TIMEOUT_S = value
 
 
 def retry_locked(call, *args, **kwargs):
-    """``call(*args, **kwargs)``, retried with growing pauses (up to ~1 min in all) while a SQLite
-    store answers "database is locked"; any other error is raised at once."""
-    for attempt in range(LOCK_RETRIES):
+    """``call(*args, **kwargs)``, retried with growing pauses for up to ``RETRY_TIMEOUT_S`` s (or
+    $HX_TRACKING_RETRY_TIMEOUT_S) while a SQLite store answers "database is locked" or an HTTP store
+    is unreachable (refused or dropped connection, 502-504, its database TEMPORARILY_UNAVAILABLE);
+    then TrackingUnavailable, and later calls to that store try once until one succeeds. MLflow's
+    own HTTP retries run inside each attempt, kept short (MLFLOW_HTTP_REQUEST_MAX_RETRIES=3,
+    MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR=1 unless set). Any other error is raised at once."""
+    os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "3")
+    os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1")
+    timeout = float(os.environ.get("HX_TRACKING_RETRY_TIMEOUT_S", RETRY_TIMEOUT_S))
+    name = getattr(call, "__name__", "call")
+    store = str(getattr(getattr(call, "__self__", None), "tracking_uri", "the store"))
+    start, attempt = time.monotonic(), 0
+    while True:
         try:
-            return call(*args, **kwargs)
-        except Exception as err:  # MlflowException or SQLAlchemy's OperationalError
-            if "database is locked" not in str(err) or attempt == LOCK_RETRIES - 1:
+            result = call(*args, **kwargs)
+            _gave_up.discard(store)
+            return result
+        except Exception as err:  # MlflowException, RestException or SQLAlchemy's OperationalError
+            text, waited = str(err), time.monotonic() - start
+            if not (_UNSENT.search(text) or (name != "create_run" and _MAYBE_SENT.search(text))):
                 raise
-            time.sleep(min(0.05 * 1.3 ** attempt, 5.0))
-    raise AssertionError("unreachable")
+            if store in _gave_up or waited >= timeout:
+                _gave_up.add(store)
+                raise TrackingUnavailable(
+                    f"{store} did not take {name} for {waited:.0f} s (tracking.retry_timeout_s={timeout:g}): "
+                    f"{text[:500]}. The job's checkpoint is kept: rerun the same command to resume.") from err
+            time.sleep(min(0.05 * 1.3 ** attempt, 5.0, max(timeout - waited, 0.0)))
+            attempt += 1
 
 
 class SweepParentRun(Callback):
@@ -228,7 +270,12 @@ class SweepParentRun(Callback):
     they run (in-process, joblib workers, Slurm nodes sharing the file system).
     """
 
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        """In the job's own process (joblib worker, Slurm node, Ray actor): its retry timeout."""
+        set_retry_timeout(config.tracking.get("retry_timeout_s", RETRY_TIMEOUT_S))
+
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        set_retry_timeout(config.tracking.get("retry_timeout_s", RETRY_TIMEOUT_S))
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         # Pin the directory: a job requeued hours later by submitit must find its checkpoints in
