@@ -76,7 +76,7 @@ def _start_server(data_dir: Path, port: int) -> tuple[subprocess.Popen, str]:
 
 
 def _sweep(uri: str, sweep_dir: Path, jobs: int, n_jobs: int, episodes: int, restart=None) -> float:
-    """Run the sweep; ``restart`` = (seconds, callable): call it that long after the sweep started."""
+    """Run the sweep; ``restart`` = (s, callable): call it s seconds after a job's first metric step."""
     cmd = [str(Path(sys.executable).parent / "hx-run"), "-m", "env=chain", "method=random", "scale=smoke",
            f"seed=range({jobs})", "hydra/launcher=local", f"hydra.launcher.n_jobs={n_jobs}",
            f"experiment.episodes={episodes}", "experiment.stop_when_complete=false", f"tracking.uri={uri}",
@@ -85,12 +85,12 @@ def _sweep(uri: str, sweep_dir: Path, jobs: int, n_jobs: int, episodes: int, res
     start = time.time()
     with open(sweep_dir.parent / "sweep.log", "w") as log:
         proc = subprocess.Popen(cmd, cwd=sweep_dir.parent, env=env, stdout=log, stderr=subprocess.STDOUT)
-        if restart:
-            time.sleep(restart[0])
-            if proc.poll() is None:
+        while restart and proc.poll() is None:  # restart[0] s after a job logged its first metric step
+            if any('"metrics"' in p.read_text() for p in sweep_dir.glob("*/ledger.jsonl")):
+                time.sleep(restart[0])
                 restart[1]()
-            else:
-                print(f"[tracking_load] the sweep ended before {restart[0]} s: nothing restarted", file=sys.stderr)
+                break
+            time.sleep(0.2)
         code = proc.wait()
     if code != 0:
         print(f"hx-run exited {code}:\n{(sweep_dir.parent / 'sweep.log').read_text()[-3000:]}", file=sys.stderr)
@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n-jobs", type=int, default=4)
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--restart-after", type=float, default=0,
-                        help="fault run: stop hx-server this many s into its sweep and start it again")
+                        help="fault run: stop hx-server this many s after a job's first metric step, start it again")
     parser.add_argument("--write", default=None, help="the markdown file whose marked section gets the table")
     args = parser.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="hx-load-", dir="/tmp"))
@@ -175,8 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     def restart() -> None:
         server["proc"].terminate()
         server["proc"].wait(timeout=120)
-        print(f"[tracking_load] hx-server stopped {args.restart_after:g} s into the sweep; starting it again",
-              flush=True)
+        print(f"[tracking_load] hx-server stopped mid-sweep; starting it again", flush=True)
         server["proc"] = _start_server(work / "server", port)[0]
 
     stores = [("hx-server (PostgreSQL)", f"http://127.0.0.1:{port}"),
