@@ -145,8 +145,9 @@ def _write(doc: Path, results: dict[str, Any], args: argparse.Namespace) -> None
             "steps_missing", "steps_doubled", "artifacts_logged", "artifacts_found", "artifacts_missing"]
     rows = ["| store | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
     rows += [f"| {name} | " + " | ".join(str(r.get(k)) for k in keys) + " |" for name, r in results.items()]
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     text = (f"{begin}\nLast run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores "
-            f"({platform.machine()}), `python -m benchmarks.tracking_load --jobs {args.jobs} --n-jobs {args.n_jobs} "
+            f"({platform.machine()}, load average {load} at the end), `python -m benchmarks.tracking_load --jobs {args.jobs} --n-jobs {args.n_jobs} "
             f"--episodes {args.episodes}{fault}` (env=chain method=random scale=smoke, {args.n_jobs} at a time):\n\n"
             + "\n".join(rows) + f"\n{end}")
     old = doc.read_text()

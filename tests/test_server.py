@@ -49,7 +49,8 @@ class HxServer:
                 assert line.split("tracking.uri=")[1].strip() == self.url
                 threading.Thread(target=self.proc.stdout.read, daemon=True).start()  # keep the pipe drained
                 return
-        raise AssertionError(f"hx-server exited with {self.proc.wait()} before printing tracking.uri:\n{''.join(lines)}")
+        code = self.proc.wait()
+        raise AssertionError(f"hx-server exited with {code} before printing tracking.uri:\n{''.join(lines)}")
 
     def stop(self) -> int:
         self.proc.send_signal(signal.SIGTERM)
@@ -267,3 +268,30 @@ def test_create_run_is_not_resent_once_it_may_have_reached_the_server(monkeypatc
     with pytest.raises(RuntimeError, match="Connection aborted"):
         tracking.retry_locked(create_run)
     assert calls == [1]
+
+
+def test_a_data_dir_postgresql_cannot_enter_is_refused_naming_the_directory():
+    try:
+        postgres_bin()
+    except RuntimeError as err:
+        pytest.skip(f"no PostgreSQL here: {err}")
+    if os.geteuid() != 0:
+        pytest.skip("only root hands PostgreSQL to another OS user")
+    base = Path(tempfile.mkdtemp(prefix="hx-server-test-", dir="/tmp"))
+    try:
+        base.chmod(0o711)
+        closed = base / "closed"
+        closed.mkdir(mode=0o700)
+        with pytest.raises(RuntimeError, match=rf"cannot enter {closed} .*chmod o\+x {closed}"):
+            Postgres(closed / "data").initdb()
+    finally:
+        shutil.rmtree(base)
+
+
+def test_hx_migrate_names_what_is_wrong_with_its_arguments(tmp_path, capsys):
+    from hx.migrate import main
+
+    assert main(["--from", str(tmp_path / "none.db"), "--to", "http://127.0.0.1:1"]) == 1
+    assert "no such SQLite file" in capsys.readouterr().err
+    assert main(["--from", str(tmp_path / "none.db"), "--to", "sqlite:///x.db"]) == 1
+    assert "expected a tracking server's http://host:port" in capsys.readouterr().err
