@@ -11,8 +11,9 @@ PostgreSQL binaries: ``pg_ctl``/``initdb`` on PATH (Debian's ``postgresql`` pack
 machine image ships), else ``/usr/lib/postgresql/<newest>/bin``, else the ``pgserver`` wheel's
 bundled build (``pip install 'hx[server]'``). PostgreSQL listens on 127.0.0.1 only, on a free port
 chosen at each start, with a password (``DIR/postgres.password``, mode 0600) for the user ``hx``;
-only the MLflow server talks to it. MLflow reaches it through psycopg 3 (SQLAlchemy 2.1 reads a plain
-``postgresql://`` URI as its psycopg dialect), also in ``hx[server]``.
+only the MLflow server talks to it, through psycopg 3 (SQLAlchemy 2.1 reads a plain ``postgresql://``
+URI as its psycopg dialect; in ``hx[server]``); the server gets that URI, password included, as
+MLFLOW_BACKEND_STORE_URI (= ``--backend-store-uri``), which keeps it out of ``ps``.
 
 Running as root: ``initdb`` and ``postgres`` refuse to run as root. Then every PostgreSQL command
 runs as an unprivileged OS user through ``runuser -u USER --``: ``postgres`` when it exists (Debian's
@@ -94,10 +95,10 @@ class Postgres:
         self.user = os_user()
         self.password_file = self.data_dir / "postgres.password"
 
-    def _run(self, *args: str, **kwargs) -> subprocess.CompletedProcess:
+    def _run(self, *args: str, check: bool = True) -> subprocess.CompletedProcess:
         prefix = ["runuser", "-u", self.user, "--"] if self.user else []
-        proc = subprocess.run(prefix + list(args), capture_output=True, text=True, cwd="/", **kwargs)
-        if proc.returncode != 0:
+        proc = subprocess.run(prefix + list(args), capture_output=True, text=True, cwd="/")
+        if check and proc.returncode != 0:
             raise RuntimeError(f"`{' '.join(args)}` failed (exit {proc.returncode}):\n{proc.stdout}{proc.stderr}")
         return proc
 
@@ -120,11 +121,11 @@ class Postgres:
             raise RuntimeError(f"{self.cluster} exists, is not empty and holds no PostgreSQL cluster (no PG_VERSION)")
         self.cluster.mkdir(mode=0o700, exist_ok=True)
         password = secrets.token_urlsafe(24)
-        self.password_file.write_text(password)
-        self.password_file.chmod(0o600)
         pwfile = self.data_dir / ".initdb-password"  # readable by the cluster's owner only, removed below
-        pwfile.write_text(password)
-        pwfile.chmod(0o600)
+        for path in (self.password_file, pwfile):
+            path.unlink(missing_ok=True)
+            with os.fdopen(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600), "w") as handle:
+                handle.write(password)
         if self.user:
             pw = pwd.getpwnam(self.user)
             for path in (self.cluster, pwfile):
@@ -142,9 +143,7 @@ class Postgres:
 
     def running(self) -> bool:
         """Whether the cluster's postmaster is up (``pg_ctl status``)."""
-        prefix = ["runuser", "-u", self.user, "--"] if self.user else []
-        return subprocess.run(prefix + [str(self.bin / "pg_ctl"), "-D", str(self.cluster), "status"],
-                              capture_output=True, cwd="/").returncode == 0
+        return self._run(str(self.bin / "pg_ctl"), "-D", str(self.cluster), "status", check=False).returncode == 0
 
     def start(self) -> None:
         """initdb if needed, start the server (waiting until it accepts connections), create ``mlflow``."""
@@ -214,7 +213,7 @@ class MlflowServer:
     def url(self) -> str:
         """What clients use: ``http://HOST:PORT`` (this machine's name when bound to 0.0.0.0)."""
         host = socket.getfqdn() if self.host in ("0.0.0.0", "::") else self.host
-        return f"http://{host}:{self.port}"
+        return f"http://{socket.gethostname() if host.startswith('localhost') else host}:{self.port}"
 
     def _hosts(self) -> list[str]:
         if self.host.startswith("127.") and not self.allowed_hosts:
@@ -226,19 +225,20 @@ class MlflowServer:
         return get_default_allowed_hosts() + own + self.allowed_hosts
 
     def start(self, backend_uri: str, timeout_s: float = 180) -> None:
-        """Start the server and wait until ``/health`` answers."""
+        """Start the server on ``backend_uri`` and wait until ``/health`` answers."""
         mlflow = Path(sys.executable).parent / "mlflow"
-        cmd = [str(mlflow) if mlflow.is_file() else "mlflow", "server", "--backend-store-uri", backend_uri,
-               "--artifacts-destination", str(self.data_dir / "artifacts"), "--serve-artifacts",
+        cmd = [str(mlflow) if mlflow.is_file() else "mlflow", "server", "--serve-artifacts",
+               "--artifacts-destination", str(self.data_dir / "artifacts"),
                "--host", self.host, "--port", str(self.port), "--workers", str(self.workers)]
         if self._hosts():
             cmd += ["--allowed-hosts", ",".join(self._hosts())]
         (self.data_dir / "artifacts").mkdir(parents=True, exist_ok=True)
+        env = {**os.environ, "MLFLOW_BACKEND_STORE_URI": backend_uri}  # = --backend-store-uri, kept out of `ps`
         with open(self.log, "a") as log:
             self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                         cwd=self.data_dir, start_new_session=True)
-        probe = "127.0.0.1" if self.host in ("0.0.0.0", "::") else self.host
-        wait_http(f"http://{probe}:{self.port}/health", timeout_s, self.proc, self.log)
+                                         cwd=self.data_dir, start_new_session=True, env=env)
+        wait_http(f"http://{'127.0.0.1' if self.host in ('0.0.0.0', '::') else self.host}:{self.port}/health",
+                  timeout_s, self.proc, self.log)
 
     def stop(self, sig: int = signal.SIGTERM) -> None:
         """Stop the server's whole process group (SIGTERM, SIGKILL after 30 s)."""
@@ -254,26 +254,23 @@ class MlflowServer:
             pass
 
 
-def _stop_on_signal(signum: int, frame) -> None:  # noqa: ARG001
-    raise KeyboardInterrupt
-
-
 def main(argv: list[str] | None = None) -> int:
     """Console script ``hx-server``: run PostgreSQL and MLflow until Ctrl-C or SIGTERM."""
     parser = argparse.ArgumentParser(prog="hx-server", description=__doc__.split("\n\n")[0])
     parser.add_argument("--host", default="127.0.0.1", help="interface to bind (0.0.0.0 for a cluster's nodes)")
     parser.add_argument("--port", type=int, default=5000, help="the MLflow server's port (default 5000)")
-    parser.add_argument("--data-dir", default="hx-server", help="PostgreSQL cluster and artifacts (default ./hx-server)")
+    parser.add_argument("--data-dir", default="hx-server", help="cluster and artifacts (default ./hx-server)")
     parser.add_argument("--workers", type=int, default=2, help="MLflow server worker processes (default 2)")
     parser.add_argument("--allowed-hosts", default="", help="extra comma-separated Host headers to accept")
     args = parser.parse_args(argv)
     if not 0 < args.port < 65536:
         parser.error(f"--port {args.port}: expected 1..65535")
-    signal.signal(signal.SIGTERM, _stop_on_signal)
-    pg = Postgres(args.data_dir)
-    server = MlflowServer(args.data_dir, args.host, args.port, args.workers,
-                          [h for h in args.allowed_hosts.split(",") if h])
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # SIGTERM = Ctrl-C
+    pg = server = None
     try:
+        pg = Postgres(args.data_dir)
+        hosts = [h for h in args.allowed_hosts.split(",") if h]
+        server = MlflowServer(args.data_dir, args.host, args.port, args.workers, hosts)
         pg.start()
         print(f"[hx-server] PostgreSQL {pg.cluster} on 127.0.0.1:{pg.port}", flush=True)
         server.start(pg.uri)
@@ -281,19 +278,19 @@ def main(argv: list[str] | None = None) -> int:
               f"[hx-server] pass to hx-run:  tracking.uri={server.url}\n[hx-server] Ctrl-C stops", flush=True)
         while server.proc.poll() is None:
             time.sleep(1)
-        print(f"[hx-server] mlflow server exited with code {server.proc.returncode}; see {server.log}",
-              file=sys.stderr)
+        print(f"[hx-server] mlflow server exited with code {server.proc.returncode}; see {server.log}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("[hx-server] stopping", flush=True)
         return 0
-    except RuntimeError as err:
+    except (RuntimeError, OSError) as err:
         print(f"[hx-server] {err}", file=sys.stderr)
         return 1
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        server.stop()
-        pg.stop()
+        for part in (server, pg):
+            if part is not None:
+                part.stop()
 
 
 if __name__ == "__main__":
