@@ -15,6 +15,7 @@ import tempfile
 import threading
 import time
 import urllib.request
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -92,25 +93,9 @@ def _bounded_retries(monkeypatch):
     monkeypatch.setenv("HX_TRACKING_RETRY_TIMEOUT_S", "180")  # a broken restart fails the test, not hangs it
 
 
-class Later(threading.Thread):
-    """``fn`` after ``delay`` s in a thread; ``join`` re-raises what it raised."""
-
-    def __init__(self, delay: float, fn) -> None:
-        super().__init__(daemon=True)
-        self.delay, self.fn, self.error = delay, fn, None
-        self.start()
-
-    def run(self) -> None:
-        time.sleep(self.delay)
-        try:
-            self.fn()
-        except BaseException as err:  # noqa: BLE001
-            self.error = err
-
-    def join(self, timeout: float | None = None) -> None:
-        super().join(timeout)
-        if self.error is not None:
-            raise self.error
+def _later(delay: float, fn) -> Future:
+    """``fn()`` after ``delay`` s in a thread; ``.result()`` waits for it and re-raises what it raised."""
+    return ThreadPoolExecutor(1).submit(lambda: (time.sleep(delay), fn()))
 
 
 def _log_steps(run: tracking.Run, steps: range) -> None:
@@ -144,7 +129,7 @@ def _new_run(url: str, name: str, tmp_path: Path) -> tracking.Run:
 def test_a_run_survives_hx_server_stopped_and_started_again_mid_run(server, tmp_path):
     run = _new_run(server.url, "restart", tmp_path)
     assert server.stop() == 0
-    restarter = Later(2, server.start)
+    restarter = _later(2, server.start)
     start = time.time()
     try:
         _log_steps(run, range(STEPS // 2, STEPS))  # the first of these meet no server and are retried
@@ -152,7 +137,7 @@ def test_a_run_survives_hx_server_stopped_and_started_again_mid_run(server, tmp_
         run.log_artifact(tmp_path / "second.txt")
         run.end()
     finally:
-        restarter.join()
+        restarter.result()
     assert time.time() - start > 2, "the server was never away"
     _check_run(server.url, run.run_id, {"first.txt", "second.txt"})
     files = {p.name for p in (server.data_dir / "artifacts").rglob("*.txt")}
@@ -163,12 +148,12 @@ def test_a_run_survives_postgresql_restarted_under_the_server(server, tmp_path):
     run = _new_run(server.url, "postgres-restart", tmp_path)
     pg = Postgres(server.data_dir, server.pg_port)
     pg.stop()
-    restarter = Later(2, pg.start)
+    restarter = _later(2, pg.start)
     try:
         _log_steps(run, range(STEPS // 2, STEPS))  # the server answers TEMPORARILY_UNAVAILABLE meanwhile
         run.end()
     finally:
-        restarter.join()
+        restarter.result()
     _check_run(server.url, run.run_id, {"first.txt"})
 
 
@@ -295,3 +280,13 @@ def test_hx_migrate_names_what_is_wrong_with_its_arguments(tmp_path, capsys):
     assert "no such SQLite file" in capsys.readouterr().err
     assert main(["--from", str(tmp_path / "none.db"), "--to", "sqlite:///x.db"]) == 1
     assert "expected a tracking server's http://host:port" in capsys.readouterr().err
+
+
+def test_each_job_takes_its_retry_timeout_from_the_config(monkeypatch):
+    from omegaconf import OmegaConf
+
+    monkeypatch.setattr(tracking, "RETRY_TIMEOUT_S", tracking.RETRY_TIMEOUT_S)
+    tracking.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": 12}}), task_function=None)
+    assert tracking.RETRY_TIMEOUT_S == 12.0
+    with pytest.raises(ValueError, match=r"tracking.retry_timeout_s=-1: expected a number of seconds >= 0"):
+        tracking.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": -1}}))
