@@ -8,10 +8,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-
-class ConfigError(ValueError):
-    """A config value that cannot work, with the key, the value and what is allowed."""
-
+from hx.params import ConfigError  # noqa: F401  (re-exported: validation's error type)
 
 
 def is_set(node: DictConfig | None) -> bool:

@@ -8,11 +8,9 @@ from typing import Any
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from hx.config import ConfigError, is_set
-from hx.models.generator import PRIOR_POINTS
+from hx.config import ConfigError, env_kwargs, is_set
+from hx.params import Declared
 
-DISCRETE_ONLY_POLICIES = {"mcts", "mcts_supplement"}
-CONTINUOUS_ONLY_POLICIES = {"sac_imagination", "sac_reward", "disagreement_diff", "psne", "rnd_bonus"}
 TASK_AGENT_POLICIES = {"sac", "psne", "rnd_bonus"}  # no exploration policy: how the transfer's task agent acts
 # Optional packages an env may list under env.requires, and how to get each.
 INSTALL_HINTS = {
@@ -82,13 +80,27 @@ def _check_env(cfg: DictConfig) -> None:
             hint = INSTALL_HINTS.get(package, f"pip install {package}")
             raise ConfigError(f"env={env.name} needs the Python package {package!r}, which is not "
                               f"installed. Install it with: {hint}.")
-    if env.name == "chain":
-        n = env.get("n_states")
-        if not isinstance(n, int) or isinstance(n, bool) or n < 2:
-            _fail("env.n_states", n, "the chain needs an integer number of states >= 2")
-        _number(cfg, "env.episode_length", integer=True)
+    env_cls = _env_class(env.id)
+    if isinstance(env_cls, type) and issubclass(env_cls, Declared):
+        env_cls.check_params(env_kwargs(env))
     if env.family == "continuous" and not is_set(env.get("metric")):
         _fail("env.metric", env.get("metric"), f"env={env.name} needs a coverage metric (_target_)")
+
+
+def _env_class(env_id: str):
+    """The class behind a registered env id (its entry point), or None when it is not a class."""
+    import gymnasium
+
+    import hx.envs  # noqa: F401  (registers hx/ envs)
+
+    try:
+        entry = gymnasium.spec(env_id).entry_point
+    except gymnasium.error.Error as err:
+        raise ConfigError(f"env.id={env_id!r} is not allowed: no gymnasium env is registered under it ({err}).") from None
+    if isinstance(entry, str):
+        module, _, name = entry.partition(":")
+        return getattr(importlib.import_module(module), name, None)
+    return entry
 
 
 def _check_experiment(cfg: DictConfig) -> None:
@@ -132,53 +144,42 @@ def _check_transfer(cfg: DictConfig) -> None:
     _number(cfg, "transfer.agent.batch_size", integer=True)
 
 
+def _declared(node: DictConfig, group: str) -> type:
+    """The class a group's ``_target_`` names; it must declare its contract (hx.params.Declared)."""
+    cls = get_class(node._target_)
+    if not (isinstance(cls, type) and issubclass(cls, Declared)):
+        _fail(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "
+                                                    f"hx's {group} base class)")
+    return cls
+
+
+def _params(node: DictConfig) -> dict:
+    return OmegaConf.to_container(node, resolve=True)
+
+
 def _check_policy(cfg: DictConfig) -> None:
+    """The policy's own declared contract: env family, model and reward it needs, its parameters."""
     env, policy = cfg.env, cfg.policy
     name = policy.get("name")
-    if name in DISCRETE_ONLY_POLICIES and env.family != "discrete":
-        _fail("policy", name, f"policy={name} plans over a finite state set with discrete actions, but "
-                              f"env={env.name} has continuous actions; use policy=sac_imagination, "
-                              "sac_reward or random")
-    if name in CONTINUOUS_ONLY_POLICIES and env.family != "continuous":
+    if not is_set(policy):  # the transfer's task-agent variants (sac, psne, rnd_bonus): no class here
+        _check_task_agent_policy(cfg)
+        return
+    cls = _declared(policy, "policy")
+    reward_cls = get_class(cfg.reward._target_) if is_set(cfg.reward) else None
+    cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
+                      reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls)
+    params = _params(policy)
+    cls.check_params(params)
+    if "sac" in params:
+        _check_sac(cfg)
+
+
+def _check_task_agent_policy(cfg: DictConfig) -> None:
+    env, policy = cfg.env, cfg.policy
+    name = policy.get("name")
+    if env.family != "continuous":
         _fail("policy", name, f"policy={name} trains SAC, which needs continuous (Box) actions, but "
                               f"env={env.name} has discrete actions; use policy=mcts or random")
-    if name in DISCRETE_ONLY_POLICIES:
-        for key in ("policy.iterations", "policy.rollouts"):
-            _number(cfg, key, integer=True)
-        _number(cfg, "policy.depth", integer=True)
-        _number(cfg, "policy.c", strict=False)
-        if policy.backup not in ("mean", "max"):
-            _fail("policy.backup", policy.backup, "expected mean or max")
-        if policy.leaf not in ("rollouts", "values"):
-            _fail("policy.leaf", policy.leaf, "expected rollouts or values")
-        if not is_set(cfg.model):
-            _fail("policy", name, "MCTS plans in learned models; pick a model, or method=random")
-    if name == "sac_imagination":
-        if not is_set(cfg.model) or not is_set(cfg.reward):
-            _fail("policy", name, f"sac_imagination trains SAC in a learned model on an intrinsic reward, "
-                                  f"but model={cfg.model.name} reward={cfg.reward.name}; use "
-                                  "policy=sac_reward for a reward without a model (rnd)")
-        for key in ("n_actors", "horizon", "episodes", "updates_per_episode"):
-            _number(cfg, f"policy.{key}", integer=True)
-        for key in ("random_episodes", "real_updates"):
-            _number(cfg, f"policy.{key}", integer=True, strict=False)
-    if name == "disagreement_diff":
-        if not is_set(cfg.model) or not is_set(cfg.reward):
-            _fail("policy", name, f"disagreement_diff differentiates an intrinsic reward through a learned "
-                                  f"model, but model={cfg.model.name} reward={cfg.reward.name}")
-        if getattr(get_class(cfg.reward._target_), "needs_next_obs", False):
-            _fail("reward", cfg.reward.name, "disagreement_diff ascends a reward of the predictions at "
-                                             "(s, pi(s)); this one needs the observed next state (use "
-                                             "reward=variance or jrd)")
-        for key in ("updates", "batch_size", "horizon"):
-            _number(cfg, f"policy.{key}", integer=True)
-        _number(cfg, "policy.entropy_coef", strict=False)
-    if name == "sac_reward":
-        if not is_set(cfg.reward):
-            _fail("policy", name, "sac_reward replaces the env's reward by an intrinsic reward; pick one "
-                                  "(reward=variance|jrd|icm|rnd)")
-        _number(cfg, "policy.train_freq", integer=True)
-        _number(cfg, "policy.gradient_steps", integer=True)
     if name == "psne":
         for key in ("initial_std", "target_distance"):
             _number(cfg, f"policy.{key}")
@@ -190,8 +191,6 @@ def _check_policy(cfg: DictConfig) -> None:
             _fail("reward", cfg.reward.get("name"), "policy=rnd_bonus adds RND's bonus to the task reward; "
                                                    "it needs reward=rnd (method=rnd_bonus picks it)")
         _number(cfg, "policy.bonus_scale", strict=False)
-    if name in CONTINUOUS_ONLY_POLICIES and name not in ("psne", "rnd_bonus"):
-        _check_sac(cfg)
 
 
 def _check_sac(cfg: DictConfig) -> None:
@@ -211,59 +210,26 @@ def _check_sac(cfg: DictConfig) -> None:
 
 def _check_model_and_reward(cfg: DictConfig) -> None:
     model, reward = cfg.model, cfg.reward
-    reward_cls = get_class(reward._target_) if is_set(reward) else None
-    if reward_cls is not None and getattr(reward_cls, "needs_model", True) and not is_set(model):
+    reward_cls = _declared(reward, "reward") if is_set(reward) else None
+    if reward_cls is not None and reward_cls.needs_model and not is_set(model):
         _fail("reward", reward.name, "this intrinsic reward reads a dynamics model's predictions; pick "
                                      "model=ensemble|generator|max_ensemble (or reward=rnd, which needs none)")
     if is_set(model):
-        _number(cfg, "model.ensemble_size", integer=True)
-        _number(cfg, "model.lr")
-        _number(cfg, "model.weight_decay", strict=False)
-        hidden = model.hidden_sizes
-        if not hidden or any(not isinstance(h, int) or h < 1 for h in hidden):
-            _fail("model.hidden_sizes", OmegaConf.to_container(hidden), "expected a non-empty list of positive integers")
-        if model.activation not in ("tanh", "relu", "swish"):
-            _fail("model.activation", model.activation, "expected tanh, relu or swish")
-        if model.target not in ("delta", "next_state"):
-            _fail("model.target", model.target, "expected delta or next_state")
-        _check_fit(cfg, "model.fit")
-        if model.name == "generator":
-            _number(cfg, "model.repulsion", strict=False)
-            _number(cfg, "model.likelihood_scale")
-            points = model.get("prior_points", "none")
-            if points not in PRIOR_POINTS:
-                _fail("model.prior_points", points, f"expected {' or '.join(PRIOR_POINTS)}")
-            if points == "domain":
-                if cfg.env.family != "discrete":
-                    _fail("model.prior_points", points,
-                          f"domain needs an env with a finite set of inputs (the chain), and env={cfg.env.name} "
-                          "is continuous; use model.prior_points=none")
-                _number(cfg, "model.prior_repulsion", strict=False)
-                _number(cfg, "model.prior_scale")
+        model_cls = _declared(model, "model")
+        model_cls.check_params(_params(model))
+        model_cls.check_env(_params(model), family=cfg.env.family, env=cfg.env.name)
     if reward_cls is None:
         return
-    if reward.get("fit") is not None:
-        _check_fit(cfg, "reward.fit")
+    reward_cls.check_params(_params(reward))
     if is_set(model):
         members = model.ensemble_size
-        if members < getattr(reward_cls, "min_members", 1):
+        if members < reward_cls.min_members:
             _fail("model.ensemble_size", members,
                   f"reward={reward.name} measures disagreement between members and needs at least "
                   f"{reward_cls.min_members}")
-        if getattr(reward_cls, "needs_variance", False) and model.name != "max_ensemble":
+        if reward_cls.needs_variance and not model_cls.probabilistic:
             _fail("reward", reward.name,
                   f"{reward.name} needs predictive variances; use model=max_ensemble (got model={model.name})")
-
-
-def _check_fit(cfg: DictConfig, key: str) -> None:
-    fit = OmegaConf.select(cfg, key)
-    if (fit.get("epochs") is None) == (fit.get("steps") is None):
-        _fail(f"{key}.epochs / {key}.steps", (fit.get("epochs"), fit.get("steps")),
-              "set exactly one of them, the other null")
-    _number(cfg, f"{key}.epochs")
-    _number(cfg, f"{key}.steps", integer=True)
-    _number(cfg, f"{key}.every", integer=True)
-    _number(cfg, f"{key}.batch_size", integer=True)
 
 
 def check_store_references(cfg: DictConfig, uri: str) -> None:

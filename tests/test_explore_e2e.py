@@ -64,18 +64,19 @@ def test_multirun_nests_every_job_under_one_parent(hx_run):
 
 
 def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_run):
-    """Job #1 fails inside its run (a negative layout seed), job #2 has a bad config: #0 still runs."""
-    proc = hx_run("scale=smoke", "env.n_states=5", "env.layout_seed=0,-1,1", multirun=True, check=False)
+    """Job #1 fails inside its run (a render mode the env refuses when it is built, which start-up
+    validation does not check); jobs #0 and #2 still run."""
+    proc = hx_run("scale=smoke", "env.n_states=5", "+env.render_mode=ansi,nope,ansi", multirun=True, check=False)
     assert proc.returncode != 0
     assert "2 job(s) of the sweep failed" not in proc.stderr
-    assert "1 job(s) of the sweep failed" in proc.stderr and "env.layout_seed=-1" in proc.stderr
+    assert "1 job(s) of the sweep failed" in proc.stderr and "env.render_mode=nope" in proc.stderr
     client = MlflowClient(hx_run.uri)
     runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
     children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
     parent = [r for r in runs if r.data.tags.get("hx.sweep") == "true"][0]
     assert sorted(r.info.status for r in children) == ["FAILED", "FINISHED", "FINISHED"]
     failed = [r for r in children if r.info.status == "FAILED"][0]
-    assert failed.data.params["env.layout_seed"] == "-1"
+    assert failed.data.params["env.render_mode"] == "nope"
     assert failed.data.tags["error"].startswith("ValueError")
     assert parent.info.status == "FAILED" and parent.data.tags["hx.failed_jobs"] == "#1"
 

@@ -396,17 +396,17 @@ def test_validation_errors_name_the_argument(cls, kw, name):
 
 
 def test_validation_messages():
-    with pytest.raises(ValueError, match=r"ensemble_size must be >= 1, got 0"):
+    with pytest.raises(ValueError, match=r"model.ensemble_size=0 is not allowed: expected an integer >= 1"):
         make(Ensemble, ensemble_size=0)
-    with pytest.raises(ValueError, match=r"lr must be a number > 0, got -1"):
+    with pytest.raises(ValueError, match=r"model.lr=-1 is not allowed: expected a number > 0"):
         make(Ensemble, lr=-1)
-    with pytest.raises(ValueError, match=r"activation must be one of \['relu', 'swish', 'tanh'\], got 'gelu'"):
+    with pytest.raises(ValueError, match=r"model.activation='gelu' is not allowed: expected tanh, relu or swish"):
         make(Ensemble, activation="gelu")
     with pytest.raises(ValueError, match="repulsion"):
         make(Generator, repulsion=-1.0)
     with pytest.raises(ValueError, match="likelihood_scale"):
         make(Generator, likelihood_scale=0.0)
-    with pytest.raises(ValueError, match=r"prior_points must be one of \['none', 'domain'\], got 'all'"):
+    with pytest.raises(ValueError, match=r"model.prior_points='all' is not allowed: expected none or domain"):
         make(Generator, prior_points="all")
     with pytest.raises(ValueError, match="prior_scale"):
         make(Generator, prior_scale=0.0)

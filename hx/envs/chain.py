@@ -11,13 +11,15 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from hx.params import Declared, Int
+
 #: Reward for arriving in state 0 (the near, small reward of NChain).
 SMALL_REWARD = 0.001
 #: Reward for arriving in state N - 1 (the far, large reward).
 LARGE_REWARD = 1.0
 
 
-class ChainEnv(gymnasium.Env):
+class ChainEnv(Declared, gymnasium.Env):
     """A chain of ``n_states`` states; start in state 1; one action moves right, the other left.
 
     Which of the two actions moves right is drawn once per state from
@@ -38,6 +40,8 @@ class ChainEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
+    GROUP = "env"
+    PARAMS = {"n_states": Int(2), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
 
     def __init__(
         self,
@@ -46,16 +50,7 @@ class ChainEnv(gymnasium.Env):
         episode_length: int | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or n_states < 2:
-            raise ValueError(f"n_states must be an integer >= 2, got {n_states!r}")
-        if isinstance(layout_seed, bool) or not isinstance(layout_seed, (int, np.integer)) or layout_seed < 0:
-            raise ValueError(f"layout_seed must be a non-negative integer, got {layout_seed!r}")
-        if episode_length is not None and (
-            isinstance(episode_length, bool)
-            or not isinstance(episode_length, (int, np.integer))
-            or episode_length < 1
-        ):
-            raise ValueError(f"episode_length must be None or an integer >= 1, got {episode_length!r}")
+        self.check_params({"n_states": n_states, "layout_seed": layout_seed, "episode_length": episode_length})
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"

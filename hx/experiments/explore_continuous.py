@@ -83,16 +83,16 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
                         model=model, reward=reward, device=device)
     learners = {"model": model} if model is not None else {}
-    if hasattr(reward, "fit"):
-        learners["rnd" if cfg.reward.name == "rnd" else "reward"] = reward
+    if reward is not None and reward.learns:
+        learners[reward.label] = reward
 
     buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
-    recorder = Recorder(buffer, metric, learners, on_refit=getattr(policy, "update", None),
+    recorder = Recorder(buffer, metric, learners, on_refit=policy.update,
                         warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, log=log,
-                        retrain_each_episode=getattr(policy, "retrain_each_episode", False))
+                        retrain_each_episode=policy.retrain_each_episode)
     tapped = RecordTransitions(env, recorder)
     try:
-        if hasattr(policy, "run"):  # the policy's own loop (SB3's learn) drives the env
+        if policy.drives_env:  # the policy's own loop (SB3's learn) drives the env
             resumed = resume.state if resume is not None and resume.resumed else None
 
             def restore() -> None:
@@ -142,7 +142,7 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     hx_dir = out_dir / "hx"
     hx_dir.mkdir(parents=True, exist_ok=True)
     log.log_artifact(save_buffer(buffer, hx_dir / "buffer.npz"))
-    saved = policy.save(hx_dir / "policy.zip") if hasattr(policy, "save") else None
+    saved = policy.save(hx_dir / "policy.zip")
     if saved is not None:
         log.log_artifact(saved)
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"

@@ -6,23 +6,24 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import torch
 from torch import nn
 
 from hx.models.fitted_state import FittedState
-from hx.models.layers import INITS, get_activation
+from hx.models.layers import ACTIVATIONS, INITS
 from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
 from hx.models.sampler import IndexSampler
+from hx.params import ConfigError, Declared, Flag, Int, Num, OneOf, Sizes, fail
 from hx.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
 
 
 @dataclass
-class FitSchedule:
+class FitSchedule(Declared):
     """When and how long a model is refit.
 
     Attributes:
@@ -44,17 +45,26 @@ class FitSchedule:
     from_scratch: bool = False
     bootstrap: bool = False
 
+    GROUP: ClassVar[str] = "model.fit"
+    PARAMS: ClassVar[dict] = {"every": Int(1), "epochs": Num(low=0, optional=True),
+                              "steps": Int(1, optional=True), "batch_size": Int(1),
+                              "from_scratch": Flag(), "bootstrap": Flag()}
+
     def __post_init__(self) -> None:
-        if (self.epochs is None) == (self.steps is None):
-            raise ValueError("FitSchedule: exactly one of epochs and steps must be set, "
-                             f"got epochs={self.epochs!r}, steps={self.steps!r}")
-        _check(isinstance(self.every, int) and self.every >= 1, "fit.every", self.every, "an int >= 1")
-        _check(isinstance(self.batch_size, int) and self.batch_size >= 1,
-               "fit.batch_size", self.batch_size, "an int >= 1")
-        if self.epochs is not None:
-            _check(_is_number(self.epochs) and self.epochs > 0, "fit.epochs", self.epochs, "a number > 0")
-        if self.steps is not None:
-            _check(isinstance(self.steps, int) and self.steps >= 1, "fit.steps", self.steps, "an int >= 1")
+        self.check_params(dataclasses.asdict(self))
+
+    @classmethod
+    def check_params(cls, params: Mapping, group: str | None = None) -> None:
+        """Unknown keys, exactly one of epochs and steps, then each declared rule."""
+        group = cls.GROUP if group is None else group
+        allowed = sorted(f.name for f in dataclasses.fields(cls))
+        unknown = sorted(set(params) - set(allowed))
+        if unknown:
+            raise ConfigError(f"{group} has unknown keys {unknown}; allowed: {allowed}.")
+        if {"epochs", "steps"} <= set(params) and (params["epochs"] is None) == (params["steps"] is None):
+            fail(f"{group}.epochs / {group}.steps", (params["epochs"], params["steps"]),
+                 "exactly one of them set, the other null")
+        super().check_params(params, group)
 
     @classmethod
     def create(cls, fit: FitSchedule | Mapping | None) -> FitSchedule:
@@ -65,26 +75,14 @@ class FitSchedule:
             return fit
         if not isinstance(fit, Mapping):
             raise ValueError(f"fit must be a FitSchedule or a mapping, got {type(fit).__name__}")
-        allowed = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(fit) - allowed)
-        if unknown:
-            raise ValueError(f"fit has unknown keys {unknown}; allowed: {sorted(allowed)}")
         kwargs = dict(fit)
         if "epochs" in kwargs and "steps" not in kwargs:
             kwargs["steps"] = None  # giving epochs alone means epoch mode
+        cls.check_params({**{f.name: f.default for f in dataclasses.fields(cls)}, **kwargs})
         return cls(**kwargs)
 
 
-def _check(ok: bool, name: str, value, allowed: str) -> None:
-    if not ok:
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-class DynamicsModel(FittedState, nn.Module, ABC):
+class DynamicsModel(Declared, FittedState, nn.Module, ABC):
     """Base of the dynamics models: E functions of ``(s, a)`` predicting the next state.
 
     The networks see normalized ``cat(s, a)`` and predict the normalized target: the state delta
@@ -114,6 +112,17 @@ class DynamicsModel(FittedState, nn.Module, ABC):
     """
 
     probabilistic: bool = False
+    GROUP = "model"
+    PARAMS = {"obs_dim": Int(1), "act_dim": Int(0), "ensemble_size": Int(1), "hidden_sizes": Sizes(),
+              "activation": OneOf(*ACTIVATIONS), "target": OneOf(*TARGETS), "normalize": Flag(),
+              "lr": Num(low=0), "weight_decay": Num(low=0, closed=True), "decoupled_weight_decay": Flag(),
+              "grad_clip": Num(low=0, optional=True), "init": OneOf(*INITS)}
+    NESTED = {"fit": FitSchedule}  # model.fit.*: the refit schedule's own rules
+
+    @classmethod
+    def check_env(cls, params: Mapping, *, family: str, env: str) -> None:
+        """Raise :class:`hx.params.ConfigError` when these parameters cannot work on the env
+        (``family`` ``"discrete"`` or ``"continuous"``); by default every env is fine."""
 
     def __init__(self, *, obs_dim: int, act_dim: int, ensemble_size: int,
                  hidden_sizes: Sequence[int], activation: str = "relu", target: str = "delta",
@@ -122,21 +131,10 @@ class DynamicsModel(FittedState, nn.Module, ABC):
                  fit: FitSchedule | Mapping | None = None, grad_clip: float | None = None,
                  init: str = "torch", device: str | torch.device = "cpu"):
         super().__init__()
-        _check(isinstance(obs_dim, int) and obs_dim >= 1, "obs_dim", obs_dim, "an int >= 1")
-        _check(isinstance(act_dim, int) and act_dim >= 0, "act_dim", act_dim, "an int >= 0")
-        _check(isinstance(ensemble_size, int) and ensemble_size >= 1,
-               "ensemble_size", ensemble_size, ">= 1")
         hidden_sizes = list(hidden_sizes)
-        _check(all(isinstance(h, int) and h >= 1 for h in hidden_sizes),
-               "hidden_sizes", hidden_sizes, "a list of ints >= 1")
-        get_activation(activation)  # raises ValueError naming the allowed ones
-        _check(target in TARGETS, "target", target, f"one of {list(TARGETS)}")
-        _check(_is_number(lr) and lr > 0, "lr", lr, "a number > 0")
-        _check(_is_number(weight_decay) and weight_decay >= 0,
-               "weight_decay", weight_decay, "a number >= 0")
-        _check(grad_clip is None or (_is_number(grad_clip) and grad_clip > 0),
-               "grad_clip", grad_clip, "null or a number > 0")
-        _check(init in INITS, "init", init, f"one of {list(INITS)}")
+        self.check_params(dict(obs_dim=obs_dim, act_dim=act_dim, ensemble_size=ensemble_size,
+                               hidden_sizes=hidden_sizes, activation=activation, target=target, lr=lr,
+                               weight_decay=weight_decay, grad_clip=grad_clip, init=init))
         self.grad_clip = None if grad_clip is None else float(grad_clip)
         self.init = init
         self.obs_dim, self.act_dim = obs_dim, act_dim

@@ -11,10 +11,11 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from hx.models.base import DynamicsModel, _check, _is_number
+from hx.models.base import DynamicsModel
 from hx.models.layers import ensemble_forward, init_linear_, layer_dims, make_ensemble_params
 from hx.models.sampled import SampledModels
 from hx.models.svgd import svgd_direction
+from hx.params import Int, Num, OneOf, Sizes, refuse
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
 # (x in [-2,-1] U [1,2], y = sin x, target net 1-64-64-1 ReLU, m=16, batch 64, lr 3e-3, 500 steps,
@@ -57,23 +58,25 @@ class Generator(DynamicsModel):
     """
 
     probabilistic = False
+    PARAMS = {"z_dim": Int(1), "generator_hidden": Sizes(), "repulsion": Num(low=0, closed=True),
+              "likelihood_scale": Num(low=0), "prior_points": OneOf(*PRIOR_POINTS),
+              "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0)}
+
+    @classmethod
+    def check_env(cls, params, *, family: str, env: str) -> None:
+        if params.get("prior_points") == "domain" and family != "discrete":
+            refuse("model.prior_points", "domain", f"domain needs an env with a finite set of inputs (the chain), "
+                                                   f"and env={env} is continuous; use model.prior_points=none")
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,
                  likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, prior_points: str = "none",
                  prior_repulsion: float = 1e-3, prior_scale: float = 0.1, **kwargs):
+        self.check_params(dict(z_dim=z_dim, generator_hidden=generator_hidden, repulsion=repulsion,
+                               likelihood_scale=likelihood_scale, prior_points=prior_points,
+                               prior_repulsion=prior_repulsion, prior_scale=prior_scale))
         super().__init__(**kwargs)
         generator_hidden = list(generator_hidden)
-        _check(isinstance(z_dim, int) and z_dim >= 1, "z_dim", z_dim, "an int >= 1")
-        _check(len(generator_hidden) >= 1 and all(isinstance(h, int) and h >= 1 for h in generator_hidden),
-               "generator_hidden", generator_hidden, "a non-empty list of ints >= 1")
-        _check(_is_number(repulsion) and repulsion >= 0, "repulsion", repulsion, "a number >= 0")
-        _check(_is_number(likelihood_scale) and likelihood_scale > 0,
-               "likelihood_scale", likelihood_scale, "a number > 0")
-        _check(prior_points in PRIOR_POINTS, "prior_points", prior_points, f"one of {list(PRIOR_POINTS)}")
-        _check(_is_number(prior_repulsion) and prior_repulsion >= 0, "prior_repulsion", prior_repulsion,
-               "a number >= 0")
-        _check(_is_number(prior_scale) and prior_scale > 0, "prior_scale", prior_scale, "a number > 0")
         self.prior_points = prior_points
         self.prior_repulsion, self.prior_scale = float(prior_repulsion), float(prior_scale)
         self.z_dim, self.generator_hidden = z_dim, generator_hidden

@@ -1,27 +1,75 @@
-"""What the explore loop of continuous envs may ask of an exploration policy.
+"""The contract of an exploration policy: what it handles and needs, and what a loop may ask of it.
 
-A policy subclasses :class:`ExplorationPolicy` and overrides what it has; the loop calls the
-methods, never probes for them. ``act`` is the only one without a default.
+Start-up validation reads the class attributes of :class:`Policy` (through the class a config's
+``_target_`` names) and calls its declared parameter checks; the explore loop of continuous envs
+calls the methods of :class:`ExplorationPolicy`, never probes for them. A new policy subclasses
+one of them, sets what differs and overrides what it has; ``act`` is the only method without a
+default.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, ClassVar
 
+import gymnasium as gym
 import numpy as np
 
 from hx.buffer import TransitionBuffer
+from hx.params import Declared, refuse
 
 
-class ExplorationPolicy:
-    """Base of the exploration policies of continuous envs.
+class Policy(Declared):
+    """What every exploration policy declares (class attributes) for start-up validation.
+
+    Attributes:
+        families: the env families it handles: ``"discrete"`` (finite states, discrete actions:
+            the chain) and/or ``"continuous"`` (Box actions).
+        family_reason: why it handles only those, said when an env of another family is picked.
+        needs_model: it plans or trains in a learned dynamics model.
+        needs_reward: it maximizes an intrinsic reward.
+        needs_reason: what it does with them, said when one is missing.
+    """
+
+    GROUP = "policy"
+    families: ClassVar[tuple[str, ...]] = ("continuous",)
+    family_reason: ClassVar[str] = "trains SAC, which needs continuous (Box) actions"
+    needs_model: ClassVar[bool] = False
+    needs_reward: ClassVar[bool] = False
+    needs_reason: ClassVar[str] = ""
+
+    @classmethod
+    def check_choices(cls, name: str, *, family: str, env: str, model: str | None, reward: str | None,
+                      reward_cls: type | None) -> None:
+        """Raise :class:`hx.params.ConfigError` when the env, model or reward picked cannot work
+        with this policy (``name`` is its config option; model / reward None when not set)."""
+        if family not in cls.families:
+            refuse("policy", name, f"policy={name} {cls.family_reason}, but env={env} is a {family} env")
+        if cls.needs_model and model is None:
+            refuse("policy", name, f"policy={name} {cls.needs_reason}, but model=none")
+        if cls.needs_reward and reward is None:
+            refuse("policy", name, f"policy={name} {cls.needs_reason}, but reward=none")
+
+
+class ExplorationPolicy(Policy):
+    """Base of the exploration policies of continuous envs, and what their loop may call.
 
     Attributes:
         retrain_each_episode: the loop calls :meth:`update` again at every real episode start
             (after the first refit), from the reset state: MAX discards its agent at every episode
             end and trains a fresh one from where the agent then is.
+        drives_env: the policy runs its own loop over the real env (:meth:`run`, SB3's ``learn``)
+            instead of answering :meth:`act` in hx's loop.
     """
 
-    retrain_each_episode: bool = False
+    retrain_each_episode: ClassVar[bool] = False
+    drives_env: ClassVar[bool] = False
+
+    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoints: Any = None,
+            snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
+            restore: Callable[[], None] | None = None) -> None:
+        """Drive ``env`` for ``steps`` real steps itself (only when ``drives_env``)."""
+        raise NotImplementedError(f"{type(self).__name__} does not drive the env (drives_env is False)")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The action to take in the real env at ``obs``."""

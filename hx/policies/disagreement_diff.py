@@ -31,6 +31,7 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.checkpoint import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
+from hx.params import Int, Num, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
@@ -61,6 +62,18 @@ class DifferentiableDisagreement(ExplorationPolicy):
         device: torch device of the actor.
     """
 
+    needs_model = needs_reward = True
+    needs_reason = "differentiates an intrinsic reward through a learned model"
+    PARAMS = {"updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
+              "seed": Int(0)}
+
+    @classmethod
+    def check_choices(cls, name: str, *, reward_cls: type | None, **picked) -> None:
+        super().check_choices(name, reward_cls=reward_cls, **picked)
+        if reward_cls is not None and reward_cls.needs_next_obs:
+            refuse("reward", picked["reward"], f"policy={name} ascends a reward of the predictions at (s, pi(s)); "
+                                               "this one needs the observed next state (use reward=variance or jrd)")
+
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  updates: int = 100, batch_size: int = 256, horizon: int = 1,
@@ -70,14 +83,10 @@ class DifferentiableDisagreement(ExplorationPolicy):
             raise ValueError("policy=disagreement_diff differentiates an intrinsic reward through a "
                              "dynamics model; it needs both (pick method=disagreement_diff, or a model "
                              "and reward=variance|jrd)")
-        if getattr(reward, "needs_next_obs", False):
+        if reward.needs_next_obs:
             raise ValueError(f"policy=disagreement_diff ascends a reward of the predictions at (s, pi(s)); "
                              f"{type(reward).__name__} needs the observed next state (use reward=variance|jrd)")
-        for key, value in (("updates", updates), ("batch_size", batch_size), ("horizon", horizon)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"policy.{key} must be an integer >= 1, got {value!r}")
-        if isinstance(entropy_coef, bool) or not isinstance(entropy_coef, (int, float)) or not entropy_coef >= 0:
-            raise ValueError(f"policy.entropy_coef must be a number >= 0, got {entropy_coef!r}")
+        self.check_params(dict(updates=updates, batch_size=batch_size, horizon=horizon, entropy_coef=entropy_coef))
         if not isinstance(action_space, spaces.Box) or not np.all(np.isfinite(action_space.low)) \
                 or not np.all(np.isfinite(action_space.high)):
             raise ValueError(f"policy=disagreement_diff needs a bounded Box action space, got {action_space}")

@@ -12,6 +12,8 @@ import math
 import numpy as np
 
 from hx.checkpoint import generator_state, set_generator_state
+from hx.params import Declared, Flag, Int, Num, OneOf
+from hx.policies.base import Policy
 from hx.policies.model_table import ModelTable
 from hx.policies.table_values import horizon_values
 
@@ -95,7 +97,7 @@ def _argmax_random(values: np.ndarray, rng: np.random.Generator) -> int:
     return int(ties[rng.integers(ties.size)]) if ties.size > 1 else int(ties[0])
 
 
-class MCTS:
+class MCTS(Declared):
     """UCB-1 tree search with random rollouts in a ModelTable.
 
     Choices (docs/methods.md section 3; the supplement fixes only 25 iterations, 10 random
@@ -131,6 +133,10 @@ class MCTS:
         leaf: ``"rollouts"`` (random trajectories, the supplement) or ``"values"`` (exact).
     """
 
+    GROUP = "policy"
+    PARAMS = {"iterations": Int(1), "rollouts": Int(1), "depth": Int(0, optional=True), "c": Num(low=0, closed=True),
+              "backup": OneOf(*BACKUPS), "normalize_q": Flag(), "gamma": Num(low=0, high=1), "leaf": OneOf(*LEAVES)}
+
     def __init__(
         self,
         iterations: int = 25,
@@ -142,20 +148,8 @@ class MCTS:
         gamma: float = 1.0,
         leaf: str = "rollouts",
     ) -> None:
-        if int(iterations) < 1:
-            raise ValueError(f"MCTS: iterations must be an integer >= 1, got {iterations!r}")
-        if int(rollouts) < 1:
-            raise ValueError(f"MCTS: rollouts must be an integer >= 1, got {rollouts!r}")
-        if depth is not None and int(depth) < 0:
-            raise ValueError(f"MCTS: depth must be None or an integer >= 0, got {depth!r}")
-        if not c >= 0:
-            raise ValueError(f"MCTS: c must be >= 0, got {c!r}")
-        if backup not in BACKUPS:
-            raise ValueError(f"MCTS: backup must be one of {BACKUPS}, got {backup!r}")
-        if not 0.0 < gamma <= 1.0:
-            raise ValueError(f"MCTS: gamma must be in (0, 1], got {gamma!r}")
-        if leaf not in LEAVES:
-            raise ValueError(f"MCTS: leaf must be one of {LEAVES}, got {leaf!r}")
+        self.check_params(dict(iterations=iterations, rollouts=rollouts, depth=depth, c=c, backup=backup,
+                               normalize_q=normalize_q, gamma=gamma, leaf=leaf))
         self.leaf = leaf
         self.iterations = int(iterations)
         self.rollouts = int(rollouts)
@@ -246,13 +240,19 @@ class MCTS:
         return _argmax_random(self.search_values(table, root, steps_left, rng), rng)
 
 
-class MCTSPolicy:
+class MCTSPolicy(Policy):
     """An MCTS with its own seeded random generator: ``act(table, state, steps_left) -> action``.
 
     Args:
         seed: seed of the numpy Generator behind expansion order, rollouts and ties.
         **search: the arguments of :class:`MCTS` (its defaults are the paper's settings).
     """
+
+    families = ("discrete",)
+    family_reason = "plans over a finite state set with discrete actions"
+    needs_model = needs_reward = True
+    needs_reason = "plans in learned models, scoring them by an intrinsic reward; pick a model, or method=random"
+    PARAMS = {**MCTS.PARAMS, "seed": Int(0)}
 
     def __init__(self, seed: int = 0, **search) -> None:
         self.mcts = MCTS(**search)

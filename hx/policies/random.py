@@ -7,6 +7,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hx.checkpoint import generator_state, set_generator_state
+from hx.params import Int
 from hx.policies.base import ExplorationPolicy
 
 
@@ -21,6 +22,9 @@ class RandomPolicy(ExplorationPolicy):
     ``act(...)`` returns an int for discrete spaces and a float array of the Box's shape and dtype
     otherwise; it accepts (and ignores) the arguments of ``MCTSPolicy.act``.
     """
+
+    families = ("discrete", "continuous")
+    PARAMS = {"seed": Int(0)}
 
     def __init__(self, action_space: int | spaces.Space, seed: int = 0) -> None:
         if isinstance(action_space, (int, np.integer)) and not isinstance(action_space, bool):

@@ -25,8 +25,9 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.checkpoint import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
+from hx.params import Flag, Int, OneOf
 from hx.policies.base import ExplorationPolicy
-from hx.policies.imagination_env import ImaginationVecEnv
+from hx.policies.imagination_env import NEXT_STATES, ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
 from hx.rewards.base import IntrinsicReward
@@ -66,6 +67,14 @@ class ImaginationSAC(ExplorationPolicy):
         device: torch device of the agent.
     """
 
+    needs_model = needs_reward = True
+    needs_reason = ("trains SAC in a learned model on an intrinsic reward; use policy=sac_reward for a "
+                    "reward without a model (rnd)")
+    PARAMS = {"n_actors": Int(1), "horizon": Int(1), "episodes": Int(1), "random_episodes": Int(0),
+              "updates_per_episode": Int(1), "real_updates": Int(0), "fresh_agent": Flag(),
+              "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
+              "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "seed": Int(0)}
+
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  n_actors: int = 128, horizon: int = 50, episodes: int = 50, random_episodes: int = 3,
@@ -76,17 +85,9 @@ class ImaginationSAC(ExplorationPolicy):
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
                              "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
-        for key, value in (("n_actors", n_actors), ("horizon", horizon), ("episodes", episodes),
-                           ("updates_per_episode", updates_per_episode)):
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"policy.{key} must be an integer >= 1, got {value!r}")
-        for key, value in (("random_episodes", random_episodes), ("real_updates", real_updates)):
-            if not isinstance(value, int) or value < 0:
-                raise ValueError(f"policy.{key} must be an integer >= 0, got {value!r}")
-        if start not in STARTS:
-            raise ValueError(f"policy.start must be one of {list(STARTS)}, got {start!r}")
-        if resample not in RESAMPLE:
-            raise ValueError(f"policy.resample must be one of {list(RESAMPLE)}, got {resample!r}")
+        self.check_params(dict(n_actors=n_actors, horizon=horizon, episodes=episodes, random_episodes=random_episodes,
+                               updates_per_episode=updates_per_episode, real_updates=real_updates, start=start,
+                               resample=resample, next_state=next_state))
         self.start, self.resample = start, resample
         self.reset_replay, self.deterministic = bool(reset_replay), bool(deterministic)
         self.retrain_each_episode = bool(retrain_each_episode)

@@ -10,6 +10,8 @@ import torch
 
 from hx.checkpoint import Checkpoints
 from hx.models.base import DynamicsModel
+from hx.params import Int
+from hx.policies.base import ExplorationPolicy
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
@@ -17,7 +19,7 @@ from hx.policies.sac_state import load_agent_state
 from hx.rewards.base import IntrinsicReward
 
 
-class RewardSAC:
+class RewardSAC(ExplorationPolicy):
     """The ``sac_reward`` policy: SB3's own ``learn`` loop drives the real env.
 
     The env it is given already reports every transition to the experiment (which stores it and
@@ -33,11 +35,17 @@ class RewardSAC:
         device: torch device of the agent.
     """
 
+    drives_env = True
+    needs_reward = True
+    needs_reason = "replaces the env's reward by an intrinsic reward; pick one (reward=variance|jrd|icm|rnd)"
+    PARAMS = {"train_freq": Int(1), "gradient_steps": Int(1), "seed": Int(0)}
+
     def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
                  sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,
                  seed: int = 0, device: torch.device | str = "cpu") -> None:
         if reward is None:
             raise ValueError("sac_reward needs an intrinsic reward (reward=variance|jrd|icm|rnd)")
+        self.check_params(dict(train_freq=train_freq, gradient_steps=gradient_steps, seed=seed))
         self.model, self.reward = model, reward
         self.settings = SACSettings.create(sac)
         self.train_freq, self.gradient_steps = int(train_freq), int(gradient_steps)

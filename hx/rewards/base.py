@@ -4,9 +4,10 @@ from __future__ import annotations
 import torch
 
 from hx.models.prediction import Prediction
+from hx.params import Declared
 
 
-class IntrinsicReward:
+class IntrinsicReward(Declared):
     """Base class of the intrinsic rewards: a callable ``(pred, next_obs=None) -> (B,)``.
 
     Class attributes tell the caller what the reward needs, so that a wrong pairing of model and
@@ -18,12 +19,18 @@ class IntrinsicReward:
         min_members: the smallest ensemble size E for which the reward is defined.
         needs_model: the reward reads a dynamics model's predictions (all but ``rnd``, which
             carries its own networks and gets ``pred=None``).
+        learns: the reward has networks of its own, refit from the exploration buffer like a model
+            (``fit``, ``fit_every``, ``get_state`` / ``set_state``); logged as ``<label>_loss``.
+        label: the name of its fit loss in the logs, when it learns.
     """
 
+    GROUP = "reward"
     needs_model: bool = True
     needs_variance: bool = False
     needs_next_obs: bool = False
     min_members: int = 1
+    learns: bool = False
+    label: str = "reward"
 
     def check(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> None:
         """Raise ValueError if ``pred`` (or ``next_obs``) cannot feed this reward."""

@@ -7,6 +7,7 @@ import torch
 
 from hx.models.prediction import Prediction
 from hx.models.sampled import LOGVAR_MAX
+from hx.params import Num
 from hx.rewards.base import IntrinsicReward
 
 
@@ -85,11 +86,10 @@ class JRD(IntrinsicReward):
     needs_next_obs = False
     min_members = 2
 
+    PARAMS = {"decay": Num(low=0, high=1), "max_log_var": Num()}
+
     def __init__(self, decay: float = 0.1, max_log_var: float = LOGVAR_MAX) -> None:
-        if isinstance(decay, bool) or not isinstance(decay, (int, float)) or not 0 < decay <= 1:
-            raise ValueError(f"reward.decay must be a number in (0, 1] (1 = no rescaling), got {decay!r}")
-        if isinstance(max_log_var, bool) or not isinstance(max_log_var, (int, float)):
-            raise ValueError(f"reward.max_log_var must be a number, got {max_log_var!r}")
+        self.check_params({"decay": decay, "max_log_var": max_log_var})
         self.decay, self.max_log_var = float(decay), float(max_log_var)
 
     def __call__(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> torch.Tensor:

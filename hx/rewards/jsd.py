@@ -6,6 +6,7 @@ import math
 import torch
 
 from hx.models.prediction import Prediction
+from hx.params import Num
 from hx.rewards.base import IntrinsicReward
 
 
@@ -25,9 +26,10 @@ class JSD(IntrinsicReward):
     needs_next_obs = False
     min_members = 2
 
+    PARAMS = {"temperature": Num(low=0)}
+
     def __init__(self, temperature: float = 1.0) -> None:
-        if not temperature > 0:
-            raise ValueError(f"JSD: temperature must be > 0, got {temperature!r}")
+        self.check_params({"temperature": temperature})
         self.temperature = float(temperature)
 
     def __call__(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> torch.Tensor:

@@ -15,6 +15,7 @@ from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
 from hx.models.sampler import IndexSampler
+from hx.params import Int, Num, OneOf, Sizes
 from hx.rewards.base import IntrinsicReward
 from hx.utils import make_adam, resolve_device
 
@@ -97,6 +98,11 @@ class RND(FittedState, nn.Module, IntrinsicReward):
     needs_variance = False
     needs_next_obs = True
     min_members = 1
+    learns = True
+    label = "rnd"
+    PARAMS = {"obs_dim": Int(1), "hidden_sizes": Sizes(), "out_dim": Int(1), "activation": OneOf(*sorted(_GAINS)),
+              "lr": Num(low=0), "obs_clip": Num(low=0, optional=True)}
+    NESTED = {"fit": FitSchedule}  # reward.fit.*: the refit schedule's own rules
 
     def __init__(self, *, obs_dim: int, device: str | torch.device = "cpu",
                  hidden_sizes: Sequence[int] = (256, 256), out_dim: int = 64,
@@ -104,18 +110,8 @@ class RND(FittedState, nn.Module, IntrinsicReward):
                  fit: FitSchedule | Mapping | None = None, obs_clip: float | None = 5.0):
         super().__init__()
         hidden_sizes = list(hidden_sizes)
-        if not (isinstance(obs_dim, int) and obs_dim >= 1):
-            raise ValueError(f"rnd: obs_dim must be an int >= 1, got {obs_dim!r}")
-        if not all(isinstance(h, int) and h >= 1 for h in hidden_sizes):
-            raise ValueError(f"rnd: hidden_sizes must be a list of ints >= 1, got {hidden_sizes!r}")
-        if not (isinstance(out_dim, int) and out_dim >= 1):
-            raise ValueError(f"rnd: out_dim must be an int >= 1, got {out_dim!r}")
-        if activation not in _GAINS:
-            raise ValueError(f"rnd: activation must be one of {sorted(_GAINS)}, got {activation!r}")
-        if not (isinstance(lr, (int, float)) and not isinstance(lr, bool) and lr > 0):
-            raise ValueError(f"rnd: lr must be a number > 0, got {lr!r}")
-        if obs_clip is not None and not obs_clip > 0:
-            raise ValueError(f"rnd: obs_clip must be > 0 or None, got {obs_clip!r}")
+        self.check_params(dict(obs_dim=obs_dim, hidden_sizes=hidden_sizes, out_dim=out_dim, activation=activation,
+                               lr=lr, obs_clip=obs_clip))
         self.obs_dim, self.out_dim = obs_dim, out_dim
         self.hidden_sizes, self.activation = hidden_sizes, activation
         self.lr = float(lr)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import torch
 
 from hx.models.prediction import Prediction
+from hx.params import OneOf
 from hx.rewards.base import IntrinsicReward
 
 #: Where the variance is taken: ``next_state`` = the predicted next states in environment units
@@ -31,10 +32,10 @@ class Variance(IntrinsicReward):
     needs_variance = False
     needs_next_obs = False
     min_members = 2
+    PARAMS = {"space": OneOf(*SPACES)}
 
     def __init__(self, space: str = "next_state") -> None:
-        if space not in SPACES:
-            raise ValueError(f"reward.space must be one of {list(SPACES)}, got {space!r}")
+        self.check_params({"space": space})
         self.space = space
 
     def __call__(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> torch.Tensor:
