@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TORCH  := torch==2.13.0
 
-.PHONY: install run test bench ui server lint clean
+.PHONY: install run test bench ui server lint clean check-install
 
 install: $(STAMP)
 
@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(TORCH)
-	$(BIN)/python -m pip install --quiet -e '.[dev,robotics,cluster,ray,server]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,mujoco,robotics,cluster,ray,server,tune]'
 	touch $(STAMP)
 
 run: install
@@ -38,6 +38,22 @@ ui: install
 # ARGS="--host 0.0.0.0 --port 5000" for a cluster's nodes. Prints the tracking.uri to pass to hx-run.
 server: install
 	$(BIN)/hx-server $(ARGS)
+
+# A user's install, not the development one (not part of `make test`; minutes): a fresh venv in a
+# temporary directory, the CPU torch, then `pip install .` with no extras, and the chain's smoke run
+# into a temporary MLflow store; env=halfcheetah must stop with its install hint. Nothing in .venv is used or changed.
+check-install:
+	@set -e; tmp=$$(mktemp -d); trap 'rm -rf "$$tmp"' EXIT; start=$$(date +%s); \
+	$(PYTHON) -m venv "$$tmp/venv"; \
+	"$$tmp/venv/bin/python" -m pip install --quiet --upgrade pip; \
+	"$$tmp/venv/bin/python" -m pip install --quiet $(TORCH); \
+	"$$tmp/venv/bin/python" -m pip install --quiet '$(CURDIR)'; \
+	if "$$tmp/venv/bin/python" -c "import mujoco" 2>/dev/null; then echo "check-install: mujoco came with the base install" >&2; exit 1; fi; \
+	cd "$$tmp" && MLFLOW_TRACKING_URI= "$$tmp/venv/bin/hx-run" env=chain method=ours scale=smoke \
+	    hydra.run.dir="$$tmp/run" tracking.uri="sqlite:///$$tmp/mlflow.db"; \
+	if "$$tmp/venv/bin/hx-run" env=halfcheetah scale=smoke hydra.run.dir="$$tmp/run2" 2>"$$tmp/err"; then exit 1; fi; \
+	grep -F "env=halfcheetah needs mujoco: pip install 'hx[mujoco]'" "$$tmp/err"; \
+	echo "check-install: passed in $$(( $$(date +%s) - start )) s"
 
 clean:
 	rm -rf outputs multirun .pytest_cache

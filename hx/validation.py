@@ -12,11 +12,6 @@ from hx.config import ConfigError, env_kwargs, is_set
 from hx.params import Declared
 
 TASK_AGENT_POLICIES = {"sac", "psne", "rnd_bonus"}  # no exploration policy: how the transfer's task agent acts
-# Optional packages an env may list under env.requires, and how to get each.
-INSTALL_HINTS = {
-    "gymnasium_robotics": "pip install 'hx[robotics]' (`make install` includes it)",
-    "mujoco": "pip install mujoco==3.11.0",
-}
 
 
 def _fail(key: str, value: Any, allowed: str) -> None:
@@ -75,11 +70,11 @@ def _check_tracking(cfg: DictConfig) -> None:
 
 def _check_env(cfg: DictConfig) -> None:
     env = cfg.env
-    for package in env.get("requires") or []:
-        if importlib.util.find_spec(package) is None:
-            hint = INSTALL_HINTS.get(package, f"pip install {package}")
-            raise ConfigError(f"env={env.name} needs the Python package {package!r}, which is not "
-                              f"installed. Install it with: {hint}.")
+    from hx.envs import install_hint, is_installed
+
+    for package in env.get("requires") or []:  # optional packages (hx.envs.OPTIONAL), found, not imported
+        if not is_installed(package):
+            raise ConfigError(install_hint(env.name, package))
     env_cls = _env_class(env.id)
     if isinstance(env_cls, type) and issubclass(env_cls, Declared):
         env_cls.check_params(env_kwargs(env))

@@ -1,10 +1,14 @@
-"""A plain (non-editable) install must ship the config tree, or hx-run cannot find its primary config."""
+"""Packaging: a plain (non-editable) install must ship the config tree, or hx-run cannot find its
+primary config; the base install (no extras) runs the chain without MuJoCo."""
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
+
+import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -23,3 +27,55 @@ def test_wheel_contains_the_config_tree(tmp_path):
     assert "hx/conf/config.yaml" in expected
     assert expected <= names
     assert "hx/cli.py" in names
+
+
+# ------------------------------------------------------------ the base install, without MuJoCo
+# `pip install hx` has no mujoco and no gymnasium-robotics (extras hx[mujoco], hx[robotics]). A
+# sitecustomize on PYTHONPATH makes both unimportable in the subprocess, as if not installed, and
+# logs every attempt to import them (make check-install does the same check in a real fresh venv).
+BLOCKER = '''
+import os, sys
+
+class _NotInstalled:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("mujoco", "gymnasium_robotics"):
+            with open(os.environ["HX_BLOCKED_LOG"], "a") as log:
+                log.write(name + "\\n")
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return None
+
+sys.meta_path.insert(0, _NotInstalled())
+'''
+
+
+def _hx_run_without_mujoco(tmp_path, *overrides):
+    (tmp_path / "block").mkdir()
+    (tmp_path / "block" / "sitecustomize.py").write_text(BLOCKER)
+    log = tmp_path / "blocked.log"
+    log.touch()
+    path = os.pathsep.join(p for p in (str(tmp_path / "block"), os.environ.get("PYTHONPATH")) if p)
+    env = {**os.environ, "PYTHONPATH": path, "HX_BLOCKED_LOG": str(log), "MLFLOW_TRACKING_URI": "",
+           "OMP_NUM_THREADS": "1"}
+    args = [sys.executable, "-m", "hx.cli", f"hydra.run.dir={tmp_path / 'run'}",
+            f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}", *overrides]
+    proc = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    return proc, log.read_text().split()
+
+
+@pytest.mark.parametrize("env, hint", [
+    ("halfcheetah", "env=halfcheetah needs mujoco: pip install 'hx[mujoco]'"),
+    ("hand_block", "env=hand_block needs gymnasium-robotics: pip install 'hx[robotics]'"),
+])
+def test_env_without_its_optional_package_stops_at_start_up_with_the_hint(tmp_path, env, hint):
+    proc, _ = _hx_run_without_mujoco(tmp_path, f"env={env}", "method=ours", "scale=smoke")
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert hint in proc.stderr.splitlines(), proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "mlflow.db").exists()  # stopped before any run was opened
+
+
+def test_chain_runs_without_mujoco_and_never_imports_it(tmp_path):
+    proc, attempts = _hx_run_without_mujoco(tmp_path, "env=chain", "method=ours", "scale=smoke")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "ours on chain" in proc.stdout
+    assert attempts == []  # not even tried: no `try: import mujoco` on the chain's path

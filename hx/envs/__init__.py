@@ -3,11 +3,12 @@
 Importing this package registers the envs (idempotently), after which
 ``gymnasium.make("hx/Chain-v0", n_states=10)`` works; ``gymnasium.make("hx.envs:hx/Chain-v0")``
 imports it on the fly. The continuous envs are registered by entry-point string, so their modules
-(and gymnasium-robotics, imported only inside the AntMaze / HandBlock constructors) load on first
-``make``. Every continuous env never terminates on its own; the TimeLimit set here truncates it.
+(and mujoco and gymnasium-robotics, optional: ``hx[mujoco]``, ``hx[robotics]``) load on first
+``make``; ``import hx`` and the chain never import either. Every continuous env never terminates on its own; the TimeLimit set here truncates it.
 """
 from __future__ import annotations
 
+import importlib.util
 from typing import Any
 
 import gymnasium
@@ -22,8 +23,28 @@ HAND_BLOCK_ID = "hx/HandBlock-v0"
 HALFCHEETAH_ID = "hx/HalfCheetah-v0"
 
 
+#: Optional packages an env may need (``env.requires`` in conf/env/): import name -> (the name pip
+#: installs, the hx extra that brings it). Neither is imported by ``import hx`` or by the chain.
+OPTIONAL = {"mujoco": ("mujoco", "mujoco"), "gymnasium_robotics": ("gymnasium-robotics", "robotics")}
+
+
 class MissingDependency(ImportError):
     """An env needs an optional package that is not installed; the message says how to install it."""
+
+
+def install_hint(env_name: str, package: str) -> str:
+    """One line: ``env=<env_name> needs <package>: pip install 'hx[<extra>]'``."""
+    dist, extra = OPTIONAL.get(package, (package, None))
+    how = f"pip install 'hx[{extra}]'" if extra else f"pip install {dist}"
+    return f"env={env_name} needs {dist}: {how}"
+
+
+def is_installed(package: str) -> bool:
+    """Whether ``package`` can be imported, found without importing it (mujoco's import is slow)."""
+    try:
+        return importlib.util.find_spec(package) is not None
+    except (ImportError, ValueError):  # a finder that refuses it, or a half-removed module
+        return False
 
 
 def import_robotics(env_name: str) -> Any:
@@ -35,9 +56,7 @@ def import_robotics(env_name: str) -> Any:
     try:
         import gymnasium_robotics
     except ImportError as err:
-        raise MissingDependency(
-            f"env={env_name} needs gymnasium-robotics: pip install 'hx[robotics]' (make install includes it)"
-        ) from err
+        raise MissingDependency(install_hint(env_name, "gymnasium_robotics")) from err
     return gymnasium_robotics
 
 
@@ -62,6 +81,9 @@ __all__ = [
     "HAND_BLOCK_ID",
     "ChainCoverage",
     "ChainEnv",
+    "OPTIONAL",
     "MissingDependency",
     "import_robotics",
+    "install_hint",
+    "is_installed",
 ]

@@ -9,9 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
+from gymnasium.error import DependencyNotInstalled
 
+from hx.envs import MissingDependency, install_hint
 from hx.envs.coverage import BinCoverage
+
+try:  # mujoco is optional (hx[mujoco]); this module loads only when the env is made
+    from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
+except (ImportError, DependencyNotInstalled) as err:
+    raise MissingDependency(install_hint("halfcheetah", "mujoco")) from err
 
 #: Observation index of the root's pitch angle (``rooty``, radians; unbounded: flips wind it up).
 PITCH = 1
