@@ -7,3 +7,7 @@ stop_when_complete: true  # ...or as soon as every (state, action) transition ha
 steps: 10000              # real steps in all, the warm-up included
 warmup_steps: 256         # uniformly random actions before the first refit (MAX: 256)
 log_every: 250            # env steps between logged coverage values (and at the last step)
+# Diagnostics (docs/diagnostics.md):
+train_log_every: 250      # env steps between logged SAC losses (sac/explore/*): one value per key per interval
+video: false              # record an episode of the final policy (MLflow artifact video/); needs moviepy
+video_length: 0           # frames per video at most (0: the whole episode)

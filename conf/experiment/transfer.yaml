@@ -12,6 +12,10 @@ experiment:
   steps: ${oc.select:scale.transfer.explore_steps,10000}
   warmup_steps: 256       # its random warm-up before the first refit
   log_every: ${oc.select:scale.transfer.log_every,250}
+  # Diagnostics of both stages (docs/diagnostics.md):
+  train_log_every: 1000   # env steps between logged SAC losses (sac/explore/*, sac/task/*, psne/*, rnd_bonus/*)
+  video: false            # record an episode of the exploration and of the task policy (artifacts video/); needs moviepy
+  video_length: 0         # frames per video at most (0: the whole episode)
 
 transfer:
   agent:                  # on top of the chosen set:

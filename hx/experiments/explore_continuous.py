@@ -23,6 +23,8 @@ from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
 from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
 from hx.experiments.recorder import Curves, Recorder
+from hx.experiments.video import Videos, videos_for
+from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
@@ -80,8 +82,9 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     reward = None
     if is_set(cfg.reward):
         reward = build_with(cfg.reward, obs_dim=obs_dim, device=device)
+    train_log = TrainLog(log, cfg.experiment.get("train_log_every", DEFAULT_EVERY))
     policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
-                        model=model, reward=reward, device=device)
+                        model=model, reward=reward, device=device, train_log=train_log)
     learners = {"model": model} if model is not None else {}
     if reward is not None and reward.learns:
         learners[reward.label] = reward
@@ -134,8 +137,10 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     return Exploration(policy, buffer, metric, recorder.curves, recorder.step)
 
 
-def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Path) -> dict[str, float]:
-    """Log the final metric values, the buffer, the policy and the figures; returns the final values."""
+def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Path,
+                     videos: Videos | None = None) -> dict[str, float]:
+    """Log the final metric values, the buffer, the policy and the figures (and, with ``videos``, an
+    episode of the final policy); returns the final values."""
     metric, buffer, policy = found.metric, found.buffer, found.policy
     final = metric.values()
     log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)
@@ -157,6 +162,8 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     for name, figure in figures.items():
         save_figure(figure, hx_dir / name)
         log.log_artifact(hx_dir / name)
+    if videos is not None:
+        videos.record(policy.act, "explore")
     shown = ", ".join(f"{k} {v:.3g}" for k, v in final.items())
     print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {found.steps} env steps; "
           f"buffer{' and policy' if saved else ''} saved as run artifacts")
@@ -165,8 +172,9 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
 
 def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Pure exploration: explore for ``experiment.steps`` and log the results."""
+    videos = videos_for(cfg, log, out_dir)  # renders a frame now (before seeding): a machine that cannot fails here
     seed_everything(cfg.seed)
     exp = cfg.experiment
     found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
                     resume=resume)
-    return save_exploration(found, cfg, log, out_dir)["coverage"]
+    return save_exploration(found, cfg, log, out_dir, videos)["coverage"]

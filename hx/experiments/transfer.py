@@ -6,7 +6,9 @@ With warm-up, the frozen exploration policy first fills the fresh agent's empty 
 exploration stage; its warm-up is uniformly random steps; ``method=psne`` is that baseline acting
 with parameter-space noise on its actor. All steps - exploration, warm-up and
 training - count towards ``transfer.total_steps``; the deterministic policy is evaluated every
-``transfer.eval_every`` env steps (``eval/return``, step = env steps).
+``transfer.eval_every`` env steps (``eval/return``, step = env steps). Both stages' SACs log their
+training diagnostics (``sac/explore/*``, ``sac/task/*``, every ``experiment.train_log_every`` env
+steps; docs/diagnostics.md); with ``experiment.video``, an episode of each policy goes under ``video/``.
 """
 from __future__ import annotations
 
@@ -25,11 +27,13 @@ from hx.checkpoint import set_env_rng_state
 from hx.config import ConfigError, build_with, env_kwargs, is_set
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
+from hx.experiments.video import videos_for
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.psne import PSNESAC
 from hx.policies.rnd_bonus import RNDBonus
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
+from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
@@ -85,6 +89,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
 
     Both stages checkpoint (exploration as pure exploration does; the task training inside SB3's
     ``learn``, hx.policies.learn_checkpoint); a resumed run continues the stage it was stopped in."""
+    videos = videos_for(cfg, log, out_dir)  # renders a frame now (before seeding): a machine that cannot fails here
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     exp, tr = cfg.experiment, cfg.transfer
@@ -99,7 +104,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         else:
             found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
                             resume=resume)
-            save_exploration(found, cfg, log, out_dir)
+            save_exploration(found, cfg, log, out_dir, videos)
             source, explored = found.policy.agent, found.steps
 
     settings = SACSettings.create(tr.agent)
@@ -135,6 +140,10 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
             warmed = tr.warmup_steps
     offset = explored + warmed
     remaining = tr.total_steps - offset
+    task_log = TrainLog(log, exp.get("train_log_every", DEFAULT_EVERY)).writer("sac/task", offset=offset)
+    agent.set_logger(sb3_logger(task_log))  # SAC's losses (and psne/*) every experiment.train_log_every steps
+    if bonus is not None:
+        bonus.logger = agent.logger  # rnd_bonus/bonus and rnd_bonus/rnd_loss
     if remaining < 1:
         raise ConfigError(f"transfer.total_steps={tr.total_steps} is not allowed: exploration ({explored}) "
                           f"and warm-up ({warmed}) steps leave none to train")
@@ -154,10 +163,10 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         evaluations.bar.update(agent.num_timesteps)
         set_env_rng_state(env, training["env"])
         restore_rng(resume)
-    callbacks = [evaluations] + ([checkpointing] if checkpointing is not None else [])
+    callbacks = [evaluations, DumpWhenDue(task_log)] + ([checkpointing] if checkpointing is not None else [])
     try:
         agent.learn(total_timesteps=remaining - agent.num_timesteps, callback=callbacks,
-                    reset_num_timesteps=training is None)
+                    reset_num_timesteps=training is None, log_interval=None)
     finally:
         evaluations.close()
 
@@ -172,6 +181,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
                              ylabel="return", ylim=None)
     save_figure(figure, hx_dir / "returns.png")
     log.log_artifact(hx_dir / "returns.png")
+    if videos is not None:
+        videos.record(lambda obs: agent.predict(obs, deterministic=True)[0], "task")
     warm = f"{warmed} warm-up with the exploration policy" if warmed else f"{random_warmup} random warm-up"
     print(f"[hx] {cfg.method.name} transfer on {cfg.env.name}: final return {returns[-1]:.1f}, best "
           f"{max(returns):.1f} after {tr.total_steps} env steps ({explored} exploring, {warm})")

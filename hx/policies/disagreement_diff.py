@@ -36,6 +36,7 @@ from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
+from hx.policies.sb3_logging import TrainLog
 from hx.rewards.base import IntrinsicReward
 
 # The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
@@ -60,6 +61,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
         entropy_coef: weight of ``log pi(a|s)`` in the loss (a bonus on entropy); 0 disables it.
         seed: seeds the draws of start states and followed models, and the action space.
         device: torch device of the actor.
+        train_log: where the actor's loss goes (``sac/explore/actor_loss`` and ``n_updates``, at the
+            end of each update, step = real env steps); None: nowhere.
     """
 
     needs_model = needs_reward = True
@@ -78,7 +81,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  updates: int = 100, batch_size: int = 256, horizon: int = 1,
                  entropy_coef: float = DEFAULT_ENTROPY_COEF, seed: int = 0,
-                 device: torch.device | str = "cpu") -> None:
+                 device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("policy=disagreement_diff differentiates an intrinsic reward through a "
                              "dynamics model; it needs both (pick method=disagreement_diff, or a model "
@@ -102,7 +105,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
         settings = SACSettings.create(sac)
         self.settings = dataclasses.replace(settings, buffer_size=1)
         venv = ImaginationVecEnv(observation_space, action_space, n_actors=1, horizon=1, seed=seed)
-        self.agent = make_sac(venv, self.settings, device=self.device)
+        log = None if train_log is None else train_log.writer("sac/explore")
+        self.agent = make_sac(venv, self.settings, device=self.device, log=log)
         self.low = torch.as_tensor(action_space.low, dtype=torch.float32, device=self.device)  # (a,)
         self.high = torch.as_tensor(action_space.high, dtype=torch.float32, device=self.device)  # (a,)
         self.n_updates = 0  # refits trained on so far
@@ -151,7 +155,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
         models = self.model.sample()
         optimizer = self.agent.actor.optimizer
         self.agent.actor.set_training_mode(True)
-        last = float("nan")
+        last, last_loss = float("nan"), float("nan")
         for _ in range(self.updates):
             idx = torch.randint(obs.shape[0], (self.batch_size,), generator=self.generator)
             rewards, log_probs, total = self.objective(models, obs[idx.to(obs.device)])
@@ -159,9 +163,12 @@ class DifferentiableDisagreement(ExplorationPolicy):
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
-            last = float(rewards.detach().mean())
+            last, last_loss = float(rewards.detach().mean()), float(loss.detach())
         self.agent.actor.set_training_mode(False)
         self.n_updates += 1
+        self.agent.logger.record("train/actor_loss", last_loss)  # SB3's logger, as SB3's SACs log theirs
+        self.agent.logger.record("train/n_updates", self.n_updates * self.updates)
+        self.agent.logger.dump(step=len(buffer))
         return {"diff_reward": last}
 
     def act(self, obs: np.ndarray) -> np.ndarray:

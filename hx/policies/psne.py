@@ -82,7 +82,8 @@ class PSNESAC(SAC):
             self.noise_std /= self.adaptation
         else:
             self.noise_std *= self.adaptation
-        self.logger.record("psne/noise_std", self.noise_std)
+        self.logger.record("psne/noise_std", self.noise_std)  # to MLflow when due (hx.policies.sb3_logging)
+        self.logger.record("psne/action_distance", self.last_distance)
 
     def _sample_action(self, learning_starts: int, action_noise=None, n_envs: int = 1):
         if self.num_timesteps < learning_starts:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3.common.logger import Logger
 
 from hx.buffer import TransitionBuffer
 from hx.checkpoint import check_loss
@@ -23,7 +24,9 @@ class RNDBonus(gym.Wrapper):
         rnd: the RND reward (fit on the visited next states; ``fit_every`` steps between fits).
         bonus_scale: weight of the bonus against the task reward (>= 0).
 
-    ``info["rnd_bonus"]`` carries the unweighted bonus of each step.
+    ``info["rnd_bonus"]`` carries the unweighted bonus of each step. Given the task agent's SB3
+    ``logger``, the wrapper also records ``rnd_bonus/bonus`` (the mean unweighted bonus between
+    the logger's dumps) and ``rnd_bonus/rnd_loss`` (RND's last fit loss) into it.
     """
 
     def __init__(self, env: gym.Env, rnd: RND, bonus_scale: float = 1.0) -> None:
@@ -34,6 +37,7 @@ class RNDBonus(gym.Wrapper):
         dim = int(env.observation_space.shape[0])
         self.visited = TransitionBuffer(dim, 0, device=rnd.device)  # next states only (act: 0 wide)
         self.steps = 0
+        self.logger: Logger | None = None  # the task agent's, set once the agent exists
 
     def step(self, action):
         next_obs, reward, terminated, truncated, info = self.env.step(action)
@@ -41,8 +45,12 @@ class RNDBonus(gym.Wrapper):
         self.steps += 1
         if self.steps % self.rnd.fit_every == 0:
             obs, act, seen = self.visited.tensors()
-            check_loss(self.rnd.fit(obs, act, seen)["loss"], "RND", self.steps)
+            loss = check_loss(self.rnd.fit(obs, act, seen)["loss"], "RND", self.steps)
+            if self.logger is not None:
+                self.logger.record("rnd_bonus/rnd_loss", loss)
         bonus = float(self.rnd(next_obs=torch.as_tensor(next_obs, dtype=torch.float32)[None])[0])
+        if self.logger is not None:
+            self.logger.record_mean("rnd_bonus/bonus", bonus)
         info = {**info, "rnd_bonus": bonus}
         return next_obs, float(reward) + self.bonus_scale * bonus, terminated, truncated, info
 

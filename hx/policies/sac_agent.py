@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 from stable_baselines3 import SAC
-from stable_baselines3.common.logger import Logger
+
+from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
 @dataclass
@@ -63,9 +64,10 @@ class SACSettings:
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
              train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1, cls: type[SAC] = SAC,
-             **extra) -> SAC:
+             log: MLflowOutputFormat | None = None, **extra) -> SAC:
     """An SB3 SAC (or subclass ``cls``, given ``extra`` arguments) on ``env`` with these settings,
-    logging nowhere (hx logs to MLflow itself).
+    whose logger writes its training diagnostics to ``log`` only (None: nowhere; see
+    hx.policies.sb3_logging for who dumps it).
 
     No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
@@ -88,7 +90,7 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
         verbose=0,
         **extra,
     )
-    agent.set_logger(Logger(folder=None, output_formats=[]))
+    agent.set_logger(sb3_logger(log))
     return agent
 
 

@@ -30,6 +30,7 @@ from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import NEXT_STATES, ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
+from hx.policies.sb3_logging import TrainLog
 from hx.rewards.base import IntrinsicReward
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
@@ -65,6 +66,8 @@ class ImaginationSAC(ExplorationPolicy):
             its mean.
         seed: seeds the imagination's draws and the action space.
         device: torch device of the agent.
+        train_log: where SAC's training diagnostics go (``sac/explore/*``, logged at the end of a
+            retraining, step = real env steps); None: nowhere.
     """
 
     needs_model = needs_reward = True
@@ -81,7 +84,7 @@ class ImaginationSAC(ExplorationPolicy):
                  updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
                  start: str = "current", reset_replay: bool = True, deterministic: bool = True,
                  resample: str = "step", retrain_each_episode: bool = True, next_state: str = "sample",
-                 seed: int = 0, device: torch.device | str = "cpu") -> None:
+                 seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
                              "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
@@ -103,12 +106,14 @@ class ImaginationSAC(ExplorationPolicy):
         self.action_space = action_space
         self.agent = None
         self.updates = 0
+        self.log = None if train_log is None else train_log.writer("sac/explore")  # one throttle for every agent
 
     def _new_agent(self):
         per_episode = self.horizon * self.n_actors
         return make_sac(self.venv, self.settings, device=self.device,
                         learning_starts=self.random_episodes * per_episode,
-                        train_freq=(self.horizon, "step"), gradient_steps=self.updates_per_episode)
+                        train_freq=(self.horizon, "step"), gradient_steps=self.updates_per_episode,
+                        log=self.log)
 
     @torch.no_grad()
     def relabel(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
@@ -142,7 +147,9 @@ class ImaginationSAC(ExplorationPolicy):
                                                                    device=obs.device).reshape(1, -1)
         self.venv.set_models(self.model.sample(), self.reward, starts,
                              resample=self.model.sample if self.resample == "step" else None)
-        self.agent.learn(total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True)
+        self.agent.learn(total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True,
+                         log_interval=None)  # SB3 would dump at imagined steps; hx dumps at real ones:
+        self.agent.logger.dump(step=len(buffer))  # this retraining's last losses, step = real env steps
         stats["imagined_reward"] = self.venv.mean_reward()
         self.updates += 1
         return stats

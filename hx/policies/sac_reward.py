@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from hx.buffer import TransitionBuffer
 from hx.checkpoint import Checkpoints
 from hx.models.base import DynamicsModel
 from hx.params import Int
@@ -16,7 +17,27 @@ from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.policies.sac_state import load_agent_state
+from hx.policies.sb3_logging import DumpWhenDue, TrainLog
 from hx.rewards.base import IntrinsicReward
+
+
+class RewardMeans(gym.Wrapper):
+    """Keeps the sum and count of the rewards handed out, for their mean since the last :meth:`take_mean`."""
+
+    def __init__(self, env: gym.Env, scale: float) -> None:
+        super().__init__(env)
+        self.scale, self.total, self.count = float(scale), 0.0, 0
+
+    def step(self, action):
+        out = self.env.step(action)
+        self.total, self.count = self.total + float(out[1]), self.count + 1
+        return out
+
+    def take_mean(self) -> float | None:
+        """The mean unscaled reward of the steps since the last call (None when there were none)."""
+        mean = self.total / self.scale / self.count if self.count else None
+        self.total, self.count = 0.0, 0
+        return mean
 
 
 class RewardSAC(ExplorationPolicy):
@@ -33,6 +54,7 @@ class RewardSAC(ExplorationPolicy):
         train_freq, gradient_steps: SB3's update schedule (one update per env step by default).
         seed: seeds the env's action space (warm-up actions) and first reset.
         device: torch device of the agent.
+        train_log: where SAC's training diagnostics go (``sac/explore/*``, step = env steps); None: nowhere.
     """
 
     drives_env = True
@@ -42,7 +64,7 @@ class RewardSAC(ExplorationPolicy):
 
     def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
                  sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,
-                 seed: int = 0, device: torch.device | str = "cpu") -> None:
+                 seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if reward is None:
             raise ValueError("sac_reward needs an intrinsic reward (reward=variance|jrd|icm|rnd)")
         self.check_params(dict(train_freq=train_freq, gradient_steps=gradient_steps, seed=seed))
@@ -51,6 +73,8 @@ class RewardSAC(ExplorationPolicy):
         self.train_freq, self.gradient_steps = int(train_freq), int(gradient_steps)
         self.seed, self.device = int(seed), torch.device(device)
         self.agent = None
+        self.log = None if train_log is None else train_log.writer("sac/explore")
+        self.rewards: RewardMeans | None = None
 
     def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoints: Checkpoints | None = None,
             snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
@@ -61,6 +85,7 @@ class RewardSAC(ExplorationPolicy):
         caller's part); with ``resumed`` (such a checkpoint) the agent continues from it, once
         ``restore()`` has put back the caller's part and the generators."""
         wrapped = IntrinsicRewardWrapper(env, self.reward, self.model, self.settings.reward_scale)
+        wrapped = self.rewards = RewardMeans(wrapped, self.settings.reward_scale)
         if resumed is None:
             wrapped.action_space.seed(self.seed)
         callback = None
@@ -68,7 +93,7 @@ class RewardSAC(ExplorationPolicy):
             callback = LearnCheckpoints(checkpoints, snapshot)
             wrapped = callback.wrap(wrapped)
         self.agent = make_sac(wrapped, self.settings, device=self.device, learning_starts=warmup_steps,
-                              train_freq=self.train_freq, gradient_steps=self.gradient_steps)
+                              train_freq=self.train_freq, gradient_steps=self.gradient_steps, log=self.log)
         if resumed is not None:
             load_agent_state(self.agent, resumed["agent"])
             if restore is not None:
@@ -76,7 +101,17 @@ class RewardSAC(ExplorationPolicy):
         else:
             self.agent.env.seed(self.seed)
         done = self.agent.num_timesteps
-        self.agent.learn(total_timesteps=steps - done, callback=callback, reset_num_timesteps=resumed is None)
+        callbacks = [] if callback is None else [callback]
+        if self.log is not None:  # dumps SB3's losses every experiment.train_log_every env steps
+            callbacks.append(DumpWhenDue(self.log))
+        self.agent.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resumed is None,
+                         log_interval=None)
+
+    def update(self, buffer: TransitionBuffer, state: np.ndarray) -> dict[str, float] | None:
+        """No retraining here (SB3 trains as it steps); after each refit, the mean intrinsic reward of
+        the real steps since the last refit (``intrinsic_reward``, unscaled)."""
+        mean = None if self.rewards is None else self.rewards.take_mean()
+        return None if mean is None else {"intrinsic_reward": mean}
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.agent is None:

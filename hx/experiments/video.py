@@ -1,0 +1,143 @@
+"""Videos of a policy's episodes (``experiment.video``), logged as MLflow artifacts under ``video/``.
+
+One episode of the final exploration policy (``video/explore-episode-0.mp4``) and, in a transfer,
+one of the trained task policy acting deterministically (``video/task-episode-0.mp4``), each in a
+fresh env made with ``render_mode="rgb_array"`` and recorded by gymnasium's ``RecordVideo``
+(which encodes with moviepy). MuJoCo renders offscreen with ``MUJOCO_GL=egl`` (set when unset).
+
+Frames are drawn without MuJoCo's shadows and multisampling: on a machine without a GPU (EGL on
+Mesa's software renderer) a 480x480 frame with the default 4096-pixel shadow map takes about
+0.4 s, without about 20-50 ms. The chain cannot render images, so ``experiment.video=true``
+is refused on it at start-up (:meth:`Videos.check_env`).
+
+Recording draws no number from the run's generators (torch's, numpy's and Python's are put back
+afterwards), so a run's metrics are the same with and without videos.
+"""
+from __future__ import annotations
+
+import importlib.util
+import os
+import random
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from omegaconf import DictConfig
+
+from hx.config import env_kwargs
+from hx.params import Declared, Flag, Int, refuse
+from hx.tracking import Run
+
+VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
+MOVIEPY_HINT = "pip install moviepy (gymnasium's RecordVideo encodes with it; or pip install 'gymnasium[other]')"
+
+
+class Videos(Declared):
+    """Records one episode of a policy per call of :meth:`record` and logs it under ``video/``.
+
+    Args:
+        make_env: ``make_env(render_mode=...)``, a fresh env of the run's kind.
+        video_length: frames per video at most (0: the whole episode).
+        folder: where the files are written (``<output dir>/hx/video``).
+        log: the job's MLflow run.
+        seed: the run's seed (episodes reset with ``seed + 20000``).
+    """
+
+    GROUP = "experiment"
+    PARAMS = {"video": Flag(), "video_length": Int(0)}
+
+    @classmethod
+    def check_env(cls, env: str, env_cls: type | None) -> None:
+        """Refuse ``experiment.video=true`` on an env that cannot render images, or without moviepy."""
+        modes = list(getattr(env_cls, "metadata", {}).get("render_modes", []))
+        if "rgb_array" not in modes:
+            refuse("experiment.video", True, f"env={env} cannot render images (its render modes: {modes or 'none'}); "
+                                             "videos need an env that renders rgb_array (halfcheetah, antmaze, "
+                                             "hand_block), or experiment.video=false")
+        if importlib.util.find_spec("moviepy") is None:
+            refuse("experiment.video", True, f"recording needs the Python package moviepy, which is not installed: "
+                                             f"{MOVIEPY_HINT}")
+
+    def __init__(self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, log: Run,
+                 seed: int) -> None:
+        self.check_params({"video_length": video_length})
+        self.make_env, self.video_length = make_env, int(video_length)
+        self.folder, self.log, self.seed = Path(folder), log, int(seed)
+        os.environ.setdefault("MUJOCO_GL", "egl")
+
+    def _env(self) -> gym.Env:
+        env = self.make_env(render_mode="rgb_array")
+        for model in _mujoco_models(env):  # before the first render, which builds the GL context
+            model.vis.quality.shadowsize, model.vis.quality.offsamples = 0, 0
+        return env
+
+    def probe(self) -> None:
+        """Render one frame now, so that a machine that cannot render fails before any compute."""
+        try:
+            import moviepy  # noqa: F401
+        except ImportError:
+            raise RuntimeError(f"experiment.video=true needs moviepy: {MOVIEPY_HINT}") from None
+        env = self._env()
+        try:
+            env.reset(seed=self.seed + VIDEO_SEED_OFFSET)
+            frame = env.render()
+        except Exception as err:
+            raise RuntimeError(f"experiment.video=true, but this env cannot render here ({type(err).__name__}: "
+                               f"{err}); MuJoCo renders offscreen with MUJOCO_GL=egl (or osmesa)") from err
+        finally:
+            env.close()
+        if not isinstance(frame, np.ndarray) or frame.ndim != 3:
+            raise RuntimeError(f"experiment.video=true, but the env's render() gave {type(frame).__name__}, "
+                               "not an (H, W, 3) image")
+
+    def record(self, act: Callable[[np.ndarray], np.ndarray], name: str) -> Path:
+        """One episode of ``act(obs) -> action`` as ``video/<name>-episode-0.mp4``; the file written."""
+        folder = self.folder / name
+        env = gym.wrappers.RecordVideo(self._env(), str(folder), episode_trigger=lambda episode: episode == 0,
+                                       video_length=self.video_length, name_prefix=name)
+        state = torch.random.get_rng_state(), np.random.get_state(), random.getstate()
+        try:
+            obs, _ = env.reset(seed=self.seed + VIDEO_SEED_OFFSET)
+            frames, done = 1, False  # RecordVideo stops by itself after video_length + 1 frames
+            while not done and (self.video_length == 0 or frames <= self.video_length):
+                obs, _, terminated, truncated, _ = env.step(act(obs))
+                frames, done = frames + 1, terminated or truncated
+        finally:
+            env.close()  # writes the file
+            torch.random.set_rng_state(state[0])
+            np.random.set_state(state[1])
+            random.setstate(state[2])
+        path = folder / f"{name}-episode-0.mp4"
+        if not path.is_file():
+            raise RuntimeError(f"RecordVideo wrote no {path}")
+        self.log.log_artifact(path, "video")
+        return path
+
+
+def _mujoco_models(env: gym.Env) -> list:
+    """The MuJoCo models of ``env`` and of the envs it holds (an inner maze or hand env)."""
+    found, todo, seen = [], [env.unwrapped], []
+    while todo:
+        e = todo.pop(0)
+        if any(e is s for s in seen):
+            continue
+        seen.append(e)
+        model = getattr(e, "model", None)
+        if type(model).__name__ == "MjModel":
+            found.append(model)
+        todo.extend(v.unwrapped for v in vars(e).values() if isinstance(v, gym.Env))
+    return found
+
+
+def videos_for(cfg: DictConfig, log: Run, out_dir: Path) -> Videos | None:
+    """The run's :class:`Videos` when ``experiment.video`` is on (checked to render now), else None."""
+    if not cfg.experiment.get("video", False):
+        return None
+    kwargs = env_kwargs(cfg.env)
+    videos = Videos(lambda **extra: gym.make(cfg.env.id, **kwargs, **extra),
+                    video_length=int(cfg.experiment.get("video_length", 0)), folder=out_dir / "hx" / "video",
+                    log=log, seed=int(cfg.seed))
+    videos.probe()
+    return videos
