@@ -46,6 +46,7 @@ def validate(cfg: DictConfig) -> None:
     _check_tracking(cfg)
     _check_env(cfg)
     _check_experiment(cfg)
+    _check_diagnostics(cfg)
     _check_policy(cfg)
     _check_model_and_reward(cfg)
 
@@ -117,6 +118,18 @@ def _check_experiment(cfg: DictConfig) -> None:
     if exp.warmup_steps >= exp.steps:
         _fail("experiment.warmup_steps", exp.warmup_steps,
               f"expected fewer random warm-up steps than experiment.steps={exp.steps}")
+
+
+def _check_diagnostics(cfg: DictConfig) -> None:
+    """experiment.train_log_every, .video and .video_length, by the classes that take them."""
+    from hx.experiments.video import Videos
+    from hx.policies.sb3_logging import TrainLog
+
+    exp = _params(cfg.experiment)
+    TrainLog.check_params(exp)
+    Videos.check_params(exp)
+    if exp.get("video"):
+        Videos.check_env(cfg.env.name, _env_class(cfg.env.id))
 
 
 def _check_transfer(cfg: DictConfig) -> None:
