@@ -4,7 +4,7 @@ Runs a few paper-scale steps of each named subject under ``torch.profiler`` (CPU
 present) and prints the operators by self time: ``ensemble`` (a static-ensemble training step),
 ``generator`` (a generator sample + SVGD step), ``imagination`` (one VecEnv step of 128 actors),
 ``wrapper`` (the reward wrapper's intrinsic reward of one transition). The numbers behind the
-README's notes on the targets; the profiler's own overhead inflates small operators.
+notes on the targets in docs/benchmarks.md; the profiler's own overhead inflates small operators.
 """
 from __future__ import annotations
 

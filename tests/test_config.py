@@ -98,7 +98,7 @@ def test_chain_paper_settings(compose_cfg):
     assert (m.fit.steps, m.fit.epochs, m.fit.every) == (10, None, 1)
     assert (cfg.policy.iterations, cfg.policy.rollouts) == (25, 10)
     assert cfg.experiment.episodes == 30
-    assert (m.prior_points, m.prior_repulsion, m.prior_scale) == ("domain", 1e-3, 0.1)  # README, "Chain"
+    assert (m.prior_points, m.prior_repulsion, m.prior_scale) == ("domain", 1e-3, 0.1)  # docs/chain.md
 
 
 def test_chain_supplement_is_the_literal_recipe(compose_cfg):

@@ -362,7 +362,7 @@ def _fit_onehot_toy(prior_points: str):
 
 def test_domain_prior_keeps_the_generator_apart_off_the_data():
     """prior_points=domain: the spread on unvisited inputs survives the fit, on visited ones it
-    collapses; plain SVGD on the minibatch collapses both (README, "Chain")."""
+    collapses; plain SVGD on the minibatch collapses both (docs/chain.md)."""
     visited, unvisited = _fit_onehot_toy("domain")
     visited_0, unvisited_0 = _fit_onehot_toy("none")
     assert unvisited > 10 * visited, (visited, unvisited)

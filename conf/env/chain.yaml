@@ -13,7 +13,7 @@ env:
   episode_length: null  # null: n_states + 9
   # model=generator's model.prior_points here (not passed to gymnasium.make): domain runs SVGD on every
   # (state, action) input towards a N(0, .) prior, which keeps the generator's models apart off the
-  # data (README, "Chain"); none is the supplement's SVGD on the minibatch alone.
+  # data (docs/chain.md); none is the supplement's SVGD on the minibatch alone.
   generator_prior: domain
 
 # The supplement's chain models: E=5, 4 layers of 256, tanh, weight decay 1e-6 (decoupled:

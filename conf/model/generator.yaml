@@ -9,13 +9,13 @@ name: generator
 z_dim: 32
 generator_hidden: [64, 64]
 repulsion: 1.0e-3        # alpha: SVGD's repulsive weight (0 = off). 0.03 kept more spread on the chain's
-                         # visited transitions than off them; see the README
+                         # visited transitions than off them; see docs/chain.md
 likelihood_scale: 1.0    # beta: log p = -beta * MSE on the minibatch
 # fSVGD-style prior on the env's whole input set (discrete envs only): SVGD on every (state, action)
 # input towards N(0, .) predictions, so the models stay apart where there is no data; the repulsion
 # then acts there (prior_repulsion) and `repulsion` is unused. none: the supplement's SVGD on the
 # minibatch alone. The env chooses (env.generator_prior): the chain picks domain, chain_supplement
-# and the continuous envs none. README, "Chain".
+# and the continuous envs none. docs/chain.md, "The generator on the chain".
 prior_points: ${oc.select:env.generator_prior,none}   # none | domain
 prior_repulsion: 1.0e-3  # alpha on the domain points
 prior_scale: 0.1         # beta0: the prior's weight, relative to likelihood_scale

@@ -48,7 +48,7 @@ class Generator(DynamicsModel):
             with repulsion ``prior_repulsion`` [ours; the function-space prior of fSVGD, Wang et al.
             2019]. It keeps the models apart where there is no data, which plain amortized SVGD does
             not: its shared generator collapses the spread off the data with the spread on it
-            (measured on the chain, see the README). The domain holds every input the data can
+            (measured on the chain: docs/chain.md). The domain holds every input the data can
             have, so the repulsion acts there and ``repulsion`` (on the minibatch) is unused: with
             both, the minibatch repulsion kept the visited spread 13x higher on the chain.
         prior_repulsion: alpha of the SVGD step on the domain points.
