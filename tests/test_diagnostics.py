@@ -130,3 +130,28 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
     videos = {a.path: a.file_size for a in client.list_artifacts(run.info.run_id, "video")}
     assert set(videos) == {"video/explore-episode-0.mp4", "video/task-episode-0.mp4"}
     assert all(size > 0 for size in videos.values())
+
+
+@pytest.mark.skipif(not HAS_MOVIEPY, reason="moviepy is not installed (pip install moviepy)")
+def test_a_video_has_the_frames_asked_for_and_draws_nothing_from_the_runs_generators(tmp_path):
+    import torch
+
+    import hx.envs  # noqa: F401  (registers hx/ envs)
+    from hx.experiments.video import Videos
+
+    class Artifacts(FakeRun):
+        def log_artifact(self, path, artifact_path=None):
+            self.logged.append((artifact_path, path))
+
+    run = Artifacts()
+    videos = Videos(lambda **kw: gym.make("hx/HalfCheetah-v0", **kw), video_length=4, folder=tmp_path, log=run, seed=0)
+    space = gym.make("hx/HalfCheetah-v0").action_space
+    torch.manual_seed(1), np.random.seed(1)
+    expected = torch.randn(3), np.random.randn(3)
+    torch.manual_seed(1), np.random.seed(1)
+    path = videos.record(lambda obs: np.tanh(torch.randn(space.shape).numpy() + np.random.randn(*space.shape)), "task")
+    assert torch.equal(torch.randn(3), expected[0]) and np.array_equal(np.random.randn(3), expected[1])
+    assert run.logged == [("video", path)] and path.name == "task-episode-0.mp4"
+    import imageio.v2 as imageio
+
+    assert imageio.get_reader(str(path)).count_frames() == 4  # the reset's frame and three steps'

@@ -96,12 +96,12 @@ class Videos(Declared):
         """One episode of ``act(obs) -> action`` as ``video/<name>-episode-0.mp4``; the file written."""
         folder = self.folder / name
         env = gym.wrappers.RecordVideo(self._env(), str(folder), episode_trigger=lambda episode: episode == 0,
-                                       video_length=self.video_length, name_prefix=name)
+                                       name_prefix=name)
         state = torch.random.get_rng_state(), np.random.get_state(), random.getstate()
         try:
             obs, _ = env.reset(seed=self.seed + VIDEO_SEED_OFFSET)
-            frames, done = 1, False  # RecordVideo stops by itself after video_length + 1 frames
-            while not done and (self.video_length == 0 or frames <= self.video_length):
+            frames, done = 1, False  # the reset's frame, then one per step; close() writes the file
+            while not done and (self.video_length == 0 or frames < self.video_length):
                 obs, _, terminated, truncated, _ = env.step(act(obs))
                 frames, done = frames + 1, terminated or truncated
         finally:
