@@ -15,6 +15,7 @@ defaults:
   - scale: paper
   # Family-specific sizes of the scale preset (model sizes, fit schedule, steps): chosen, not picked.
   - optional scale_family: ${scale}_${family}
+  - override hydra/job_logging: hx   # hx's lines on the console and in <output dir>/<job>.log
   - _self_
 
 seed: 0
@@ -51,29 +52,3 @@ hydra:
   callbacks:
     mlflow_sweep:
       _target_: hx.tracking.SweepParentRun
-  help:
-    app_name: hx-run
-    header: |
-      hx-run: model-based exploration experiments (Ratzlaff et al., ICML 2020, and baselines).
-      A run is env x model x reward x policy, driven by an experiment and logged to MLflow.
-      Pick an option per group with group=option; -m sweeps comma-separated values.
-    footer: |
-      Examples:
-        hx-run                                        # chain, method=disagreement, up to 30 episodes
-        hx-run method=ours                            # the paper's method (slower on a CPU)
-        hx-run env=chain method=max seed=3 scale=smoke
-        hx-run env=chain method=ours model=ensemble reward=jsd
-        hx-run -m env=chain method=ours,max,disagreement,random seed=0,1,2
-        hx-run --cfg job method=max                   # print the composed config, run nothing
-      Results: MLflow store (see tracking.uri); `make ui` opens it on http://127.0.0.1:5000
-    template: |
-      ${hydra.help.header}
-      == Configuration groups ==
-      Compose your configuration from those groups (group=option)
-
-      $APP_CONFIG_GROUPS
-
-      Any value can be overridden too (key.sub=value), e.g. model.ensemble_size=8 policy.leaf=rollouts.
-      `hx-run --cfg job [overrides]` prints the whole composed config.
-
-      ${hydra.help.footer}

@@ -5,7 +5,7 @@ dicts (numpy arrays become tensors on the way, see :func:`to_safe`), so it loads
 ``torch.load(weights_only=True)``: nothing in it can run code. Each is written to a temporary file
 in the same directory and renamed into place, so a file named ``step-<n>.pt`` is always whole;
 the newest ``keep`` stay. At resume the newest that loads is used; one that does not load is
-reported (printed, and returned in ``Checkpoints.rejected``) and the one before it is tried.
+reported (logged, and returned in ``Checkpoints.rejected``) and the one before it is tried.
 
 Loops save at their natural boundaries (the end of an episode) once ``every`` env steps have passed
 since the last save, and at once when a SIGTERM or SIGUSR1 arrived (Slurm's and submitit's
@@ -24,6 +24,10 @@ from typing import Any
 
 import numpy as np
 import torch
+
+from hx.log import get as _get_log
+
+log = _get_log(__name__)
 
 FILE = re.compile(r"^step-(\d+)\.pt$")
 STOP_SIGNALS = ("SIGTERM", "SIGUSR1")
@@ -223,8 +227,8 @@ class Checkpoints:
 
     def _on_signal(self, signum, frame) -> None:
         self.stop_signal = signum
-        print(f"[hx] {signal.Signals(signum).name}: saving a checkpoint at the next episode end, then "
-              "stopping; rerun the same command to resume", file=sys.stderr, flush=True)
+        log.warning(f"[hx] {signal.Signals(signum).name}: saving a checkpoint at the next episode end, then "
+                    "stopping; rerun the same command to resume")
 
     # -- saving
     def due(self, step: int) -> bool:
@@ -295,8 +299,7 @@ class Checkpoints:
             except Exception as err:  # noqa: BLE001 - any failure to read means "not usable"
                 reason = f"{type(err).__name__}: {str(err).splitlines()[0][:200] if str(err) else ''}"
                 self.rejected.append((path, reason))
-                print(f"[hx] checkpoint {path} is unusable ({reason}); trying the one before it",
-                      file=sys.stderr, flush=True)
+                log.warning(f"[hx] checkpoint {path} is unusable ({reason}); trying the one before it")
                 continue
             self.last_saved = step
             return step, state

@@ -22,23 +22,23 @@ def config_dir() -> str:
 def _run(cfg: DictConfig) -> float | None:
     """Validate and run one job. In a multirun a failing job is recorded and the sweep goes on
     (hx.failures); the sweep's end reports every failed job and exits non-zero."""
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.types import RunMode
-
     from hx.checkpoint import Diverged, Preempted
     from hx.config import ConfigError
+    from hx.job import Job
+    from hx.log import get as get_log
 
-    hydra_cfg = HydraConfig.get() if HydraConfig.initialized() else None
-    if hydra_cfg is None or hydra_cfg.mode != RunMode.MULTIRUN:
+    log = get_log("hx.cli")
+    job = Job.current()
+    if job.sweep_dir is None:
         try:
             return _validate_and_run(cfg)
         except ConfigError as err:
-            print(f"hx-run: invalid configuration\n{err}", file=sys.stderr)
+            log.error(f"hx-run: invalid configuration\n{err}")
             raise SystemExit(2) from None
         except Preempted as err:  # checkpoint saved; the shell sees the signal's usual status
             raise SystemExit(128 + err.signum) from None
         except Diverged as err:
-            print(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED", file=sys.stderr)
+            log.error(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED")
             raise SystemExit(1) from None
     try:
         return _validate_and_run(cfg)
@@ -49,8 +49,8 @@ def _run(cfg: DictConfig) -> float | None:
     except BaseException as err:  # the other jobs still run
         from hx.failures import record_failure, report_job_failure
 
-        record_failure(hydra_cfg.sweep.dir, hydra_cfg.job.num, list(hydra_cfg.overrides.task), err)
-        report_job_failure(hydra_cfg.job.num, err)
+        record_failure(job.sweep_dir, job.number, list(job.overrides), err)
+        report_job_failure(job.number, err)
         return None
 
 
@@ -69,7 +69,22 @@ def _validate_and_run(cfg: DictConfig) -> float | None:
 
 
 def main() -> None:
+    args = sys.argv[1:]
+    if "--help" in args or "-h" in args:  # hx's own page: one line per option, internal groups hidden
+        from hx.help import text
+
+        print(text(config_dir()))
+        return
+    from hx.overrides import unknown_key_message
+
+    problem = unknown_key_message(args, config_dir())
+    if problem:
+        print(f"hx-run: invalid configuration\n{problem}", file=sys.stderr)
+        raise SystemExit(2)
     hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
+    if ("--cfg" in args or "-c" in args) and "--resolve" not in args:
+        print("[hx] ${...} interpolations are shown as written; add --resolve for their values",
+              file=sys.stderr)
 
 
 if __name__ == "__main__":

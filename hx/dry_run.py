@@ -5,10 +5,13 @@ import json
 import os
 from pathlib import Path
 
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from hx import tracking
+from hx.job import Job
+from hx.log import get as get_log
+
+log = get_log(__name__)
 
 JOBS_FILE = "dry_run_jobs.jsonl"
 
@@ -25,19 +28,18 @@ def env_steps(cfg: DictConfig) -> int:
 
 def describe_job(cfg: DictConfig) -> dict:
     """Print one job's line and append it to the sweep's dry-run file."""
-    hydra_cfg = HydraConfig.get() if HydraConfig.initialized() else None
-    launch_dir = hydra_cfg.runtime.cwd if hydra_cfg else str(Path.cwd())
+    current = Job.current()
     job = {
-        "job": hydra_cfg.job.num if hydra_cfg else 0,
-        "overrides": list(hydra_cfg.overrides.task) if hydra_cfg else [],
+        "job": current.number,
+        "overrides": list(current.overrides),
         "env_steps": env_steps(cfg),
-        "uri": tracking.resolve_uri(cfg.tracking.uri, launch_dir),
+        "uri": tracking.resolve_uri(cfg.tracking.uri, current.launch_dir),
         "experiment": cfg.tracking.experiment,
     }
-    print(f"[hx] dry run #{job['job']}: {' '.join(job['overrides'])} | {job['env_steps']} env steps | "
-          f"would log to {job['uri']} (experiment {job['experiment']})")
-    if hydra_cfg is not None and hydra_cfg.mode.name == "MULTIRUN":
-        with open(Path(hydra_cfg.sweep.dir) / JOBS_FILE, "a") as handle:
+    log.info(f"[hx] dry run #{job['job']}: {' '.join(job['overrides'])} | {job['env_steps']} env steps | "
+             f"would log to {job['uri']} (experiment {job['experiment']})")
+    if current.sweep_dir is not None:
+        with open(current.sweep_dir / JOBS_FILE, "a") as handle:
             handle.write(json.dumps(job) + "\n")
     return job
 

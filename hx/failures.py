@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 import traceback
 from pathlib import Path
+
+from hx.log import get as _get_log
+
+log = _get_log(__name__)
 
 FAILURES_FILE = "failed_jobs.jsonl"
 
@@ -42,7 +45,7 @@ def report_job_failure(job: int | str, err: BaseException) -> None:
     from hx.config import ConfigError
 
     if isinstance(err, ConfigError):
-        print(f"hx-run: invalid configuration\n{err}", file=sys.stderr)
+        log.error(f"hx-run: invalid configuration\n{err}")
     else:
-        traceback.print_exception(err, file=sys.stderr)
-    print(f"[hx] job #{job} failed ({type(err).__name__}); the sweep goes on", file=sys.stderr)
+        log.error("".join(traceback.format_exception(err)).rstrip())
+    log.error(f"[hx] job #{job} failed ({type(err).__name__}); the sweep goes on")

@@ -18,6 +18,9 @@ from hx.checkpoint import Checkpoints, set_global_rng_state
 from hx.config import ConfigError
 
 RUN_ID_FILE = "mlflow_run_id"
+#: Keys that do not change what a run computes: a resume may change them (a longer retry window
+#: for a server being moved, checkpoints kept more or less often).
+RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "checkpoint.every", "checkpoint.keep")
 
 
 @dataclass
@@ -39,6 +42,8 @@ def _diff(saved: dict, current: dict, prefix: str = "") -> list[str]:
     keys = sorted(set(saved) | set(current))
     out = []
     for key in keys:
+        if f"{prefix}{key}" in RESUME_MAY_CHANGE:
+            continue
         a, b = saved.get(key, "<missing>"), current.get(key, "<missing>")
         if isinstance(a, dict) and isinstance(b, dict):
             out.extend(_diff(a, b, f"{prefix}{key}."))

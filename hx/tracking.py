@@ -10,19 +10,15 @@ import contextlib
 import json
 import os
 import re
-import subprocess
 import sys
 import time
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, OmegaConf, read_write
+from omegaconf import DictConfig, read_write
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
-PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow-skinny", "mlflow", "mujoco",
-            "stable-baselines3", "gymnasium-robotics")
 
 
 def resolve_uri(uri: str | None, launch_dir: str | os.PathLike) -> str:
@@ -83,30 +79,6 @@ def experiment_id(client, name: str, root: str | None) -> str:
         return exp.experiment_id
 
 
-def git_commit(where: str | os.PathLike) -> str:
-    """The commit of the code (with -dirty when the tree has changes), or 'unknown'."""
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=where, capture_output=True, text=True, timeout=10
-        ).stdout.strip()
-        return commit + ("-dirty" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def package_versions() -> dict[str, str]:
-    versions = {"python": sys.version.split()[0]}
-    for name in PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
-    return versions
-
-
 def flatten(node: Any, prefix: str = "") -> dict[str, str]:
     """Dot-separated keys -> string values (lists kept whole), for MLflow params."""
     out: dict[str, str] = {}
@@ -118,9 +90,34 @@ def flatten(node: Any, prefix: str = "") -> dict[str, str]:
     return out
 
 
-def ui_link(exp_id: str, run_id: str | None = None) -> str:
-    base = f"http://127.0.0.1:5000/#/experiments/{exp_id}/runs"
+UI_PORT = 5000
+
+
+def ui_base(uri: str) -> str:
+    """Where the MLflow UI over store ``uri`` is: a tracking server is its own UI; a file store is
+    shown by ``ui_command(uri)`` on loopback."""
+    if uri.startswith(("http://", "https://")):
+        return uri.rstrip("/")
+    return f"http://127.0.0.1:{UI_PORT}"
+
+
+def ui_command(uri: str) -> str | None:
+    """The command that opens the UI over store ``uri`` (None: a server, already serving its UI)."""
+    if uri.startswith(("http://", "https://")):
+        return None
+    return f"mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port {UI_PORT}"
+
+
+def ui_link(uri: str, exp_id: str, run_id: str | None = None) -> str:
+    base = f"{ui_base(uri)}/#/experiments/{exp_id}/runs"
     return f"{base}/{run_id}" if run_id else base
+
+
+def ui_hint(uri: str, exp_id: str, run_id: str | None = None) -> str:
+    """'open it: <command>, then <link>' for the store actually used."""
+    command = ui_command(uri)
+    link = ui_link(uri, exp_id, run_id)
+    return f"`{command}`, then {link}" if command else link
 
 
 class Run:
@@ -189,7 +186,7 @@ class Run:
         retry_locked(self.client.set_terminated, self.run_id, status=status)
 
     def link(self) -> str:
-        return ui_link(self.experiment_id, self.run_id)
+        return ui_link(self.uri, self.experiment_id, self.run_id)
 
 
 def run_status(uri: str, run_id: str) -> str | None:
@@ -315,7 +312,9 @@ class SweepParentRun(Callback):
             if failures:
                 run.set_tag("hx.failed_jobs", ", ".join(f"#{f['job']}" for f in failures))
             run.end("FAILED" if failures else "FINISHED")
-            print(f"[hx] sweep finished; runs table: {ui_link(run.experiment_id)} (after `make ui`)")
+            print(f"[hx] sweep finished; runs table: {ui_hint(run.uri, run.experiment_id)}\n"
+                  f"[hx] jobs' output directories: {config.hydra.sweep.dir}/<job number>; rerun the same "
+                  f"command with hydra.sweep.dir={config.hydra.sweep.dir} to resume unfinished jobs")
         if failures:
             print(summary(failures), file=sys.stderr)
             raise SystemExit(1)
@@ -326,19 +325,3 @@ def parent_run_id(sweep_dir: str | os.PathLike | None) -> str | None:
         return None
     path = Path(sweep_dir) / PARENT_ID_FILE
     return path.read_text().strip() if path.is_file() else None
-
-
-def write_run_files(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> list[Path]:
-    """The files that make a run reproducible: resolved config, overrides, versions."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    files = {
-        "config.yaml": OmegaConf.to_yaml(cfg, resolve=True),
-        "overrides.yaml": OmegaConf.to_yaml(OmegaConf.create(overrides)),
-        "versions.json": json.dumps(package_versions(), indent=2),
-    }
-    paths = []
-    for name, text in files.items():
-        path = out_dir / name
-        path.write_text(text)
-        paths.append(path)
-    return paths

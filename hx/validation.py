@@ -47,8 +47,24 @@ def validate(cfg: DictConfig) -> None:
     _check_env(cfg)
     _check_experiment(cfg)
     _check_diagnostics(cfg)
-    _check_policy(cfg)
-    _check_model_and_reward(cfg)
+    try:
+        _check_policy(cfg)
+        _check_model_and_reward(cfg)
+    except ConfigError as err:
+        raise _as_method_error(cfg, err) from None
+
+
+def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
+    """A policy, model or reward the user did not type was picked by the method: say so in terms of
+    the method (``env=chain method=rnd``: "method=rnd cannot run on env=chain ..."), not the option."""
+    from hx.job import Job
+
+    group = str(err).split("=", 1)[0].split(".", 1)[0]
+    typed = {word.split("=", 1)[0].lstrip("+~") for word in Job.current().overrides}
+    if group not in ("policy", "model", "reward") or group in typed:
+        return err
+    picked = cfg[group].get("name") if cfg.get(group) is not None else None
+    return ConfigError(f"method={cfg.method.name} cannot run on env={cfg.env.name} (it uses {group}={picked}): {err}")
 
 
 def _check_tracking(cfg: DictConfig) -> None:
@@ -58,6 +74,9 @@ def _check_tracking(cfg: DictConfig) -> None:
     import urllib.request
 
     uri = cfg.tracking.get("uri") or os.environ.get("MLFLOW_TRACKING_URI") or ""
+    if not uri or uri.startswith(("sqlite:", "/", ".")) or "://" not in uri:
+        _check_sqlite_path(uri)
+        return
     if not uri.startswith(("http://", "https://")):
         return
     try:
@@ -67,6 +86,34 @@ def _check_tracking(cfg: DictConfig) -> None:
         raise ConfigError(f"tracking.uri={uri!r} is not allowed: no MLflow server answers there ({err}). "
                           "Start one (`mlflow server --host 127.0.0.1 --port 5000`), or leave tracking.uri "
                           "unset for the local SQLite store.") from None
+
+
+def _check_sqlite_path(uri: str) -> None:
+    """A SQLite store must be a file hx can create or write: probed by creating a scratch file in
+    the nearest existing directory on its path (permission bits alone do not tell, e.g. as root)."""
+    import tempfile
+    from pathlib import Path
+
+    from hx.tracking import resolve_uri
+
+    path = Path(resolve_uri(uri or None, Path.cwd())[len("sqlite:///"):])
+    shown = uri or str(path)
+    expected = "expected a SQLite file in a writable directory (sqlite:////absolute/path/mlflow.db) or a " \
+               "tracking server's http://host:port"
+    if path.is_dir():
+        raise ConfigError(f"tracking.uri={shown!r} is not allowed: {path} is a directory; {expected}")
+    where = path.parent
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    try:
+        with tempfile.TemporaryFile(dir=where):
+            pass
+        if path.exists():
+            with open(path, "ab"):
+                pass
+    except OSError as err:
+        raise ConfigError(f"tracking.uri={shown!r} is not allowed: cannot write {path} "
+                          f"({err.strerror or err} in {where}); {expected}") from None
 
 
 def _check_env(cfg: DictConfig) -> None:

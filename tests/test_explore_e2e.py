@@ -1,6 +1,8 @@
 """hx-run end to end at scale=smoke into a temporary MLflow store, read back with mlflow.search_runs."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import mlflow
 from mlflow.tracking import MlflowClient
 
@@ -12,14 +14,28 @@ def _runs(uri):
 
 def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     proc = hx_run("env=chain", "method=ours", "seed=3", "scale=smoke", "model=ensemble", "reward=jsd")
-    assert "#/experiments/" in proc.stdout  # the last lines say where the run is
     (run,) = _runs(hx_run.uri)
+    # The last lines say where the run is and how to open it, for the store actually used.
+    assert f"`mlflow ui --backend-store-uri {hx_run.uri} --host 127.0.0.1 --port 5000`" in proc.stdout
+    assert f"#/experiments/{run.info.experiment_id}/runs/{run.info.run_id}" in proc.stdout
+    out_dir = hx_run.uri.removeprefix("sqlite:///").replace("mlflow.db", "run")
+    assert f"resume with: hx-run env=chain method=ours seed=3 scale=smoke model=ensemble reward=jsd " \
+           f"hydra.run.dir={out_dir}" in proc.stdout
+    # Hydra's job log holds hx's lines (they go through logging), with time stamps.
+    job_log = (Path(out_dir) / "cli.log").read_text()
+    assert "[hx.lifecycle][INFO] [hx] done in" in job_log
     assert run.info.status == "FINISHED"
     tags = run.data.tags
     assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == ("ours", "chain", "ensemble", "jsd", "mcts")
     assert (tags["seed"], tags["scale"]) == ("3", "smoke")
     assert tags["mlflow.runName"] == "ours-chain-s3"
     assert "git_commit" in tags
+    # MLflow's standard source and user tags, and the settings that change numbers.
+    assert tags["mlflow.source.name"] == "hx-run" and tags["mlflow.source.type"] == "LOCAL"
+    assert tags["mlflow.user"] and tags["hx.output_dir"] == out_dir
+    params = run.data.params
+    assert int(params["runtime.torch_threads"]) >= 1 and params["runtime.device"] == "cpu"
+    assert "runtime.OMP_NUM_THREADS" in params
     assert run.data.params["model.ensemble_size"] == "3"
     assert run.data.params["env.n_states"] == "40"
     client = MlflowClient(hx_run.uri)

@@ -1,0 +1,106 @@
+"""A job's MLflow run from start to end: open it (or reopen the one a killed job left in the same
+output directory, :mod:`hx.resume`), record what reproduces it, run the experiment inside it, close
+it FINISHED, FAILED or KILLED, and tell the user where everything is."""
+from __future__ import annotations
+
+import time
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from hx import provenance, tracking
+from hx.checkpoint import Preempted
+from hx.config import choices
+from hx.job import Job
+from hx.log import get as get_log
+from hx.resume import Resume, begin, prepare
+from hx.validation import check_store_references
+
+log = get_log(__name__)
+
+#: An experiment loop: (cfg, run, output directory, resume) -> its result (a number, or None).
+Experiment = Callable[[DictConfig, tracking.Run, Path, Resume], "float | None"]
+
+
+def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
+    tags = {
+        "method": cfg.method.name,
+        "env": cfg.env.name,
+        "model": cfg.model.name,
+        "reward": cfg.reward.name,
+        "policy": cfg.policy.name,
+        "experiment": cfg.experiment.name,
+        "seed": str(cfg.seed),
+        "scale": cfg.scale.name,
+        "git_commit": commit,
+        "overrides": " ".join(job.overrides),
+        "hx.output_dir": str(job.out_dir.resolve()),
+    }
+    tags.update({f"choice.{k}": str(v) for k, v in choices().items()})
+    tags.update(provenance.source_tags(commit))
+    return tags
+
+
+def open_run(cfg: DictConfig, job: Job) -> tuple[tracking.Run, Resume]:
+    """The job's MLflow run, opened or reopened, with its params and reproducibility files logged."""
+    uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
+    check_store_references(cfg, uri)
+    resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id))
+    commit = provenance.git_commit(Path(__file__).resolve().parent)
+    run = tracking.Run(
+        uri,
+        cfg.tracking.experiment,
+        run_name=f"{cfg.method.name}-{cfg.env.name}-s{cfg.seed}",
+        tags=_tags(cfg, job, commit),
+        parent_run_id=tracking.parent_run_id(job.sweep_dir),
+        artifact_location=tracking.artifact_root(uri, cfg.tracking.artifact_root),
+        resume_run_id=resume.run_id,
+    )
+    begin(resume, cfg, run.run_id, job.out_dir)
+    if resume.run_id:
+        where = f"env step {resume.step}" if resume.resumed else "the start (no usable checkpoint)"
+        run.set_tag("hx.resumed_from", where)
+        log.info(f"[hx] resuming MLflow run {run.run_id} from {where}")
+    params = tracking.flatten(OmegaConf.to_container(cfg, resolve=True))
+    params.update(provenance.runtime(str(cfg.device)))
+    run.log_params(params)
+    for path in provenance.write_run_files(job.hx_dir, cfg, list(job.overrides)):
+        run.log_artifact(path)
+    log.info(f"[hx] MLflow run '{run.name}' ({run.run_id}) in experiment '{cfg.tracking.experiment}' at {uri}\n"
+             f"[hx] output directory {job.out_dir}; if stopped, resume with: {job.rerun_command()}")
+    return run, resume
+
+
+def run_tracked(cfg: DictConfig, experiment: Experiment, job: Job | None = None) -> float | None:
+    """Run ``experiment`` inside the job's MLflow run and close the run with the outcome."""
+    job = job or Job.current()
+    run, resume = open_run(cfg, job)
+    start = time.time()
+    try:
+        result = experiment(cfg, run, job.out_dir, resume)
+    except (Preempted, SystemExit) as err:  # SystemExit: submitit requeues the job after our checkpoint
+        why = str(err) if isinstance(err, Preempted) else f"exit {err.code} after the checkpoint (submitit requeues)"
+        run.set_tag("hx.preempted", why)
+        run.end("KILLED")
+        log.warning(f"[hx] {why}. Resume with: {job.rerun_command()}")
+        raise
+    except BaseException as err:
+        run.set_tag("error", f"{type(err).__name__}: {err}"[:5000])
+        error_file = job.hx_dir / "error.txt"
+        error_file.write_text(traceback.format_exc())
+        run.log_artifact(error_file)
+        run.end("KILLED" if isinstance(err, KeyboardInterrupt) else "FAILED")
+        raise
+    finally:
+        resume.checkpoints.restore_signal_handlers()
+    run.end("FINISHED")
+    resume.checkpoints.clear()
+    log.info(
+        f"[hx] done in {time.time() - start:.0f} s. MLflow run '{run.name}' ({run.run_id}) in experiment "
+        f"'{cfg.tracking.experiment}' at {run.uri}\n"
+        f"[hx] open it: {tracking.ui_hint(run.uri, run.experiment_id, run.run_id)}\n"
+        f"[hx] runs table: {tracking.ui_link(run.uri, run.experiment_id)}; files in {job.out_dir}"
+    )
+    return result

@@ -1,0 +1,74 @@
+"""The command line's keys, checked before Hydra composes the job: a key the config tree does not
+have (``sed=3``) stops hx-run with one line that names it and the nearest valid key, instead of
+Hydra's "not in struct" traceback."""
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+_ABSENT = object()
+
+
+def _keys(node: DictConfig, prefix: str = "") -> list[str]:
+    out = []
+    for key in node.keys():
+        name = f"{prefix}{key}"
+        out.append(name)
+        child = node._get_node(key)
+        if isinstance(child, DictConfig):
+            out.extend(_keys(child, f"{name}."))
+    return out
+
+
+def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
+    """The message for the first override that sets a key the composed config lacks, else None.
+
+    Group choices are composed first (a sweep's first value stands for the sweep), so keys that
+    exist only under some option (``policy.leaf`` with policy=mcts) are checked against the options
+    actually chosen. Additions (``+key=``), deletions (``~key``) and ``hydra.*`` are Hydra's.
+    """
+    from hydra import compose, initialize_config_dir
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.override_parser.types import OverrideType
+
+    words = [a for a in args if "=" in a and not a.startswith("-")]
+    if not words:
+        return None
+    try:
+        parsed = OverridesParser.create().parse_overrides(words)
+    except Exception:  # noqa: BLE001 - a syntax error: Hydra's own message says it best
+        return None
+    conf = Path(conf_dir)
+    groups = {p.name for p in conf.iterdir() if p.is_dir()}
+    choices, keys = [], []
+    for override in parsed:
+        name = override.key_or_group
+        if override.type != OverrideType.CHANGE or name.startswith("hydra") or override.package:
+            continue
+        if name in groups:
+            value = next(iter(override.sweep_string_iterator())) if override.is_sweep_override() else \
+                override.get_value_element_as_str()
+            choices.append(f"{name}={value}")
+        else:
+            keys.append(override)
+    static = OmegaConf.load(conf / "config.yaml")  # the keys config.yaml itself sets: no compose needed
+    if all(OmegaConf.select(static, o.key_or_group, default=_ABSENT) is not _ABSENT for o in keys):
+        return None
+    try:
+        with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+            cfg = compose(config_name="config", overrides=choices)
+    except Exception:  # noqa: BLE001 - an unknown option: Hydra names it and lists the options
+        return None
+    for override in keys:
+        name = override.key_or_group
+        if OmegaConf.select(cfg, name, default=_ABSENT, throw_on_missing=False) is not _ABSENT:
+            continue
+        text = override.input_line
+        value = text.split("=", 1)[1] if text and "=" in text else "..."
+        near = difflib.get_close_matches(name, _keys(cfg) + sorted(groups), n=1, cutoff=0.6)
+        hint = f"did you mean {near[0]}={value}?" if near else "`hx-run --cfg job` lists every key"
+        return (f"{name}={value} is not allowed: the config has no key {name!r}; {hint} "
+                f"(+{name}={value} adds a new key)")
+    return None
