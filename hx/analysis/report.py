@@ -5,6 +5,7 @@
     hx-report chain  [--parent RUN_ID]                  episodes to full coverage on the chain (+ curves)
     hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
     hx-report explore [--parent RUN_ID] [--env ENV]     final count per env and method (pure exploration)
+    hx-report lr [--study NAME] [--storage URL]         best learning rates per method (experiment=lr_search)
 
 Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m
 experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name;
@@ -217,6 +218,9 @@ def parser() -> argparse.ArgumentParser:
         if name == "explore":
             p.add_argument("--env", help="only this env's runs")
         p.set_defaults(func=command)
+    from hx.analysis.lr_search import add_parser as add_lr  # its own options: an Optuna storage, not runs
+
+    add_lr(sub)
     return top
 
 

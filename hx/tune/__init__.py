@@ -1,0 +1,31 @@
+"""Optuna studies whose trials are hx jobs: the supplement's learning-rate search (docs/tuning.md).
+
+``hx-run -m experiment=lr_search`` selects ``hydra/sweeper=hx_optuna``: Hydra's plugin scan finds
+``hydra_plugins.hx_tune`` (a thin subclass of :class:`hx.tune.sweeper.StudySweeper`), which runs one
+Optuna study per method; each trial samples the searched learning rates and launches one hx job per
+env (and seed) through the configured Hydra launcher.
+
+    space.py    what is searched: key, log-uniform bounds, when the key matters for a job
+    score.py    a job's final exploration metric -> its normalised score; the trial's objective
+    study.py    the Optuna storage beside the MLflow store, studies, trial bookkeeping, heartbeats
+    sweeper.py  the Hydra sweeper: studies x trials x jobs, nested MLflow runs
+"""
+from __future__ import annotations
+
+INSTALL_HINT = "pip install 'hx[tune]'"
+
+
+def import_optuna():
+    """The ``optuna`` module, imported on first use (``hx-run`` without a study never needs it)."""
+    try:
+        import optuna
+    except ImportError as err:  # pragma: no cover - depends on the install
+        raise ImportError(f"the learning-rate search (hydra/sweeper=hx_optuna) needs Optuna: {INSTALL_HINT}") from err
+    import warnings
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # hx prints its own line per trial
+    # heartbeats, fail_stale_trials and TPE's constant_liar are marked experimental
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    # hx's sweeper asks and tells, and records the heartbeats itself (hx.tune.study.Heartbeats)
+    warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used", category=UserWarning)
+    return optuna

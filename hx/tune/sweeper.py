@@ -1,0 +1,240 @@
+"""The Hydra sweeper of hx's studies, ``hydra/sweeper=hx_optuna`` (docs/tuning.md).
+
+The sweep's overrides split into studies and each trial's jobs (hx.tune.plan); every job is composed
+and validated before anything runs. Then, each round, every unfinished study asks for
+``trials_per_batch`` trials (hx.tune.trials: an MLflow run under the sweep's parent run, its jobs
+nested under it), and the round's jobs, every trial's, go to the configured launcher in one call
+(local, joblib, submitit, ray). Each job returns its final exploration metric; the trial's objective
+(hx.tune.score) goes to Optuna and to the trial's run. A study stops at ``n_trials`` COMPLETE trials;
+rerunning the command reopens it and adds the missing ones.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from hydra.plugins.sweeper import Sweeper
+from omegaconf import DictConfig, OmegaConf
+
+from hx import tracking
+from hx.params import ConfigError, Int, Num, OneOf, fail
+from hx.tune.plan import Plan, StudySpec, make_plan, merge, path_value
+from hx.tune.score import check_normalize
+from hx.tune.space import Bound, format_value, parse_space
+from hx.tune.trials import Pending, Study, Trials, child_dir, job_value
+
+CHECKS = {"n_trials": Int(0), "trials_per_batch": Int(1), "max_failures": Int(1), "n_startup_trials": Int(0),
+          "sampler_seed": Int(0), "direction": OneOf("maximize", "minimize"), "sampler": OneOf("tpe", "random"),
+          "heartbeat_interval": Num(low=0, integer=True, optional=True), "grace_period": Int(1)}
+
+
+class StudySweeper(Sweeper):
+    """Optuna studies over hx jobs; Hydra instantiates it from ``conf/hydra/sweeper/hx_optuna.yaml``
+    through ``hydra_plugins.hx_tune`` (Hydra builds plugins from that namespace only)."""
+
+    def __init__(self, n_trials: int, search: Any, params: Any = None, study_by: Any = ("method",),
+                 study_name: str = "{sweep}-{study}", storage: str | None = None, direction: str = "maximize",
+                 sampler: str = "tpe", sampler_seed: int = 0, n_startup_trials: int = 5, normalize: str = "gap",
+                 baseline: Any = ("method=random",), trials_per_batch: int = 1, max_failures: int = 3,
+                 heartbeat_interval: int | None = 60, grace_period: int = 600) -> None:
+        plain = lambda v: OmegaConf.to_container(v, resolve=True) if OmegaConf.is_config(v) else v  # noqa: E731
+        self.n_trials, self.search, self.params = n_trials, plain(search) or {}, plain(params) or {}
+        self.study_by, self.study_name, self.storage = list(plain(study_by)), study_name, storage
+        self.direction, self.sampler, self.sampler_seed = direction, sampler, sampler_seed
+        self.n_startup_trials, self.normalize, self.baseline = n_startup_trials, normalize, list(plain(baseline) or [])
+        self.trials_per_batch, self.max_failures = trials_per_batch, max_failures
+        self.heartbeat_interval, self.grace_period = heartbeat_interval, grace_period
+        self.hydra_context = self.config = self.launcher = None
+        self.job_idx = 0
+
+    def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
+        from hydra.core.plugins import Plugins
+
+        self.hydra_context, self.config = hydra_context, config
+        self.launcher = Plugins.instance().instantiate_launcher(
+            hydra_context=hydra_context, task_function=task_function, config=config)
+
+    # -- the sweep --------------------------------------------------------------------------------
+
+    def sweep(self, arguments: list[str]) -> Any:
+        try:
+            return self._sweep(arguments)
+        except ConfigError as err:
+            self._end_parent("FAILED")
+            print(f"hx-run: invalid configuration\n{err}", file=sys.stderr)
+            raise SystemExit(2) from None
+        except (KeyboardInterrupt, SystemExit):
+            self._end_parent("KILLED")
+            raise
+        except BaseException:
+            self._end_parent("FAILED")
+            raise
+
+    def _sweep(self, arguments: list[str]) -> None:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        for key, rule in CHECKS.items():
+            if not rule.ok(getattr(self, key)):
+                fail(f"hydra.sweeper.{key}", getattr(self, key), rule.expected)
+        bounds = parse_space(self.search)
+        check_normalize(self.normalize, self.baseline)
+        cfg = self.config
+        self.sweep_dir = Path(cfg.hydra.sweep.dir)
+        self.sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(cfg, self.sweep_dir / "multirun.yaml")
+        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        overrides = parser.parse_overrides([f"{k}={v}" for k, v in self.params.items()] + list(arguments))
+        plan = make_plan(overrides, self.study_by, cfg)
+        studies = [self._prepare(spec, plan, bounds) for spec in plan.studies]
+        if cfg.get("dry_run"):
+            return self._dry_run(plan, studies)
+
+        from hx.tune.study import Heartbeats, open_storage, open_study, resolve_storage
+
+        self.uri = tracking.resolve_uri(cfg.tracking.uri, cfg.hydra.runtime.cwd)
+        self.storage_url = resolve_storage(self.storage, self.uri, cfg.hydra.runtime.cwd)
+        storage = open_storage(self.storage_url, self.heartbeat_interval, self.grace_period)
+        for study in studies:
+            settings = {**plan.settings(), "labels": study.spec.labels, "search": [b.describe() for b in study.bounds],
+                        "normalize": self.normalize, "baseline": self.baseline if self.normalize != "none" else []}
+            study.optuna = open_study(storage, study.name, self.direction, self.sampler, self.sampler_seed,
+                                      self.n_startup_trials, settings)
+        print(f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
+              f"{self.n_trials} trials each, {len(plan.combos)} job(s) per trial")
+        self._references(studies, plan)
+        heartbeats = Heartbeats(storage, self.heartbeat_interval)
+        trials = Trials(self.uri, cfg.tracking.experiment, tracking.artifact_root(self.uri, cfg.tracking.artifact_root),
+                        self.storage_url, self.sweep_dir, self._parent_id(), self.normalize, heartbeats)
+        try:
+            while self._round(studies, plan, trials):
+                pass
+        finally:
+            heartbeats.close()
+        self._summary(studies)
+
+    def _prepare(self, spec: StudySpec, plan: Plan, bounds: list[Bound]) -> Study:
+        """Compose and validate every job of the study (before any compute); find what it searches."""
+        from hx.validation import validate
+
+        fields = {"sweep": self.config.experiment.get("sweep") or "sweep", "study": "-".join(spec.labels.values()),
+                  **spec.labels}
+        try:
+            name = self.study_name.format_map(fields)
+        except (KeyError, IndexError, ValueError) as err:
+            raise ConfigError(f"hydra.sweeper.study_name={self.study_name!r} is not allowed: {err!r}; its fields "
+                              f"are {', '.join('{' + k + '}' for k in fields)}.") from None
+        present, used = {}, set()
+        for combo in plan.combos:
+            job_cfg = self.hydra_context.config_loader.load_sweep_config(
+                self.config, [*plan.fixed, *spec.overrides, *combo.overrides])
+            validate(job_cfg)
+            present[combo.label] = [b for b in bounds if b.present_in(job_cfg)]
+            used |= {b.key for b in bounds if b.matters_for(job_cfg)}
+        searched = [b for b in bounds if b.key in used]
+        if not searched:
+            raise ConfigError(f"study {name!r} ({' '.join(spec.overrides) or 'the defaults'}) has nothing to search: "
+                              f"none of hydra.sweeper.search's keys ({', '.join(b.key for b in bounds)}) is used by "
+                              "its jobs.")
+        return Study(spec, name, searched, present)
+
+    def _launch(self, jobs: list[list[str]]):
+        results = self.launcher.launch(jobs, initial_job_idx=self.job_idx)
+        self.job_idx += len(jobs)
+        return results
+
+    def _dry_run(self, plan: Plan, studies: list[Study]) -> None:
+        for study in studies:
+            print(f"[hx-tune] dry run: study {study.name!r}: {self.n_trials} trials x {len(plan.combos)} job(s), "
+                  f"searching {'; '.join(b.describe() for b in study.bounds)}; its jobs at the range's middle:")
+        if self.normalize != "none":
+            print(f"[hx-tune] dry run: and {len(plan.combos)} reference job(s) ({' '.join(self.baseline)}) per study")
+        self._launch([job for s in studies for job in s.jobs(plan, {b.key: b.midpoint() for b in s.bounds}, None)])
+
+    # -- references, trials -----------------------------------------------------------------------
+
+    def _references(self, studies: list[Study], plan: Plan) -> None:
+        """The reference value of every job label (normalize != none): kept in each study, run once."""
+        if self.normalize == "none":
+            return
+        wanted: dict[tuple[str, ...], list[tuple[Study, str]]] = {}
+        for study in studies:
+            study.references = dict(study.optuna.user_attrs.get("hx.references", {}))
+            for combo in plan.combos:
+                if combo.label not in study.references:
+                    job = tuple(merge([*plan.fixed, *study.spec.overrides, *combo.overrides], self.baseline))
+                    wanted.setdefault(job, []).append((study, combo.label))
+        if not wanted:
+            return
+        directory = child_dir(self.sweep_dir / "reference", self._parent_id())
+        print(f"[hx-tune] {len(wanted)} reference job(s) ({' '.join(self.baseline)}) for normalize={self.normalize}")
+        where = f"hydra.sweep.dir={path_value(str(directory))}"
+        results = self._launch([[*job, where] for job in wanted])
+        for (job, users), result in zip(wanted.items(), results):
+            value = job_value(result)
+            if value is None or (self.normalize == "ratio" and value <= 0):
+                raise RuntimeError(f"the reference job `{' '.join(job)}` {'failed' if value is None else 'covered nothing'} "
+                                   f"(its output: {directory}); normalize={self.normalize} needs its value")
+            for study, label in users:
+                study.references[label] = value
+        for study in studies:
+            study.optuna.set_user_attr("hx.references", study.references)
+
+    def _round(self, studies: list[Study], plan: Plan, trials: Trials) -> bool:
+        """Ask, launch and tell one batch of trials of every unfinished study; False when none is left."""
+        from hx.tune.study import fail_stale, trial_counts
+
+        batch: list[Pending] = []
+        for study in studies:
+            if study.failed >= self.max_failures:
+                continue
+            fail_stale(study.optuna)
+            counts = trial_counts(study.optuna)
+            for _ in range(min(self.n_trials - counts["COMPLETE"] - counts["RUNNING"], self.trials_per_batch)):
+                batch.append(trials.start(study, plan))
+        if not batch:
+            return False
+        try:
+            results = self._launch([job for pending in batch for job in pending.jobs])
+        except BaseException:  # interrupted (Ctrl-C, a preempted in-process job): run them again next time
+            trials.interrupted(batch)
+            raise
+        start = 0
+        for pending in batch:
+            trials.finish(pending, plan, results[start:start + len(pending.jobs)])
+            start += len(pending.jobs)
+        return True
+
+    # -- bookkeeping ------------------------------------------------------------------------------
+
+    def _parent_id(self) -> str | None:
+        return tracking.parent_run_id(self.sweep_dir)
+
+    def _end_parent(self, status: str) -> None:
+        """End the sweep's parent run when the sweep stops early (Hydra then skips on_multirun_end)."""
+        try:
+            parent = self._parent_id() if getattr(self, "sweep_dir", None) else None
+            if parent and not self.config.get("dry_run"):
+                from mlflow.tracking import MlflowClient
+
+                uri = tracking.resolve_uri(self.config.tracking.uri, self.config.hydra.runtime.cwd)
+                tracking.retry_locked(MlflowClient(tracking_uri=uri).set_terminated, parent, status=status)
+        except Exception as err:  # noqa: BLE001 - the original error matters more
+            print(f"[hx-tune] could not end the sweep's parent run: {err}", file=sys.stderr)
+
+    def _summary(self, studies: list[Study]) -> None:
+        from hx.tune.study import trial_counts
+
+        for study in studies:
+            counts = trial_counts(study.optuna)
+            line = (f"[hx-tune] study {study.name}: {counts['COMPLETE']}/{self.n_trials} trials complete"
+                    + "".join(f", {counts[s]} {s.lower()}" for s in ("FAIL", "RUNNING", "WAITING") if counts[s]))
+            if counts["COMPLETE"]:
+                best = study.optuna.best_trial
+                shown = ", ".join(f"{k}={format_value(v)}" for k, v in best.params.items())
+                line += f"; best objective {best.value:.4g} at {shown} (trial {best.number})"
+            print(line)
+            if counts["RUNNING"]:
+                print(f"[hx-tune]   {counts['RUNNING']} trial(s) RUNNING elsewhere: another sweep on this study, or "
+                      f"one killed less than grace_period={self.grace_period} s ago (rerun after that to retry it)")
+        print(f"[hx-tune] best values per study: hx-report lr --storage {self.storage_url}")
