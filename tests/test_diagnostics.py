@@ -155,3 +155,12 @@ def test_a_video_has_the_frames_asked_for_and_draws_nothing_from_the_runs_genera
     import imageio.v2 as imageio
 
     assert imageio.get_reader(str(path)).count_frames() == 4  # the reset's frame and three steps'
+
+
+def test_a_resumed_run_writes_on_the_uninterrupted_runs_intervals():
+    run = FakeRun()
+    run.logged_steps = {"sac/task/actor_loss": 302, "coverage": 390}  # what hx.tracking.Run found when reopening
+    writer = MLflowOutputFormat(run, "sac/task", every=50)  # resumed at step 330
+    for step in (331, 349, 351):
+        writer.write({"train/actor_loss": 1.0}, {}, step=step)
+    assert [s for s, _ in run.logged] == [351]  # 302 already held interval 300-349

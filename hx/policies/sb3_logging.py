@@ -45,8 +45,15 @@ class MLflowOutputFormat(KVWriter):
         if not isinstance(every, int) or isinstance(every, bool) or every < 1:
             raise ValueError(f"experiment.train_log_every must be an integer >= 1, got {every!r}")
         self.run, self.namespace, self.every, self.offset = run, namespace.rstrip("/"), every, int(offset)
-        self.last: int | None = None  # env step of the last write
+        self.last: int | None = self._last_logged()  # env step of the last write
         self.writes = 0
+
+    def _last_logged(self) -> int | None:
+        """The last step a resumed run holds for this writer's keys (None: none), so that a resumed job
+        writes at the steps the uninterrupted one would have written at."""
+        mine = (f"{self.namespace}/", *HX_NAMESPACES)
+        steps = [s for k, s in getattr(self.run, "logged_steps", {}).items() if k.startswith(mine)]
+        return max(steps) if steps else None
 
     def due(self, step: int) -> bool:
         """Whether a dump at the agent's ``step`` would be written (step counted as SB3 counts it)."""
