@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
-from hx.analysis import paper, store, tables
+from hx.analysis import chain_table, paper, store, tables
+from hx.analysis.robust import stratified_ci
 from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
 from hx.analysis.curves import coverage_curves, return_curves, save
 from hx.analysis.exploration import exploration
@@ -200,12 +201,15 @@ def test_table2_layout_published_values_and_z(filled, client):
     assert [r[0] for r in table.rows] == ["SAC v1", "exp"] and all(len(r) == 5 for r in table.rows)
     cell = table.cell("SAC v1", "ours (warm-up)")
     z = (110 - 10999) / 355
-    assert cell == f"110 +- 10 (n=3) vs 10999 +- 355: {z:+.2f} sd"
-    assert table.cell("SAC v1", "SAC") == f"40 (n=1) vs 7273 +- 537: {(40 - 7273) / 537:+.2f} sd"
+    ci = stratified_ci([[100.0, 110.0, 120.0]])  # IQM of 3 seeds: their mean, with its bootstrap interval
+    assert 100 <= ci.low < 110 < ci.high <= 120
+    assert cell == f"110 +- 10 (n=3) | IQM 110 [{ci.low:.0f}, {ci.high:.0f}] vs 10999 +- 355: {z:+.2f} sd"
+    assert table.cell("SAC v1", "SAC") == f"40 (n=1) | IQM 40 (n=1) vs 7273 +- 537: {(40 - 7273) / 537:+.2f} sd"
     assert table.cell("exp", "SAC") == "no runs (paper 6902 +- 696)"
     records = {(r["row"], r["column"]): r for r in table.records}
     assert len(records) == 8
     assert records[("sac_v1", "ours (warm-up)")]["z"] == pytest.approx(z)
+    assert records[("sac_v1", "ours (warm-up)")]["iqm_ci_low"] == pytest.approx(ci.low)
     assert records[("exp", "SAC")]["n"] == 0 and records[("exp", "SAC")]["z"] == ""
     assert records[("exp", "ours (warm-up)")]["seeds"] == "0 1 2"
     text = table.text()
@@ -214,13 +218,14 @@ def test_table2_layout_published_values_and_z(filled, client):
 
 
 def test_chain_table_median_range_and_unfinished_seeds(filled, client):
-    table = tables.chain(store.find_runs(client, sweep="chain"))
+    table = chain_table.chain(store.find_runs(client, sweep="chain"))
     assert [r[0] for r in table.rows] == ["ours", "max", "random"]  # the paper's order
     assert table.cell("ours", "episodes to full coverage") == "6 [6-7] (3/3 full)"
     assert table.cell("max", "episodes to full coverage") == "7 [5-9] (2/3 full); others 0.90 at ep 30"
     assert table.cell("random", "episodes to full coverage") == "not full; 0.51-0.64 at ep 30"
     assert table.cell("ours", "seeds") == "3"
     assert table.cell("random", "final transitions explored").startswith("0.583 +- ")
+    assert table.cell("random", "IQM [95% CI]").startswith("0.583 [")
 
 
 def test_table1_from_runs_params_marks_no_runs(filled, client):
@@ -272,7 +277,8 @@ def test_hx_report_table2_writes_md_csv_png_and_logs_them_on_the_parent(filled, 
     out = tmp_path / "t2"
     assert main(["table2", "--uri", uri, "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "Table 2" in printed and "110 +- 10 (n=3) vs 10999 +- 355" in printed and "no runs" in printed
+    assert "Table 2" in printed and "110 +- 10 (n=3) | IQM 110 [" in printed and "vs 10999 +- 355" in printed
+    assert "no runs" in printed
     for name in ("table2.md", "table2.csv", "table2.png"):
         assert (out / name).is_file() and str(out / name) in printed
     assert "![" in (out / "table2.md").read_text()
@@ -327,6 +333,9 @@ def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
     rows = {(r[0], r[1]): r for r in table.rows}
     assert list(rows) == [("acrobot", "max"), ("antmaze", "ours"), ("antmaze", "random")]
     assert rows["antmaze", "ours"][2:5] == ["cells_visited", "s0: 5, s1: 4, s2: 6", "5.00 +- 1.00 (n=3)"]
+    iqm = rows["antmaze", "ours"][5]  # IQM [bootstrap 95% CI] beside mean +- std: 3 seeds, the mean
+    point, low, high = (float(v) for v in iqm.replace("[", "").replace("]", "").replace(",", "").split())
+    assert point == 5.0 and 4.0 <= low < 5.0 < high <= 6.0
     assert rows["antmaze", "random"][4] == "3.00 +- 0.00 (n=2)"
     assert rows["acrobot", "max"][4] == "120.00 (n=1)"
     assert any("1 run(s) without a final count" in n for n in table.notes)
@@ -334,4 +343,5 @@ def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "antmaze  ours" in out and "acrobot" not in out.split("\n\n")[1]
     assert (tmp_path / "rep" / "explore.csv").read_text().startswith("env,method,metric,n,mean")
+    assert (tmp_path / "rep" / "explore.png").stat().st_size > 0  # the performance profile
     assert main(["explore", "--uri", uri, "--env", "hand_block", "--out", str(tmp_path / "none")]) == 1

@@ -128,7 +128,7 @@ def cmd_table2(args) -> None:
 
 def cmd_chain(args) -> None:
     from hx.analysis.curves import coverage_curves
-    from hx.analysis.tables import chain
+    from hx.analysis.chain_table import chain
 
     client = store.connect(args.uri)
     selection = _select(client, args, "chain", {"kind": "explore", "env": "chain"})
@@ -142,7 +142,7 @@ def cmd_chain(args) -> None:
 
 
 def cmd_explore(args) -> None:
-    from hx.analysis.exploration import exploration
+    from hx.analysis.exploration import exploration, profile_plot
 
     client = store.connect(args.uri)
     if args.parent or args.sweep:
@@ -155,7 +155,10 @@ def cmd_explore(args) -> None:
     table = exploration(runs, source=selection.source)
     if not table.rows:
         raise NoRuns(f"none of {selection.source} is a finished exploration run of a continuous env")
-    paths = _write("explore", _out(args, "explore"), {"explore.md": table.markdown(), "explore.csv": table.csv()}, {})
+    fig = profile_plot(runs)
+    md = table.markdown() + "\n![performance profile of final coverage](explore.png)\n"
+    paths = _write("explore", _out(args, "explore"), {"explore.md": md, "explore.csv": table.csv()},
+                   {"explore.png": fig})
     _finish(client, args, "explore", table.text(), paths, selection.parent_id)
 
 
@@ -205,7 +208,8 @@ def parser() -> argparse.ArgumentParser:
              "table2": "Table 2: HalfCheetah return after transfer, beside the published values",
              "chain": "episodes to full coverage of the chain per method",
              "curves": "coverage and return curves (mean +- std over seeds) of one sweep",
-             "explore": "final count per env and method of pure-exploration runs (mean +- std over seeds)"}
+             "explore": "final count per env and method of pure-exploration runs (mean +- std, IQM [95% CI] "
+                        "over seeds) and a performance profile"}
     for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain),
                           ("curves", cmd_curves), ("explore", cmd_explore)):
         p = sub.add_parser(name, help=helps[name], description=helps[name])

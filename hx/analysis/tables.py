@@ -6,91 +6,20 @@ Each builder returns a :class:`Table`, which renders as an aligned terminal tabl
   API, nothing instantiated) or read from runs' params; cells that differ from the supplement get ``*``.
 - :func:`table2`: mean +- std of ``final_return`` per (task agent's SAC set, method, warm-up) over
   seeds, the published value beside it and the difference in units of the published std.
-- :func:`chain`: episodes to full coverage of the chain per method: median and range over seeds.
 """
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
-from dataclasses import dataclass, field as dc_field
-from statistics import median
+from dataclasses import dataclass
 from typing import Sequence
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize
+from hx.analysis.robust import Interval, stratified_ci
+from hx.analysis.table import Table, csv_float, number_text
 
-METHOD_ORDER = ("ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "rnd_bonus", "psne", "sac", "random")
 MARK = "*"
-
-
-def method_sort_key(method: str | None) -> tuple:
-    return (METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER), str(method))
-
-
-@dataclass
-class Table:
-    """A table to print and save: a header, rows of strings, notes under it; ``records`` (dicts) are what
-    the CSV holds when the cells are composite (Table 2), else the CSV is the displayed table."""
-
-    name: str
-    title: str
-    header: list[str]
-    rows: list[list[str]]
-    notes: list[str] = dc_field(default_factory=list)
-    records: list[dict] | None = None
-
-    def cell(self, row: str, column: str) -> str:
-        """The cell in the row whose first entry is ``row`` and the column headed ``column``."""
-        j = self.header.index(column)
-        for r in self.rows:
-            if r[0] == row:
-                return r[j]
-        raise KeyError(row)
-
-    def text(self) -> str:
-        widths = [max(len(str(r[j])) for r in [self.header, *self.rows]) for j in range(len(self.header))]
-        line = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
-        out = [self.title, "", line(self.header), "  ".join("-" * w for w in widths)]
-        out += [line(r) for r in self.rows]
-        if self.notes:
-            out += [""] + [f"  {n}" for n in self.notes]
-        return "\n".join(out) + "\n"
-
-    def markdown(self) -> str:
-        esc = lambda c: str(c).replace("|", "\\|")  # noqa: E731
-        out = [f"### {self.title}", "", "| " + " | ".join(esc(c) for c in self.header) + " |",
-               "|" + "---|" * len(self.header)]
-        out += ["| " + " | ".join(esc(c) for c in r) + " |" for r in self.rows]
-        if self.notes:
-            out += [""] + [f"- {n}" for n in self.notes]
-        return "\n".join(out) + "\n"
-
-    def csv(self) -> str:
-        buf = io.StringIO()
-        if self.records:
-            writer = csv.DictWriter(buf, fieldnames=list(self.records[0]), lineterminator="\n")
-            writer.writeheader()
-            writer.writerows(self.records)
-        else:
-            writer = csv.writer(buf, lineterminator="\n")
-            writer.writerow(self.header)
-            writer.writerows(self.rows)
-        return buf.getvalue()
-
-
-def _num(value) -> str:
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_num(v) for v in value) + "]"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return str(value)
-    if float(value).is_integer() and abs(value) >= 1:
-        return str(int(value))
-    if 0 < abs(value) < 0.01:  # the supplement's notation: 1e-3, 5e-3, 3e-4
-        mantissa, exponent = f"{value:.6e}".split("e")
-        return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
-    return f"{value:g}"
 
 
 def _same(value, published) -> bool:
@@ -167,13 +96,13 @@ def table1(values: dict[str, dict] | None = None, runs: Sequence | None = None, 
         for method, _ in paper.TABLE1_METHODS:
             published = paper.TABLE1[method][key]
             seen = [] if method not in per_method else [v.get(key) for v in per_method[method]]
-            distinct = list(dict.fromkeys(_num(v) for v in seen))
+            distinct = list(dict.fromkeys(number_text(v) for v in seen))
             if not seen:
                 row.append("no runs")
                 continue
             differs = any(not _same(v, published) for v in seen)
             shown = " / ".join(distinct)
-            row.append(f"{shown}{MARK} (paper {_num(published)})" if differs else shown)
+            row.append(f"{shown}{MARK} (paper {number_text(published)})" if differs else shown)
             if differs:
                 drifted.append(f"{method}.{key}")
         rows.append(row)
@@ -195,6 +124,12 @@ class Cell:
     stats: Stats
     published: tuple[float, float]
     seeds: tuple[str, ...]
+    values: tuple[float, ...] = ()
+
+    @property
+    def robust(self) -> Interval:
+        """IQM over the seeds with its bootstrap 95% interval (hx.analysis.robust)."""
+        return stratified_ci([self.values])
 
     @property
     def z(self) -> float:
@@ -207,7 +142,7 @@ class Cell:
         pub = f"{self.published[0]:.0f} +- {self.published[1]:.0f}"
         if self.stats.n == 0:
             return f"no runs (paper {pub})"
-        return f"{self.stats.format(digits=0)} vs {pub}: {self.z:+.2f} sd"
+        return f"{self.stats.format(digits=0)} | IQM {self.robust.format(digits=0)} vs {pub}: {self.z:+.2f} sd"
 
 
 def table2_cells(runs: Sequence, metric: str = "final_return") -> tuple[dict[tuple, Cell], list[str]]:
@@ -223,8 +158,8 @@ def table2_cells(runs: Sequence, metric: str = "final_return") -> tuple[dict[tup
             unfinished.append(run.info.run_name or run.info.run_id)
         else:
             values[key].append((run.data.tags.get("seed", "?"), run.data.metrics[metric]))
-    cells = {k: Cell(*k, summarize(v for _, v in vs), paper.TABLE2[k], tuple(s for s, _ in vs))
-             for k, vs in values.items()}
+    cells = {k: Cell(*k, summarize(v for _, v in vs), paper.TABLE2[k], tuple(s for s, _ in vs),
+                     tuple(v for _, v in vs)) for k, vs in values.items()}
     notes = []
     if unfinished:
         notes.append(f"{len(unfinished)} run(s) without {metric} (failed or still running) left out: "
@@ -261,14 +196,16 @@ def table2(runs: Sequence, metric: str = "final_return", source: str = "") -> Ta
             row.append(cell.format())
             records.append({
                 "row": agent, "column": column, "method": method, "warmup": warmup, "n": cell.stats.n,
-                "mean": _csv_float(cell.stats.mean), "std": _csv_float(cell.stats.std),
-                "paper_mean": cell.published[0], "paper_std": cell.published[1], "z": _csv_float(cell.z),
+                "mean": csv_float(cell.stats.mean), "std": csv_float(cell.stats.std),
+                "iqm": csv_float(cell.robust.point), "iqm_ci_low": csv_float(cell.robust.low),
+                "iqm_ci_high": csv_float(cell.robust.high),
+                "paper_mean": cell.published[0], "paper_std": cell.published[1], "z": csv_float(cell.z),
                 "seeds": " ".join(cell.seeds),
             })
         rows.append(row)
     notes = [
-        f"Cells: hx's {metric}, mean +- sample std (ddof=1) over seeds (n), vs the published mean +- std; "
-        "then (hx mean - published mean) / published std.",
+        f"Cells: hx's {metric}, mean +- sample std (ddof=1) over seeds (n) | IQM [bootstrap 95% CI] over "
+        "the same seeds, vs the published mean +- std; then (hx mean - published mean) / published std.",
         *(f"{label.split(' (')[0]}: {label}" for _, label in paper.TABLE2_ROWS),
         *([f"From {source}."] if source else []),
         *notes,
@@ -277,82 +214,3 @@ def table2(runs: Sequence, metric: str = "final_return", source: str = "") -> Ta
         f"Published: {paper.SOURCE}",
     ]
     return Table("table2", f"Table 2: HalfCheetah {metric} after transfer", header, rows, notes, records)
-
-
-def _csv_float(value: float):
-    return "" if math.isnan(value) else round(value, 6)
-
-
-# --- the chain -------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class ChainRow:
-    """Episodes to full coverage of one method's seeds, and where the others stopped."""
-
-    method: str
-    reached: tuple[float, ...]      # episodes_to_full of the seeds that tried every transition
-    stalled: tuple[float, ...]      # final_transitions_explored of the seeds that did not
-    episodes: tuple[str, ...]       # the episode budget (param experiment.episodes) of the stalled seeds
-    final: Stats                    # final_transitions_explored over all seeds
-
-    @property
-    def n(self) -> int:
-        return len(self.reached) + len(self.stalled)
-
-    def format(self) -> str:
-        parts = []
-        if self.reached:
-            lo, hi = min(self.reached), max(self.reached)
-            spread = _num(lo) if lo == hi else f"{_num(lo)}-{_num(hi)}"
-            parts.append(f"{_num(float(median(self.reached)))} [{spread}] ({len(self.reached)}/{self.n} full)")
-        if self.stalled:
-            lo, hi = min(self.stalled), max(self.stalled)
-            where = f"{lo:.2f}" if lo == hi else f"{lo:.2f}-{hi:.2f}"
-            eps = "/".join(sorted(set(self.episodes)))
-            parts.append(f"others {where} at ep {eps}" if self.reached else f"not full; {where} at ep {eps}")
-        return "; ".join(parts) if parts else "no runs"
-
-
-def chain_rows(runs: Sequence) -> list[ChainRow]:
-    """Per method (paper order), the chain's episodes to full coverage over its finished runs."""
-    by_method: dict[str, list] = {}
-    for run in runs:
-        if "final_transitions_explored" in run.data.metrics:
-            by_method.setdefault(run.data.tags.get("method"), []).append(run)
-    rows = []
-    for method in sorted(by_method, key=method_sort_key):
-        rs = by_method[method]
-        reached = tuple(r.data.metrics["episodes_to_full"] for r in rs if "episodes_to_full" in r.data.metrics)
-        stalled_runs = [r for r in rs if "episodes_to_full" not in r.data.metrics]
-        rows.append(ChainRow(
-            method, reached,
-            tuple(r.data.metrics["final_transitions_explored"] for r in stalled_runs),
-            tuple(r.data.params.get("experiment.episodes", "?") for r in stalled_runs),
-            summarize(r.data.metrics["final_transitions_explored"] for r in rs),
-        ))
-    return rows
-
-
-def chain(runs: Sequence, source: str = "") -> Table:
-    """Episodes to full coverage per method: ``median [min-max] (k/n full)`` over the seeds that got
-    there, and the range of transitions explored at the last episode for those that did not."""
-    chain_runs = [r for r in runs if r.data.tags.get("experiment", "explore") == "explore"]
-    rows = chain_rows(chain_runs)
-    left_out = len(chain_runs) - sum(r.n for r in rows)
-    header = ["method", "seeds", "episodes to full coverage", "final transitions explored"]
-    table_rows = [[r.method, str(r.n), r.format(), r.final.format()] for r in rows]
-    notes = ["Episodes to full coverage: median [range] over the seeds that tried every (state, action) "
-             "transition; seeds that never did are counted in k/n and shown by where they stopped.",
-             "Final transitions explored: mean +- sample std (ddof=1) over seeds."]
-    if source:
-        notes.append(f"From {source}.")
-    if left_out:
-        notes.append(f"{left_out} run(s) without final_transitions_explored (failed or still running) left out.")
-    notes.append(paper.CHAIN_NOTE)
-    records = [{"method": r.method, "seeds": r.n, "full": len(r.reached),
-                "episodes_to_full_median": _num(float(median(r.reached))) if r.reached else "",
-                "episodes_to_full_min": _num(min(r.reached)) if r.reached else "",
-                "episodes_to_full_max": _num(max(r.reached)) if r.reached else "",
-                "final_transitions_explored_mean": _csv_float(r.final.mean),
-                "final_transitions_explored_std": _csv_float(r.final.std)} for r in rows]
-    return Table("chain", "The chain: episodes to full coverage", header, table_rows, notes, records or None)
