@@ -1,6 +1,7 @@
 """The continuous envs (acrobot, antmaze, hand_block, halfcheetah) and their coverage metrics."""
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -122,6 +123,13 @@ def block_geoms(env):
     model = env.unwrapped.maze_env.ant_env.model
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(model.ngeom)]
     return [(model.geom_pos[i], model.geom_size[i]) for i, n in enumerate(names) if n and n.startswith("block")]
+
+
+def test_building_the_maze_leaves_no_xml_file_behind():
+    env = gymnasium.make("hx/AntMaze-v0")
+    xml = env.unwrapped.maze_env.tmp_xml_file_path  # written by gymnasium-robotics, read by MuJoCo
+    assert not os.path.exists(xml)
+    env.close()
 
 
 def test_antmaze_has_maxs_walls_and_open_cells(ant):

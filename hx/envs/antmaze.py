@@ -17,6 +17,8 @@ x, y = -1, 1, 3, 5: exactly MAX's ``get_state_block`` blocks.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 from os import path
 from typing import Any
@@ -72,6 +74,10 @@ def _build_maze(*, maze_map, cell_size: float, wall_height: float, position_nois
             self.ant_env = AntEnv(xml_file=self.tmp_xml_file_path, exclude_current_positions_from_observation=False,
                                   render_mode=render_mode, reset_noise_scale=reset_noise_scale,
                                   include_cfrc_ext_in_observation=contact_forces)
+            # MuJoCo has read the maze's XML: gymnasium-robotics leaves the file in the temp directory
+            # (one per env built), so remove it here.
+            with contextlib.suppress(OSError):
+                os.remove(self.tmp_xml_file_path)
             self._model_names = MujocoModelNames(self.ant_env.model)
             self.target_site_id = self._model_names.site_name2id["target"]
             self.action_space = self.ant_env.action_space
