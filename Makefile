@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(TORCH)
-	$(BIN)/python -m pip install --quiet -e '.[dev,mujoco,robotics,cluster,ray,server,tune]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,mujoco,robotics,video,cluster,ray,server,tune]'
 	touch $(STAMP)
 
 run: install
