@@ -22,7 +22,8 @@ def config_dir() -> str:
 def _run(cfg: DictConfig) -> float | None:
     """Validate and run one job. In a multirun a failing job is recorded and the sweep goes on
     (hx.failures); the sweep's end reports every failed job and exits non-zero."""
-    from hx.checkpoint import Diverged, Preempted
+    from hx.checkpoint import Preempted
+    from hx.divergence import Diverged
     from hx.config import ConfigError
     from hx.job import Job
     from hx.log import get as get_log

@@ -14,7 +14,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.checkpoint import Checkpoints, set_global_rng_state
+from hx.checkpoint import Checkpoints
+from hx.rng_state import set_global_rng_state
 from hx.config import ConfigError
 
 RUN_ID_FILE = "mlflow_run_id"

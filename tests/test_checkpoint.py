@@ -12,6 +12,7 @@ import pytest
 import torch
 
 from hx import checkpoint as ck
+from hx import rng_state
 from hx.checkpoint import Checkpoints, Preempted
 
 
@@ -113,10 +114,10 @@ def test_submitits_signal_is_handed_on_anyway_when_no_boundary_comes(tmp_path, m
 
 def test_global_generators_round_trip_through_a_checkpoint(tmp_path):
     store = Checkpoints(tmp_path, every=1)
-    store.save(1, {"rng": ck.global_rng_state()})
+    store.save(1, {"rng": rng_state.global_rng_state()})
     expected = (random.random(), float(np.random.rand()), float(torch.rand(())))
     _, state = store.load_latest()
-    ck.set_global_rng_state(state["rng"])
+    rng_state.set_global_rng_state(state["rng"])
     assert (random.random(), float(np.random.rand()), float(torch.rand(()))) == expected
 
 
@@ -131,10 +132,10 @@ def test_model_state_round_trips(tmp_path):
     a = model()
     a.fit(*data)
     store = Checkpoints(tmp_path, every=1)
-    store.save(1, {"model": a.get_state(), "rng": ck.global_rng_state()})
+    store.save(1, {"model": a.get_state(), "rng": rng_state.global_rng_state()})
     loss_a = a.fit(*data)["loss"]
     b = model()
     _, state = store.load_latest()
     b.set_state(state["model"])
-    ck.set_global_rng_state(state["rng"])
+    rng_state.set_global_rng_state(state["rng"])
     assert b.fit(*data)["loss"] == loss_a  # same weights, Adam moments and minibatch streams

@@ -17,7 +17,8 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import Diverged, check_loss, env_rng_state, set_env_rng_state
+from hx.divergence import Diverged, check_loss
+from hx.rng_state import env_rng_state, set_env_rng_state
 from hx.config import build, env_kwargs, is_set
 from hx.envs.coverage import ChainCoverage
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure

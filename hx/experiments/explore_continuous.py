@@ -17,7 +17,8 @@ from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import Diverged, env_rng_state, set_env_rng_state
+from hx.divergence import Diverged
+from hx.rng_state import env_rng_state, set_env_rng_state
 from hx.config import build, build_with, env_kwargs, is_set
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions

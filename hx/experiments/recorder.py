@@ -14,7 +14,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import check_loss
+from hx.divergence import check_loss
 from hx.envs.coverage import BinCoverage
 from hx.tracking import Run
 
@@ -46,7 +46,7 @@ class Recorder:
         total_steps: the run's length, for the progress bar and the last log.
         log: the MLflow run.
 
-    A learner's loss that is NaN or inf stops the run with :class:`hx.checkpoint.Diverged` naming the step.
+    A learner's loss that is NaN or inf stops the run with :class:`hx.divergence.Diverged` naming the step.
     """
 
     def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,

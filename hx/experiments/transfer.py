@@ -23,7 +23,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
-from hx.checkpoint import set_env_rng_state
+from hx.rng_state import set_env_rng_state
 from hx.config import ConfigError, build_with, env_kwargs, is_set
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from hx.checkpoint import generator_state, set_generator_state
+from hx.rng_state import generator_state, set_generator_state
 from hx.params import Declared, Flag, Int, Num, OneOf
 from hx.policies.base import Policy
 from hx.policies.model_table import ModelTable

@@ -6,7 +6,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from hx.checkpoint import generator_state, set_generator_state
+from hx.rng_state import generator_state, set_generator_state
 from hx.params import Int
 from hx.policies.base import ExplorationPolicy
 

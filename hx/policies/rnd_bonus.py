@@ -12,7 +12,7 @@ import torch
 from stable_baselines3.common.logger import Logger
 
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import check_loss
+from hx.divergence import check_loss
 from hx.rewards.rnd import RND
 
 

@@ -23,7 +23,7 @@ import torch
 from gymnasium import spaces
 
 from hx.buffer import TransitionBuffer
-from hx.checkpoint import generator_state, set_generator_state
+from hx.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.params import Flag, Int, OneOf
 from hx.policies.base import ExplorationPolicy
