@@ -1,8 +1,11 @@
 """What a study searches: config keys, each with its bounds and the key that says whether it matters.
 
-    search:                       # hydra.sweeper.search
-      model.lr: {low: 1.0e-5, high: 1.0e-2}                      # log-uniform unless log: false
-      sac.learning_rate: {low: 1.0e-4, high: 1.0e-2, when: policy.sac}
+    search:                       # hydra.sweeper.search: name -> the key and its range
+      model_lr: {key: model.lr, low: 1.0e-5, high: 1.0e-2}      # log-uniform unless log: false
+      sac_lr: {key: sac.learning_rate, low: 1.0e-4, high: 1.0e-2, when: policy.sac}
+
+A name without ``key`` is the key itself; names without dots are what the command line can reach
+(``hydra.sweeper.search.model_lr.high=1e-1``).
 
 A key is searched in a study when at least one of the study's jobs uses it: its ``when`` key (by
 default the key itself) is set in that job's composed config. ``model.lr`` is not searched for
@@ -31,9 +34,10 @@ class Bound:
     high: float
     log: bool = True
     when: str | None = None  # a config key that is set in the jobs this key matters for; None: ``key``
+    name: str = ""  # its entry in hydra.sweeper.search (for messages); "": the key
 
     def __post_init__(self) -> None:
-        where = f"hydra.sweeper.search.{self.key}"
+        where = f"hydra.sweeper.search.{self.name or self.key}"
         for name, value in (("low", self.low), ("high", self.high)):
             if not Num(low=0.0 if self.log else None).ok(value):
                 fail(f"{where}.{name}", value, "a number" + (" > 0 (the search is log-uniform)" if self.log else ""))
@@ -63,7 +67,7 @@ class Bound:
         return f"{self.key} in [{self.low:g}, {self.high:g}]{' log-uniform' if self.log else ''}"
 
 
-KNOWN = {"low", "high", "log", "when"}
+KNOWN = {"key", "low", "high", "log", "when"}
 
 
 def parse_space(search: Mapping[str, Any] | None) -> list[Bound]:
@@ -71,10 +75,15 @@ def parse_space(search: Mapping[str, Any] | None) -> list[Bound]:
     if not search:
         fail("hydra.sweeper.search", dict(search or {}), "at least one key with {low: ..., high: ...}")
     bounds = []
-    for key, spec in search.items():
+    for name, spec in search.items():
         if not isinstance(spec, Mapping) or not {"low", "high"} <= set(spec) or set(spec) - KNOWN:
-            fail(f"hydra.sweeper.search.{key}", spec, "a mapping {low: ..., high: ...} with optional log, when")
-        bounds.append(Bound(str(key), spec["low"], spec["high"], spec.get("log", True), spec.get("when")))
+            fail(f"hydra.sweeper.search.{name}", spec, "a mapping {low: ..., high: ...} with optional key, log, when")
+        bounds.append(Bound(str(spec.get("key") or name), spec["low"], spec["high"], spec.get("log", True),
+                            spec.get("when"), str(name)))
+    keys = [b.key for b in bounds]
+    for key in keys:
+        if keys.count(key) > 1:
+            fail("hydra.sweeper.search", dict(search), f"each key once ({key} is searched twice)")
     return bounds
 
 

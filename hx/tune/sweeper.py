@@ -19,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hx import tracking
 from hx.params import ConfigError, Int, Num, OneOf, fail
-from hx.tune.plan import Plan, StudySpec, make_plan, merge, path_value
+from hx.tune.plan import Plan, StudySpec, key_of, make_plan, merge, path_value
 from hx.tune.score import check_normalize
 from hx.tune.space import Bound, format_value, parse_space
 from hx.tune.trials import Pending, Study, Trials, child_dir, job_value
@@ -86,6 +86,11 @@ class StudySweeper(Sweeper):
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides([f"{k}={v}" for k, v in self.params.items()] + list(arguments))
         plan = make_plan(overrides, self.study_by, cfg)
+        given = {key_of(o) for o in [*plan.fixed, *plan.across]} | {key_of(o) for s in plan.studies for o in s.overrides}
+        for bound in bounds:
+            if bound.key in given:
+                raise ConfigError(f"{bound.key} is searched (hydra.sweeper.search.{bound.name or bound.key}), so it "
+                                  "cannot be given as well: drop the override, or the search entry.")
         studies = [self._prepare(spec, plan, bounds) for spec in plan.studies]
         if cfg.get("dry_run"):
             return self._dry_run(plan, studies)
@@ -101,7 +106,7 @@ class StudySweeper(Sweeper):
             study.optuna = open_study(storage, study.name, self.direction, self.sampler, self.sampler_seed,
                                       self.n_startup_trials, settings)
         print(f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
-              f"{self.n_trials} trials each, {len(plan.combos)} job(s) per trial")
+              f"{self.n_trials} trial(s) each, {len(plan.combos)} job(s) per trial")
         self._references(studies, plan)
         heartbeats = Heartbeats(storage, self.heartbeat_interval)
         trials = Trials(self.uri, cfg.tracking.experiment, tracking.artifact_root(self.uri, cfg.tracking.artifact_root),
@@ -228,7 +233,8 @@ class StudySweeper(Sweeper):
         for study in studies:
             counts = trial_counts(study.optuna)
             line = (f"[hx-tune] study {study.name}: {counts['COMPLETE']}/{self.n_trials} trials complete"
-                    + "".join(f", {counts[s]} {s.lower()}" for s in ("FAIL", "RUNNING", "WAITING") if counts[s]))
+                    + "".join(f", {counts[s]} {word}" for s, word in (("FAIL", "failed"), ("RUNNING", "running"),
+                                                                      ("WAITING", "queued")) if counts[s]))
             if counts["COMPLETE"]:
                 best = study.optuna.best_trial
                 shown = ", ".join(f"{k}={format_value(v)}" for k, v in best.params.items())

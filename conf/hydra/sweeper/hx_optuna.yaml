@@ -2,7 +2,7 @@
 # `search` and runs one job per combination of the other swept params, through hydra/launcher.
 _target_: hydra_plugins.hx_tune.hx_optuna_sweeper.HxOptunaSweeper
 n_trials: 20             # COMPLETE trials per study; a rerun reopens the study and adds the missing ones
-search: {}               # key: {low, high, log: true, when: <key that must be set for this one to matter>}
+search: {}               # name: {key (default: the name), low, high, log: true, when: <key set where it matters>}
 params: {}               # sweep params, as hydra.sweeper.params of the basic sweeper; the command line wins
 study_by: [method]       # one study per value (combination) of these keys
 study_name: "{sweep}-{study}"   # {sweep}: experiment.sweep; {study} (or {method}, ...): the study_by values
