@@ -11,6 +11,7 @@ from hx.models import (Ensemble, FitSchedule, Generator, IndexSampler, MaxEnsemb
                        Standardizer, ensemble_forward)
 from hx.models.generator import DEFAULT_LIKELIHOOD_SCALE, DEFAULT_REPULSION
 from hx.models.sampled import bounded_logvar
+from hx.params import ConfigError
 from hx.models.svgd import pairwise_sq_dists, svgd_direction
 
 FAMILIES = [Ensemble, MaxEnsemble, Generator]
@@ -367,6 +368,59 @@ def test_domain_prior_keeps_the_generator_apart_off_the_data():
     visited_0, unvisited_0 = _fit_onehot_toy("none")
     assert unvisited > 10 * visited, (visited, unvisited)
     assert unvisited > 3 * unvisited_0, (unvisited, unvisited_0)
+
+
+def _fit_counts_toy(**kw):
+    """12-state one-hot toy: s -> s+1 seen once (state 0), 6 times (state 1), 30 times (state 2),
+    plus 200 transitions on states 6-9. Returns the models' mean prediction of the true next state
+    at states 0-2, and their spread (summed over outputs) on the visited and unvisited inputs."""
+    torch.manual_seed(0)
+    eye, counts = torch.eye(12), (1, 6, 30)
+    s_bulk = torch.randint(6, 10, (200,), generator=torch.Generator().manual_seed(3))
+    s = torch.cat([torch.full((c,), k) for k, c in enumerate(counts)] + [s_bulk])
+    obs, act, nxt = eye[s], torch.eye(2)[torch.ones_like(s)], eye[(s + 1).clamp(0, 11)]
+    model = Generator(obs_dim=12, act_dim=2, ensemble_size=5, hidden_sizes=[64, 64], activation="tanh",
+                      target="next_state", normalize=False, lr=1e-3, weight_decay=1e-6,
+                      fit={"steps": 1500, "batch_size": 32}, **kw)
+    all_s = torch.arange(12).repeat_interleave(2)
+    all_obs, all_act = eye[all_s], torch.eye(2).repeat(12, 1)
+    model.set_input_domain(all_obs, all_act)
+    model.fit(obs, act, nxt)
+    with torch.no_grad():
+        pred = model.sample(64).predict(all_obs, all_act).mean  # (64, 24, 12)
+    hits = [float(pred.mean(0)[2 * k + 1, k + 1]) for k in range(3)]
+    visited = torch.zeros(24, dtype=torch.bool)
+    visited[[1, 3, 5, 13, 15, 17, 19]] = True  # action 1 at states 0-2 and 6-9
+    spread = pred.var(0).sum(-1)
+    return hits, float(spread[visited].mean()), float(spread[~visited].mean())
+
+
+def test_functional_svgd_settles_on_deterministic_data_and_stays_apart_off_it():
+    """svgd=functional: the likelihood counts every one of the N transitions (scaled by N / n), so
+    a transition seen once is already predicted near its target (the amortized step with the domain
+    prior, whose batch-mean likelihood acts as a pseudo-count, gives about 0.47 here, 0.79 after 6,
+    0.96 after 30); the prior keeps the models apart on inputs without data."""
+    hits, visited, unvisited = _fit_counts_toy(svgd="functional", repulsion=1.0, measurement="domain")
+    assert hits[0] > 0.85 and hits[0] <= hits[2] + 0.05, hits
+    assert unvisited > 3 * visited, (visited, unvisited)
+
+
+def test_functional_svgd_measures_in_a_box_around_the_data_on_continuous_inputs():
+    model = make(Generator, svgd="functional", measurement_points=7, box_margin=0.5)
+    x = torch.tensor([[0.0, -1.0], [2.0, 1.0]])
+    points = model._measurement_points(x)
+    assert points.shape == (7, 2)
+    assert bool((points[:, 0] >= -1.0).all() and (points[:, 0] <= 3.0).all())  # range 2, widened by 1
+    assert bool((points[:, 1] >= -2.0).all() and (points[:, 1] <= 2.0).all())
+    obs, act = torch.randn(40, model.obs_dim), torch.randn(40, model.act_dim)
+    info = model.fit(obs, act, obs + 0.1 * act.sum(1, keepdim=True))
+    assert math.isfinite(info["loss"]) and info["steps"] > 0
+
+
+def test_functional_svgd_needs_a_finite_domain_only_when_asked():
+    with pytest.raises(ConfigError, match="model.measurement='domain' is not allowed"):
+        Generator.check_env({"svgd": "functional", "measurement": "domain"}, family="continuous", env="acrobot")
+    Generator.check_env({"svgd": "functional", "measurement": "box"}, family="continuous", env="acrobot")
 
 
 def test_domain_prior_needs_the_domain():

@@ -19,3 +19,14 @@ likelihood_scale: 1.0    # beta: log p = -beta * MSE on the minibatch
 prior_points: ${oc.select:env.generator_prior,none}   # none | domain
 prior_repulsion: 1.0e-3  # alpha on the domain points
 prior_scale: 0.1         # beta0: the prior's weight, relative to likelihood_scale
+# Function-space SVGD (docs/methods.md section 1), an alternative to the amortized step above:
+# one kernel on the minibatch plus measurement points, the posterior's score there - the prior
+# N(0, prior_std^2) on each normalized prediction plus the minibatch likelihood N(y, noise_std^2)
+# scaled by N / n, so every transition counts. repulsion is then SVGD's own weight (1.0);
+# likelihood_scale and prior_* are unused. Not yet measured on the chain sweep or the continuous envs.
+svgd: amortized          # amortized | functional
+noise_std: 0.1           # the likelihood's std, normalized output units (functional)
+prior_std: 1.0           # the prior's std of a normalized prediction (functional)
+measurement: box         # box (uniform around the buffer's range; any env) | domain (finite envs)
+measurement_points: 64   # inputs a box step draws
+box_margin: 0.5          # the box's widening on each side, as a fraction of the data's range

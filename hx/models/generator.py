@@ -14,7 +14,7 @@ from torch import nn
 from hx.models.base import DynamicsModel
 from hx.models.layers import ensemble_forward, init_linear_, layer_dims, make_ensemble_params
 from hx.models.sampled import SampledModels
-from hx.models.svgd import svgd_direction
+from hx.models.svgd import svgd_direction, svgd_from_score
 from hx.params import Int, Num, OneOf, Sizes, refuse
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
@@ -27,6 +27,8 @@ from hx.params import Int, Num, OneOf, Sizes, refuse
 DEFAULT_REPULSION = 3e-2
 DEFAULT_LIKELIHOOD_SCALE = 1.0
 PRIOR_POINTS = ("none", "domain")
+SVGD_VARIANTS = ("amortized", "functional")
+MEASUREMENTS = ("box", "domain")
 
 
 class Generator(DynamicsModel):
@@ -53,6 +55,21 @@ class Generator(DynamicsModel):
             both, the minibatch repulsion kept the visited spread 13x higher on the chain.
         prior_repulsion: alpha of the SVGD step on the domain points.
         prior_scale: beta0, the prior's precision relative to the likelihood's beta.
+        svgd: ``"amortized"`` (the above: the supplement's step, with the domain prior as an extra
+            step when asked) or ``"functional"``: function-space SVGD (Wang et al. 2019) with one
+            kernel on a measurement set (the minibatch and ``measurement_points`` further inputs) and
+            the posterior's score there: the prior ``N(0, prior_std^2)`` on every normalized
+            prediction plus the Gaussian likelihood ``N(y, noise_std^2)`` of the minibatch scaled by
+            N / n (dataset size over batch size), so the posterior settles on what the data says
+            where there is data, keeps the prior's spread where there is none, and does so on any
+            env (docs/methods.md section 1). ``likelihood_scale`` and ``prior_*`` are not used then.
+        noise_std: the likelihood's std in normalized output units (functional).
+        prior_std: the prior's std of a normalized prediction (functional).
+        measurement: where the functional variant's extra inputs come from: ``"box"`` (uniform in the
+            buffer's normalized range widened by ``box_margin`` of its width on each side; any env) or
+            ``"domain"`` (the env's whole finite input set, discrete envs).
+        measurement_points: how many extra inputs a ``box`` step draws.
+        box_margin: the widening of the box, as a fraction of the data's range per input dimension.
         **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
             of models drawn per SVGD step and by default in ``sample``.
     """
@@ -60,22 +77,36 @@ class Generator(DynamicsModel):
     probabilistic = False
     PARAMS = {"z_dim": Int(1), "generator_hidden": Sizes(), "repulsion": Num(low=0, closed=True),
               "likelihood_scale": Num(low=0), "prior_points": OneOf(*PRIOR_POINTS),
-              "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0)}
+              "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0),
+              "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
+              "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
+              "box_margin": Num(low=0, closed=True)}
 
     @classmethod
     def check_env(cls, params, *, family: str, env: str) -> None:
-        if params.get("prior_points") == "domain" and family != "discrete":
+        functional = params.get("svgd") == "functional"
+        if params.get("prior_points") == "domain" and family != "discrete" and not functional:
             refuse("model.prior_points", "domain", f"domain needs an env with a finite set of inputs (the chain), "
                                                    f"and env={env} is continuous; use model.prior_points=none")
+        if functional and params.get("measurement") == "domain" and family != "discrete":
+            refuse("model.measurement", "domain", f"domain needs an env with a finite set of inputs (the chain), "
+                                                  f"and env={env} is continuous; use model.measurement=box")
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,
                  likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, prior_points: str = "none",
-                 prior_repulsion: float = 1e-3, prior_scale: float = 0.1, **kwargs):
+                 prior_repulsion: float = 1e-3, prior_scale: float = 0.1, svgd: str = "amortized",
+                 noise_std: float = 0.1, prior_std: float = 1.0, measurement: str = "box",
+                 measurement_points: int = 64, box_margin: float = 0.5, **kwargs):
         self.check_params(dict(z_dim=z_dim, generator_hidden=generator_hidden, repulsion=repulsion,
                                likelihood_scale=likelihood_scale, prior_points=prior_points,
-                               prior_repulsion=prior_repulsion, prior_scale=prior_scale))
+                               prior_repulsion=prior_repulsion, prior_scale=prior_scale, svgd=svgd,
+                               noise_std=noise_std, prior_std=prior_std, measurement=measurement,
+                               measurement_points=measurement_points, box_margin=box_margin))
         super().__init__(**kwargs)
+        self.svgd, self.measurement = svgd, measurement
+        self.noise_std, self.prior_std = float(noise_std), float(prior_std)
+        self.measurement_points, self.box_margin = int(measurement_points), float(box_margin)
         generator_hidden = list(generator_hidden)
         self.prior_points = prior_points
         self.prior_repulsion, self.prior_scale = float(prior_repulsion), float(prior_scale)
@@ -140,8 +171,10 @@ class Generator(DynamicsModel):
                              self.target, probabilistic=False)
 
     def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
-        """One amortized SVGD step: m = ensemble_size fresh models on ONE shared minibatch (and, with
-        ``prior_points="domain"``, on the env's input domain towards the prior)."""
+        """One SVGD step of m = ensemble_size fresh models on ONE shared minibatch: amortized (with
+        ``prior_points="domain"``, also on the env's input domain towards the prior) or functional."""
+        if self.svgd == "functional":
+            return self._functional_step(x, y, idx)
         xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d)
         m = self.ensemble_size
         layers = self.generate(m)
@@ -163,6 +196,38 @@ class Generator(DynamicsModel):
         self.clip_gradients()
         opt.step()
         return info
+
+    def _functional_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Function-space SVGD on the minibatch plus the measurement points, with the posterior's
+        score: ``-f / prior_std^2`` everywhere plus ``(N / n) (y - f) / noise_std^2`` on the batch."""
+        xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d) normalized
+        big_n, n, m = x.shape[0], xb.shape[0], self.ensemble_size
+        xm = self._measurement_points(x)  # (M, in) normalized
+        xs = torch.cat([xb, xm], dim=0)  # (n + M, in)
+        layers = self.generate(m)
+        f = ensemble_forward(xs.expand(m, *xs.shape), layers, self.activation)  # (m, n + M, d)
+        fd = f.detach()
+        score = fd * (-1.0 / self.prior_std ** 2)  # (m, n + M, d) the prior's score
+        resid = yb - fd[:, :n]  # (m, n, d)
+        score[:, :n] += (big_n / n / self.noise_std ** 2) * resid  # the likelihood's, for all N points
+        phi, info = svgd_from_score(fd, score, self.repulsion)
+        info["loss"] = resid.pow(2).mean()
+        opt = self.optimizer
+        opt.zero_grad(set_to_none=True)
+        f.backward(-phi)  # descend on -phi: parameters move along +phi
+        self.clip_gradients()
+        opt.step()
+        return info
+
+    def _measurement_points(self, x: torch.Tensor) -> torch.Tensor:
+        """The functional step's extra inputs (normalized): the env's domain, or a fresh uniform draw
+        in the data's range widened by ``box_margin`` of its width on each side."""
+        if self.measurement == "domain":
+            return self.input_norm.normalize(self._domain())
+        low, high = x.min(0).values, x.max(0).values  # (in,)
+        pad = self.box_margin * (high - low)
+        u = torch.rand(self.measurement_points, x.shape[1], device=x.device)  # (M, in)
+        return low - pad + u * (high - low + 2 * pad)
 
     def _domain(self) -> torch.Tensor:
         if self.domain is None:

@@ -45,13 +45,36 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
     m, n, d = f.shape
     resid = f - y  # (m, n, d)
     grad_logp = (-2.0 * likelihood_scale / (n * d)) * resid  # (m, n, d) grad_{f_j} log p_j
+    phi, info = svgd_from_score(f, grad_logp, repulsion)
+    info["loss"] = resid.pow(2).mean()
+    return phi, info
+
+
+def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float
+                    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """The SVGD direction of m particles f given the score ``grad_f log p`` at each of them.
+
+    ``phi_i = (1/m) sum_j [K_ij score_j + alpha grad_{f_j} K_ij]`` with the RBF kernel on the
+    particles' predictions, ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2`` and the median
+    bandwidth (as :func:`svgd_direction`).
+
+    Args:
+        f: (m, n, d) detached predictions of m models on the same n points.
+        score: (m, n, d) the log density's gradient at each model's predictions.
+        repulsion: alpha; 0 switches the repulsive term off.
+
+    Returns:
+        ``(phi: (m, n, d), info)`` with detached ``bandwidth`` and, when alpha > 0,
+        ``repulsion_ratio`` (|repulsive| / |driving| term).
+    """
+    m, n, d = f.shape
     flat = f.reshape(m, n * d)  # (m, n*d)
     dist = pairwise_sq_dists(flat) / n  # (m, m) d_ij
     h = median_offdiag(dist).clamp_min(MIN_BANDWIDTH)  # ()
     kernel = torch.exp(-dist / h)  # (m, m)
-    drive = (kernel @ grad_logp.reshape(m, n * d)) / m  # (m, n*d)
+    drive = (kernel @ score.reshape(m, n * d)) / m  # (m, n*d)
     phi = drive
-    info = {"loss": resid.pow(2).mean(), "bandwidth": h}
+    info = {"bandwidth": h}
     if repulsion > 0:
         rep = (2.0 / (n * h)) * (kernel.sum(1, keepdim=True) * flat - kernel @ flat)  # (m, n*d)
         rep = (repulsion / m) * rep
