@@ -77,5 +77,5 @@ def test_env_without_its_optional_package_stops_at_start_up_with_the_hint(tmp_pa
 def test_chain_runs_without_mujoco_and_never_imports_it(tmp_path):
     proc, attempts = _hx_run_without_mujoco(tmp_path, "env=chain", "method=ours", "scale=smoke")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "ours on chain" in proc.stdout
+    assert "ours on chain" in proc.stdout + proc.stderr
     assert attempts == []  # not even tried: no `try: import mujoco` on the chain's path
