@@ -126,13 +126,13 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
     assert len(explore_steps) <= 200 // 50 + 1 and len(task_steps) <= 200 // 50 + 1  # throttled
     assert steps("model_loss") and steps("imagined_reward")  # the continuous loop's fit loss and reward mean
     if not HAS_MOVIEPY:
-        pytest.skip("moviepy is not installed: the video half of this test did not run (pip install moviepy)")
+        pytest.skip("moviepy is not installed: the video half of this test did not run (pip install 'hx[video]')")
     videos = {a.path: a.file_size for a in client.list_artifacts(run.info.run_id, "video")}
     assert set(videos) == {"video/explore-episode-0.mp4", "video/task-episode-0.mp4"}
     assert all(size > 0 for size in videos.values())
 
 
-@pytest.mark.skipif(not HAS_MOVIEPY, reason="moviepy is not installed (pip install moviepy)")
+@pytest.mark.skipif(not HAS_MOVIEPY, reason="moviepy is not installed (pip install 'hx[video]')")
 def test_a_video_has_the_frames_asked_for_and_draws_nothing_from_the_runs_generators(tmp_path):
     import torch
 

@@ -31,7 +31,7 @@ from hx.params import Declared, Flag, Int, refuse
 from hx.tracking import Run
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
-MOVIEPY_HINT = "pip install moviepy (gymnasium's RecordVideo encodes with it; or pip install 'gymnasium[other]')"
+MOVIEPY_HINT = "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"
 
 
 class Videos(Declared):
