@@ -79,3 +79,17 @@ def test_chain_runs_without_mujoco_and_never_imports_it(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "ours on chain" in proc.stdout + proc.stderr
     assert attempts == []  # not even tried: no `try: import mujoco` on the chain's path
+
+
+def test_optional_packages_are_extras_not_core_dependencies():
+    import tomllib
+
+    from hx.envs import OPTIONAL
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    core = " ".join(project["dependencies"])
+    extras = project["optional-dependencies"]
+    for package, (dist, extra) in OPTIONAL.items():
+        assert dist not in core, f"{dist} is a core dependency; the base install must run the chain without it"
+        assert any(req.startswith(dist) for req in extras[extra]), (extra, dist)
+    assert any(req.startswith("mujoco") for req in extras["robotics"])  # hx[robotics] alone is enough
