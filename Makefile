@@ -21,8 +21,11 @@ $(STAMP): pyproject.toml
 run: install
 	$(BIN)/hx-run $(ARGS)
 
+# One worker per core, each file on one worker; one thread per worker (OMP_NUM_THREADS=1 unless
+# set), since the workers already fill the cores. PYTEST_ARGS="-n 0 -k name" for a single process.
+PYTEST_ARGS ?= -n auto --dist loadfile
 test: install
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	OMP_NUM_THREADS=$${OMP_NUM_THREADS:-1} $(BIN)/python -m pytest $(PYTEST_ARGS)
 
 # The benchmark suite (benchmarks/, issue 7): one process, every figure a ratio against a reference
 # measured in the same run; writes benchmarks/results.json and prints a table. ARGS=--quick: seconds.

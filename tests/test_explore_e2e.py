@@ -19,8 +19,8 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert f"`mlflow ui --backend-store-uri {hx_run.uri} --host 127.0.0.1 --port 5000`" in proc.stdout
     assert f"#/experiments/{run.info.experiment_id}/runs/{run.info.run_id}" in proc.stdout
     out_dir = hx_run.uri.removeprefix("sqlite:///").replace("mlflow.db", "run")
-    assert f"resume with: hx-run env=chain method=ours seed=3 scale=smoke model=ensemble reward=jsd " \
-           f"hydra.run.dir={out_dir}" in proc.stdout
+    resume = next(line for line in proc.stdout.splitlines() if "resume with: hx-run " in line)
+    assert resume.endswith(f"env=chain method=ours seed=3 scale=smoke model=ensemble reward=jsd hydra.run.dir={out_dir}")
     # Hydra's job log holds hx's lines (they go through logging), with time stamps.
     job_log = (Path(out_dir) / "cli.log").read_text()
     assert "[hx.lifecycle][INFO] [hx] done in" in job_log

@@ -126,7 +126,7 @@ def test_chain_notebook(run_notebook):
     nb, out = run_notebook("chain")
     assert is_png(out / "chain.png")
     rows = markdown_rows((out / "chain.md").read_text())
-    assert rows[0] == ["method", "seeds", "episodes to full coverage", "final transitions explored"]
+    assert rows[0] == ["method", "seeds", "episodes to full coverage", "final transitions explored", "IQM [95% CI]"]
     assert [r[0] for r in rows[1:]] == ["max", "random"] and all(r[1] == "2" for r in rows[1:])
     assert [line.split(",")[0] for line in (out / "chain.csv").read_text().splitlines()] == ["method", "max", "random"]
     assert "the newest chain sweep" in printed(nb)
@@ -174,9 +174,21 @@ def test_table2_notebook(run_notebook):
     rows = markdown_rows(text)
     assert rows[0] == ["task agent's SAC set", *(label for _, _, label in paper.TABLE2_COLUMNS)]  # 4 methods
     assert [r[0] for r in rows[1:]] == ["SAC v1", "exp"]
-    assert all("(n=1) vs " in cell for cell in rows[1][1:])  # one seed per cell of the slice
+    assert all("(n=1) \\| IQM " in cell and "(n=1) vs " in cell for cell in rows[1][1:])  # one seed per cell
     assert all(cell.startswith("no runs (paper ") for cell in rows[2][1:])  # the slice has no exp runs
     assert "![" in text and "transfer.total_steps=" in text
     records = (out / "table2.csv").read_text().splitlines()
     assert records[0].startswith("row,column,method,warmup,n,") and len(records) == 1 + 8
     assert "the newest table2 sweep" in printed(nb)
+
+
+def test_hx_report_table2_over_the_smoke_sweep(sweeps, tmp_path, capsys):
+    """hx-report table2 on a real smoke sweep: mean +- std, IQM [95% CI] and the published value."""
+    from hx.analysis.report import main
+
+    uri, parents = sweeps
+    assert main(["table2", "--uri", uri, "--parent", parents["table2"], "--out", str(tmp_path), "--no-log"]) == 0
+    out = capsys.readouterr().out
+    published = "{:.0f} +- {:.0f}".format(*paper.TABLE2[("sac_v1", "ours", True)])
+    line = next(row for row in out.splitlines() if row.startswith("SAC v1"))
+    assert line.count("| IQM ") == 4 and line.count(" vs ") == 4 and published in line

@@ -35,7 +35,7 @@ def _format(value) -> str:
 
 def lr_table(url: str, names: list[str] | None = None):
     """A :class:`hx.analysis.tables.Table` of the hx studies in the storage at ``url``."""
-    from hx.analysis.tables import Table
+    from hx.analysis.table import Table
     from hx.tune import import_optuna
     from hx.tune.study import SETTINGS_ATTR, open_storage, trial_counts
 
