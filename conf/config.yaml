@@ -8,6 +8,7 @@ defaults:
   - model: ensemble
   - reward: variance
   - policy: mcts
+  - task_agent: sac     # how experiment=transfer's task agent learns: sac | psne | rnd_bonus (methods pick)
   - sac: exp            # SAC hyper-parameters of SAC-based policies (Table 1's rows); methods pick
   - experiment: explore   # before env and method: env=halfcheetah and method=sac pick transfer
   - env: chain

@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 #: The groups a user picks, in the order a command line usually names them.
-GROUPS = ("env", "method", "experiment", "scale", "model", "reward", "policy", "sac")
+GROUPS = ("env", "method", "experiment", "scale", "model", "reward", "policy", "task_agent", "sac")
 #: Groups hx chooses itself (env picks family, scale and family pick scale_family): not shown.
 INTERNAL = ("family", "scale_family", "hydra")
 WIDTH = 96

@@ -31,6 +31,7 @@ def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
         "model": cfg.model.name,
         "reward": cfg.reward.name,
         "policy": cfg.policy.name,
+        "task_agent": cfg.task_agent.name,
         "experiment": cfg.experiment.name,
         "seed": str(cfg.seed),
         "scale": cfg.scale.name,

@@ -11,8 +11,6 @@ from omegaconf import DictConfig, OmegaConf
 from hx.config import ConfigError, env_kwargs, is_set
 from hx.params import Declared
 
-TASK_AGENT_POLICIES = {"sac", "psne", "rnd_bonus"}  # no exploration policy: how the transfer's task agent acts
-
 
 def _fail(key: str, value: Any, allowed: str) -> None:
     raise ConfigError(f"{key}={value!r} is not allowed: {allowed}.")
@@ -61,7 +59,7 @@ def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
 
     group = str(err).split("=", 1)[0].split(".", 1)[0]
     typed = {word.split("=", 1)[0].lstrip("+~") for word in Job.current().overrides}
-    if group not in ("policy", "model", "reward") or group in typed:
+    if group not in ("policy", "model", "reward", "experiment", "task_agent") or group in typed:
         return err
     picked = cfg[group].get("name") if cfg.get(group) is not None else None
     return ConfigError(f"method={cfg.method.name} cannot run on env={cfg.env.name} (it uses {group}={picked}): {err}")
@@ -151,9 +149,10 @@ def _check_experiment(cfg: DictConfig) -> None:
     policy = cfg.policy.get("name")
     if exp.name == "transfer":
         _check_transfer(cfg)
-    elif policy in TASK_AGENT_POLICIES:
-        _fail("policy", policy, f"policy={policy} is no exploration policy (method={policy} is a baseline "
-                                "of experiment=transfer); pick an exploration policy or experiment=transfer")
+    elif not is_set(cfg.policy):
+        _fail("policy", policy, f"experiment={exp.name} needs an exploration policy, and policy={policy} has "
+                                "none (method=sac, psne and rnd_bonus are baselines of experiment=transfer); "
+                                "pick an exploration policy or experiment=transfer")
     if exp.name == "explore" and env.family == "discrete":
         _number(cfg, "experiment.episodes", integer=True)
         return
@@ -194,6 +193,7 @@ def _check_transfer(cfg: DictConfig) -> None:
     explore_run = cfg.experiment.get("explore_run_id")
     if explore_run is not None and (not isinstance(explore_run, str) or not explore_run.strip()):
         _fail("experiment.explore_run_id", explore_run, "expected an MLflow run id (a string) or null")
+    _check_task_agent(cfg)
     for key in ("learning_rate", "reward_scale"):
         _number(cfg, f"transfer.agent.{key}")
     _number(cfg, "transfer.agent.batch_size", integer=True)
@@ -216,8 +216,7 @@ def _check_policy(cfg: DictConfig) -> None:
     """The policy's own declared contract: env family, model and reward it needs, its parameters."""
     env, policy = cfg.env, cfg.policy
     name = policy.get("name")
-    if not is_set(policy):  # the transfer's task-agent variants (sac, psne, rnd_bonus): no class here
-        _check_task_agent_policy(cfg)
+    if not is_set(policy):  # policy=none: no exploration stage (checked with the experiment)
         return
     cls = _declared(policy, "policy")
     reward_cls = get_class(cfg.reward._target_) if is_set(cfg.reward) else None
@@ -229,23 +228,16 @@ def _check_policy(cfg: DictConfig) -> None:
         _check_sac(cfg)
 
 
-def _check_task_agent_policy(cfg: DictConfig) -> None:
-    env, policy = cfg.env, cfg.policy
-    name = policy.get("name")
-    if env.family != "continuous":
-        _fail("policy", name, f"policy={name} trains SAC, which needs continuous (Box) actions, but "
-                              f"env={env.name} has discrete actions; use policy=mcts or random")
-    if name == "psne":
-        for key in ("initial_std", "target_distance"):
-            _number(cfg, f"policy.{key}")
-        _number(cfg, "policy.adaptation", minimum=1.0)
-        for key in ("adapt_every", "resample_every", "distance_batch"):
-            _number(cfg, f"policy.{key}", integer=True)
-    if name == "rnd_bonus":
-        if cfg.reward.get("name") != "rnd":
-            _fail("reward", cfg.reward.get("name"), "policy=rnd_bonus adds RND's bonus to the task reward; "
-                                                   "it needs reward=rnd (method=rnd_bonus picks it)")
-        _number(cfg, "policy.bonus_scale", strict=False)
+def _check_task_agent(cfg: DictConfig) -> None:
+    """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
+    node = cfg.get("task_agent")
+    if node is None or not is_set(node):
+        _fail("task_agent", None if node is None else node.get("name"), "expected one of conf/task_agent "
+                                                                        "(sac, psne, rnd_bonus)")
+    cls = _declared(node, "task_agent")
+    cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
+                      reward=cfg.reward.get("name") if cfg.get("reward") is not None else None)
+    cls.check_params(_params(node))
 
 
 def _check_sac(cfg: DictConfig) -> None:

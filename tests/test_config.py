@@ -50,11 +50,14 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
                 "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
                 "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
-                "sac": ("none", "none", "sac"), "psne": ("none", "none", "psne"),
+                "sac": ("none", "none", "none"), "psne": ("none", "none", "none"),
                 "disagreement_diff": ("ensemble", "variance", "disagreement_diff")}
     for method, names in expected.items():
         cfg = picks[method]
         assert (cfg.model.name, cfg.reward.name, cfg.policy.name) == names, method
+    # How the transfer's task agent learns: the baselines pick theirs, the others plain SAC.
+    agents = {m: picks[m].task_agent.name for m in ALL_METHODS}
+    assert (agents["sac"], agents["psne"], agents["rnd_bonus"], agents["ours"]) == ("sac", "psne", "rnd_bonus", "sac")
     for method in ("ours", "max", "disagreement", "icm"):
         m = picks[method].model
         assert (m.ensemble_size, list(m.hidden_sizes)) == (32, [512] * 4)

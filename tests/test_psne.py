@@ -7,7 +7,7 @@ import pytest
 import torch
 
 import hx.envs  # noqa: F401
-from hx.policies.psne import PSNESAC
+from hx.task_agents.psne import PSNESAC
 from hx.policies.sac_agent import SACSettings, make_sac
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
@@ -45,5 +45,5 @@ def test_sigma_tracks_the_target_action_distance(target, moves):
 
 
 def test_bad_noise_settings_name_the_key():
-    with pytest.raises(ValueError, match="policy.adaptation"):
+    with pytest.raises(ValueError, match="task_agent.adaptation"):
         agent(adaptation=1.0)

@@ -4,7 +4,8 @@
 defaults:
   - override /model: none
   - override /reward: none
-  - override /policy: psne
+  - override /policy: none
+  - override /task_agent: psne
   - override /sac: sac_v1
   - override /experiment: transfer
 method:

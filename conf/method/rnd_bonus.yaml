@@ -4,7 +4,8 @@
 defaults:
   - override /model: none
   - override /reward: rnd
-  - override /policy: rnd_bonus
+  - override /policy: none
+  - override /task_agent: rnd_bonus
   - override /sac: sac_v1
   - override /experiment: transfer
 method:

@@ -5,7 +5,8 @@
 defaults:
   - override /model: none
   - override /reward: none
-  - override /policy: sac
+  - override /policy: none
+  - override /task_agent: sac
   - override /sac: sac_v1       # Table 1's SAC column
   - override /experiment: transfer
 method:

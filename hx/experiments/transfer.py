@@ -17,7 +17,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
@@ -29,8 +29,6 @@ from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import videos_for
 from hx.policies.learn_checkpoint import LearnCheckpoints
-from hx.policies.psne import PSNESAC
-from hx.policies.rnd_bonus import RNDBonus
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
@@ -110,29 +108,28 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     settings = SACSettings.create(tr.agent)
     make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
     env = make_env()
-    bonus = None
-    if cfg.policy.name == "rnd_bonus":  # the task reward plus RND's bonus, RND refit as the agent goes
-        rnd = build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
-        env = bonus = RNDBonus(env, rnd, cfg.policy.bonus_scale)
+    task = build_with(cfg.task_agent)  # how the task agent learns: plain SAC, PSNE, SAC + RND bonus
+    if task.needs_reward is not None:
+        reward = build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
+        env = task.wrap_env(env, reward)
+    else:
+        env = task.wrap_env(env)
     if settings.reward_scale != 1.0:
         env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
     if training is None:
         env.action_space.seed(cfg.seed)
     random_warmup = tr.warmup_steps if (tr.warmup and not is_set(cfg.policy)) else 0
-    extra = {}
-    if cfg.policy.name == "psne":  # the task agent itself explores, with parameter-space noise
-        extra = {k: v for k, v in OmegaConf.to_container(cfg.policy, resolve=True).items() if k not in ("_target_", "name")}
-        extra["cls"] = PSNESAC
     evaluations: Evaluations | None = None
     checkpointing = None
     if resume is not None:
         checkpointing = LearnCheckpoints(resume.checkpoints, snapshot=lambda: {"task": {
             "explored": explored, "warmed": warmed,
             "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)},
-            "bonus": None if bonus is None else bonus.get_state()}},
+            "task_agent": task.get_state()}},
             step=lambda n: explored + warmed + n)
         env = checkpointing.wrap(env)
-    agent = make_sac(env, settings, device=device, learning_starts=random_warmup, **extra)
+    agent = make_sac(env, settings, device=device, learning_starts=random_warmup, cls=task.sac_class,
+                     **task.sac_kwargs())
     if source is not None:
         init_actor_from(agent, source)
         if tr.warmup:
@@ -142,8 +139,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     remaining = tr.total_steps - offset
     task_log = TrainLog(log, exp.get("train_log_every", DEFAULT_EVERY)).writer("sac/task", offset=offset)
     agent.set_logger(sb3_logger(task_log))  # SAC's losses (and psne/*) every experiment.train_log_every steps
-    if bonus is not None:
-        bonus.logger = agent.logger  # rnd_bonus/bonus and rnd_bonus/rnd_loss
+    task.attach(agent)
     if remaining < 1:
         raise ConfigError(f"transfer.total_steps={tr.total_steps} is not allowed: exploration ({explored}) "
                           f"and warm-up ({warmed}) steps leave none to train")
@@ -156,8 +152,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         agent.env.seed(cfg.seed)
     else:
         load_agent_state(agent, training["agent"])
-        if bonus is not None:
-            bonus.set_state(training["task"]["bonus"])
+        task.set_state(training["task"]["task_agent"])
         done = training["task"]["evaluations"]
         evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
         evaluations.bar.update(agent.num_timesteps)

@@ -15,6 +15,13 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
+from hx.params import Int, Num
+from hx.task_agents.base import TaskAgent
+
+#: PSNE's parameters, one rule each (checked by PSNE from the config and by PSNESAC when built).
+PSNE_PARAMS = {"initial_std": Num(low=0), "target_distance": Num(low=0), "adaptation": Num(low=1),
+               "adapt_every": Int(1), "resample_every": Int(1), "distance_batch": Int(1)}
+
 
 class PSNESAC(SAC):
     """SB3 SAC exploring with parameter-space noise on its actor.
@@ -31,14 +38,8 @@ class PSNESAC(SAC):
 
     def __init__(self, *args, initial_std: float = 0.1, target_distance: float = 0.2, adaptation: float = 1.01,
                  adapt_every: int = 50, resample_every: int = 1000, distance_batch: int = 256, **kwargs) -> None:
-        for key, value, low in (("initial_std", initial_std, 0), ("target_distance", target_distance, 0),
-                                ("adaptation", adaptation, 1)):
-            if not value > low:
-                raise ValueError(f"policy.{key} must be > {low}, got {value!r}")
-        for key, value in (("adapt_every", adapt_every), ("resample_every", resample_every),
-                           ("distance_batch", distance_batch)):
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"policy.{key} must be an integer >= 1, got {value!r}")
+        PSNE.check_params(dict(initial_std=initial_std, target_distance=target_distance, adaptation=adaptation,
+                               adapt_every=adapt_every, resample_every=resample_every, distance_batch=distance_batch))
         super().__init__(*args, **kwargs)
         self.noise_std, self.target_distance, self.adaptation = float(initial_std), float(target_distance), adaptation
         self.adapt_every, self.resample_every, self.distance_batch = adapt_every, resample_every, distance_batch
@@ -97,3 +98,17 @@ class PSNESAC(SAC):
             scaled = self.perturbed(obs, deterministic=True).cpu().numpy()  # (n_envs, a) in [-1, 1]
         scaled = np.clip(scaled, -1, 1)
         return self.policy.unscale_action(scaled), scaled
+
+
+class PSNE(TaskAgent):
+    """The task agent as :class:`PSNESAC`: SAC exploring with parameter-space noise on its actor."""
+
+    PARAMS = PSNE_PARAMS
+    sac_class = PSNESAC
+
+    def __init__(self, **params) -> None:
+        self.check_params(params)
+        self.params = dict(params)
+
+    def sac_kwargs(self) -> dict:
+        return dict(self.params)

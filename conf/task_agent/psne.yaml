@@ -1,7 +1,7 @@
-# Parameter-space noise for the task agent's actor (Plappert et al. 2017; supplement A.3): no
-# exploration stage (like policy=sac); in experiment=transfer the task agent acts with a perturbed
-# copy of its actor whose noise scale tracks a target action-space distance. hx.policies.psne.PSNESAC.
-_target_: null          # not an exploration policy: it changes how the task agent acts
+# Parameter-space noise for the task agent's actor (Plappert et al. 2017; supplement A.3): the agent
+# acts with a perturbed copy of its actor whose noise scale tracks a target action-space distance.
+# hx.task_agents.psne.PSNE.
+_target_: hx.task_agents.psne.PSNE
 name: psne
 initial_std: 0.1        # sigma at the start
 target_distance: 0.2    # delta: the action-space RMS distance the noise should induce

@@ -1,7 +1,7 @@
 """The task reward plus an RND exploration bonus, for the SAC task agent itself [supp A.3]:
 
 ``r' = r + bonus_scale * rnd(s')``, with RND's predictor refit on the visited next states as its
-schedule says (every step by default). ``method=rnd_bonus`` trains SB3 SAC on it from scratch (no
+schedule says (every step by default). ``task_agent=rnd_bonus`` (method=rnd_bonus) trains SB3 SAC on it from scratch (no
 exploration stage), which is how the supplement runs RND on HalfCheetah with external reward.
 """
 from __future__ import annotations
@@ -13,7 +13,9 @@ from stable_baselines3.common.logger import Logger
 
 from hx.buffer import TransitionBuffer
 from hx.divergence import check_loss
+from hx.params import Num
 from hx.rewards.rnd import RND
+from hx.task_agents.base import TaskAgent
 
 
 class RNDBonus(gym.Wrapper):
@@ -31,8 +33,7 @@ class RNDBonus(gym.Wrapper):
 
     def __init__(self, env: gym.Env, rnd: RND, bonus_scale: float = 1.0) -> None:
         super().__init__(env)
-        if isinstance(bonus_scale, bool) or not isinstance(bonus_scale, (int, float)) or not bonus_scale >= 0:
-            raise ValueError(f"policy.bonus_scale must be a number >= 0, got {bonus_scale!r}")
+        RNDBonusAgent.check_params({"bonus_scale": bonus_scale})
         self.rnd, self.bonus_scale = rnd, float(bonus_scale)
         dim = int(env.observation_space.shape[0])
         self.visited = TransitionBuffer(dim, 0, device=rnd.device)  # next states only (act: 0 wide)
@@ -62,3 +63,30 @@ class RNDBonus(gym.Wrapper):
         self.rnd.set_state(state["rnd"])
         self.visited.set_state(state["visited"])
         self.steps = int(state["steps"])
+
+
+class RNDBonusAgent(TaskAgent):
+    """The task agent trained on the task reward plus RND's bonus (:class:`RNDBonus`)."""
+
+    PARAMS = {"bonus_scale": Num(low=0, closed=True)}
+    needs_reward = "rnd"
+
+    def __init__(self, bonus_scale: float = 1.0) -> None:
+        self.check_params({"bonus_scale": bonus_scale})
+        self.bonus_scale = float(bonus_scale)
+        self.bonus: RNDBonus | None = None
+
+    def wrap_env(self, env: gym.Env, reward=None) -> gym.Env:
+        if not isinstance(reward, RND):
+            raise TypeError(f"task_agent=rnd_bonus needs the RND reward, got {type(reward).__name__}")
+        self.bonus = RNDBonus(env, reward, self.bonus_scale)
+        return self.bonus
+
+    def attach(self, agent) -> None:
+        self.bonus.logger = agent.logger  # rnd_bonus/bonus and rnd_bonus/rnd_loss into SAC's dumps
+
+    def get_state(self) -> dict | None:
+        return self.bonus.get_state()
+
+    def set_state(self, state: dict | None) -> None:
+        self.bonus.set_state(state)

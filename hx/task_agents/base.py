@@ -1,0 +1,56 @@
+"""The contract of a task agent: what the transfer asks of it, declared by the class."""
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium as gym
+from stable_baselines3 import SAC
+
+from hx.params import Declared, refuse
+
+
+class TaskAgent(Declared):
+    """How the transfer's SB3 SAC is built, what it trains on, and what it keeps in a checkpoint.
+
+    Class attributes:
+        sac_class: the SB3 SAC (sub)class the task agent is.
+        needs_reward: the intrinsic reward (its config ``name``) the agent uses, None for none; the
+            transfer builds it from ``reward`` and hands it to :meth:`wrap_env`.
+    """
+
+    GROUP: ClassVar[str] = "task_agent"
+    PARAMS: ClassVar[dict] = {}
+    sac_class: ClassVar[type[SAC]] = SAC
+    needs_reward: ClassVar[str | None] = None
+
+    @classmethod
+    def check_choices(cls, name: str, *, family: str, env: str, reward: str | None) -> None:
+        """Refuse an env or reward this task agent cannot use (called before any compute)."""
+        if family != "continuous":
+            refuse("task_agent", name, f"task_agent={name} is an SB3 SAC, which needs continuous (Box) actions, "
+                                       f"and env={env} has discrete actions")
+        if cls.needs_reward is not None and reward != cls.needs_reward:
+            refuse("reward", reward, f"task_agent={name} uses the {cls.needs_reward} reward "
+                                     f"(reward={cls.needs_reward}; method={name} picks it)")
+
+    def sac_kwargs(self) -> dict[str, Any]:
+        """Arguments of :attr:`sac_class` beyond SAC's own."""
+        return {}
+
+    def wrap_env(self, env: gym.Env, reward=None) -> gym.Env:
+        """The env as the agent trains on it (the default: as it is)."""
+        return env
+
+    def attach(self, agent: SAC) -> None:
+        """Called once the agent exists (e.g. to share its SB3 logger)."""
+
+    def get_state(self) -> dict | None:
+        """What a checkpoint keeps beyond the SB3 agent (None: nothing)."""
+        return None
+
+    def set_state(self, state: dict | None) -> None:
+        """Restore :meth:`get_state`'s dict."""
+
+
+class PlainSAC(TaskAgent):
+    """SB3 SAC on the task reward, nothing else: the supplement's task agent."""
