@@ -66,10 +66,15 @@ def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
 
 
 def _check_tracking(cfg: DictConfig) -> None:
-    """An http(s) tracking server must answer before any compute is spent on a run it cannot log."""
+    """An http(s) tracking server must answer before any compute is spent on a run it cannot log.
+    One that is away (restarting, as in a sweep on a cluster) is waited for up to
+    ``tracking.retry_timeout_s``, as the run's own calls would be, with a line saying so."""
     import os
+    import time
     import urllib.error
     import urllib.request
+
+    from hx.log import get as get_log
 
     uri = cfg.tracking.get("uri") or os.environ.get("MLFLOW_TRACKING_URI") or ""
     if not uri or uri.startswith(("sqlite:", "/", ".")) or "://" not in uri:
@@ -77,13 +82,32 @@ def _check_tracking(cfg: DictConfig) -> None:
         return
     if not uri.startswith(("http://", "https://")):
         return
-    try:
-        with urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=5) as response:
-            response.read()
-    except (urllib.error.URLError, OSError, ValueError) as err:
-        raise ConfigError(f"tracking.uri={uri!r} is not allowed: no MLflow server answers there ({err}). "
-                          "Start one (`mlflow server --host 127.0.0.1 --port 5000`), or leave tracking.uri "
-                          "unset for the local SQLite store.") from None
+    wait = cfg.tracking.get("retry_timeout_s") or 0
+    if isinstance(wait, bool) or not isinstance(wait, (int, float)) or wait < 0:
+        _fail("tracking.retry_timeout_s", wait, "expected a number of seconds >= 0")
+    wait = float(wait)
+    deadline, delay = time.monotonic() + wait, 1.0
+    while True:
+        try:
+            with urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=5) as response:
+                response.read()
+            return
+        except ValueError as err:  # not a URL at all: no point waiting
+            problem = err
+            break
+        except (urllib.error.URLError, OSError) as err:
+            problem = err
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            if delay == 1.0:
+                get_log(__name__).warning(f"[hx] no MLflow server answers at {uri} yet ({err}); waiting up to "
+                                          f"{wait:.0f} s (tracking.retry_timeout_s)")
+            time.sleep(min(delay, left))
+            delay = min(delay * 2, 30.0)
+    raise ConfigError(f"tracking.uri={uri!r} is not allowed: no MLflow server answers there ({problem}) after "
+                      f"{wait:.0f} s (tracking.retry_timeout_s). Start one (`hx-server`, or `mlflow server --host "
+                      "127.0.0.1 --port 5000`), or leave tracking.uri unset for the local SQLite store.")
 
 
 def _check_sqlite_path(uri: str) -> None:

@@ -1,6 +1,7 @@
 """The config tree composes for every option, and bad values fail at start-up with a clear message."""
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pytest
@@ -188,8 +189,40 @@ def test_an_unreachable_tracking_server_fails_at_start_up(compose_cfg):
     with socket.socket() as probe:  # a loopback port nobody listens on
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server"):
-        validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "scale=smoke"]))
+    start = time.monotonic()
+    with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server.*after 2 s"):
+        validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.retry_timeout_s=2", "scale=smoke"]))
+    assert time.monotonic() - start >= 2  # it waited for a server that might be restarting
+
+
+def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg):
+    """A server that comes back within tracking.retry_timeout_s: the start-up check passes."""
+    import http.server
+    import socket
+    import threading
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+
+    class Health(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):  # noqa: N802 - the http.server API
+            self.send_response(200)
+            self.end_headers()
+            self.wfile.write(b"OK")
+
+        def log_message(self, *args):
+            pass
+
+    def come_back():  # the server is away for ~1.5 s, then answers
+        time.sleep(1.5)
+        server = http.server.HTTPServer(("127.0.0.1", port), Health)
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+
+    threading.Thread(target=come_back, daemon=True).start()
+    start = time.monotonic()
+    validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.retry_timeout_s=20", "scale=smoke"]))
+    assert 1.0 <= time.monotonic() - start < 20
 
 
 @pytest.mark.parametrize("scale", SCALES)
