@@ -140,7 +140,8 @@ def test_chain_notebook_without_a_sweep_of_that_name_reads_every_chain_run(run_n
 
 def test_exploration_curves_notebook(run_notebook):
     nb, out = run_notebook("exploration_curves")
-    assert is_png(out / "coverage.png")
+    assert is_png(out / "coverage.png") and is_png(out / "profile.png")  # the performance profile
+    assert "ours: final coverage IQM " in printed(nb) and "over 2 runs" in printed(nb)
     rows = markdown_rows((out / "final_coverage.md").read_text())
     assert rows[0] == ["method", "acrobot"]
     assert [r[0] for r in rows[1:]] == ["ours", "disagreement"] and all("(n=2)" in r[1] for r in rows[1:])
