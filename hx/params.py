@@ -21,12 +21,17 @@ from typing import Any, ClassVar
 
 
 class ConfigError(ValueError):
-    """A config value that cannot work, with the key, the value and what is allowed."""
+    """A config value that cannot work, with the key, the value and what is allowed; ``key`` is the
+    config key at fault when the error came from :func:`refuse` (None otherwise)."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
 
 
 def refuse(key: str, value: Any, reason: str) -> None:
     """Raise the one error format of hx's config checks: the key, the value, why not."""
-    raise ConfigError(f"{key}={value!r} is not allowed: {reason}.")
+    raise ConfigError(f"{key}={value!r} is not allowed: {reason}.", key=key)
 
 
 def fail(key: str, value: Any, expected: str) -> None:

@@ -2,18 +2,13 @@
 compute starts, and fails with the key, the value and what is allowed."""
 from __future__ import annotations
 
-import importlib.util
-from typing import Any
+import importlib
 
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from hx.config import ConfigError, env_kwargs, is_set
-from hx.params import Declared
-
-
-def _fail(key: str, value: Any, allowed: str) -> None:
-    raise ConfigError(f"{key}={value!r} is not allowed: {allowed}.")
+from hx.params import Declared, refuse
 
 
 def _number(cfg: DictConfig, key: str, integer: bool = False, minimum: float = 0.0, strict: bool = True,
@@ -24,11 +19,11 @@ def _number(cfg: DictConfig, key: str, integer: bool = False, minimum: float = 0
         return
     kind = "an integer" if integer else "a number"
     if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
-        _fail(key, value, f"expected {kind}")
+        refuse(key, value, f"expected {kind}")
     if (value <= minimum) if strict else (value < minimum):
-        _fail(key, value, f"expected {kind} {'>' if strict else '>='} {minimum:g}")
+        refuse(key, value, f"expected {kind} {'>' if strict else '>='} {minimum:g}")
     if maximum is not None and value > maximum:
-        _fail(key, value, f"expected {kind} <= {maximum:g}")
+        refuse(key, value, f"expected {kind} <= {maximum:g}")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -36,16 +31,16 @@ def validate(cfg: DictConfig) -> None:
     _number(cfg, "seed", integer=True, minimum=0, strict=False)
     device = str(cfg.get("device", "auto"))
     if not (device in ("auto", "cpu") or device.startswith("cuda")):
-        _fail("device", device, "expected auto, cpu, cuda or cuda:N")
+        refuse("device", device, "expected auto, cpu, cuda or cuda:N")
     if cfg.get("checkpoint") is None:
-        _fail("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
+        refuse("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
     _number(cfg, "checkpoint.every", integer=True, minimum=0, strict=False)
     _number(cfg, "checkpoint.keep", integer=True, minimum=1, strict=False)
     _check_tracking(cfg)
     _check_env(cfg)
-    _check_experiment(cfg)
     _check_diagnostics(cfg)
     try:
+        _check_experiment(cfg)
         _check_policy(cfg)
         _check_model_and_reward(cfg)
     except ConfigError as err:
@@ -53,12 +48,13 @@ def validate(cfg: DictConfig) -> None:
 
 
 def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
-    """A policy, model or reward the user did not type was picked by the method: say so in terms of
-    the method (``env=chain method=rnd``: "method=rnd cannot run on env=chain ..."), not the option."""
+    """A group the user did not type (nor any key under it) was picked by the method or the env: say
+    so in terms of the method (``env=chain method=rnd``: "method=rnd cannot run on env=chain ..."),
+    not the option."""
     from hx.job import Job
 
-    group = str(err).split("=", 1)[0].split(".", 1)[0]
-    typed = {word.split("=", 1)[0].lstrip("+~") for word in Job.current().overrides}
+    group = (err.key or "").split(".", 1)[0]
+    typed = {word.split("=", 1)[0].lstrip("+~").split(".", 1)[0] for word in Job.current().overrides}
     if group not in ("policy", "model", "reward", "experiment", "task_agent") or group in typed:
         return err
     picked = cfg[group].get("name") if cfg.get(group) is not None else None
@@ -77,14 +73,14 @@ def _check_tracking(cfg: DictConfig) -> None:
     from hx.log import get as get_log
 
     uri = cfg.tracking.get("uri") or os.environ.get("MLFLOW_TRACKING_URI") or ""
-    if not uri or uri.startswith(("sqlite:", "/", ".")) or "://" not in uri:
+    if not uri or uri.startswith("sqlite:") or "://" not in uri:  # a SQLite file (a bare path is one)
         _check_sqlite_path(uri)
         return
     if not uri.startswith(("http://", "https://")):
         return
     wait = cfg.tracking.get("retry_timeout_s") or 0
     if isinstance(wait, bool) or not isinstance(wait, (int, float)) or wait < 0:
-        _fail("tracking.retry_timeout_s", wait, "expected a number of seconds >= 0")
+        refuse("tracking.retry_timeout_s", wait, "expected a number of seconds >= 0")
     wait = float(wait)
     deadline, delay = time.monotonic() + wait, 1.0
     while True:
@@ -149,7 +145,7 @@ def _check_env(cfg: DictConfig) -> None:
     if isinstance(env_cls, type) and issubclass(env_cls, Declared):
         env_cls.check_params(env_kwargs(env))
     if env.family == "continuous" and not is_set(env.get("metric")):
-        _fail("env.metric", env.get("metric"), f"env={env.name} needs a coverage metric (_target_)")
+        refuse("env.metric", env.get("metric"), f"env={env.name} needs a coverage metric (_target_)")
 
 
 def _env_class(env_id: str):
@@ -174,7 +170,7 @@ def _check_experiment(cfg: DictConfig) -> None:
     if exp.name == "transfer":
         _check_transfer(cfg)
     elif not is_set(cfg.policy):
-        _fail("policy", policy, f"experiment={exp.name} needs an exploration policy, and policy={policy} has "
+        refuse("policy", policy, f"experiment={exp.name} needs an exploration policy, and policy={policy} has "
                                 "none (method=sac, psne and rnd_bonus are baselines of experiment=transfer); "
                                 "pick an exploration policy or experiment=transfer")
     if exp.name == "explore" and env.family == "discrete":
@@ -186,7 +182,7 @@ def _check_experiment(cfg: DictConfig) -> None:
     _number(cfg, "experiment.warmup_steps", integer=True, strict=False)
     _number(cfg, "experiment.log_every", integer=True)
     if exp.warmup_steps >= exp.steps:
-        _fail("experiment.warmup_steps", exp.warmup_steps,
+        refuse("experiment.warmup_steps", exp.warmup_steps,
               f"expected fewer random warm-up steps than experiment.steps={exp.steps}")
 
 
@@ -205,10 +201,10 @@ def _check_diagnostics(cfg: DictConfig) -> None:
 def _check_transfer(cfg: DictConfig) -> None:
     env, policy = cfg.env, cfg.policy.get("name")
     if env.family != "continuous":
-        _fail("experiment", "transfer", f"transfer trains an SB3 SAC task agent, which needs continuous "
+        refuse("experiment", "transfer", f"transfer trains an SB3 SAC task agent, which needs continuous "
                                         f"actions; env={env.name} has discrete ones")
     if policy == "random":
-        _fail("policy", policy, f"experiment=transfer (the default of env={env.name}) needs an exploration "
+        refuse("policy", policy, f"experiment=transfer (the default of env={env.name}) needs an exploration "
                                 "policy with weights to transfer, and a random one has none; use "
                                 "experiment=explore for pure exploration, or method=sac for the baseline")
     for key in ("total_steps", "eval_every", "eval_episodes"):
@@ -216,7 +212,7 @@ def _check_transfer(cfg: DictConfig) -> None:
     _number(cfg, "transfer.warmup_steps", integer=True, strict=False)
     explore_run = cfg.experiment.get("explore_run_id")
     if explore_run is not None and (not isinstance(explore_run, str) or not explore_run.strip()):
-        _fail("experiment.explore_run_id", explore_run, "expected an MLflow run id (a string) or null")
+        refuse("experiment.explore_run_id", explore_run, "expected an MLflow run id (a string) or null")
     _check_task_agent(cfg)
     for key in ("learning_rate", "reward_scale"):
         _number(cfg, f"transfer.agent.{key}")
@@ -227,7 +223,7 @@ def _declared(node: DictConfig, group: str) -> type:
     """The class a group's ``_target_`` names; it must declare its contract (hx.params.Declared)."""
     cls = get_class(node._target_)
     if not (isinstance(cls, type) and issubclass(cls, Declared)):
-        _fail(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "
+        refuse(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "
                                                     f"hx's {group} base class)")
     return cls
 
@@ -256,7 +252,7 @@ def _check_task_agent(cfg: DictConfig) -> None:
     """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
     node = cfg.get("task_agent")
     if node is None or not is_set(node):
-        _fail("task_agent", None if node is None else node.get("name"), "expected one of conf/task_agent "
+        refuse("task_agent", None if node is None else node.get("name"), "expected one of conf/task_agent "
                                                                         "(sac, psne, rnd_bonus)")
     cls = _declared(node, "task_agent")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
@@ -273,17 +269,17 @@ def _check_sac(cfg: DictConfig) -> None:
     _number(cfg, "sac.tau", maximum=1.0)
     alpha = cfg.sac.alpha
     if alpha != "auto" and not (isinstance(alpha, (int, float)) and not isinstance(alpha, bool) and alpha > 0):
-        _fail("sac.alpha", alpha, "expected a number > 0 or auto")
+        refuse("sac.alpha", alpha, "expected a number > 0 or auto")
     hidden = cfg.sac.hidden_sizes
     if not hidden or any(not isinstance(h, int) or isinstance(h, bool) or h < 1 for h in hidden):
-        _fail("sac.hidden_sizes", OmegaConf.to_container(hidden), "expected a non-empty list of positive integers")
+        refuse("sac.hidden_sizes", OmegaConf.to_container(hidden), "expected a non-empty list of positive integers")
 
 
 def _check_model_and_reward(cfg: DictConfig) -> None:
     model, reward = cfg.model, cfg.reward
     reward_cls = _declared(reward, "reward") if is_set(reward) else None
     if reward_cls is not None and reward_cls.needs_model and not is_set(model):
-        _fail("reward", reward.name, "this intrinsic reward reads a dynamics model's predictions; pick "
+        refuse("reward", reward.name, "this intrinsic reward reads a dynamics model's predictions; pick "
                                      "model=ensemble|generator|max_ensemble (or reward=rnd, which needs none)")
     if is_set(model):
         model_cls = _declared(model, "model")
@@ -295,11 +291,11 @@ def _check_model_and_reward(cfg: DictConfig) -> None:
     if is_set(model):
         members = model.ensemble_size
         if members < reward_cls.min_members:
-            _fail("model.ensemble_size", members,
+            refuse("model.ensemble_size", members,
                   f"reward={reward.name} measures disagreement between members and needs at least "
                   f"{reward_cls.min_members}")
         if reward_cls.needs_variance and not model_cls.probabilistic:
-            _fail("reward", reward.name,
+            refuse("reward", reward.name,
                   f"{reward.name} needs predictive variances; use model=max_ensemble (got model={model.name})")
 
 
@@ -319,12 +315,12 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     try:
         source = retry_locked(client.get_run, run_id)
     except Exception as err:  # noqa: BLE001 - any lookup failure means the id is unusable here
-        _fail(key, run_id, f"expected the id of an exploration run in the store at {uri}; there is no "
+        refuse(key, run_id, f"expected the id of an exploration run in the store at {uri}; there is no "
                            f"such run ({type(err).__name__})")
     if source.data.tags.get("env") != cfg.env.name:
-        _fail(key, run_id, f"expected an exploration run of env={cfg.env.name}; that run explored "
+        refuse(key, run_id, f"expected an exploration run of env={cfg.env.name}; that run explored "
                            f"env={source.data.tags.get('env')}")
     names = {a.path for a in retry_locked(client.list_artifacts, run_id)}
     missing = sorted({"policy.zip", "buffer.npz"} - names)
     if missing:
-        _fail(key, run_id, f"expected a finished exploration run with policy.zip and buffer.npz; it lacks {missing}")
+        refuse(key, run_id, f"expected a finished exploration run with policy.zip and buffer.npz; it lacks {missing}")
