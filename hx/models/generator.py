@@ -190,11 +190,7 @@ class Generator(DynamicsModel):
             outputs.append(fp)
             directions.append(-phi_p)
             info["prior_bandwidth"] = prior_info["bandwidth"]
-        opt = self.optimizer
-        opt.zero_grad(set_to_none=True)
-        torch.autograd.backward(outputs, grad_tensors=directions)
-        self.clip_gradients()
-        opt.step()
+        self._step_along(outputs, directions)
         return info
 
     def _functional_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -212,12 +208,16 @@ class Generator(DynamicsModel):
         score[:, :n] += (big_n / n / self.noise_std ** 2) * resid  # the likelihood's, for all N points
         phi, info = svgd_from_score(fd, score, self.repulsion)
         info["loss"] = resid.pow(2).mean()
+        self._step_along([f], [-phi])  # descend on -phi: parameters move along +phi
+        return info
+
+    def _step_along(self, outputs: list[torch.Tensor], directions: list[torch.Tensor]) -> None:
+        """One optimizer step of the generator with ``directions`` as the gradients of ``outputs``."""
         opt = self.optimizer
         opt.zero_grad(set_to_none=True)
-        f.backward(-phi)  # descend on -phi: parameters move along +phi
+        torch.autograd.backward(outputs, grad_tensors=directions)
         self.clip_gradients()
         opt.step()
-        return info
 
     def _measurement_points(self, x: torch.Tensor) -> torch.Tensor:
         """The functional step's extra inputs (normalized): the env's domain, or a fresh uniform draw
