@@ -7,6 +7,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 
+def hx_dir(out_dir: str | Path) -> Path:
+    """Where hx keeps its files in a job's output directory: the MLflow run id, checkpoints, the
+    reproducibility files, figures and videos before they are logged."""
+    return Path(out_dir) / "hx"
+
+
 @dataclass(frozen=True)
 class Job:
     """One hx-run job.
@@ -45,8 +51,8 @@ class Job:
 
     @property
     def hx_dir(self) -> Path:
-        """hx's files in the output directory: run id, checkpoints, the run's reproducibility files."""
-        return self.out_dir / "hx"
+        """hx's files in the output directory (:func:`hx_dir`)."""
+        return hx_dir(self.out_dir)
 
     def rerun_command(self) -> str:
         """The command that resumes this job where it stopped (its checkpoint, its MLflow run)."""

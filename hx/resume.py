@@ -17,6 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from hx.checkpoint import Checkpoints
 from hx.rng_state import set_global_rng_state
 from hx.config import ConfigError
+from hx.job import hx_dir
 
 RUN_ID_FILE = "mlflow_run_id"
 #: Keys that do not change what a run computes: a resume may change them (a longer retry window
@@ -61,9 +62,9 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
         out_dir: the job's output directory.
         run_status: ``run_id -> status or None`` (None: no such run in the store).
     """
-    hx_dir = out_dir / "hx"
-    checkpoints = Checkpoints(hx_dir / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep)
-    id_file = hx_dir / RUN_ID_FILE
+    files = hx_dir(out_dir)
+    checkpoints = Checkpoints(files / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep)
+    id_file = files / RUN_ID_FILE
     run_id = id_file.read_text().strip() if id_file.is_file() else None
     if run_id and run_status(run_id) in (None, "FINISHED"):
         run_id = None  # finished (or gone from the store): this is a new run
@@ -85,9 +86,9 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
 
 def begin(resume: Resume, cfg: DictConfig, run_id: str, out_dir: Path) -> None:
     """Record the run's id in its output directory and give the checkpoints their header."""
-    hx_dir = out_dir / "hx"
-    hx_dir.mkdir(parents=True, exist_ok=True)
-    (hx_dir / RUN_ID_FILE).write_text(run_id)
+    files = hx_dir(out_dir)
+    files.mkdir(parents=True, exist_ok=True)
+    (files / RUN_ID_FILE).write_text(run_id)
     resume.checkpoints.header = {"run_id": run_id, "config": OmegaConf.to_container(cfg, resolve=True)}
     resume.checkpoints.install_signal_handlers()
 

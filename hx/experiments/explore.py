@@ -26,6 +26,7 @@ from hx.policies.model_table import all_inputs, tabulate
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
+from hx.job import hx_dir
 
 
 @dataclass
@@ -172,8 +173,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
     figures = {"coverage.png": coverage_figure(curves, title), "visits.png": visits_figure(result.visits, title)}
     for name, figure in figures.items():
-        save_figure(figure, out_dir / "hx" / name)
-        log.log_artifact(out_dir / "hx" / name)
+        save_figure(figure, hx_dir(out_dir) / name)
+        log.log_artifact(hx_dir(out_dir) / name)
     full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
     print(
         f"[hx] {cfg.method.name} on {cfg.env.name}: transitions explored {final:.3f}, states visited "

@@ -29,6 +29,7 @@ from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
+from hx.job import hx_dir
 
 
 def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, start: int = 0,
@@ -145,10 +146,10 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     metric, buffer, policy = found.metric, found.buffer, found.policy
     final = metric.values()
     log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)
-    hx_dir = out_dir / "hx"
-    hx_dir.mkdir(parents=True, exist_ok=True)
-    log.log_artifact(save_buffer(buffer, hx_dir / "buffer.npz"))
-    saved = policy.save(hx_dir / "policy.zip")
+    files = hx_dir(out_dir)
+    files.mkdir(parents=True, exist_ok=True)
+    log.log_artifact(save_buffer(buffer, files / "buffer.npz"))
+    saved = policy.save(files / "policy.zip")
     if saved is not None:
         log.log_artifact(saved)
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
@@ -161,8 +162,8 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     if positions is not None:
         figures["positions.png"] = positions_figure(positions, title, metric.layout())
     for name, figure in figures.items():
-        save_figure(figure, hx_dir / name)
-        log.log_artifact(hx_dir / name)
+        save_figure(figure, files / name)
+        log.log_artifact(files / name)
     if videos is not None:
         videos.record(policy.act, "explore")
     shown = ", ".join(f"{k} {v:.3g}" for k, v in final.items())

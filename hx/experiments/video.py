@@ -29,6 +29,7 @@ from omegaconf import DictConfig
 from hx.config import env_kwargs
 from hx.params import Declared, Flag, Int, refuse
 from hx.tracking import Run
+from hx.job import hx_dir
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
 MOVIEPY_HINT = "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"
@@ -137,7 +138,7 @@ def videos_for(cfg: DictConfig, log: Run, out_dir: Path) -> Videos | None:
         return None
     kwargs = env_kwargs(cfg.env)
     videos = Videos(lambda **extra: gym.make(cfg.env.id, **kwargs, **extra),
-                    video_length=int(cfg.experiment.get("video_length", 0)), folder=out_dir / "hx" / "video",
+                    video_length=int(cfg.experiment.get("video_length", 0)), folder=hx_dir(out_dir) / "video",
                     log=log, seed=int(cfg.seed))
     videos.probe()
     return videos
