@@ -36,6 +36,7 @@ from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
+from hx.job import hx_dir
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
 
@@ -109,11 +110,9 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
     env = make_env()
     task = build_with(cfg.task_agent)  # how the task agent learns: plain SAC, PSNE, SAC + RND bonus
-    if task.needs_reward is not None:
-        reward = build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
-        env = task.wrap_env(env, reward)
-    else:
-        env = task.wrap_env(env)
+    reward = None if task.needs_reward is None else \
+        build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
+    env = task.wrap_env(env, reward)
     if settings.reward_scale != 1.0:
         env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
     if training is None:
@@ -167,15 +166,15 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
 
     returns = evaluations.returns
     log.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=tr.total_steps)
-    hx_dir = out_dir / "hx"
-    hx_dir.mkdir(parents=True, exist_ok=True)
-    agent.save(hx_dir / "task_policy.zip")
-    log.log_artifact(hx_dir / "task_policy.zip")
+    files = hx_dir(out_dir)
+    files.mkdir(parents=True, exist_ok=True)
+    agent.save(files / "task_policy.zip")
+    log.log_artifact(files / "task_policy.zip")
     title = f"{cfg.method.name} on {cfg.env.name}, warm-up {'on' if tr.warmup else 'off'} (seed {cfg.seed})"
     figure = coverage_figure({"eval return": returns}, title, xlabel="environment steps", x=evaluations.steps,
                              ylabel="return", ylim=None)
-    save_figure(figure, hx_dir / "returns.png")
-    log.log_artifact(hx_dir / "returns.png")
+    save_figure(figure, files / "returns.png")
+    log.log_artifact(files / "returns.png")
     if videos is not None:
         videos.record(lambda obs: agent.predict(obs, deterministic=True)[0], "task")
     warm = f"{warmed} warm-up with the exploration policy" if warmed else f"{random_warmup} random warm-up"

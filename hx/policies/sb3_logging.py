@@ -42,8 +42,7 @@ class MLflowOutputFormat(KVWriter):
     """
 
     def __init__(self, run: Run, namespace: str, every: int = DEFAULT_EVERY, offset: int = 0) -> None:
-        if not isinstance(every, int) or isinstance(every, bool) or every < 1:
-            raise ValueError(f"experiment.train_log_every must be an integer >= 1, got {every!r}")
+        TrainLog.check_params({"train_log_every": every})  # the rule is declared once, by TrainLog
         self.run, self.namespace, self.every, self.offset = run, namespace.rstrip("/"), every, int(offset)
         self.last: int | None = self._last_logged()  # env step of the last write
         self.writes = 0
