@@ -27,13 +27,17 @@ class Stats:
         """``mean +- std (n=k)`` with ``digits`` decimals (default: 0 for |mean| >= 100, else 3 significant)."""
         if self.n == 0:
             return "no runs"
-        fmt = (lambda v: f"{v:.{digits}f}") if digits is not None else _auto_format(self.mean)
+        fmt = number_format(self.mean, digits)
         if math.isnan(self.std):
             return f"{fmt(self.mean)} (n={self.n})"
         return f"{fmt(self.mean)} +- {fmt(self.std)} (n={self.n})"
 
 
-def _auto_format(reference: float) -> Callable[[float], str]:
+def number_format(reference: float, digits: int | None = None) -> Callable[[float], str]:
+    """How a table shows numbers like ``reference``: ``digits`` decimals if given, else 0 decimals for
+    |reference| >= 100 and 3 significant digits below."""
+    if digits is not None:
+        return lambda v: f"{v:.{digits}f}"
     if abs(reference) >= 100:
         return lambda v: f"{v:.0f}"
     return lambda v: f"{v:.3g}"

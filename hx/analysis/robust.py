@@ -22,6 +22,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from hx.analysis.aggregate import number_format
+
 REPS = 2000
 CONFIDENCE = 0.95
 TRIM = 0.25
@@ -48,7 +50,7 @@ class Interval:
     def format(self, digits: int | None = None) -> str:
         if self.n == 0:
             return "no runs"
-        fmt = (lambda v: f"{v:.{digits}f}") if digits is not None else (lambda v: f"{v:.3g}")
+        fmt = number_format(self.point, digits)
         if self.n == 1 or math.isnan(self.low):
             return f"{fmt(self.point)} (n={self.n})"
         return f"{fmt(self.point)} [{fmt(self.low)}, {fmt(self.high)}]"
