@@ -12,7 +12,7 @@ from hx.models import (Ensemble, FitSchedule, Generator, IndexSampler, MaxEnsemb
 from hx.models.generator import DEFAULT_LIKELIHOOD_SCALE, DEFAULT_REPULSION
 from hx.models.sampled import bounded_logvar
 from hx.params import ConfigError
-from hx.models.svgd import pairwise_sq_dists, svgd_direction
+from hx.models.svgd import pairwise_sq_dists, svgd_direction, svgd_from_score
 
 FAMILIES = [Ensemble, MaxEnsemble, Generator]
 
@@ -403,6 +403,32 @@ def test_functional_svgd_settles_on_deterministic_data_and_stays_apart_off_it():
     hits, visited, unvisited = _fit_counts_toy(svgd="functional", repulsion=1.0, measurement="domain")
     assert hits[0] > 0.85 and hits[0] <= hits[2] + 0.05, hits
     assert unvisited > 3 * visited, (visited, unvisited)
+
+
+def test_pointwise_kernel_keeps_far_more_spread_off_the_data_than_the_joint_one():
+    """kernel=pointwise: one kernel per point moves d outputs, not (n + M) d, so five particles keep
+    the prior's spread where there is no data (the joint kernel loses most of it) and still fit."""
+    hits, visited, unvisited = _fit_counts_toy(svgd="functional", repulsion=1.0, measurement="domain",
+                                               kernel="pointwise")
+    _, _, unvisited_joint = _fit_counts_toy(svgd="functional", repulsion=1.0, measurement="domain")
+    assert hits[0] > 0.85, hits
+    assert unvisited > 20 * visited, (visited, unvisited)
+    assert unvisited > 5 * unvisited_joint, (unvisited, unvisited_joint)
+
+
+def test_pointwise_svgd_is_the_joint_one_on_a_single_point_and_repels_like_autograd():
+    f, score = torch.randn(5, 1, 3), torch.randn(5, 1, 3)
+    joint, _ = svgd_from_score(f, score, 0.7, "joint")
+    point, _ = svgd_from_score(f, score, 0.7, "pointwise")
+    assert torch.allclose(joint, point, atol=1e-6)
+    f = torch.randn(4, 3, 2, requires_grad=True)  # the repulsive term is sum_j grad_{f_j} K_ij per point
+    dist = (f[:, None] - f[None]).pow(2).sum(-1)  # (m, m, n)
+    iu = torch.triu_indices(4, 4, offset=1)
+    kernel = torch.exp(-dist / dist[iu[0], iu[1]].median(0).values.detach())
+    expected = torch.stack([torch.autograd.grad(kernel[i].sum(), f, retain_graph=True)[0].sum(0)
+                            - torch.autograd.grad(kernel[i].sum(), f, retain_graph=True)[0][i] for i in range(4)])
+    phi, _ = svgd_from_score(f.detach(), torch.zeros(4, 3, 2), 1.0, "pointwise")
+    assert torch.allclose(4 * phi, expected, atol=1e-5)
 
 
 def test_functional_svgd_measures_in_a_box_around_the_data_on_continuous_inputs():

@@ -30,3 +30,4 @@ prior_std: 1.0           # the prior's std of a normalized prediction (functiona
 measurement: box         # box (uniform around the buffer's range; any env) | domain (finite envs)
 measurement_points: 64   # inputs a box step draws
 box_margin: 0.5          # the box's widening on each side, as a fraction of the data's range
+kernel: joint            # joint (one RBF kernel on all the points, fSVGD) | pointwise (one per point)

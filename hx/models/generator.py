@@ -14,7 +14,7 @@ from torch import nn
 from hx.models.base import DynamicsModel
 from hx.models.layers import ensemble_forward, init_linear_, layer_dims, make_ensemble_params
 from hx.models.sampled import SampledModels
-from hx.models.svgd import svgd_direction, svgd_from_score
+from hx.models.svgd import KERNELS, svgd_direction, svgd_from_score
 from hx.params import Int, Num, OneOf, Sizes, refuse
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
@@ -70,6 +70,9 @@ class Generator(DynamicsModel):
             ``"domain"`` (the env's whole finite input set, discrete envs).
         measurement_points: how many extra inputs a ``box`` step draws.
         box_margin: the widening of the box, as a fraction of the data's range per input dimension.
+        kernel: the functional step's kernel: ``"joint"`` (one RBF kernel on the predictions at all
+            the points, as fSVGD) or ``"pointwise"`` (one per point, batched; see
+            :func:`~hx.models.svgd.svgd_from_score`).
         **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
             of models drawn per SVGD step and by default in ``sample``.
     """
@@ -80,7 +83,7 @@ class Generator(DynamicsModel):
               "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0),
               "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
               "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
-              "box_margin": Num(low=0, closed=True)}
+              "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS)}
 
     @classmethod
     def check_env(cls, params, *, family: str, env: str) -> None:
@@ -97,14 +100,15 @@ class Generator(DynamicsModel):
                  likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, prior_points: str = "none",
                  prior_repulsion: float = 1e-3, prior_scale: float = 0.1, svgd: str = "amortized",
                  noise_std: float = 0.1, prior_std: float = 1.0, measurement: str = "box",
-                 measurement_points: int = 64, box_margin: float = 0.5, **kwargs):
+                 measurement_points: int = 64, box_margin: float = 0.5, kernel: str = "joint", **kwargs):
         self.check_params(dict(z_dim=z_dim, generator_hidden=generator_hidden, repulsion=repulsion,
                                likelihood_scale=likelihood_scale, prior_points=prior_points,
                                prior_repulsion=prior_repulsion, prior_scale=prior_scale, svgd=svgd,
                                noise_std=noise_std, prior_std=prior_std, measurement=measurement,
-                               measurement_points=measurement_points, box_margin=box_margin))
+                               measurement_points=measurement_points, box_margin=box_margin,
+                               kernel=kernel))
         super().__init__(**kwargs)
-        self.svgd, self.measurement = svgd, measurement
+        self.svgd, self.measurement, self.kernel = svgd, measurement, kernel
         self.noise_std, self.prior_std = float(noise_std), float(prior_std)
         self.measurement_points, self.box_margin = int(measurement_points), float(box_margin)
         generator_hidden = list(generator_hidden)
@@ -206,7 +210,7 @@ class Generator(DynamicsModel):
         score = fd * (-1.0 / self.prior_std ** 2)  # (m, n + M, d) the prior's score
         resid = yb - fd[:, :n]  # (m, n, d)
         score[:, :n] += (big_n / n / self.noise_std ** 2) * resid  # the likelihood's, for all N points
-        phi, info = svgd_from_score(fd, score, self.repulsion)
+        phi, info = svgd_from_score(fd, score, self.repulsion, self.kernel)
         info["loss"] = resid.pow(2).mean()
         self._step_along([f], [-phi])  # descend on -phi: parameters move along +phi
         return info

@@ -50,23 +50,34 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
     return phi, info
 
 
-def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float
+KERNELS = ("joint", "pointwise")
+
+
+def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kernel: str = "joint"
                     ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """The SVGD direction of m particles f given the score ``grad_f log p`` at each of them.
 
-    ``phi_i = (1/m) sum_j [K_ij score_j + alpha grad_{f_j} K_ij]`` with the RBF kernel on the
-    particles' predictions, ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2`` and the median
-    bandwidth (as :func:`svgd_direction`).
+    ``phi_i = (1/m) sum_j [K_ij score_j + alpha grad_{f_j} K_ij]`` with an RBF kernel on the
+    particles' predictions and the median bandwidth. ``kernel="joint"``: one kernel on the whole
+    function, ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2`` (as :func:`svgd_direction`).
+    ``kernel="pointwise"``: one kernel per point l on ``||f_i(x_l) - f_j(x_l)||^2`` with its own
+    median bandwidth, so each point's d outputs are moved by SVGD in d dimensions instead of n*d,
+    where a handful of particles keep far more of the target's spread (docs/methods.md section 1).
 
     Args:
         f: (m, n, d) detached predictions of m models on the same n points.
         score: (m, n, d) the log density's gradient at each model's predictions.
         repulsion: alpha; 0 switches the repulsive term off.
+        kernel: ``"joint"`` or ``"pointwise"``.
 
     Returns:
-        ``(phi: (m, n, d), info)`` with detached ``bandwidth`` and, when alpha > 0,
-        ``repulsion_ratio`` (|repulsive| / |driving| term).
+        ``(phi: (m, n, d), info)`` with detached ``bandwidth`` (the mean over points for
+        ``pointwise``) and, when alpha > 0, ``repulsion_ratio`` (|repulsive| / |driving| term).
     """
+    if kernel == "pointwise":
+        return _pointwise(f, score, repulsion)
+    if kernel != "joint":
+        raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
     m, n, d = f.shape
     flat = f.reshape(m, n * d)  # (m, n*d)
     dist = pairwise_sq_dists(flat) / n  # (m, m) d_ij
@@ -81,3 +92,28 @@ def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float
         phi = drive + rep
         info["repulsion_ratio"] = rep.norm() / drive.norm().clamp_min(1e-30)
     return phi.reshape(m, n, d), info
+
+
+def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float
+               ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """:func:`svgd_from_score` with one kernel per point: (n, m, m) kernels, batched over points."""
+    m, n, d = f.shape
+    fp, sp = f.transpose(0, 1), score.transpose(0, 1)  # (n, m, d)
+    gram = fp @ fp.transpose(1, 2)  # (n, m, m)
+    sq = gram.diagonal(dim1=1, dim2=2)  # (n, m)
+    dist = (sq[:, :, None] + sq[:, None, :] - 2.0 * gram).clamp_min(0.0)  # (n, m, m)
+    if m < 2:
+        h = dist.new_ones(n)
+    else:
+        iu = torch.triu_indices(m, m, offset=1, device=f.device)
+        h = dist[:, iu[0], iu[1]].median(dim=1).values.clamp_min(MIN_BANDWIDTH)  # (n,)
+    kernel = torch.exp(-dist / h[:, None, None])  # (n, m, m)
+    drive = (kernel @ sp) / m  # (n, m, d)
+    phi = drive
+    info = {"bandwidth": h.mean()}
+    if repulsion > 0:
+        rep = (2.0 / h[:, None, None]) * (kernel.sum(2, keepdim=True) * fp - kernel @ fp)  # (n, m, d)
+        rep = (repulsion / m) * rep
+        phi = drive + rep
+        info["repulsion_ratio"] = rep.norm() / drive.norm().clamp_min(1e-30)
+    return phi.transpose(0, 1), info
