@@ -32,6 +32,10 @@ test: install
 bench: install
 	$(BIN)/python -m benchmarks.run $(ARGS)
 
+# pyflakes' checks over the code (ruff, from the dev extra): unused imports and names, undefined names.
+lint: install
+	$(BIN)/ruff check hx benchmarks hydra_plugins tests
+
 # The MLflow UI over the default store (sqlite:///<this directory>/mlflow.db), on loopback only.
 ui: install
 	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-import torch
 from torch.profiler import ProfilerActivity, profile
 
 from benchmarks.builders import build_model, compose_config, env_dims, make_env, random_transitions

@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     def restart() -> None:
         server["proc"].terminate()
         server["proc"].wait(timeout=120)
-        print(f"[tracking_load] hx-server stopped mid-sweep; starting it again", flush=True)
+        print("[tracking_load] hx-server stopped mid-sweep; starting it again", flush=True)
         server["proc"] = _start_server(work / "server", port)[0]
 
     stores = [("hx-server (PostgreSQL)", f"http://127.0.0.1:{port}"),

@@ -52,4 +52,4 @@ hydra:
     subdir: ${hydra.job.num}
   callbacks:
     mlflow_sweep:
-      _target_: hx.tracking.SweepParentRun
+      _target_: hx.sweep_run.SweepParentRun

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 from hx.log import get as _get_log
+from hx.params import Declared, Int
 from hx.rng_state import global_rng_state
 
 log = _get_log(__name__)
@@ -82,7 +83,7 @@ def from_safe(value: Any) -> Any:
 
 
 # ---- the files -------------------------------------------------------------------------------
-class Checkpoints:
+class Checkpoints(Declared):
     """The checkpoints of one run in ``directory``.
 
     Args:
@@ -91,7 +92,11 @@ class Checkpoints:
         keep: how many of the newest files stay (>= 1).
     """
 
+    GROUP = "checkpoint"
+    PARAMS = {"every": Int(0), "keep": Int(1)}
+
     def __init__(self, directory: str | os.PathLike, every: int, keep: int = 2) -> None:
+        self.check_params({"every": every, "keep": keep})
         self.directory = Path(directory)
         self.every, self.keep = int(every), int(keep)
         self.last_saved = 0

@@ -17,13 +17,11 @@ JOBS_FILE = "dry_run_jobs.jsonl"
 
 
 def env_steps(cfg: DictConfig) -> int:
-    """The real env steps a job would take (the chain: an upper bound, every episode to its end)."""
-    if cfg.experiment.name == "transfer":
-        return int(cfg.transfer.total_steps)
-    if cfg.env.family == "discrete":
-        horizon = cfg.env.get("episode_length") or cfg.env.n_states + 9
-        return int(cfg.experiment.episodes) * int(horizon)
-    return int(cfg.experiment.steps)
+    """The real env steps a job would take, as its experiment declares them (the chain: an upper
+    bound, every episode to its end)."""
+    from hydra.utils import get_class
+
+    return get_class(cfg.experiment._target_).env_steps(cfg)
 
 
 def describe_job(cfg: DictConfig) -> dict:

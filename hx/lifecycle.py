@@ -10,13 +10,13 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx import provenance, tracking
+from hx import provenance, sweep_run, tracking
 from hx.checkpoint import Preempted
 from hx.config import choices
 from hx.job import Job
 from hx.log import get as get_log
 from hx.resume import Resume, begin, prepare
-from hx.validation import check_store_references
+from hx.store_checks import check_store_references
 
 log = get_log(__name__)
 
@@ -55,7 +55,7 @@ def open_run(cfg: DictConfig, job: Job) -> tuple[tracking.Run, Resume]:
         cfg.tracking.experiment,
         run_name=f"{cfg.method.name}-{cfg.env.name}-s{cfg.seed}",
         tags=_tags(cfg, job, commit),
-        parent_run_id=tracking.parent_run_id(job.sweep_dir),
+        parent_run_id=sweep_run.parent_run_id(job.sweep_dir),
         artifact_location=tracking.artifact_root(uri, cfg.tracking.artifact_root),
         resume_run_id=resume.run_id,
     )

@@ -121,6 +121,16 @@ class Flag(Rule):
 
 
 @dataclass(frozen=True)
+class Text(Rule):
+    """A non-empty string."""
+
+    expected: str = "a non-empty string"
+
+    def ok(self, value: Any) -> bool:
+        return isinstance(value, str) and bool(value.strip())
+
+
+@dataclass(frozen=True)
 class Sizes(Rule):
     """A non-empty list of positive integers (layer widths)."""
 
@@ -132,6 +142,23 @@ class Sizes(Rule):
         except TypeError:
             return False
         return bool(items) and all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in items)
+
+
+@dataclass(frozen=True)
+class AnyOf(Rule):
+    """Any of the given rules (``AnyOf(Num(low=0), OneOf("auto"))``)."""
+
+    rules: tuple
+
+    def __init__(self, *rules: Rule) -> None:
+        object.__setattr__(self, "rules", tuple(rules))
+
+    def ok(self, value: Any) -> bool:
+        return any(rule.ok(value) for rule in self.rules)
+
+    @property
+    def expected(self) -> str:  # type: ignore[override]
+        return spoken([rule.expected for rule in self.rules])
 
 
 class Declared:

@@ -136,7 +136,7 @@ def test_command_line_groups_override_the_preset(compose_cfg):
         (["model.ensemble_size=1"], "model.ensemble_size=1", "at least 2"),
         (["model.lr=-0.001"], "model.lr=-0.001", "> 0"),
         (["env.n_states=1"], "env.n_states=1", ">= 2"),
-        (["experiment.episodes=0"], "experiment.episodes=0", "> 0"),
+        (["experiment.episodes=0"], "experiment.episodes=0", "an integer >= 1"),
         (["policy.backup=median"], "policy.backup='median'", "mean or max"),
         (["model.activation=gelu"], "model.activation='gelu'", "tanh, relu or swish"),
         (["model.fit.epochs=3"], "model.fit.epochs / model.fit.steps", "exactly one"),

@@ -135,7 +135,7 @@ def test_sigterm_saves_a_checkpoint_stops_and_the_rerun_finishes_the_same_run(tm
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
-    assert f"Resume with: hx-run " in stderr and f"hydra.run.dir={tmp_path / 'stopped'}" in stderr
+    assert "Resume with: hx-run " in stderr and f"hydra.run.dir={tmp_path / 'stopped'}" in stderr
     saved = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
     assert saved - first, "SIGTERM saved no new checkpoint"
     histories = _histories(f"sqlite:///{tmp_path / 'mlflow.db'}")

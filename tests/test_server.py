@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from hx import tracking
+from hx import sweep_run, tracking
 from hx.server import Postgres, free_port, postgres_bin
 
 STEPS = 10
@@ -286,7 +286,7 @@ def test_each_job_takes_its_retry_timeout_from_the_config(monkeypatch):
     from omegaconf import OmegaConf
 
     monkeypatch.setattr(tracking, "RETRY_TIMEOUT_S", tracking.RETRY_TIMEOUT_S)
-    tracking.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": 12}}), task_function=None)
+    sweep_run.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": 12}}), task_function=None)
     assert tracking.RETRY_TIMEOUT_S == 12.0
     with pytest.raises(ValueError, match=r"tracking.retry_timeout_s=-1: expected a number of seconds >= 0"):
-        tracking.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": -1}}))
+        sweep_run.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": -1}}))

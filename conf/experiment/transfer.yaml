@@ -6,6 +6,7 @@ defaults:
   - /sac@transfer.agent: sac_v1   # the task agent's SAC set: sac@transfer.agent=exp for Table 2's other row
 
 experiment:
+  _target_: hx.experiments.transfer.Transfer   # the class that checks, counts and runs it (hx.experiments.base)
   name: transfer
   explore_run_id: null    # an earlier exploration run's MLflow id: reuse its policy.zip, skip exploring
   # The exploration stage, as experiment=explore:

@@ -8,6 +8,7 @@ imports it on the fly. The continuous envs are registered by entry-point string,
 """
 from __future__ import annotations
 
+import importlib
 import importlib.util
 from typing import Any
 
@@ -58,6 +59,22 @@ def import_robotics(env_name: str) -> Any:
     except ImportError as err:
         raise MissingDependency(install_hint(env_name, "gymnasium_robotics")) from err
     return gymnasium_robotics
+
+
+def env_class(env_id: str) -> Any:
+    """The class behind a registered env id (its entry point), or None when it is not a class;
+    raises :class:`hx.params.ConfigError` for an id nothing is registered under."""
+    from hx.params import ConfigError
+
+    try:
+        entry = gymnasium.spec(env_id).entry_point
+    except gymnasium.error.Error as err:
+        raise ConfigError(f"env.id={env_id!r} is not allowed: no gymnasium env is registered under it ({err}).",
+                          key="env.id") from None
+    if isinstance(entry, str):
+        module, _, name = entry.partition(":")
+        return getattr(importlib.import_module(module), name, None)
+    return entry
 
 
 def _register(env_id: str, entry_point: str, **kwargs: Any) -> None:

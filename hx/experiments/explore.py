@@ -27,6 +27,8 @@ from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 from hx.job import hx_dir
+from hx.experiments.base import Steps
+from hx.params import Flag, Int, refuse
 
 
 @dataclass
@@ -181,3 +183,37 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         f"{result.states_visited[-1]:.3f} after {len(result.transitions_explored)} episodes ({full})"
     )
     return final
+
+
+class Explore(Steps):
+    """``experiment=explore``: pure exploration. Discrete envs (the chain) count episodes and may
+    stop once every transition is tried (:func:`run`); continuous envs count env steps
+    (:mod:`hx.experiments.explore_continuous`)."""
+
+    PARAMS = {"episodes": Int(1), "stop_when_complete": Flag()}
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        if not is_set(cfg.policy):
+            policy = cfg.policy.get("name")
+            refuse("policy", policy, f"experiment=explore needs an exploration policy, and policy={policy} has "
+                                     "none (method=sac, psne and rnd_bonus are baselines of experiment=transfer); "
+                                     "pick an exploration policy or experiment=transfer")
+        if cfg.env.family != "discrete":
+            cls.check_steps(cfg)
+
+    @classmethod
+    def env_steps(cls, cfg: DictConfig) -> int:
+        if cfg.env.family == "discrete":
+            horizon = cfg.env.get("episode_length") or cfg.env.n_states + 9
+            return int(cfg.experiment.episodes) * int(horizon)
+        return int(cfg.experiment.steps)
+
+    @classmethod
+    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        if cfg.env.family == "discrete":
+            return run(cfg, log, out_dir, resume)
+        from hx.experiments import explore_continuous
+
+        return explore_continuous.run(cfg, log, out_dir, resume)

@@ -37,6 +37,8 @@ from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 from hx.job import hx_dir
+from hx.experiments.base import Steps, values
+from hx.params import AnyOf, Declared, Flag, Int, OneOf, Text, refuse
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
 
@@ -181,3 +183,49 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     print(f"[hx] {cfg.method.name} transfer on {cfg.env.name}: final return {returns[-1]:.1f}, best "
           f"{max(returns):.1f} after {tr.total_steps} env steps ({explored} exploring, {warm})")
     return returns[-1]
+
+
+class TransferStage(Declared):
+    """The keys of ``transfer.*``, the task stage; ``transfer.agent`` is a SAC set (SACSettings)."""
+
+    GROUP = "transfer"
+    PARAMS = {"total_steps": Int(1), "eval_every": Int(1), "eval_episodes": Int(1), "warmup_steps": Int(0),
+              "warmup": Flag()}
+    NESTED = {"agent": SACSettings}
+
+
+class Transfer(Steps):
+    """``experiment=transfer`` [supp A.4]: explore (or reuse ``experiment.explore_run_id``), then
+    train the task agent (``task_agent``) on the env's reward from the exploration policy's actor."""
+
+    PARAMS = {"explore_run_id": AnyOf(OneOf(None), Text())}
+    reused_run_key = "experiment.explore_run_id"
+    reused_run_artifacts = ("policy.zip", "buffer.npz")
+    uses_task_agent = True
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        from hydra.utils import get_class
+
+        env = cfg.env
+        if env.family != "continuous":
+            refuse("experiment", "transfer", f"transfer trains an SB3 SAC task agent, which needs continuous "
+                                             f"actions; env={env.name} has discrete ones")
+        if is_set(cfg.policy):
+            policy = cfg.policy.get("name")
+            if not getattr(get_class(cfg.policy._target_), "transferable", False):
+                refuse("policy", policy, f"experiment=transfer (the default of env={env.name}) needs an "
+                                         "exploration policy with weights to transfer, and policy="
+                                         f"{policy} has none; use experiment=explore for pure exploration, "
+                                         "or method=sac for the baseline")
+            cls.check_steps(cfg)
+        TransferStage.check_params(values(cfg.transfer))
+
+    @classmethod
+    def env_steps(cls, cfg: DictConfig) -> int:
+        return int(cfg.transfer.total_steps)
+
+    @classmethod
+    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        return run(cfg, log, out_dir, resume)

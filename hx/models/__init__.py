@@ -1,5 +1,6 @@
 """Dynamics models: static ensembles (deterministic and MAX's Gaussian) and the SVGD generator."""
-from hx.models.base import DynamicsModel, FitSchedule
+from hx.models.base import DynamicsModel
+from hx.models.schedule import FitSchedule
 from hx.models.ensemble import Ensemble, StaticEnsemble
 from hx.models.generator import Generator
 from hx.models.layers import ensemble_forward

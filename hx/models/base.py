@@ -1,12 +1,9 @@
 """What every dynamics model shares: arguments, normalization, the refit schedule, the optimizer."""
 from __future__ import annotations
 
-import dataclasses
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import ClassVar, Sequence
+from typing import Sequence
 
 import torch
 from torch import nn
@@ -16,70 +13,11 @@ from hx.models.layers import ACTIVATIONS, INITS
 from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
 from hx.models.sampler import IndexSampler
-from hx.params import ConfigError, Declared, Flag, Int, Num, OneOf, Sizes, fail
+from hx.models.schedule import FitSchedule
+from hx.params import Declared, Flag, Int, Num, OneOf, Sizes
 from hx.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
-
-
-@dataclass
-class FitSchedule(Declared):
-    """When and how long a model is refit.
-
-    Attributes:
-        every: environment steps between refits (read by the experiment loop via ``fit_every``).
-        epochs: passes over the data per refit (an epoch is ceil(N / batch_size) gradient steps);
-            exactly one of ``epochs`` and ``steps`` is set.
-        steps: gradient steps per refit; the minibatch streams continue across refits.
-        batch_size: minibatch size.
-        from_scratch: re-initialize weights and optimizer before each refit ([max]: yes, every 25
-            steps, 50 epochs); False continues training.
-        bootstrap: each member trains on its own resample with replacement instead of its own
-            permutation of the data.
-    """
-
-    every: int = 1
-    epochs: float | None = None
-    steps: int | None = 10
-    batch_size: int = 64
-    from_scratch: bool = False
-    bootstrap: bool = False
-
-    GROUP: ClassVar[str] = "model.fit"
-    PARAMS: ClassVar[dict] = {"every": Int(1), "epochs": Num(low=0, optional=True),
-                              "steps": Int(1, optional=True), "batch_size": Int(1),
-                              "from_scratch": Flag(), "bootstrap": Flag()}
-
-    def __post_init__(self) -> None:
-        self.check_params(dataclasses.asdict(self))
-
-    @classmethod
-    def check_params(cls, params: Mapping, group: str | None = None) -> None:
-        """Unknown keys, exactly one of epochs and steps, then each declared rule."""
-        group = cls.GROUP if group is None else group
-        allowed = sorted(f.name for f in dataclasses.fields(cls))
-        unknown = sorted(set(params) - set(allowed))
-        if unknown:
-            raise ConfigError(f"{group} has unknown keys {unknown}; allowed: {allowed}.")
-        if {"epochs", "steps"} <= set(params) and (params["epochs"] is None) == (params["steps"] is None):
-            fail(f"{group}.epochs / {group}.steps", (params["epochs"], params["steps"]),
-                 "exactly one of them set, the other null")
-        super().check_params(params, group)
-
-    @classmethod
-    def create(cls, fit: FitSchedule | Mapping | None) -> FitSchedule:
-        """A FitSchedule from itself, a dict / DictConfig of its fields, or None (the defaults)."""
-        if fit is None:
-            return cls()
-        if isinstance(fit, cls):
-            return fit
-        if not isinstance(fit, Mapping):
-            raise ValueError(f"fit must be a FitSchedule or a mapping, got {type(fit).__name__}")
-        kwargs = dict(fit)
-        if "epochs" in kwargs and "steps" not in kwargs:
-            kwargs["steps"] = None  # giving epochs alone means epoch mode
-        cls.check_params({**{f.name: f.default for f in dataclasses.fields(cls)}, **kwargs})
-        return cls(**kwargs)
 
 
 class DynamicsModel(Declared, FittedState, nn.Module, ABC):
@@ -240,21 +178,8 @@ class DynamicsModel(Declared, FittedState, nn.Module, ABC):
             self.reset_parameters()
             self._optimizer = None
         xn, yn = self.input_norm.normalize(x), self.output_norm.normalize(y)
-        epoch_mode = self.schedule.epochs is not None
-        self.index_sampler.set_size(x.shape[0], restart=epoch_mode)
-        if epoch_mode:
-            steps = math.ceil(self.schedule.epochs * self.index_sampler.steps_per_pass())
-        else:
-            steps = self.schedule.steps
         self.train()
-        sums: dict[str, torch.Tensor] = {}
-        for _ in range(steps):
-            info = self.train_step(xn, yn, self.index_sampler.next())
-            for k, v in info.items():
-                sums[k] = sums[k] + v if k in sums else v
-        stats = {k: float(v) / steps for k, v in sums.items()}
-        stats["steps"] = float(steps)
-        return stats
+        return self.schedule.run(self.index_sampler, x.shape[0], lambda idx: self.train_step(xn, yn, idx))
 
     @torch.no_grad()
     def evaluate(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> float:

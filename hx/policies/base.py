@@ -29,6 +29,8 @@ class Policy(Declared):
         needs_model: it plans or trains in a learned dynamics model.
         needs_reward: it maximizes an intrinsic reward.
         needs_reason: what it does with them, said when one is missing.
+        transferable: its final policy is an SB3 SAC whose actor experiment=transfer can start the
+            task agent from (random actions have none).
     """
 
     GROUP = "policy"
@@ -37,6 +39,7 @@ class Policy(Declared):
     needs_model: ClassVar[bool] = False
     needs_reward: ClassVar[bool] = False
     needs_reason: ClassVar[str] = ""
+    transferable: ClassVar[bool] = False
 
     @classmethod
     def check_choices(cls, name: str, *, family: str, env: str, model: str | None, reward: str | None,
@@ -64,6 +67,7 @@ class ExplorationPolicy(Policy):
 
     retrain_each_episode: ClassVar[bool] = False
     drives_env: ClassVar[bool] = False
+    transferable = True
 
     def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoints: Any = None,
             snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,

@@ -24,6 +24,7 @@ class RandomPolicy(ExplorationPolicy):
     """
 
     families = ("discrete", "continuous")
+    transferable = False
     PARAMS = {"seed": Int(0)}
 
     def __init__(self, action_space: int | spaces.Space, seed: int = 0) -> None:

@@ -18,11 +18,12 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
+from hx.params import AnyOf, Declared, Num, OneOf, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
 @dataclass
-class SACSettings:
+class SACSettings(Declared):
     """SAC hyper-parameters in the paper's terms (Table 1).
 
     Attributes:
@@ -44,6 +45,15 @@ class SACSettings:
     tau: float = 5e-3
     reward_scale: float = 1.0
     buffer_size: int = 1_000_000
+
+    GROUP = "sac"
+    PARAMS = {"learning_rate": Num(low=0), "batch_size": Num(low=1, integer=True, closed=True),
+              "alpha": AnyOf(Num(low=0), OneOf("auto")), "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1),
+              "tau": Num(low=0, high=1), "reward_scale": Num(low=0),
+              "buffer_size": Num(low=1, integer=True, closed=True)}
+
+    def __post_init__(self) -> None:
+        self.check_params(dataclasses.asdict(self))
 
     @classmethod
     def create(cls, settings: SACSettings | Mapping | None) -> SACSettings:

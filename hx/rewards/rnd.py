@@ -9,7 +9,7 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from hx.models.base import FitSchedule
+from hx.models.schedule import FitSchedule
 from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
@@ -189,24 +189,18 @@ class RND(FittedState, nn.Module, IntrinsicReward):
             self.predictor.reset_parameters()
             self._optimizer = None
         xn = self._inputs(x)  # (N, d), normalized once for the whole fit
-        epoch_mode = self.schedule.epochs is not None
-        self.index_sampler.set_size(x.shape[0], restart=epoch_mode)
-        if epoch_mode:
-            steps = math.ceil(self.schedule.epochs * self.index_sampler.steps_per_pass())
-        else:
-            steps = self.schedule.steps
+        return self.schedule.run(self.index_sampler, x.shape[0], lambda idx: self._train_step(xn[idx[0]]))
+
+    def _train_step(self, xb: torch.Tensor) -> dict[str, torch.Tensor]:
+        """One Adam step of g_hat towards g on the (b, d) normalized minibatch ``xb``."""
+        with torch.no_grad():
+            target = self.target(xb)  # (b, k)
+        loss = (self.predictor(xb) - target).square().mean()
         opt = self.optimizer
-        total = torch.zeros((), device=self.device)
-        for _ in range(steps):
-            xb = xn[self.index_sampler.next()[0]]  # (b, d)
-            with torch.no_grad():
-                target = self.target(xb)  # (b, k)
-            loss = (self.predictor(xb) - target).square().mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            total += loss.detach()
-        return {"loss": float(total) / steps, "steps": float(steps)}
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        return {"loss": loss.detach()}
 
     def extra_repr(self) -> str:
         return (f"obs_dim={self.obs_dim}, out_dim={self.out_dim}, hidden_sizes={self.hidden_sizes}, "

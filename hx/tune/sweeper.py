@@ -17,7 +17,7 @@ from typing import Any
 from hydra.plugins.sweeper import Sweeper
 from omegaconf import DictConfig, OmegaConf
 
-from hx import tracking
+from hx import sweep_run, tracking
 from hx.params import ConfigError, Int, Num, OneOf, fail
 from hx.tune.plan import Plan, StudySpec, key_of, make_plan, merge, path_value
 from hx.tune.score import check_normalize
@@ -213,7 +213,7 @@ class StudySweeper(Sweeper):
     # -- bookkeeping ------------------------------------------------------------------------------
 
     def _parent_id(self) -> str | None:
-        return tracking.parent_run_id(self.sweep_dir)
+        return sweep_run.parent_run_id(self.sweep_dir)
 
     def _end_parent(self, status: str) -> None:
         """End the sweep's parent run when the sweep stops early (Hydra then skips on_multirun_end)."""

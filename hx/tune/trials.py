@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hx import tracking
+from hx import sweep_run, tracking
 from hx.tune.plan import Plan, StudySpec, metric_name, path_value
 from hx.tune.score import objective
 from hx.tune.space import Bound, format_value
@@ -75,7 +75,7 @@ def child_dir(directory: Path, parent_run_id: str | None) -> Path:
     """A directory whose jobs nest under ``parent_run_id`` (hx.tracking reads the id file there)."""
     directory.mkdir(parents=True, exist_ok=True)
     if parent_run_id:
-        (directory / tracking.PARENT_ID_FILE).write_text(parent_run_id)
+        (directory / sweep_run.PARENT_ID_FILE).write_text(parent_run_id)
     return directory
 
 

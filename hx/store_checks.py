@@ -1,0 +1,111 @@
+"""Start-up checks of the tracking store: the server answers (or is waited for), a SQLite file is
+writable, and an earlier run a job reuses exists with what it needs. Called by hx.validation and
+the run lifecycle before any run is opened or any compute starts."""
+from __future__ import annotations
+
+from hydra.utils import get_class
+from omegaconf import DictConfig, OmegaConf
+
+from hx.params import ConfigError, refuse
+
+
+def check_tracking(cfg: DictConfig) -> None:
+    """An http(s) tracking server must answer before any compute is spent on a run it cannot log.
+    One that is away (restarting, as in a sweep on a cluster) is waited for up to
+    ``tracking.retry_timeout_s``, as the run's own calls would be, with a line saying so."""
+    import os
+    import time
+    import urllib.error
+    import urllib.request
+
+    from hx.log import get as get_log
+
+    uri = cfg.tracking.get("uri") or os.environ.get("MLFLOW_TRACKING_URI") or ""
+    if not uri or uri.startswith("sqlite:") or "://" not in uri:  # a SQLite file (a bare path is one)
+        _check_sqlite_path(uri)
+        return
+    if not uri.startswith(("http://", "https://")):
+        return
+    wait = cfg.tracking.get("retry_timeout_s") or 0
+    if isinstance(wait, bool) or not isinstance(wait, (int, float)) or wait < 0:
+        refuse("tracking.retry_timeout_s", wait, "expected a number of seconds >= 0")
+    wait = float(wait)
+    deadline, delay = time.monotonic() + wait, 1.0
+    while True:
+        try:
+            with urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=5) as response:
+                response.read()
+            return
+        except ValueError as err:  # not a URL at all: no point waiting
+            problem = err
+            break
+        except (urllib.error.URLError, OSError) as err:
+            problem = err
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            if delay == 1.0:
+                get_log(__name__).warning(f"[hx] no MLflow server answers at {uri} yet ({err}); waiting up to "
+                                          f"{wait:.0f} s (tracking.retry_timeout_s)")
+            time.sleep(min(delay, left))
+            delay = min(delay * 2, 30.0)
+    raise ConfigError(f"tracking.uri={uri!r} is not allowed: no MLflow server answers there ({problem}) after "
+                      f"{wait:.0f} s (tracking.retry_timeout_s). Start one (`hx-server`, or `mlflow server --host "
+                      "127.0.0.1 --port 5000`), or leave tracking.uri unset for the local SQLite store.")
+
+
+def _check_sqlite_path(uri: str) -> None:
+    """A SQLite store must be a file hx can create or write: probed by creating a scratch file in
+    the nearest existing directory on its path (permission bits alone do not tell, e.g. as root)."""
+    import tempfile
+    from pathlib import Path
+
+    from hx.tracking import resolve_uri
+
+    path = Path(resolve_uri(uri or None, Path.cwd())[len("sqlite:///"):])
+    shown = uri or str(path)
+    expected = "expected a SQLite file in a writable directory (sqlite:////absolute/path/mlflow.db) or a " \
+               "tracking server's http://host:port"
+    if path.is_dir():
+        raise ConfigError(f"tracking.uri={shown!r} is not allowed: {path} is a directory; {expected}")
+    where = path.parent
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    try:
+        with tempfile.TemporaryFile(dir=where):
+            pass
+        if path.exists():
+            with open(path, "ab"):
+                pass
+    except OSError as err:
+        raise ConfigError(f"tracking.uri={shown!r} is not allowed: cannot write {path} "
+                          f"({err.strerror or err} in {where}); {expected}") from None
+
+
+def check_store_references(cfg: DictConfig, uri: str) -> None:
+    """What the config names in the tracking store exists: the earlier run the experiment reuses
+    (its declared ``reused_run_key``, e.g. a transfer's ``experiment.explore_run_id``) is a run of
+    the same env with the artifacts it declares. Called before the job's own run is opened."""
+    experiment = get_class(cfg.experiment._target_)
+    key = experiment.reused_run_key
+    run_id = OmegaConf.select(cfg, key) if key else None
+    if not run_id:
+        return
+    from mlflow.tracking import MlflowClient
+
+    from hx.tracking import retry_locked
+
+    client = MlflowClient(tracking_uri=uri)
+    try:
+        source = retry_locked(client.get_run, run_id)
+    except Exception as err:  # noqa: BLE001 - any lookup failure means the id is unusable here
+        refuse(key, run_id, f"expected the id of an exploration run in the store at {uri}; there is no "
+                           f"such run ({type(err).__name__})")
+    if source.data.tags.get("env") != cfg.env.name:
+        refuse(key, run_id, f"expected an exploration run of env={cfg.env.name}; that run explored "
+                           f"env={source.data.tags.get('env')}")
+    names = {a.path for a in retry_locked(client.list_artifacts, run_id)}
+    wanted = experiment.reused_run_artifacts
+    missing = sorted(set(wanted) - names)
+    if missing:
+        refuse(key, run_id, f"expected a finished exploration run with {' and '.join(wanted)}; it lacks {missing}")

@@ -1,0 +1,86 @@
+"""A sweep's MLflow parent run: the Hydra callback that opens it, and how jobs find it.
+
+Every job of a multirun nests under one parent run, whose id is written to
+``<sweep dir>/mlflow_parent_run_id``; jobs read it wherever they run (in-process, joblib workers,
+Slurm nodes sharing the file system, Ray actors).
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, read_write
+
+from hx.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, set_retry_timeout, ui_hint
+
+PARENT_ID_FILE = "mlflow_parent_run_id"
+
+
+class SweepParentRun(Callback):
+    """Hydra callback: a multirun gets one MLflow parent run; every job of it nests under it.
+
+    The parent's id is written to ``<sweep dir>/mlflow_parent_run_id``, which jobs read wherever
+    they run (in-process, joblib workers, Slurm nodes sharing the file system).
+    """
+
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        """In the job's own process (joblib worker, Slurm node, Ray actor): its retry timeout."""
+        set_retry_timeout(config.tracking.get("retry_timeout_s", RETRY_TIMEOUT_S))
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        set_retry_timeout(config.tracking.get("retry_timeout_s", RETRY_TIMEOUT_S))
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        # Pin the directory: a job requeued hours later by submitit must find its checkpoints in
+        # the same place, not in a new ${now:...}.
+        with read_write(config.hydra.sweep):
+            config.hydra.sweep.dir = str(sweep_dir)
+        if config.get("dry_run"):
+            from hx.dry_run import start
+
+            start(sweep_dir)
+            return  # nothing is logged
+        uri = resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
+        overrides = list(config.hydra.overrides.task)
+        name = config.experiment.get("sweep") or "sweep"  # experiment=chain|table1|table2 name theirs
+        run = Run(
+            uri,
+            config.tracking.experiment,
+            run_name=f"{name} {sweep_dir.name}",
+            tags={"hx.sweep": "true", "hx.sweep_name": name, "hx.sweep_dir": str(sweep_dir.resolve()),
+                  "overrides": " ".join(overrides)},
+            artifact_location=artifact_root(uri, config.tracking.artifact_root),
+        )
+        (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)
+        self._run = run
+        print(f"[hx] sweep parent run {run.run_id} in {uri}")
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from hx.failures import read_failures, summary
+
+        if config.get("dry_run"):
+            from hx.dry_run import summarize
+
+            summarize(config.hydra.sweep.dir)
+        failures = read_failures(config.hydra.sweep.dir)
+        run = getattr(self, "_run", None)
+        if run is not None:
+            if failures:
+                run.set_tag("hx.failed_jobs", ", ".join(f"#{f['job']}" for f in failures))
+            run.end("FAILED" if failures else "FINISHED")
+            print(f"[hx] sweep finished; runs table: {ui_hint(run.uri, run.experiment_id)}\n"
+                  f"[hx] jobs' output directories: {config.hydra.sweep.dir}/<job number>; rerun the same "
+                  f"command with hydra.sweep.dir={config.hydra.sweep.dir} to resume unfinished jobs")
+        if failures:
+            print(summary(failures), file=sys.stderr)
+            raise SystemExit(1)
+
+
+def parent_run_id(sweep_dir: str | os.PathLike | None) -> str | None:
+    if sweep_dir is None:
+        return None
+    path = Path(sweep_dir) / PARENT_ID_FILE
+    return path.read_text().strip() if path.is_file() else None
