@@ -9,7 +9,7 @@ across models, summed over the 40 output dims, averaged over the 40 visited and 
 inputs (how well the data is fitted) and the wall time of the fit.
 
     python -m benchmarks.generator_probe                       # every variant below
-    python -m benchmarks.generator_probe --only functional_pointwise --steps 500
+    python -m benchmarks.generator_probe --only functional_pointwise functional_exact --steps 200
 
 docs/results.md ("The generator's SVGD variants on the chain") holds the last measured table.
 """
@@ -34,6 +34,8 @@ VARIANTS: dict[str, tuple[type, dict]] = {
     "functional_joint": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0)),
     "functional_pointwise": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0,
                                              kernel="pointwise")),
+    "functional_exact": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0,
+                                         kernel="pointwise", likelihood="domain")),
 }
 
 

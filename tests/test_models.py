@@ -431,6 +431,56 @@ def test_pointwise_svgd_is_the_joint_one_on_a_single_point_and_repels_like_autog
     assert torch.allclose(4 * phi, expected, atol=1e-5)
 
 
+def _counts_toy_spread(**kw):
+    """The counts toy of _fit_counts_toy; per count (1, 6, 30) the models' mean prediction of the true
+    next state and their spread (summed over outputs) at that input, and the mean unvisited spread."""
+    torch.manual_seed(0)
+    eye, counts = torch.eye(12), (1, 6, 30)
+    s_bulk = torch.randint(6, 10, (200,), generator=torch.Generator().manual_seed(3))
+    s = torch.cat([torch.full((c,), k) for k, c in enumerate(counts)] + [s_bulk])
+    obs, act, nxt = eye[s], torch.eye(2)[torch.ones_like(s)], eye[(s + 1).clamp(0, 11)]
+    model = Generator(obs_dim=12, act_dim=2, ensemble_size=5, hidden_sizes=[64, 64], activation="tanh",
+                      target="next_state", normalize=False, lr=1e-3, weight_decay=1e-6,
+                      fit={"steps": 1500, "batch_size": 32}, svgd="functional", repulsion=1.0,
+                      measurement="domain", kernel="pointwise", **kw)
+    all_s = torch.arange(12).repeat_interleave(2)
+    model.set_input_domain(eye[all_s], torch.eye(2).repeat(12, 1))
+    model.fit(obs, act, nxt)
+    with torch.no_grad():
+        pred = model.sample(64).predict(eye[all_s], torch.eye(2).repeat(12, 1)).mean  # (64, 24, 12)
+    spread = pred.var(0).sum(-1)  # (24,)
+    hits = [float(pred.mean(0)[2 * k + 1, k + 1]) for k in range(3)]
+    unvisited = torch.ones(24, dtype=torch.bool)
+    unvisited[[1, 3, 5, 13, 15, 17, 19]] = False
+    return hits, [float(spread[2 * k + 1]) for k in range(3)], float(spread[unvisited].mean())
+
+
+def test_exact_domain_likelihood_concentrates_as_the_count_grows():
+    """likelihood=domain: every transition counts at every step, so the posterior at an input
+    tightens with its count (the prior's pull shrinks as 1 / count) and stays at the prior's
+    spread where there is no data."""
+    hits, spread, unvisited = _counts_toy_spread(likelihood="domain")
+    assert min(hits) > 0.9, hits
+    assert spread[2] < spread[1] < spread[0], spread
+    assert unvisited > 20 * spread[0], (spread, unvisited)
+
+
+def test_domain_likelihood_counts_every_transition_on_its_domain_point():
+    model = make(Generator, svgd="functional", measurement="domain", likelihood="domain", normalize=False)
+    obs, act = torch.eye(model.obs_dim)[[0, 0, 1]], torch.zeros(3, model.act_dim)
+    model.set_input_domain(torch.eye(model.obs_dim), torch.zeros(model.obs_dim, model.act_dim))
+    x, y = model._data(obs, act, torch.randn(3, model.obs_dim))
+    counts, means = model._domain_counts(x, y)
+    assert counts[:3].tolist() == [2.0, 1.0, 0.0]
+    assert torch.allclose(means[0], (y[0] + y[1]) / 2) and torch.allclose(means[1], y[2])
+    with pytest.raises(ValueError, match="not one of the env's domain points"):
+        model._counts = None
+        model._domain_counts(x + 0.5, y)
+    with pytest.raises(ConfigError, match="model.likelihood='domain' is not allowed"):
+        Generator.check_env({"svgd": "functional", "measurement": "box", "likelihood": "domain"},
+                            family="discrete", env="chain")
+
+
 def test_functional_svgd_measures_in_a_box_around_the_data_on_continuous_inputs():
     model = make(Generator, svgd="functional", measurement_points=7, box_margin=0.5)
     x = torch.tensor([[0.0, -1.0], [2.0, 1.0]])

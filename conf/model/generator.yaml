@@ -31,3 +31,4 @@ measurement: box         # box (uniform around the buffer's range; any env) | do
 measurement_points: 64   # inputs a box step draws
 box_margin: 0.5          # the box's widening on each side, as a fraction of the data's range
 kernel: joint            # joint (one RBF kernel on all the points, fSVGD) | pointwise (one per point)
+likelihood: minibatch    # minibatch (x N / n) | domain (exact: every transition, summed on the domain points)

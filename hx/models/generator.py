@@ -29,6 +29,7 @@ DEFAULT_LIKELIHOOD_SCALE = 1.0
 PRIOR_POINTS = ("none", "domain")
 SVGD_VARIANTS = ("amortized", "functional")
 MEASUREMENTS = ("box", "domain")
+LIKELIHOODS = ("minibatch", "domain")
 
 
 class Generator(DynamicsModel):
@@ -73,6 +74,11 @@ class Generator(DynamicsModel):
         kernel: the functional step's kernel: ``"joint"`` (one RBF kernel on the predictions at all
             the points, as fSVGD) or ``"pointwise"`` (one per point, batched; see
             :func:`~hx.models.svgd.svgd_from_score`).
+        likelihood: where the functional step takes the likelihood's score: ``"minibatch"`` (on the
+            minibatch, scaled by N / n: an unbiased estimate) or ``"domain"`` (exact, on every
+            transition at once: with a finite input set every data input is one of the domain
+            points, so the sum over the N transitions is, per point, its count times the Gaussian
+            score at the mean of its targets; needs ``measurement="domain"``).
         **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
             of models drawn per SVGD step and by default in ``sample``.
     """
@@ -83,7 +89,8 @@ class Generator(DynamicsModel):
               "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0),
               "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
               "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
-              "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS)}
+              "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS),
+              "likelihood": OneOf(*LIKELIHOODS)}
 
     @classmethod
     def check_env(cls, params, *, family: str, env: str) -> None:
@@ -94,21 +101,28 @@ class Generator(DynamicsModel):
         if functional and params.get("measurement") == "domain" and family != "discrete":
             refuse("model.measurement", "domain", f"domain needs an env with a finite set of inputs (the chain), "
                                                   f"and env={env} is continuous; use model.measurement=box")
+        if functional and params.get("likelihood") == "domain" and params.get("measurement") != "domain":
+            refuse("model.likelihood", "domain", "the likelihood is summed on the domain points, so it needs "
+                                                 "model.measurement=domain (a finite env); use model.likelihood=minibatch")
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,
                  likelihood_scale: float = DEFAULT_LIKELIHOOD_SCALE, prior_points: str = "none",
                  prior_repulsion: float = 1e-3, prior_scale: float = 0.1, svgd: str = "amortized",
                  noise_std: float = 0.1, prior_std: float = 1.0, measurement: str = "box",
-                 measurement_points: int = 64, box_margin: float = 0.5, kernel: str = "joint", **kwargs):
+                 measurement_points: int = 64, box_margin: float = 0.5, kernel: str = "joint",
+                 likelihood: str = "minibatch", **kwargs):
         self.check_params(dict(z_dim=z_dim, generator_hidden=generator_hidden, repulsion=repulsion,
                                likelihood_scale=likelihood_scale, prior_points=prior_points,
                                prior_repulsion=prior_repulsion, prior_scale=prior_scale, svgd=svgd,
                                noise_std=noise_std, prior_std=prior_std, measurement=measurement,
                                measurement_points=measurement_points, box_margin=box_margin,
-                               kernel=kernel))
+                               kernel=kernel, likelihood=likelihood))
         super().__init__(**kwargs)
-        self.svgd, self.measurement, self.kernel = svgd, measurement, kernel
+        self.svgd, self.measurement, self.kernel, self.likelihood = svgd, measurement, kernel, likelihood
+        if svgd == "functional" and likelihood == "domain" and measurement != "domain":
+            refuse("model.likelihood", "domain", "it needs measurement='domain'")
+        self._counts: tuple[int, torch.Tensor, torch.Tensor] | None = None  # (N, (P,) counts, (P, d) mean targets)
         self.noise_std, self.prior_std = float(noise_std), float(prior_std)
         self.measurement_points, self.box_margin = int(measurement_points), float(box_margin)
         generator_hidden = list(generator_hidden)
@@ -174,6 +188,10 @@ class Generator(DynamicsModel):
         return SampledModels(layers, self.activation, self.input_norm, self.output_norm,
                              self.target, probabilistic=False)
 
+    def fit(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> dict[str, float]:
+        self._counts = None  # the per-point counts of likelihood="domain" are of this fit's data
+        return super().fit(obs, act, next_obs)
+
     def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
         """One SVGD step of m = ensemble_size fresh models on ONE shared minibatch: amortized (with
         ``prior_points="domain"``, also on the env's input domain towards the prior) or functional."""
@@ -199,7 +217,10 @@ class Generator(DynamicsModel):
 
     def _functional_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
         """Function-space SVGD on the minibatch plus the measurement points, with the posterior's
-        score: ``-f / prior_std^2`` everywhere plus ``(N / n) (y - f) / noise_std^2`` on the batch."""
+        score: ``-f / prior_std^2`` everywhere plus ``(N / n) (y - f) / noise_std^2`` on the batch
+        (or, with ``likelihood="domain"``, ``c_l (y_l - f_l) / noise_std^2`` on each domain point)."""
+        if self.likelihood == "domain":
+            return self._domain_step(x, y)
         xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d) normalized
         big_n, n, m = x.shape[0], xb.shape[0], self.ensemble_size
         xm = self._measurement_points(x)  # (M, in) normalized
@@ -214,6 +235,37 @@ class Generator(DynamicsModel):
         info["loss"] = resid.pow(2).mean()
         self._step_along([f], [-phi])  # descend on -phi: parameters move along +phi
         return info
+
+    def _domain_step(self, x: torch.Tensor, y: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The functional step with the exact likelihood of all N transitions, summed per domain point."""
+        counts, means = self._domain_counts(x, y)  # (P,), (P, d)
+        xp = self.input_norm.normalize(self._domain())  # (P, in)
+        m = self.ensemble_size
+        f = ensemble_forward(xp.expand(m, *xp.shape), self.generate(m), self.activation)  # (m, P, d)
+        fd = f.detach()
+        resid = means - fd  # (m, P, d); zero weight where a point has no data
+        score = fd * (-1.0 / self.prior_std ** 2) + (counts[:, None] / self.noise_std ** 2) * resid
+        phi, info = svgd_from_score(fd, score, self.repulsion, self.kernel)
+        seen = counts > 0
+        info["loss"] = resid[:, seen].pow(2).mean() if bool(seen.any()) else resid.new_zeros(())
+        self._step_along([f], [-phi])
+        return info
+
+    def _domain_counts(self, x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """How many of the N normalized inputs ``x`` fall on each domain point, and the mean of
+        their targets; computed once per data set (a refit's steps share it)."""
+        if self._counts is not None and self._counts[0] == x.shape[0]:
+            return self._counts[1], self._counts[2]
+        xp = self.input_norm.normalize(self._domain())  # (P, in)
+        dist, where = torch.cdist(x, xp).min(dim=1)  # (N,)
+        if bool((dist > 1e-4).any()):
+            raise ValueError("model.likelihood='domain': an input of the data is not one of the env's domain "
+                             f"points (off by {float(dist.max()):.3g}); use model.likelihood=minibatch")
+        counts = torch.zeros(xp.shape[0], device=x.device).index_add_(0, where, torch.ones_like(dist))
+        sums = torch.zeros(xp.shape[0], y.shape[1], device=x.device).index_add_(0, where, y)
+        means = sums / counts.clamp_min(1.0)[:, None]
+        self._counts = (x.shape[0], counts, means)
+        return counts, means
 
     def _step_along(self, outputs: list[torch.Tensor], directions: list[torch.Tensor]) -> None:
         """One optimizer step of the generator with ``directions`` as the gradients of ``outputs``."""
