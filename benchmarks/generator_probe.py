@@ -10,6 +10,15 @@ inputs (how well the data is fitted) and the wall time of the fit.
 
     python -m benchmarks.generator_probe                       # every variant below
     python -m benchmarks.generator_probe --only functional_pointwise functional_exact --steps 200
+    python -m benchmarks.generator_probe --env acrobot          # the continuous probe
+
+``--env acrobot`` (or any continuous env) probes the models as ``scale=small`` builds them for it
+(``hx-run env=<env> method=ours scale=small <variant overrides>``): fitted on 2000 transitions of
+uniformly random actions (their fit schedule's steps once per 50 transitions, as in a run), the
+spread (variance across models of the normalized predictions, summed over outputs) is measured on
+500 held-out transitions of the same random policy ("near") and on 500 inputs far from the data:
+each a data input pushed, in the normalized input space, by 2 data-ranges along one random
+coordinate direction ("far").
 
 docs/results.md ("The generator's SVGD variants on the chain") holds the last measured table.
 """
@@ -18,6 +27,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
 import torch
 
 from hx.envs.chain import ChainEnv
@@ -70,13 +80,67 @@ def probe(cls: type, kwargs: dict, *, steps: int, samples: int, seed: int = 0) -
             "fit": float(hit[seen].mean()), "wall_s": wall}
 
 
+CONTINUOUS: dict[str, list[str]] = {
+    "ensemble": ["method=disagreement"],
+    "amortized": ["method=ours"],
+    "functional_joint_box": ["method=ours", "model.svgd=functional", "model.repulsion=1.0", "model.measurement=box"],
+    "functional_pointwise_box": ["method=ours", "model.svgd=functional", "model.repulsion=1.0",
+                                 "model.measurement=box", "model.kernel=pointwise"],
+}
+
+
+def continuous_probe(env_name: str, overrides: list[str], *, samples: int, seed: int = 0,
+                     n_train: int = 2000, n_test: int = 500) -> dict:
+    from benchmarks.builders import build_model, compose_config, make_env
+
+    cfg = compose_config([f"env={env_name}", "scale=small", f"seed={seed}", *overrides])
+    env = make_env(cfg)
+    env.action_space.seed(seed)
+    rows, (obs, _) = [], env.reset(seed=seed)
+    for _ in range(n_train + n_test):
+        act = env.action_space.sample()
+        nxt, _, term, trunc, _ = env.step(act)
+        rows.append((obs, act, nxt))
+        obs = env.reset()[0] if term or trunc else nxt
+    o, a, n = (torch.as_tensor(np.array(col), dtype=torch.float32) for col in zip(*rows))
+    torch.manual_seed(seed)
+    model = build_model(cfg, o.shape[1], a.shape[1], torch.device("cpu"))
+    every = 50
+    start = time.perf_counter()
+    for end in range(every, n_train + 1, every):
+        model.fit(o[:end], a[:end], n[:end])
+    wall = time.perf_counter() - start
+    x_test = model.input_norm.normalize(torch.cat([o[n_train:], a[n_train:]], 1))  # (T, in)
+    x_data = model.input_norm.normalize(torch.cat([o[:n_train], a[:n_train]], 1))
+    width = x_data.max(0).values - x_data.min(0).values  # (in,)
+    g = torch.Generator().manual_seed(seed + 1)
+    axis = torch.randint(0, x_test.shape[1], (x_test.shape[0],), generator=g)
+    sign = torch.randint(0, 2, (x_test.shape[0],), generator=g) * 2.0 - 1.0
+    x_far = x_test.clone()
+    x_far[torch.arange(len(axis)), axis] += sign * 2.0 * width[axis]
+    with torch.no_grad():
+        drawn = model.sample(samples) if isinstance(model, Generator) else model.sample()
+        near = drawn.predict_normalized(x_test)[0].var(0).sum(-1).mean()
+        far = drawn.predict_normalized(x_far)[0].var(0).sum(-1).mean()
+    return {"near": float(near), "far": float(far), "ratio": float(far / near.clamp_min(1e-12)), "wall_s": wall}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--samples", type=int, default=32)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--only", nargs="*", choices=sorted(VARIANTS), default=None)
+    parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--env", default="chain", help="chain, or a continuous env (acrobot, antmaze, ...)")
     args = parser.parse_args()
+    if args.env != "chain":
+        print(f"continuous probe on {args.env} (scale=small models), {args.samples} models drawn, seed {args.seed}")
+        print("| variant | near (held-out, same policy) | far (2 ranges out) | far / near | fit wall s |")
+        print("|---|---|---|---|---|")
+        for name in args.only or CONTINUOUS:
+            r = continuous_probe(args.env, CONTINUOUS[name], samples=args.samples, seed=args.seed)
+            print(f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['wall_s']:.0f} |", flush=True)
+        return
     print(f"chain probe: {args.steps} fit steps, {args.samples} models drawn, seed {args.seed}")
     print("| variant | visited | unvisited | unvisited / visited | fit on visited | fit wall s |")
     print("|---|---|---|---|---|---|")
