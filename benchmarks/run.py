@@ -13,8 +13,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from benchmarks import (chain_run, ensemble_step, generator_step, imagination, mcts_step, sac_wrapper,
-                        scaling)
+from benchmarks import (chain_explore, chain_run, ensemble_step, generator_step, imagination, mcts_step,
+                        sac_wrapper, scaling)
 from benchmarks.machine import load_average, machine_info
 from benchmarks.table import check_targets, format_table
 from hx.utils import resolve_device, seed_everything
@@ -27,6 +27,7 @@ BENCHMARKS = {
     "sac_wrapper_overhead": sac_wrapper.run,
     "mcts_step": mcts_step.run,
     "chain_run": chain_run.run,
+    "chain_explore": chain_explore.run,
     "scaling": scaling.run,
 }
 DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"

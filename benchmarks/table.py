@@ -9,6 +9,7 @@ TARGETS: dict[str, tuple[tuple[str, ...], str, float]] = {
     "generator_vs_ensemble": (("generator_step", "generator_vs_ensemble"), "<=", 2.0),
     "chain_run_s": (("mcts_step", "chain_run", "wall_s"), "<=", 180.0),
     "reward_wrapper_vs_plain": (("sac_wrapper_overhead", "reward_wrapper_vs_plain"), ">=", 0.9),
+    "ours_vs_disagreement_to_full": (("chain_explore", "ours_vs_disagreement_to_full"), "<=", 3.0),
 }
 
 # (label, path in the results) of the main table's rows.
@@ -35,6 +36,9 @@ ROWS: list[tuple[str, tuple[str, ...]]] = [
     ("chain action, policy=mcts", ("mcts_step", "default_action_ms")),
     ("  tabulate the models", ("mcts_step", "tabulate_ms")),
     ("  one refit (10 steps)", ("mcts_step", "refit_ms")),
+    ("chain to full coverage, ours", ("chain_explore", "ours_wall_s")),
+    ("  disagreement (same rounds)", ("chain_explore", "disagreement_wall_s")),
+    ("  ours_vs_disagreement_to_full", ("chain_explore", "ours_vs_disagreement_to_full")),
 ]
 
 

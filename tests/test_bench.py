@@ -22,9 +22,11 @@ SECTIONS = {
     "mcts_step": ["action_ms", "default_action_ms", "tabulate_ms", "refit_ms", "chain_run"],
     "imagination": ["transitions_per_s", "step_ms", "gemm_floor_step_ms", "imagination_vs_gemm_floor"],
     "sac_wrapper_overhead": ["plain_steps_per_s", "wrapped_steps_per_s", "reward_wrapper_vs_plain"],
+    "chain_explore": ["runs", "ours_wall_s", "disagreement_wall_s", "ours_vs_disagreement_to_full"],
     "scaling": ["ensemble_sizes", "batch_sizes", "rows"],
 }
-TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain"]
+TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain",
+           "ours_vs_disagreement_to_full"]
 STAT_KEYS = {"median", "min", "max", "q1", "q3", "n", "unit"}
 
 

@@ -135,11 +135,17 @@ class Generator(DynamicsModel):
         # Hidden part of the L generators, stacked: (L, z_dim, 64), (L, 64, 64), biases (L, 1, .).
         self.hidden_weights, self.hidden_biases = make_ensemble_params(
             n_layers, layer_dims(z_dim, generator_hidden[:-1], width), self.device)
-        # Output heads: (64, in_l*out_l + out_l), one per target layer.
+        # Output heads, one per target layer, its weights' part (64, in_l*out_l) and its biases'
+        # part (64, out_l) apart: one head of in_l*out_l + out_l outputs, stored in two so that
+        # neither the forward splits its output nor the backward concatenates the gradients.
         self.head_weights = nn.ParameterList(
-            nn.Parameter(torch.empty(width, i * o + o, device=self.device)) for i, o in self.shapes)
+            nn.Parameter(torch.empty(width, i * o, device=self.device)) for i, o in self.shapes)
         self.head_biases = nn.ParameterList(
-            nn.Parameter(torch.empty(i * o + o, device=self.device)) for i, o in self.shapes)
+            nn.Parameter(torch.empty(i * o, device=self.device)) for i, o in self.shapes)
+        self.bias_head_weights = nn.ParameterList(
+            nn.Parameter(torch.empty(width, o, device=self.device)) for _, o in self.shapes)
+        self.bias_head_biases = nn.ParameterList(
+            nn.Parameter(torch.empty(o, device=self.device)) for _, o in self.shapes)
         self.reset_parameters()
 
     def num_streams(self) -> int:
@@ -153,10 +159,15 @@ class Generator(DynamicsModel):
             init_linear_(w, b)
         h = self._hidden(torch.randn(len(self.shapes), 256, self.z_dim, device=self.device))
         h_sq = h.pow(2).sum(-1).mean(-1).clamp_min(1e-12)  # (L,) E||h||^2 per layer generator
-        for (fan_in, _), w, b, hsq in zip(self.shapes, self.head_weights, self.head_biases, h_sq):
+        heads = zip(self.shapes, self.head_weights, self.head_biases, self.bias_head_weights,
+                    self.bias_head_biases, h_sq)
+        for (fan_in, out), w, b, bw, bb, hsq in heads:
             bound = 1.0 / math.sqrt(fan_in * float(hsq))  # Var(generated) = E||h||^2 bound^2 / 3
-            w.uniform_(-bound, bound)
+            whole = torch.empty(w.shape[0], w.shape[1] + out, device=self.device).uniform_(-bound, bound)
+            w.copy_(whole[:, :-out])  # the same draws as one (64, in*out + out) head
+            bw.copy_(whole[:, -out:])
             b.zero_()
+            bb.zero_()
 
     def _hidden(self, z: torch.Tensor) -> torch.Tensor:
         """(L, m, z_dim) noise -> (L, m, 64) last hidden features of every layer generator."""
@@ -172,9 +183,11 @@ class Generator(DynamicsModel):
         z = torch.randn(len(self.shapes), m, self.z_dim, device=self.device)  # (L, m, z) own draw per layer
         feats = self._hidden(z).unbind(0)  # L x (m, 64)
         layers = []
-        for (i, o), h, w, b in zip(self.shapes, feats, self.head_weights, self.head_biases):
-            flat = torch.addmm(b, h, w)  # (m, i*o + o)
-            wf, bf = torch.split(flat, [i * o, o], dim=1)  # split, not slicing: cheap backward
+        heads = zip(self.shapes, feats, self.head_weights, self.head_biases, self.bias_head_weights,
+                    self.bias_head_biases)
+        for (i, o), h, w, b, bw, bb in heads:
+            wf = torch.addmm(b, h, w)  # (m, i*o)
+            bf = torch.addmm(bb, h, bw)  # (m, o)
             layers.append((wf.view(m, i, o), bf.view(m, 1, o)))
         return layers
 
