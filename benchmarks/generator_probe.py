@@ -41,6 +41,7 @@ VARIANTS: dict[str, tuple[type, dict]] = {
     "ensemble": (Ensemble, {}),
     "amortized": (Generator, dict(prior_points="none", repulsion=1e-3)),
     "amortized_domain": (Generator, dict(prior_points="domain")),
+    "paired": (Generator, dict(svgd="paired", repulsion=1e-3)),
     "functional_joint": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0)),
     "functional_pointwise": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0,
                                              kernel="pointwise")),
@@ -83,6 +84,7 @@ def probe(cls: type, kwargs: dict, *, steps: int, samples: int, seed: int = 0) -
 CONTINUOUS: dict[str, list[str]] = {
     "ensemble": ["method=disagreement"],
     "amortized": ["method=ours"],
+    "paired": ["method=ours", "model.svgd=paired"],
     "functional_joint_box": ["method=ours", "model.svgd=functional", "model.repulsion=1.0", "model.measurement=box"],
     "functional_pointwise_box": ["method=ours", "model.svgd=functional", "model.repulsion=1.0",
                                  "model.measurement=box", "model.kernel=pointwise"],

@@ -12,7 +12,7 @@ from hx.models import (Ensemble, FitSchedule, Generator, IndexSampler, MaxEnsemb
 from hx.models.generator import DEFAULT_LIKELIHOOD_SCALE, DEFAULT_REPULSION
 from hx.models.sampled import bounded_logvar
 from hx.params import ConfigError
-from hx.models.svgd import pairwise_sq_dists, svgd_direction, svgd_from_score
+from hx.models.svgd import paired_direction, pairwise_sq_dists, svgd_direction, svgd_from_score
 
 FAMILIES = [Ensemble, MaxEnsemble, Generator]
 
@@ -479,6 +479,34 @@ def test_domain_likelihood_counts_every_transition_on_its_domain_point():
     with pytest.raises(ConfigError, match="model.likelihood='domain' is not allowed"):
         Generator.check_env({"svgd": "functional", "measurement": "box", "likelihood": "domain"},
                             family="discrete", env="chain")
+
+
+def test_paired_direction_is_the_authors_sum_over_the_reference_draw():
+    """svgd=paired: phi(B_j)(l) = (1/m) sum_i [K_l(A_i, B_j) score_i(l) + alpha grad_{A_i} K_l(A_i, B_j)],
+    written out with loops; the repulsive part points from the A_i towards B_j."""
+    g = torch.Generator().manual_seed(0)
+    fa, fb, y = (torch.randn(4, 3, 2, generator=g) for _ in range(3))
+    phi, _ = paired_direction(fa, fb, y, 0.5, 1.0)
+    expected = torch.zeros_like(fb)
+    for l in range(3):
+        dist = torch.tensor([[float((fb[j, l] - fa[i, l]).pow(2).sum()) for j in range(4)] for i in range(4)])
+        h = dist.flatten().median()
+        for j in range(4):
+            for i in range(4):
+                k = torch.exp(-dist[i, j] / h)
+                expected[j, l] += k * (-2.0) * (fb[i, l] - y[i, l]) + 0.5 * k * (2.0 / h) * (fb[j, l] - fa[i, l])
+    assert torch.allclose(phi, expected / 4, atol=1e-5)
+    only_repulsion, _ = paired_direction(fa, fb, fb, 1.0, 1.0)  # zero residuals: the repulsion alone
+    centre = fa.mean(0, keepdim=True)
+    assert float(((fb - centre) * only_repulsion).sum()) > 0  # pushes B away from draw A
+
+
+def test_paired_svgd_gives_each_model_its_own_minibatch():
+    model = make(Generator, svgd="paired")
+    assert model.num_streams() == model.index_sampler.streams == model.ensemble_size
+    obs, act = torch.randn(40, model.obs_dim), torch.randn(40, model.act_dim)
+    info = model.fit(obs, act, obs + 0.1 * act.sum(1, keepdim=True))
+    assert math.isfinite(info["loss"]) and info["steps"] > 0
 
 
 def test_functional_svgd_measures_in_a_box_around_the_data_on_continuous_inputs():

@@ -117,3 +117,35 @@ def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float
         phi = drive + rep
         info["repulsion_ratio"] = rep.norm() / drive.norm().clamp_min(1e-30)
     return phi.transpose(0, 1), info
+
+
+def paired_direction(fa: torch.Tensor, fb: torch.Tensor, y: torch.Tensor, repulsion: float,
+                     likelihood_scale: float) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """The direction of the authors' ``svgd_batch_values`` for the trained draw B.
+
+    Per batch position l, a kernel between the reference draw A and B, ``K_l(i, j) = exp(-||A_i(l)
+    - B_j(l)||^2 / h_l)`` (``h_l`` the median over all (i, j)), the score of the elementwise squared
+    error ``score_i = -2 beta (B_i - y_i)``, and
+    ``phi(B_j)(l) = (1/m) sum_i [K_l(i, j) score_i(l) + alpha grad_{A_i} K_l(i, j)]``, whose second
+    term pushes B_j away from the A_i. Model i's position l may be another input than model j's
+    (each model has its own minibatch there, as in the authors' code).
+
+    Args:
+        fa: (m, n, d) detached predictions of draw A; fb: (m, n, d) detached predictions of draw B.
+        y: (m, n, d) targets of each model's minibatch.
+        repulsion: alpha. likelihood_scale: beta.
+
+    Returns:
+        ``(phi: (m, n, d), info)`` with detached ``loss`` (B's mean squared error) and ``bandwidth``.
+    """
+    m = fb.shape[0]
+    score = (-2.0 * likelihood_scale) * (fb - y)  # (m, n, d)
+    a, b, s = fa.transpose(0, 1), fb.transpose(0, 1), score.transpose(0, 1)  # (n, m, d)
+    diff = b[:, None, :, :] - a[:, :, None, :]  # (n, i, j, d): B_j - A_i
+    dist = diff.pow(2).sum(-1)  # (n, m, m)
+    h = dist.flatten(1).median(dim=1).values.clamp_min(MIN_BANDWIDTH)  # (n,)
+    kernel = torch.exp(-dist / h[:, None, None])  # (n, i, j)
+    drive = kernel.transpose(1, 2) @ s  # (n, j, d): sum_i K(i, j) score_i
+    rep = (2.0 / h[:, None, None]) * (kernel[..., None] * diff).sum(1)  # (n, j, d): sum_i grad_{A_i} K(i, j)
+    phi = ((drive + repulsion * rep) / m).transpose(0, 1)  # (m, n, d)
+    return phi, {"loss": (fb - y).pow(2).mean(), "bandwidth": h.mean()}
