@@ -45,3 +45,21 @@ def hx_run(tmp_path):
 
     _run.uri = uri
     return _run
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """reference(case) -> the metrics of an uninterrupted run of a resume case (tests/resume_support.py),
+    run once per test module."""
+    from resume_support import CASES, _only_run, _run
+
+    done: dict[str, dict] = {}
+
+    def _reference(case: str) -> dict:
+        if case not in done:
+            tmp = tmp_path_factory.mktemp(f"reference-{case}")
+            _run(tmp, "run", CASES[case])
+            done[case] = _only_run(tmp)["metrics"]
+        return done[case]
+
+    return _reference
