@@ -39,15 +39,15 @@ def build_with(node: DictConfig, **available: Any) -> Any:
     return build(node, **{k: v for k, v in available.items() if takes_all or k in params})
 
 
-ENV_KEYS = ("name", "id", "family", "metric", "requires", "generator_prior")
+ENV_KEYS = ("name", "id", "family", "metric", "requires", "generator")
 
 
 def env_kwargs(env: DictConfig) -> dict[str, Any]:
     """The env node's keys that go to ``gymnasium.make(env.id, ...)``: all but ``ENV_KEYS``.
 
     ``metric`` names the env's coverage metric (built by the experiment), ``requires`` the
-    optional Python packages the env needs (checked at start-up), and ``generator_prior`` the
-    generator's ``prior_points`` on this env.
+    optional Python packages the env needs (checked at start-up), and ``generator`` the
+    generator's SVGD variant on this env (keys of ``model=generator``).
     """
     return {k: v for k, v in OmegaConf.to_container(env, resolve=True).items() if k not in ENV_KEYS}
 

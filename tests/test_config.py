@@ -48,6 +48,7 @@ def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compo
 def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
     assert picks["ours"].model.prior_points == "none"  # the domain prior is for finite input sets
+    assert (picks["ours"].model.svgd, picks["ours"].model.likelihood) == ("amortized", "minibatch")
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
                 "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
                 "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
@@ -102,7 +103,11 @@ def test_chain_paper_settings(compose_cfg):
     assert (m.fit.steps, m.fit.epochs, m.fit.every) == (10, None, 1)
     assert (cfg.policy.iterations, cfg.policy.rollouts) == (25, 10)
     assert cfg.experiment.episodes == 30
-    assert (m.prior_points, m.prior_repulsion, m.prior_scale) == ("domain", 1e-3, 0.1)  # docs/chain.md
+    # the function-space SVGD with the exact likelihood on the 80 inputs (docs/chain.md)
+    assert (m.svgd, m.measurement, m.kernel, m.likelihood, m.repulsion) == ("functional", "domain", "pointwise",
+                                                                             "domain", 1.0)
+    assert m.prior_points == "none"
+    validate(cfg)
 
 
 def test_chain_supplement_is_the_literal_recipe(compose_cfg):
@@ -112,7 +117,7 @@ def test_chain_supplement_is_the_literal_recipe(compose_cfg):
     assert (cfg.env.name, m.name, m.ensemble_size, list(m.hidden_sizes), m.activation) == ("chain", "generator", 5, [256] * 4, "tanh")
     assert (m.lr, m.weight_decay, m.fit.epochs, m.fit.steps) == (1e-4, 1e-6, 10, None)
     assert (cfg.policy.name, cfg.policy.leaf, cfg.policy.backup, cfg.policy.depth) == ("mcts_supplement", "rollouts", "mean", 10)
-    assert (m.prior_points, m.repulsion) == ("none", 1e-3)  # amortized SVGD on the minibatch alone
+    assert (m.svgd, m.prior_points, m.repulsion) == ("amortized", "none", 1e-3)  # on the minibatch alone
 
 
 def test_supplement_planner_stays_reachable_as_a_preset(compose_cfg):

@@ -11,10 +11,17 @@ env:
   n_states: 40
   layout_seed: 0        # seeds the fixed per-state flip of which action moves right
   episode_length: null  # null: n_states + 9
-  # model=generator's model.prior_points here (not passed to gymnasium.make): domain runs SVGD on every
-  # (state, action) input towards a N(0, .) prior, which keeps the generator's models apart off the
-  # data (docs/chain.md); none is the supplement's SVGD on the minibatch alone.
-  generator_prior: domain
+  # model=generator's SVGD variant here (not passed to gymnasium.make; conf/model/generator.yaml reads
+  # it): function-space SVGD on the chain's 80 (state, action) inputs, one kernel per input, with the
+  # exact likelihood of every transition and a N(0, 1) prior on each prediction, so the models
+  # settle where there is data and stay apart where there is none (docs/chain.md). The supplement's
+  # amortized step on the minibatch: env=chain_supplement, or model.svgd=amortized.
+  generator:
+    svgd: functional
+    measurement: domain
+    kernel: pointwise
+    likelihood: domain
+    repulsion: 1.0
 
 # The supplement's chain models: E=5, 4 layers of 256, tanh, weight decay 1e-6 (decoupled:
 # docs/methods.md section 1); models predict the next state's one-hot. The supplement fits "10 epochs"

@@ -8,7 +8,7 @@ defaults:
   - _self_
 
 env:
-  generator_prior: none   # the generator's plain amortized SVGD on the minibatch
+  generator: null         # the generator's plain amortized SVGD on the minibatch (the supplement)
 
 model:
   lr: 1.0e-4
