@@ -370,10 +370,10 @@ def test_domain_prior_keeps_the_generator_apart_off_the_data():
     assert unvisited > 3 * unvisited_0, (unvisited, unvisited_0)
 
 
-def _fit_counts_toy(**kw):
+def _counts_toy(**kw) -> torch.Tensor:
     """12-state one-hot toy: s -> s+1 seen once (state 0), 6 times (state 1), 30 times (state 2),
-    plus 200 transitions on states 6-9. Returns the models' mean prediction of the true next state
-    at states 0-2, and their spread (summed over outputs) on the visited and unvisited inputs."""
+    plus 200 transitions on states 6-9; a generator with ``kw`` fitted 1500 steps on it. Returns 64
+    sampled models' predictions on every (state, action) input, (64, 24, 12)."""
     torch.manual_seed(0)
     eye, counts = torch.eye(12), (1, 6, 30)
     s_bulk = torch.randint(6, 10, (200,), generator=torch.Generator().manual_seed(3))
@@ -387,10 +387,19 @@ def _fit_counts_toy(**kw):
     model.set_input_domain(all_obs, all_act)
     model.fit(obs, act, nxt)
     with torch.no_grad():
-        pred = model.sample(64).predict(all_obs, all_act).mean  # (64, 24, 12)
+        return model.sample(64).predict(all_obs, all_act).mean
+
+
+COUNTS_TOY_VISITED = [1, 3, 5, 13, 15, 17, 19]  # action 1 at states 0-2 and 6-9
+
+
+def _fit_counts_toy(**kw):
+    """The counts toy: the models' mean prediction of the true next state at states 0-2, and their
+    spread (summed over outputs) on the visited and unvisited inputs."""
+    pred = _counts_toy(**kw)
     hits = [float(pred.mean(0)[2 * k + 1, k + 1]) for k in range(3)]
     visited = torch.zeros(24, dtype=torch.bool)
-    visited[[1, 3, 5, 13, 15, 17, 19]] = True  # action 1 at states 0-2 and 6-9
+    visited[COUNTS_TOY_VISITED] = True
     spread = pred.var(0).sum(-1)
     return hits, float(spread[visited].mean()), float(spread[~visited].mean())
 
@@ -432,26 +441,14 @@ def test_pointwise_svgd_is_the_joint_one_on_a_single_point_and_repels_like_autog
 
 
 def _counts_toy_spread(**kw):
-    """The counts toy of _fit_counts_toy; per count (1, 6, 30) the models' mean prediction of the true
-    next state and their spread (summed over outputs) at that input, and the mean unvisited spread."""
-    torch.manual_seed(0)
-    eye, counts = torch.eye(12), (1, 6, 30)
-    s_bulk = torch.randint(6, 10, (200,), generator=torch.Generator().manual_seed(3))
-    s = torch.cat([torch.full((c,), k) for k, c in enumerate(counts)] + [s_bulk])
-    obs, act, nxt = eye[s], torch.eye(2)[torch.ones_like(s)], eye[(s + 1).clamp(0, 11)]
-    model = Generator(obs_dim=12, act_dim=2, ensemble_size=5, hidden_sizes=[64, 64], activation="tanh",
-                      target="next_state", normalize=False, lr=1e-3, weight_decay=1e-6,
-                      fit={"steps": 1500, "batch_size": 32}, svgd="functional", repulsion=1.0,
-                      measurement="domain", kernel="pointwise", **kw)
-    all_s = torch.arange(12).repeat_interleave(2)
-    model.set_input_domain(eye[all_s], torch.eye(2).repeat(12, 1))
-    model.fit(obs, act, nxt)
-    with torch.no_grad():
-        pred = model.sample(64).predict(eye[all_s], torch.eye(2).repeat(12, 1)).mean  # (64, 24, 12)
+    """The counts toy with the functional step and a kernel per point: per count (1, 6, 30) the
+    models' mean prediction of the true next state and their spread at that input, and the mean
+    spread on unvisited inputs."""
+    pred = _counts_toy(svgd="functional", repulsion=1.0, measurement="domain", kernel="pointwise", **kw)
     spread = pred.var(0).sum(-1)  # (24,)
     hits = [float(pred.mean(0)[2 * k + 1, k + 1]) for k in range(3)]
     unvisited = torch.ones(24, dtype=torch.bool)
-    unvisited[[1, 3, 5, 13, 15, 17, 19]] = False
+    unvisited[COUNTS_TOY_VISITED] = False
     return hits, [float(spread[2 * k + 1]) for k in range(3)], float(spread[unvisited].mean())
 
 
