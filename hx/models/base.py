@@ -13,14 +13,14 @@ from hx.models.layers import ACTIVATIONS, INITS
 from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
 from hx.models.sampler import IndexSampler
-from hx.models.schedule import FitSchedule
+from hx.models.schedule import FitSchedule, Refitted
 from hx.params import Declared, Flag, Int, Num, OneOf, Sizes
 from hx.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
 
 
-class DynamicsModel(Declared, FittedState, nn.Module, ABC):
+class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
     """Base of the dynamics models: E functions of ``(s, a)`` predicting the next state.
 
     The networks see normalized ``cat(s, a)`` and predict the normalized target: the state delta
@@ -119,19 +119,8 @@ class DynamicsModel(Declared, FittedState, nn.Module, ABC):
         """
 
     # ---- shared machinery ------------------------------------------------------------------
-    @property
-    def fit_every(self) -> int:
-        """Environment steps between refits."""
-        return self.schedule.every
-
-    @property
-    def optimizer(self) -> torch.optim.Optimizer:
-        """Adam(W) over all parameters, built on first use (and after a from-scratch reset)."""
-        if self._optimizer is None:
-            self._optimizer = self._make_optimizer()
-        return self._optimizer
-
     def _make_optimizer(self) -> torch.optim.Optimizer:
+        """Adam(W) over all parameters (``optimizer`` builds it on first use, hx.models.schedule.Refitted)."""
         return make_adam(self.parameters(), self.lr, self.weight_decay, self.decoupled_weight_decay)
 
     def clip_gradients(self) -> None:

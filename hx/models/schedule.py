@@ -92,3 +92,26 @@ class FitSchedule(Declared):
         stats = {k: float(v) / steps for k, v in sums.items()}
         stats["steps"] = float(steps)
         return stats
+
+
+class Refitted:
+    """What a learned part refit on a :class:`FitSchedule` shares (the dynamics models, RND): the
+    env steps between refits, and its optimizer, built on first use by ``_make_optimizer`` (and
+    again after ``_optimizer`` is reset to None, as a from-scratch refit does)."""
+
+    schedule: FitSchedule
+    _optimizer: torch.optim.Optimizer | None
+
+    @property
+    def fit_every(self) -> int:
+        """Environment steps between refits."""
+        return self.schedule.every
+
+    @property
+    def optimizer(self) -> torch.optim.Optimizer:
+        if self._optimizer is None:
+            self._optimizer = self._make_optimizer()
+        return self._optimizer
+
+    def _make_optimizer(self) -> torch.optim.Optimizer:
+        raise NotImplementedError

@@ -9,7 +9,7 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from hx.models.schedule import FitSchedule
+from hx.models.schedule import FitSchedule, Refitted
 from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
@@ -58,7 +58,7 @@ class MLP(nn.Module):
         return x
 
 
-class RND(FittedState, nn.Module, IntrinsicReward):
+class RND(FittedState, Refitted, nn.Module, IntrinsicReward):
     """``r(s') = mean_k (g_hat(n(s')) - g(n(s')))_k^2``: a fixed random target net g, a trained g_hat.
 
     ``g, g_hat: R^d -> R^k`` are MLPs of the same shape, initialized independently; g is frozen
@@ -125,18 +125,10 @@ class RND(FittedState, nn.Module, IntrinsicReward):
         self.index_sampler = IndexSampler(1, self.schedule.batch_size, self.schedule.bootstrap, self.device)
         self._optimizer: torch.optim.Optimizer | None = None
 
-    # ---- schedule and optimizer ------------------------------------------------------------
-    @property
-    def fit_every(self) -> int:
-        """Environment steps between fits."""
-        return self.schedule.every
-
-    @property
-    def optimizer(self) -> torch.optim.Optimizer:
-        """Adam over g_hat's parameters, built on first use (and after a from-scratch reset)."""
-        if self._optimizer is None:
-            self._optimizer = make_adam(self.predictor.parameters(), self.lr, decoupled=False)
-        return self._optimizer
+    # ---- the optimizer ---------------------------------------------------------------------
+    def _make_optimizer(self) -> torch.optim.Optimizer:
+        """Adam over g_hat's parameters (``optimizer`` builds it on first use, hx.models.schedule.Refitted)."""
+        return make_adam(self.predictor.parameters(), self.lr, decoupled=False)
 
     # ---- the reward ------------------------------------------------------------------------
     def _inputs(self, obs: torch.Tensor) -> torch.Tensor:
