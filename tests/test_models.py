@@ -188,12 +188,16 @@ def _record_batches(model):
     return seen
 
 
-def test_members_see_own_permutations_continuing_across_fits():
+def _recorded_ensemble(n: int, fit: dict):
+    """n transitions, an ensemble with the schedule ``fit``, and the list its minibatches go to."""
     torch.manual_seed(0)
-    g = torch.Generator().manual_seed(1)
-    data = dynamics(12, g)
-    model = make(Ensemble, obs_dim=2, act_dim=2, fit={"steps": 2, "batch_size": 4})
-    seen = _record_batches(model)
+    data = dynamics(n, torch.Generator().manual_seed(1))
+    model = make(Ensemble, obs_dim=2, act_dim=2, fit=fit)
+    return data, model, _record_batches(model)
+
+
+def test_members_see_own_permutations_continuing_across_fits():
+    data, model, seen = _recorded_ensemble(12, {"steps": 2, "batch_size": 4})
     model.fit(*data)
     model.fit(*data)  # steps mode: the pass started in the first refit goes on
     one_pass = torch.cat(seen[:3], dim=1)  # (E, 12)
@@ -202,11 +206,7 @@ def test_members_see_own_permutations_continuing_across_fits():
 
 
 def test_epoch_mode_makes_whole_passes():
-    torch.manual_seed(0)
-    g = torch.Generator().manual_seed(1)
-    data = dynamics(10, g)
-    model = make(Ensemble, obs_dim=2, act_dim=2, fit={"epochs": 2, "batch_size": 4})
-    seen = _record_batches(model)
+    data, model, seen = _recorded_ensemble(10, {"epochs": 2, "batch_size": 4})
     assert model.fit(*data)["steps"] == 6
     for p in (torch.cat(seen[:3], 1), torch.cat(seen[3:], 1)):
         assert bool((p.sort(dim=1).values == torch.arange(10)).all())
