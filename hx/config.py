@@ -16,6 +16,11 @@ def is_set(node: DictConfig | None) -> bool:
     return node is not None and node.get("_target_") is not None
 
 
+def values(node: DictConfig) -> dict:
+    """A config node's resolved values, as the declared checks (``check_params``) read them."""
+    return OmegaConf.to_container(node, resolve=True)
+
+
 def build(node: DictConfig, **kwargs: Any) -> Any:
     """Instantiate a group node with the run-time arguments (obs_dim, device, ...) given here.
 

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 
 from hydra.utils import get_class
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from hx.config import ConfigError, env_kwargs, is_set
+from hx.config import ConfigError, env_kwargs, is_set, values
 from hx.params import Declared, Int, refuse
 from hx.policies.sac_agent import SACSettings
 
 
-class Job(Declared):
-    """The top-level keys of a job."""
+class TopLevel(Declared):
+    """The top-level keys of a job's config."""
 
     PARAMS = {"seed": Int(0)}
 
@@ -22,13 +22,13 @@ def validate(cfg: DictConfig) -> None:
     from hx.checkpoint import Checkpoints
     from hx.store_checks import check_tracking
 
-    Job.check_params({"seed": cfg.get("seed")})
+    TopLevel.check_params({"seed": cfg.get("seed")})
     device = str(cfg.get("device", "auto"))
     if not (device in ("auto", "cpu") or device.startswith("cuda")):
         refuse("device", device, "expected auto, cpu, cuda or cuda:N")
     if cfg.get("checkpoint") is None:
         refuse("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
-    Checkpoints.check_params(_params(cfg.checkpoint))
+    Checkpoints.check_params(values(cfg.checkpoint))
     check_tracking(cfg)
     _check_env(cfg)
     try:
@@ -79,10 +79,6 @@ def _declared(node: DictConfig, group: str) -> type:
     return cls
 
 
-def _params(node: DictConfig) -> dict:
-    return OmegaConf.to_container(node, resolve=True)
-
-
 def _check_policy(cfg: DictConfig) -> None:
     """The policy's own declared contract: env family, model and reward it needs, its parameters."""
     env, policy = cfg.env, cfg.policy
@@ -93,7 +89,7 @@ def _check_policy(cfg: DictConfig) -> None:
     reward_cls = get_class(cfg.reward._target_) if is_set(cfg.reward) else None
     cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
                       reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls)
-    params = _params(policy)
+    params = values(policy)
     cls.check_params(params)
     if "sac" in params:
         SACSettings.check_params(params["sac"] or {}, "sac")
@@ -108,7 +104,7 @@ def _check_task_agent(cfg: DictConfig) -> None:
     cls = _declared(node, "task_agent")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
                       reward=cfg.reward.get("name") if cfg.get("reward") is not None else None)
-    cls.check_params(_params(node))
+    cls.check_params(values(node))
 
 
 def _check_model_and_reward(cfg: DictConfig) -> None:
@@ -119,11 +115,12 @@ def _check_model_and_reward(cfg: DictConfig) -> None:
                                      "model=ensemble|generator|max_ensemble (or reward=rnd, which needs none)")
     if is_set(model):
         model_cls = _declared(model, "model")
-        model_cls.check_params(_params(model))
-        model_cls.check_env(_params(model), family=cfg.env.family, env=cfg.env.name)
+        model_params = values(model)
+        model_cls.check_params(model_params)
+        model_cls.check_env(model_params, family=cfg.env.family, env=cfg.env.name)
     if reward_cls is None:
         return
-    reward_cls.check_params(_params(reward))
+    reward_cls.check_params(values(reward))
     if is_set(model):
         members = model.ensemble_size
         if members < reward_cls.min_members:

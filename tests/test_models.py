@@ -474,8 +474,7 @@ def test_domain_likelihood_counts_every_transition_on_its_domain_point():
         model._counts = None
         model._domain_counts(x + 0.5, y)
     with pytest.raises(ConfigError, match="model.likelihood='domain' is not allowed"):
-        Generator.check_env({"svgd": "functional", "measurement": "box", "likelihood": "domain"},
-                            family="discrete", env="chain")
+        Generator.check_params({"svgd": "functional", "measurement": "box", "likelihood": "domain"})
 
 
 def test_paired_direction_is_the_authors_sum_over_the_reference_draw():

@@ -10,18 +10,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
+
+from hx.config import values
 
 from hx.params import Declared, Int, refuse
 
 if TYPE_CHECKING:
     from hx.resume import Resume
     from hx.tracking import Run
-
-
-def values(node: DictConfig) -> dict:
-    """A config node's resolved values, as the declared checks read them."""
-    return OmegaConf.to_container(node, resolve=True)
 
 
 class Experiment(Declared):

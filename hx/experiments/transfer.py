@@ -24,7 +24,7 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.rng_state import set_env_rng_state
-from hx.config import ConfigError, build_with, env_kwargs, is_set
+from hx.config import ConfigError, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import videos_for
@@ -37,7 +37,7 @@ from hx.resume import Resume, restore_rng
 from hx.tracking import Run
 from hx.utils import resolve_device, seed_everything
 from hx.job import hx_dir
-from hx.experiments.base import Steps, values
+from hx.experiments.base import Steps
 from hx.params import AnyOf, Declared, Flag, Int, OneOf, Text, refuse
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...

@@ -96,6 +96,16 @@ class Generator(SVGDSteps, DynamicsModel):
               "likelihood": OneOf(*LIKELIHOODS)}
 
     @classmethod
+    def check_params(cls, params, group: str | None = None) -> None:
+        """Each declared rule, then: the exact likelihood sums on the domain points, so it needs them."""
+        super().check_params(params, group)
+        if (params.get("svgd") == "functional" and params.get("likelihood") == "domain"
+                and params.get("measurement") != "domain"):
+            refuse(f"{cls.GROUP if group is None else group}.likelihood", "domain",
+                   "the likelihood is summed on the domain points, so it needs model.measurement=domain "
+                   "(a finite env); use model.likelihood=minibatch")
+
+    @classmethod
     def check_env(cls, params, *, family: str, env: str) -> None:
         functional = params.get("svgd") == "functional"
         if params.get("prior_points") == "domain" and family != "discrete" and not functional:
@@ -104,9 +114,6 @@ class Generator(SVGDSteps, DynamicsModel):
         if functional and params.get("measurement") == "domain" and family != "discrete":
             refuse("model.measurement", "domain", f"domain needs an env with a finite set of inputs (the chain), "
                                                   f"and env={env} is continuous; use model.measurement=box")
-        if functional and params.get("likelihood") == "domain" and params.get("measurement") != "domain":
-            refuse("model.likelihood", "domain", "the likelihood is summed on the domain points, so it needs "
-                                                 "model.measurement=domain (a finite env); use model.likelihood=minibatch")
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,
@@ -121,11 +128,9 @@ class Generator(SVGDSteps, DynamicsModel):
                                noise_std=noise_std, prior_std=prior_std, measurement=measurement,
                                measurement_points=measurement_points, box_margin=box_margin,
                                kernel=kernel, likelihood=likelihood))
-        self._paired = svgd == "paired"  # read by num_streams in the base constructor
+        self.svgd = svgd  # read by num_streams in the base constructor
         super().__init__(**kwargs)
-        self.svgd, self.measurement, self.kernel, self.likelihood = svgd, measurement, kernel, likelihood
-        if svgd == "functional" and likelihood == "domain" and measurement != "domain":
-            refuse("model.likelihood", "domain", "it needs measurement='domain'")
+        self.measurement, self.kernel, self.likelihood = measurement, kernel, likelihood
         self._counts: tuple[int, torch.Tensor, torch.Tensor] | None = None  # (N, (P,) counts, (P, d) mean targets)
         self.noise_std, self.prior_std = float(noise_std), float(prior_std)
         self.measurement_points, self.box_margin = int(measurement_points), float(box_margin)
@@ -155,7 +160,7 @@ class Generator(SVGDSteps, DynamicsModel):
     def num_streams(self) -> int:
         """1: SVGD compares all models on one shared minibatch; m for ``svgd="paired"``, whose
         models each draw their own minibatch (the authors' code)."""
-        return self.ensemble_size if self._paired else 1
+        return self.ensemble_size if self.svgd == "paired" else 1
 
     @torch.no_grad()
     def reset_parameters(self) -> None:

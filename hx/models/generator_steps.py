@@ -20,7 +20,7 @@ class SVGDSteps:
         ``prior_points="domain"``, also on the env's input domain towards the prior) or functional."""
         if self.svgd == "functional":
             return self._functional_step(x, y, idx)
-        if self._paired:
+        if self.svgd == "paired":
             return self._paired_step(x, y, idx)
         xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d)
         m = self.ensemble_size
@@ -30,7 +30,7 @@ class SVGDSteps:
         phi, info = svgd_direction(f.detach(), yb, 0.0 if with_prior else self.repulsion, self.likelihood_scale)
         outputs, directions = [f], [-phi]  # descend on -phi: parameters move along +phi
         if with_prior:
-            xp = self.input_norm.normalize(self._domain())  # (P, in)
+            xp = self._domain_inputs()  # (P, in)
             fp = ensemble_forward(xp.expand(m, *xp.shape), layers, self.activation)  # (m, P, d)
             zero = torch.zeros_like(fp[0])  # (P, d): the prior's mean
             phi_p, prior_info = svgd_direction(fp.detach(), zero, self.prior_repulsion, self.prior_scale)
@@ -80,7 +80,7 @@ class SVGDSteps:
     def _domain_step(self, x: torch.Tensor, y: torch.Tensor) -> dict[str, torch.Tensor]:
         """The functional step with the exact likelihood of all N transitions, summed per domain point."""
         counts, means = self._domain_counts(x, y)  # (P,), (P, d)
-        xp = self.input_norm.normalize(self._domain())  # (P, in)
+        xp = self._domain_inputs()  # (P, in)
         m = self.ensemble_size
         f = ensemble_forward(xp.expand(m, *xp.shape), self.generate(m), self.activation)  # (m, P, d)
         fd = f.detach()
@@ -97,7 +97,7 @@ class SVGDSteps:
         their targets; computed once per data set (a refit's steps share it)."""
         if self._counts is not None and self._counts[0] == x.shape[0]:
             return self._counts[1], self._counts[2]
-        xp = self.input_norm.normalize(self._domain())  # (P, in)
+        xp = self._domain_inputs()  # (P, in)
         dist, where = torch.cdist(x, xp).min(dim=1)  # (N,)
         if bool((dist > 1e-4).any()):
             raise ValueError("model.likelihood='domain': an input of the data is not one of the env's domain "
@@ -120,11 +120,15 @@ class SVGDSteps:
         """The functional step's extra inputs (normalized): the env's domain, or a fresh uniform draw
         in the data's range widened by ``box_margin`` of its width on each side."""
         if self.measurement == "domain":
-            return self.input_norm.normalize(self._domain())
+            return self._domain_inputs()
         low, high = x.min(0).values, x.max(0).values  # (in,)
         pad = self.box_margin * (high - low)
         u = torch.rand(self.measurement_points, x.shape[1], device=x.device)  # (M, in)
         return low - pad + u * (high - low + 2 * pad)
+
+    def _domain_inputs(self) -> torch.Tensor:
+        """(P, in) the env's whole input set, normalized as the data."""
+        return self.input_norm.normalize(self._domain())
 
     def _domain(self) -> torch.Tensor:
         if self.domain is None:

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
-from hx.params import AnyOf, Declared, Num, OneOf, Sizes
+from hx.params import AnyOf, Declared, Int, Num, OneOf, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
@@ -47,10 +47,9 @@ class SACSettings(Declared):
     buffer_size: int = 1_000_000
 
     GROUP = "sac"
-    PARAMS = {"learning_rate": Num(low=0), "batch_size": Num(low=1, integer=True, closed=True),
-              "alpha": AnyOf(Num(low=0), OneOf("auto")), "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1),
-              "tau": Num(low=0, high=1), "reward_scale": Num(low=0),
-              "buffer_size": Num(low=1, integer=True, closed=True)}
+    PARAMS = {"learning_rate": Num(low=0), "batch_size": Int(1), "alpha": AnyOf(Num(low=0), OneOf("auto")),
+              "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1), "tau": Num(low=0, high=1),
+              "reward_scale": Num(low=0), "buffer_size": Int(1)}
 
     def __post_init__(self) -> None:
         self.check_params(dataclasses.asdict(self))
