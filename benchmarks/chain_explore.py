@@ -10,16 +10,14 @@ medians of the wall times (target <= 3, issue 14). A run that has not tried ever
 """
 from __future__ import annotations
 
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import torch
 
+from benchmarks.chain_run import timed_hx_run
 from benchmarks.timing import stats
 
 METHODS = ("ours", "disagreement")
@@ -34,16 +32,10 @@ def one_run(method: str, seed: int, overrides: list[str], device: torch.device) 
 
     args = ["env=chain", f"method={method}", f"seed={seed}", f"device={device}", *overrides]
     with tempfile.TemporaryDirectory(prefix="hx-bench-") as tmp:
-        uri = f"sqlite:///{Path(tmp) / 'mlflow.db'}"
-        command = [sys.executable, "-m", "hx.cli", *args, f"hydra.run.dir={Path(tmp) / 'run'}", f"tracking.uri={uri}"]
-        env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "TQDM_DISABLE": "1"}
-        start = time.perf_counter()
-        proc = subprocess.run(command, cwd=tmp, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
-        wall = time.perf_counter() - start
-        if proc.returncode != 0:
-            raise RuntimeError(f"hx-run failed ({proc.returncode}): {' '.join(command)}\n"
-                               f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-        client = MlflowClient(tracking_uri=uri)
+        wall, timed_out = timed_hx_run(args, Path(tmp), TIMEOUT_S)
+        if timed_out:
+            raise RuntimeError(f"hx-run {' '.join(args)} did not finish in {TIMEOUT_S} s")
+        client = MlflowClient(tracking_uri=f"sqlite:///{Path(tmp) / 'mlflow.db'}")
         run = client.search_runs([client.get_experiment_by_name("hx").experiment_id])[0]
         full = run.data.metrics.get("episodes_to_full")
     return {"command": "hx-run " + " ".join(args), "wall_s": wall,

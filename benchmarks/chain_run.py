@@ -22,6 +22,24 @@ QUICK = [*RUN, "scale=smoke", "experiment.episodes=2", "env.n_states=10"]
 TIMEOUT_S = 300  # a run this slow misses the 3-minute target anyway; bounds make bench on a loaded machine
 
 
+def timed_hx_run(overrides: list[str], tmp: Path, timeout: float) -> tuple[float, bool]:
+    """``hx-run <overrides>`` in a subprocess, its output and MLflow store (``tmp/mlflow.db``) in
+    ``tmp``; (wall seconds, whether it was stopped at ``timeout``). A failed run raises."""
+    args = [sys.executable, "-m", "hx.cli", *overrides, f"hydra.run.dir={tmp / 'run'}",
+            f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}"]
+    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "TQDM_DISABLE": "1"}
+    start = time.perf_counter()
+    try:
+        proc = subprocess.run(args, cwd=tmp, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return time.perf_counter() - start, True
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise RuntimeError(f"hx-run failed ({proc.returncode}): {' '.join(args)}\n"
+                           f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return wall, False
+
+
 def run(*, quick: bool, device: torch.device) -> dict:
     """Run ``hx-run`` once (stopped after ``TIMEOUT_S``) and return its wall time and throughput."""
     overrides = [*(QUICK if quick else RUN), f"device={device}"]
@@ -29,21 +47,8 @@ def run(*, quick: bool, device: torch.device) -> dict:
     env_cfg = cfg.env
     steps_per_episode = env_cfg.episode_length or env_cfg.n_states + 9
     with tempfile.TemporaryDirectory(prefix="hx-bench-") as tmp:
-        args = [sys.executable, "-m", "hx.cli", *overrides, f"hydra.run.dir={Path(tmp) / 'run'}",
-                f"tracking.uri=sqlite:///{Path(tmp) / 'mlflow.db'}"]
-        env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "TQDM_DISABLE": "1"}
-        start = time.perf_counter()
-        try:
-            proc = subprocess.run(args, cwd=tmp, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            proc = None
-        wall = time.perf_counter() - start
+        wall, timed_out = timed_hx_run(overrides, Path(tmp), TIMEOUT_S)
     steps = int(cfg.experiment.episodes) * int(steps_per_episode)
-    result = {"command": "hx-run " + " ".join(overrides), "episodes": int(cfg.experiment.episodes),
-              "env_steps": steps, "wall_s": wall, "env_steps_per_s": steps / wall, "timed_out": proc is None}
-    if proc is None:  # stopped at TIMEOUT_S: wall_s is a lower bound, env_steps_per_s an upper one
-        return result
-    if proc.returncode != 0:
-        raise RuntimeError(f"hx-run failed ({proc.returncode}): {' '.join(args)}\n"
-                           f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    return result
+    # stopped at TIMEOUT_S: wall_s is a lower bound, env_steps_per_s an upper one
+    return {"command": "hx-run " + " ".join(overrides), "episodes": int(cfg.experiment.episodes),
+            "env_steps": steps, "wall_s": wall, "env_steps_per_s": steps / wall, "timed_out": timed_out}
