@@ -3,6 +3,7 @@ through hx-server (MLflow on PostgreSQL, artifacts served) and the same sweep st
 SQLite file; every run, metric step and artifact counted against what each job logged.
 
     python -m benchmarks.tracking_load [--jobs 100] [--n-jobs 4] [--episodes 10] [--write docs/tracking.md]
+    python -m benchmarks.tracking_load --jobs 4 --n-jobs 4 --restart-after 0.3 [--fault postgresql] ...
 
 What each job logged is its own ledger: the Hydra callback ``Ledger`` (added to the sweep with
 ``+hydra.callbacks.ledger``) wraps ``hx.tracking.Run.log_metrics`` and ``log_artifact`` in the job's
@@ -64,14 +65,17 @@ class Ledger(Callback):
         tracking.Run.log_metrics, tracking.Run.log_artifact, tracking.Run._ledger = metrics, artifact, True
 
 
-def _start_server(data_dir: Path, port: int) -> tuple[subprocess.Popen, str]:
+def _start_server(data_dir: Path, port: int) -> tuple[subprocess.Popen, int]:
+    """Start hx-server; its process and the port of the PostgreSQL it started."""
     proc = subprocess.Popen([sys.executable, "-m", "hx.server", "--data-dir", str(data_dir), "--port", str(port)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines = []
+    lines, pg_port = [], 0
     for line in proc.stdout:
         lines.append(line)
+        if line.startswith("[hx-server] PostgreSQL "):
+            pg_port = int(line.rsplit(":", 1)[1])
         if "tracking.uri=" in line:
-            return proc, line.split("tracking.uri=")[1].strip()
+            return proc, pg_port
     raise RuntimeError(f"hx-server exited with {proc.wait()}:\n{''.join(lines)}")
 
 
@@ -137,10 +141,13 @@ def _walk(client, run_id: str, path: str) -> list[str]:
 
 
 def _write(doc: Path, results: dict[str, Any], args: argparse.Namespace) -> None:
-    """Replace the section between <!-- tracking_load:begin/end --> (tracking_fault with --restart-after)."""
-    tag = "tracking_fault" if args.restart_after else "tracking_load"
+    """Replace the section between <!-- tracking_load:begin/end --> (tracking_fault with --restart-after,
+    tracking_fault_postgresql with --fault postgresql)."""
+    tag = ("tracking_fault" + ("_postgresql" if args.fault == "postgresql" else "")) if args.restart_after else "tracking_load"
     begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
     fault = f" --restart-after {args.restart_after:g}" if args.restart_after else ""
+    if args.restart_after and args.fault == "postgresql":
+        fault += f" --fault postgresql --away {args.away:g}"
     keys = ["wall_s", "jobs", "runs_under_parent", "parents", "finished", "steps_logged", "steps_found",
             "steps_missing", "steps_doubled", "artifacts_logged", "artifacts_found", "artifacts_missing"]
     rows = ["| store | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
@@ -164,16 +171,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n-jobs", type=int, default=4)
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--restart-after", type=float, default=0,
-                        help="fault run: stop hx-server this many s after a job's first metric step, start it again")
+                        help="fault run: this many s after a job's first metric step, stop --fault and start it again")
+    parser.add_argument("--fault", choices=["server", "postgresql"], default="server",
+                        help="what the fault run restarts: hx-server (MLflow and its PostgreSQL) or only the "
+                             "PostgreSQL under a running MLflow server")
+    parser.add_argument("--away", type=float, default=5.0, help="fault run with --fault postgresql: seconds it stays down")
     parser.add_argument("--write", default=None, help="the markdown file whose marked section gets the table")
     args = parser.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="hx-load-", dir="/tmp"))
     work.chmod(0o711)  # hx-server's PostgreSQL runs as an unprivileged user when we are root
     results: dict[str, Any] = {}
     port = free_port()
-    server = {"proc": _start_server(work / "server", port)[0]}
+    server = dict(zip(("proc", "pg_port"), _start_server(work / "server", port)))
 
     def restart() -> None:
+        if args.fault == "postgresql":
+            from hx.server import Postgres
+
+            pg = Postgres(work / "server", server["pg_port"])
+            pg.stop()
+            print(f"[tracking_load] PostgreSQL stopped under the running server mid-sweep; starting it in {args.away:g} s",
+                  flush=True)
+            time.sleep(args.away)
+            pg.start()
+            return
         server["proc"].terminate()
         server["proc"].wait(timeout=120)
         print("[tracking_load] hx-server stopped mid-sweep; starting it again", flush=True)
@@ -182,7 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     stores = [("hx-server (PostgreSQL)", f"http://127.0.0.1:{port}"),
               ("SQLite file", f"sqlite:///{work / 'mlflow.db'}")]
     if args.restart_after:
-        stores = [("hx-server (PostgreSQL), restarted mid-sweep", stores[0][1])]
+        what = "hx-server restarted" if args.fault == "server" else "its PostgreSQL restarted"
+        stores = [(f"hx-server (PostgreSQL), {what} mid-sweep", stores[0][1])]
     try:
         for name, store in stores:
             sweep_dir = work / name.split()[0] / "sweep"
