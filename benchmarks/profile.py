@@ -2,7 +2,9 @@
 
 Runs a few paper-scale steps of each named subject under ``torch.profiler`` (CPU, and CUDA where
 present) and prints the operators by self time: ``ensemble`` (a static-ensemble training step),
-``generator`` (a generator sample + SVGD step), ``imagination`` (one VecEnv step of 128 actors),
+``generator`` (a generator sample + SVGD step), ``chain_generator`` (one refit of ``env=chain
+method=ours`` as it ships: 10 function-space SVGD steps on the 80 inputs, on 300 chain transitions),
+``imagination`` (one VecEnv step of 128 actors),
 ``wrapper`` (the reward wrapper's intrinsic reward of one transition). The numbers behind the
 notes on the targets in docs/benchmarks.md; the profiler's own overhead inflates small operators.
 """
@@ -40,6 +42,17 @@ def _fitted(device):
     return cfg, env, model, data
 
 
+def chain_generator(device):
+    from benchmarks.generator_probe import chain_data
+
+    cfg = compose_config(["env=chain", "method=ours"])
+    (obs, act, nxt), (all_obs, all_act, _, _) = chain_data(int(cfg.env.n_states))
+    model = build_model(cfg, obs.shape[1], act.shape[1], device)
+    model.set_input_domain(all_obs.to(device), all_act.to(device))
+    data = [t.to(device) for t in (obs, act, nxt)]
+    return lambda: model.fit(*data)
+
+
 def imagination(device):
     cfg, env, model, (obs, act, next_obs) = _fitted(device)
     n = int(cfg.scale.imagination.n_actors)
@@ -57,7 +70,9 @@ def wrapper(device):
     return lambda: [wrapped.intrinsic(s, a, s2) for _ in range(STEPS)]
 
 
-SUBJECTS = {"ensemble": ensemble, "generator": generator, "imagination": imagination, "wrapper": wrapper}
+SUBJECTS = {"ensemble": ensemble, "generator": generator, "chain_generator": chain_generator,
+            "imagination": imagination, "wrapper": wrapper}
+CALLS = {"chain_generator": "one refit (model.fit.steps SVGD steps)"}  # what one profiled call is; else STEPS steps
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         fn()  # warm up: optimizer state, allocations
         with profile(activities=activities) as prof:
             fn()
-        print(f"== {name}: {STEPS} steps, operators by self time")
+        print(f"== {name}: {CALLS.get(name, f'{STEPS} steps')}, operators by self time")
         print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=args.rows))
     return 0
 
