@@ -63,6 +63,18 @@ def chain_data(n_states: int = 40, visited: int = 20, n: int = 300, seed: int = 
     return (eye[s], acts[a], eye[table[s, a]]), (eye[all_s], acts[all_a], table[all_s, all_a], all_s < visited)
 
 
+def shipped_chain_generator(device: torch.device):
+    """``env=chain method=ours``'s model as the config tree builds it, given the chain's input domain,
+    and ``chain_data``'s fixed transitions (obs, act, next_obs) on ``device``."""
+    from benchmarks.builders import build_model, compose_config
+
+    cfg = compose_config(["env=chain", "method=ours"])
+    (obs, act, nxt), (all_obs, all_act, _, _) = chain_data(int(cfg.env.n_states))
+    model = build_model(cfg, obs.shape[1], act.shape[1], device)
+    model.set_input_domain(all_obs.to(device), all_act.to(device))
+    return model, [t.to(device) for t in (obs, act, nxt)]
+
+
 def probe(cls: type, kwargs: dict, *, steps: int, samples: int, seed: int = 0) -> dict:
     (obs, act, nxt), (all_obs, all_act, all_next, seen) = chain_data()
     torch.manual_seed(seed)

@@ -17,6 +17,7 @@ from torch.profiler import ProfilerActivity, profile
 
 from benchmarks.builders import build_model, compose_config, env_dims, make_env, random_transitions
 from benchmarks.ensemble_step import PAPER, fit_bench
+from benchmarks.generator_probe import shipped_chain_generator
 from benchmarks.generator_step import GENERATOR
 from hx.config import build
 from hx.policies.imagination_env import ImaginationVecEnv
@@ -43,13 +44,7 @@ def _fitted(device):
 
 
 def chain_generator(device):
-    from benchmarks.generator_probe import chain_data
-
-    cfg = compose_config(["env=chain", "method=ours"])
-    (obs, act, nxt), (all_obs, all_act, _, _) = chain_data(int(cfg.env.n_states))
-    model = build_model(cfg, obs.shape[1], act.shape[1], device)
-    model.set_input_domain(all_obs.to(device), all_act.to(device))
-    data = [t.to(device) for t in (obs, act, nxt)]
+    model, data = shipped_chain_generator(device)
     return lambda: model.fit(*data)
 
 

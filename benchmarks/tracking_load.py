@@ -69,12 +69,12 @@ def _start_server(data_dir: Path, port: int) -> tuple[subprocess.Popen, int]:
     """Start hx-server; its process and the port of the PostgreSQL it started."""
     proc = subprocess.Popen([sys.executable, "-m", "hx.server", "--data-dir", str(data_dir), "--port", str(port)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines, pg_port = [], 0
+    lines, pg_port = [], None
     for line in proc.stdout:
         lines.append(line)
-        if line.startswith("[hx-server] PostgreSQL "):
+        if line.startswith("[hx-server] PostgreSQL "):  # "... on 127.0.0.1:<port>", printed before the URI
             pg_port = int(line.rsplit(":", 1)[1])
-        if "tracking.uri=" in line:
+        if "tracking.uri=" in line and pg_port is not None:
             return proc, pg_port
     raise RuntimeError(f"hx-server exited with {proc.wait()}:\n{''.join(lines)}")
 
@@ -143,11 +143,14 @@ def _walk(client, run_id: str, path: str) -> list[str]:
 def _write(doc: Path, results: dict[str, Any], args: argparse.Namespace) -> None:
     """Replace the section between <!-- tracking_load:begin/end --> (tracking_fault with --restart-after,
     tracking_fault_postgresql with --fault postgresql)."""
-    tag = ("tracking_fault" + ("_postgresql" if args.fault == "postgresql" else "")) if args.restart_after else "tracking_load"
+    if not args.restart_after:
+        tag, fault = "tracking_load", ""
+    elif args.fault == "server":
+        tag, fault = "tracking_fault", f" --restart-after {args.restart_after:g}"
+    else:
+        tag = "tracking_fault_postgresql"
+        fault = f" --restart-after {args.restart_after:g} --fault postgresql --away {args.away:g}"
     begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
-    fault = f" --restart-after {args.restart_after:g}" if args.restart_after else ""
-    if args.restart_after and args.fault == "postgresql":
-        fault += f" --fault postgresql --away {args.away:g}"
     keys = ["wall_s", "jobs", "runs_under_parent", "parents", "finished", "steps_logged", "steps_found",
             "steps_missing", "steps_doubled", "artifacts_logged", "artifacts_found", "artifacts_missing"]
     rows = ["| store | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
@@ -182,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     work.chmod(0o711)  # hx-server's PostgreSQL runs as an unprivileged user when we are root
     results: dict[str, Any] = {}
     port = free_port()
-    server = dict(zip(("proc", "pg_port"), _start_server(work / "server", port)))
+    server = dict(zip(("proc", "pg_port"), _start_server(work / "server", port)))  # hx-server picks PostgreSQL's port
 
     def restart() -> None:
         if args.fault == "postgresql":
@@ -198,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
         server["proc"].terminate()
         server["proc"].wait(timeout=120)
         print("[tracking_load] hx-server stopped mid-sweep; starting it again", flush=True)
-        server["proc"] = _start_server(work / "server", port)[0]
+        server["proc"], server["pg_port"] = _start_server(work / "server", port)
 
     stores = [("hx-server (PostgreSQL)", f"http://127.0.0.1:{port}"),
               ("SQLite file", f"sqlite:///{work / 'mlflow.db'}")]

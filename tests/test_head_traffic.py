@@ -1,25 +1,32 @@
-"""``benchmarks.head_traffic``: its parameter count is the shipped chain generator's, and its floor
-is the sum of the passes it timed (docs/benchmarks.md, "Chain generator step")."""
+"""``benchmarks.head_traffic``: it counts every output head of the shipped chain generator, and its
+floor is the sum of the passes it timed (docs/benchmarks.md, "Chain generator step")."""
 from __future__ import annotations
 
 import math
 
+import pytest
 import torch
 
 from benchmarks import head_traffic
-from benchmarks.builders import build_model, compose_config
+from benchmarks.generator_probe import shipped_chain_generator
 
 
-def test_the_counted_heads_are_those_of_the_chain_generator_as_shipped():
-    cfg = compose_config(["env=chain", "method=ours"])
-    model = build_model(cfg, int(cfg.env.n_states), 2, torch.device("cpu"))
-    heads = [*model.head_weights, *model.head_biases, *model.bias_head_weights, *model.bias_head_biases]
-    assert sum(p.numel() for p in heads) == head_traffic.CHAIN_HEAD_PARAMS
+@pytest.fixture(scope="module")
+def measured():
+    return head_traffic.measure(copies=2)
 
 
-def test_the_floor_is_the_sum_of_the_timed_passes():
-    out = head_traffic.measure(copies=2)
-    assert set(out["chain_step_ms"]) == {"forward h @ A", "backward dY @ A^T", "gradient h^T @ dY (fresh)",
-                                         "fused AdamW"}
-    assert all(v > 0 and math.isfinite(v) for v in out["chain_step_ms"].values())
-    assert math.isclose(out["chain_step_floor_ms"], sum(out["chain_step_ms"].values()), abs_tol=0.3)
+def test_the_counted_heads_are_those_of_the_chain_generator_as_shipped(measured):
+    model, _ = shipped_chain_generator(torch.device("cpu"))
+    width = model.generator_hidden[-1]
+    # per target layer (in, out): a (width, in*out) weight head and a (width, out) bias head, with biases
+    assert measured["chain_head_params"] == sum((width + 1) * (i * o + o) for i, o in model.shapes)
+    hidden = sum(p.numel() for p in [*model.hidden_weights, *model.hidden_biases])
+    assert measured["chain_head_params"] + hidden == sum(p.numel() for p in model.parameters())
+
+
+def test_the_floor_is_the_sum_of_the_timed_passes(measured):
+    assert set(measured["chain_step_ms"]) == {"forward h @ A", "backward dY @ A^T", "gradient h^T @ dY (fresh)",
+                                              "fused AdamW"}
+    assert all(v > 0 and math.isfinite(v) for v in measured["chain_step_ms"].values())
+    assert math.isclose(measured["chain_step_floor_ms"], sum(measured["chain_step_ms"].values()), abs_tol=0.3)
