@@ -143,7 +143,7 @@ def test_command_line_groups_override_the_preset(compose_cfg):
         (["env.n_states=1"], "env.n_states=1", ">= 2"),
         (["experiment.episodes=0"], "experiment.episodes=0", "an integer >= 1"),
         (["policy.backup=median"], "policy.backup='median'", "mean or max"),
-        (["model.activation=gelu"], "model.activation='gelu'", "tanh, relu or swish"),
+        (["model.activation=gelu"], "model.activation='gelu'", "tanh, relu, swish or leaky_relu"),
         (["model.fit.epochs=3"], "model.fit.epochs / model.fit.steps", "exactly one"),
         (["reward=jrd"], "reward='jrd'", "max_ensemble"),
         (["method=random", "policy=mcts"], "policy='mcts'", "learned models"),

@@ -477,12 +477,13 @@ def test_domain_likelihood_counts_every_transition_on_its_domain_point():
         Generator.check_params({"svgd": "functional", "measurement": "box", "likelihood": "domain"})
 
 
-def test_paired_direction_is_the_authors_sum_over_the_reference_draw():
-    """svgd=paired: phi(B_j)(l) = (1/m) sum_i [K_l(A_i, B_j) score_i(l) + alpha grad_{A_i} K_l(A_i, B_j)],
-    written out with loops; the repulsive part points from the A_i towards B_j."""
+def test_paired_repel_direction_is_the_svgd_sum_over_the_reference_draw():
+    """svgd=paired_repel: phi(B_j)(l) = (1/m) sum_i [K_l(A_i, B_j) score_i(l) + alpha grad_{A_i} K_l(A_i, B_j)],
+    written out with loops; the repulsive part points from the A_i towards B_j. (svgd=paired, the
+    authors' sign: tests/test_generator_authors.py.)"""
     g = torch.Generator().manual_seed(0)
     fa, fb, y = (torch.randn(4, 3, 2, generator=g) for _ in range(3))
-    phi, _ = paired_direction(fa, fb, y, 0.5, 1.0)
+    phi, _ = paired_direction(fa, fb, y, 0.5, 1.0, form="repel")
     expected = torch.zeros_like(fb)
     for l in range(3):
         dist = torch.tensor([[float((fb[j, l] - fa[i, l]).pow(2).sum()) for j in range(4)] for i in range(4)])
@@ -492,7 +493,7 @@ def test_paired_direction_is_the_authors_sum_over_the_reference_draw():
                 k = torch.exp(-dist[i, j] / h)
                 expected[j, l] += k * (-2.0) * (fb[i, l] - y[i, l]) + 0.5 * k * (2.0 / h) * (fb[j, l] - fa[i, l])
     assert torch.allclose(phi, expected / 4, atol=1e-5)
-    only_repulsion, _ = paired_direction(fa, fb, fb, 1.0, 1.0)  # zero residuals: the repulsion alone
+    only_repulsion, _ = paired_direction(fa, fb, fb, 1.0, 1.0, form="repel")  # zero residuals: the repulsion alone
     centre = fa.mean(0, keepdim=True)
     assert float(((fb - centre) * only_repulsion).sum()) > 0  # pushes B away from draw A
 
@@ -554,7 +555,7 @@ def test_validation_messages():
         make(Ensemble, ensemble_size=0)
     with pytest.raises(ValueError, match=r"model.lr=-1 is not allowed: expected a number > 0"):
         make(Ensemble, lr=-1)
-    with pytest.raises(ValueError, match=r"model.activation='gelu' is not allowed: expected tanh, relu or swish"):
+    with pytest.raises(ValueError, match=r"model.activation='gelu' is not allowed: expected tanh, relu, swish or leaky_relu"):
         make(Ensemble, activation="gelu")
     with pytest.raises(ValueError, match="repulsion"):
         make(Generator, repulsion=-1.0)

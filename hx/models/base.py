@@ -32,7 +32,7 @@ class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
         ensemble_size: E, the number of members (for the generator: models per SVGD step and the
             default size of ``sample``).
         hidden_sizes: widths of the hidden layers of each member.
-        activation: hidden activation, one of ``tanh``, ``relu``, ``swish``.
+        activation: hidden activation, one of ``tanh``, ``relu``, ``swish``, ``leaky_relu`` (slope 0.01).
         target: ``"delta"`` or ``"next_state"``.
         normalize: standardize inputs and targets with statistics refit at each ``fit``.
         lr: Adam learning rate.
@@ -139,6 +139,12 @@ class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
                 raise ValueError(f"{name} must have shape ({n}, {dim}), got {tuple(t.shape)}")
         y = next_obs - obs if self.target == "delta" else next_obs  # (N, d)
         return torch.cat([obs, act], dim=1), y
+
+    def state_statistics(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """The (d,) mean and std of the states the model was last fit on: the state part of its input
+        normalizer (mean 0, std 1 before the first fit or with ``normalize=false``). MAX normalizes
+        its exploration agent's states with these (hx.policies.explore_sac)."""
+        return self.input_norm.mean[: self.obs_dim].clone(), self.input_norm.std[: self.obs_dim].clone()
 
     def set_input_domain(self, obs: torch.Tensor, act: torch.Tensor) -> None:
         """Give the env's whole input set, where it is finite: (P, obs_dim) and (P, act_dim) in env

@@ -1,7 +1,9 @@
 """The paper's hypernetwork: one small generator per layer of the dynamics net, trained by SVGD.
 
-A model is a draw ``z ~ N(0, I)`` per target layer; a batch of m draws gives m models [supp]. The
-generator is trained by amortized SVGD in function space (main text eq. 4; docs/methods.md section 1).
+A model is a draw ``z ~ N(0, I)`` per target layer (or one draw shared by all layers, as the
+authors' code does); a batch of m draws gives m models [supp]. The generator is trained by amortized
+SVGD in function space (main text eq. 4; docs/methods.md section 1). The authors' own choices are
+options (docs/generator_authors.md) composed by ``model=generator_authors``.
 """
 from __future__ import annotations
 
@@ -12,11 +14,12 @@ import torch
 from torch import nn
 
 from hx.models.base import DynamicsModel
-from hx.models.layers import ensemble_forward, init_linear_, layer_dims, make_ensemble_params
+from hx.models.layers import (ensemble_forward, get_activation, init_linear_, init_orthogonal_, layer_dims,
+                              make_ensemble_params)
 from hx.models.sampled import SampledModels
 from hx.models.generator_steps import SVGDSteps
-from hx.models.svgd import KERNELS
-from hx.params import Int, Num, OneOf, Sizes, refuse
+from hx.models.svgd import BANDWIDTHS, KERNELS
+from hx.params import Flag, Int, Num, OneOf, Sizes, refuse
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
 # (x in [-2,-1] U [1,2], y = sin x, target net 1-64-64-1 ReLU, m=16, batch 64, lr 3e-3, 500 steps,
@@ -28,7 +31,11 @@ from hx.params import Int, Num, OneOf, Sizes, refuse
 DEFAULT_REPULSION = 3e-2
 DEFAULT_LIKELIHOOD_SCALE = 1.0
 PRIOR_POINTS = ("none", "domain")
-SVGD_VARIANTS = ("amortized", "functional", "paired")
+SVGD_VARIANTS = ("amortized", "functional", "paired", "paired_repel")
+PAIRED = ("paired", "paired_repel")  # the variants of the authors' two-draw step, one minibatch per model
+Z_SHARING = ("per_layer", "shared")
+GENERATOR_ACTIVATIONS = ("relu", "leaky_relu")
+GENERATOR_INITS = ("torch", "orthogonal")
 MEASUREMENTS = ("box", "domain")
 LIKELIHOODS = ("minibatch", "domain")
 
@@ -43,6 +50,18 @@ class Generator(SVGDSteps, DynamicsModel):
     Args:
         z_dim: dimension of each layer's noise draw.
         generator_hidden: hidden widths of each layer generator.
+        z_sharing: ``"per_layer"`` (the supplement: an independent z for each layer generator) or
+            ``"shared"`` (the authors' code: one z per model, fed to all L layer generators).
+        generator_activation: the generators' hidden activation, ``"relu"`` (the supplement) or
+            ``"leaky_relu"`` (the authors', slope 0.01).
+        generator_bias: whether the generators' own linear layers have biases (the authors': none).
+            The generated target layers have biases either way.
+        generator_init: ``"torch"`` (``nn.Linear``'s init of the hidden layers; heads scaled so that
+            generated weights start at about an ``nn.Linear`` init's spread) or ``"orthogonal"``
+            (the authors' ``orthogonal_init``: every generator weight matrix orthogonal, gain 1, the
+            biases, where there are any, as ``nn.Linear`` leaves them and zero on the heads).
+        bandwidth: the SVGD kernel's bandwidth rule in every variant: ``"median"`` (h = the median
+            squared distance) or ``"median_log"`` (h = median / log m, the authors' kernels.py).
         repulsion: alpha, the weight of SVGD's repulsive term; 0 switches it off.
         likelihood_scale: beta in ``log p_i = -beta * MSE(f_i)`` on the minibatch. Only the ratio
             ``repulsion / likelihood_scale`` matters much: both terms scale alike with the batch.
@@ -60,7 +79,9 @@ class Generator(SVGDSteps, DynamicsModel):
         svgd: ``"amortized"`` (the above: the supplement's step, with the domain prior as an extra
             step when asked), ``"paired"`` (the authors' code, :meth:`_paired_step`: the kernel
             between two independent draws, each model its own minibatch; ``repulsion`` and
-            ``likelihood_scale`` as in the amortized step) or ``"functional"``: function-space SVGD (Wang et al. 2019) with one
+            ``likelihood_scale`` as in the amortized step; the authors descend on the SVGD sum, so
+            its kernel term attracts the models to each other), ``"paired_repel"`` (the same step
+            with SVGD's repelling sign) or ``"functional"``: function-space SVGD (Wang et al. 2019) with one
             kernel on a measurement set (the minibatch and ``measurement_points`` further inputs) and
             the posterior's score there: the prior ``N(0, prior_std^2)`` on every normalized
             prediction plus the Gaussian likelihood ``N(y, noise_std^2)`` of the minibatch scaled by
@@ -93,7 +114,9 @@ class Generator(SVGDSteps, DynamicsModel):
               "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
               "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
               "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS),
-              "likelihood": OneOf(*LIKELIHOODS)}
+              "likelihood": OneOf(*LIKELIHOODS), "z_sharing": OneOf(*Z_SHARING),
+              "generator_activation": OneOf(*GENERATOR_ACTIVATIONS), "generator_bias": Flag(),
+              "generator_init": OneOf(*GENERATOR_INITS), "bandwidth": OneOf(*BANDWIDTHS)}
 
     @classmethod
     def check_params(cls, params, group: str | None = None) -> None:
@@ -121,15 +144,21 @@ class Generator(SVGDSteps, DynamicsModel):
                  prior_repulsion: float = 1e-3, prior_scale: float = 0.1, svgd: str = "amortized",
                  noise_std: float = 0.1, prior_std: float = 1.0, measurement: str = "box",
                  measurement_points: int = 64, box_margin: float = 0.5, kernel: str = "joint",
-                 likelihood: str = "minibatch", **kwargs):
+                 likelihood: str = "minibatch", z_sharing: str = "per_layer",
+                 generator_activation: str = "relu", generator_bias: bool = True,
+                 generator_init: str = "torch", bandwidth: str = "median", **kwargs):
         self.check_params(dict(z_dim=z_dim, generator_hidden=generator_hidden, repulsion=repulsion,
                                likelihood_scale=likelihood_scale, prior_points=prior_points,
                                prior_repulsion=prior_repulsion, prior_scale=prior_scale, svgd=svgd,
                                noise_std=noise_std, prior_std=prior_std, measurement=measurement,
                                measurement_points=measurement_points, box_margin=box_margin,
-                               kernel=kernel, likelihood=likelihood))
+                               kernel=kernel, likelihood=likelihood, z_sharing=z_sharing,
+                               generator_activation=generator_activation, generator_bias=generator_bias,
+                               generator_init=generator_init, bandwidth=bandwidth))
         self.svgd = svgd  # read by num_streams in the base constructor
         super().__init__(**kwargs)
+        self.z_sharing, self.generator_activation = z_sharing, generator_activation
+        self.generator_bias, self.generator_init, self.bandwidth = generator_bias, generator_init, bandwidth
         self.measurement, self.kernel, self.likelihood = measurement, kernel, likelihood
         self._counts: tuple[int, torch.Tensor, torch.Tensor] | None = None  # (N, (P,) counts, (P, d) mean targets)
         self.noise_std, self.prior_std = float(noise_std), float(prior_std)
@@ -141,49 +170,82 @@ class Generator(SVGDSteps, DynamicsModel):
         self.repulsion, self.likelihood_scale = float(repulsion), float(likelihood_scale)
         self.shapes = layer_dims(self.in_dim, self.hidden_sizes, self.out_dim)  # target net, L layers
         n_layers, width = len(self.shapes), generator_hidden[-1]
-        # Hidden part of the L generators, stacked: (L, z_dim, 64), (L, 64, 64), biases (L, 1, .).
+        # Hidden part of the L generators, stacked: (L, z_dim, 64), (L, 64, 64), biases (L, 1, .)
+        # (an empty list without generator_bias).
         self.hidden_weights, self.hidden_biases = make_ensemble_params(
             n_layers, layer_dims(z_dim, generator_hidden[:-1], width), self.device)
+        if not generator_bias:
+            self.hidden_biases = nn.ParameterList()
         # Output heads, one per target layer, its weights' part (64, in_l*out_l) and its biases'
         # part (64, out_l) apart: one head of in_l*out_l + out_l outputs, stored in two so that
         # neither the forward splits its output nor the backward concatenates the gradients.
         self.head_weights = nn.ParameterList(
             nn.Parameter(torch.empty(width, i * o, device=self.device)) for i, o in self.shapes)
         self.head_biases = nn.ParameterList(
-            nn.Parameter(torch.empty(i * o, device=self.device)) for i, o in self.shapes)
+            nn.Parameter(torch.empty(i * o, device=self.device)) for i, o in self.shapes if generator_bias)
         self.bias_head_weights = nn.ParameterList(
             nn.Parameter(torch.empty(width, o, device=self.device)) for _, o in self.shapes)
         self.bias_head_biases = nn.ParameterList(
-            nn.Parameter(torch.empty(o, device=self.device)) for _, o in self.shapes)
+            nn.Parameter(torch.empty(o, device=self.device)) for _, o in self.shapes if generator_bias)
         self.reset_parameters()
+
+    @staticmethod
+    def _or_none(biases: nn.ParameterList, n: int) -> list[torch.Tensor | None]:
+        """The n biases of a list, or n Nones where the generator has no biases."""
+        return list(biases) if len(biases) else [None] * n
 
     def num_streams(self) -> int:
         """1: SVGD compares all models on one shared minibatch; m for ``svgd="paired"``, whose
         models each draw their own minibatch (the authors' code)."""
-        return self.ensemble_size if self.svgd == "paired" else 1
+        return self.ensemble_size if self.svgd in PAIRED else 1
 
     @torch.no_grad()
     def reset_parameters(self) -> None:
         """``nn.Linear`` init of the hidden part; heads scaled so generated weights start at about
-        the spread of an ``nn.Linear`` init of the target layer (std 1/sqrt(3 in_l)), zero mean."""
-        for w, b in zip(self.hidden_weights, self.hidden_biases):
+        the spread of an ``nn.Linear`` init of the target layer (std 1/sqrt(3 in_l)), zero mean.
+        ``generator_init="orthogonal"``: then every weight matrix orthogonal (the heads' weights
+        and bias-generating parts as one matrix), the heads' biases zero."""
+        hidden = list(zip(self.hidden_weights, self._or_none(self.hidden_biases, len(self.hidden_weights))))
+        for w, b in hidden:
             init_linear_(w, b)
+            if self.generator_init == "orthogonal":
+                init_orthogonal_(w)  # (L, in, out): each layer generator's matrix
+        heads = list(zip(self.shapes, self.head_weights, self._or_none(self.head_biases, len(self.shapes)),
+                         self.bias_head_weights, self._or_none(self.bias_head_biases, len(self.shapes))))
+        if self.generator_init == "orthogonal":
+            for (_, out), w, b, bw, bb in heads:
+                whole = torch.empty(w.shape[0], w.shape[1] + out, device=self.device)  # (64, in*out + out)
+                init_orthogonal_(whole)
+                w.copy_(whole[:, :-out])
+                bw.copy_(whole[:, -out:])
+                for bias in (b, bb):
+                    if bias is not None:
+                        bias.zero_()
+            return
         h = self._hidden(torch.randn(len(self.shapes), 256, self.z_dim, device=self.device))
         h_sq = h.pow(2).sum(-1).mean(-1).clamp_min(1e-12)  # (L,) E||h||^2 per layer generator
-        heads = zip(self.shapes, self.head_weights, self.head_biases, self.bias_head_weights,
-                    self.bias_head_biases, h_sq)
-        for (fan_in, out), w, b, bw, bb, hsq in heads:
+        for ((fan_in, out), w, b, bw, bb), hsq in zip(heads, h_sq):
             bound = 1.0 / math.sqrt(fan_in * float(hsq))  # Var(generated) = E||h||^2 bound^2 / 3
             whole = torch.empty(w.shape[0], w.shape[1] + out, device=self.device).uniform_(-bound, bound)
             w.copy_(whole[:, :-out])  # the same draws as one (64, in*out + out) head
             bw.copy_(whole[:, -out:])
-            b.zero_()
-            bb.zero_()
+            for bias in (b, bb):
+                if bias is not None:
+                    bias.zero_()
 
     def _hidden(self, z: torch.Tensor) -> torch.Tensor:
         """(L, m, z_dim) noise -> (L, m, 64) last hidden features of every layer generator."""
-        layers = list(zip(self.hidden_weights, self.hidden_biases))
-        return torch.relu(ensemble_forward(z, layers, "relu"))
+        layers = list(zip(self.hidden_weights, self._or_none(self.hidden_biases, len(self.hidden_weights))))
+        act = self.generator_activation
+        return get_activation(act)(ensemble_forward(z, layers, act))
+
+    def codes(self, m: int) -> torch.Tensor:
+        """(L, m, z_dim) fresh codes of m models: one z per layer generator (``per_layer``) or one
+        per model, the same for all L layer generators (``shared``)."""
+        n_layers = len(self.shapes)
+        if self.z_sharing == "shared":
+            return torch.randn(1, m, self.z_dim, device=self.device).expand(n_layers, m, self.z_dim)
+        return torch.randn(n_layers, m, self.z_dim, device=self.device)
 
     def generate(self, m: int) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """Weights of m fresh models, differentiable w.r.t. the generator.
@@ -191,14 +253,14 @@ class Generator(SVGDSteps, DynamicsModel):
         Returns:
             Per target layer ``(W: (m, in, out), b: (m, 1, out))``.
         """
-        z = torch.randn(len(self.shapes), m, self.z_dim, device=self.device)  # (L, m, z) own draw per layer
-        feats = self._hidden(z).unbind(0)  # L x (m, 64)
+        feats = self._hidden(self.codes(m)).unbind(0)  # L x (m, 64)
         layers = []
-        heads = zip(self.shapes, feats, self.head_weights, self.head_biases, self.bias_head_weights,
-                    self.bias_head_biases)
+        n_layers = len(self.shapes)
+        heads = zip(self.shapes, feats, self.head_weights, self._or_none(self.head_biases, n_layers),
+                    self.bias_head_weights, self._or_none(self.bias_head_biases, n_layers))
         for (i, o), h, w, b, bw, bb in heads:
-            wf = torch.addmm(b, h, w)  # (m, i*o)
-            bf = torch.addmm(bb, h, bw)  # (m, o)
+            wf = h @ w if b is None else torch.addmm(b, h, w)  # (m, i*o)
+            bf = h @ bw if bb is None else torch.addmm(bb, h, bw)  # (m, o)
             layers.append((wf.view(m, i, o), bf.view(m, 1, o)))
         return layers
 

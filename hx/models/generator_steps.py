@@ -13,27 +13,30 @@ from hx.models.svgd import paired_direction, svgd_direction, svgd_from_score
 
 
 class SVGDSteps:
-    """``train_step`` of the generator: amortized (with the domain prior when asked), paired or functional."""
+    """``train_step`` of the generator: amortized (with the domain prior when asked), paired
+    (the authors' sign or SVGD's) or functional."""
 
     def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
         """One SVGD step of m = ensemble_size fresh models on ONE shared minibatch: amortized (with
         ``prior_points="domain"``, also on the env's input domain towards the prior) or functional."""
         if self.svgd == "functional":
             return self._functional_step(x, y, idx)
-        if self.svgd == "paired":
+        if self.svgd in ("paired", "paired_repel"):
             return self._paired_step(x, y, idx)
         xb, yb = x[idx[0]], y[idx[0]]  # (n, in), (n, d)
         m = self.ensemble_size
         layers = self.generate(m)
         f = ensemble_forward(xb.expand(m, *xb.shape), layers, self.activation)  # (m, n, d)
         with_prior = self.prior_points == "domain"  # then the repulsion acts on the domain points
-        phi, info = svgd_direction(f.detach(), yb, 0.0 if with_prior else self.repulsion, self.likelihood_scale)
+        phi, info = svgd_direction(f.detach(), yb, 0.0 if with_prior else self.repulsion, self.likelihood_scale,
+                                   self.bandwidth)
         outputs, directions = [f], [-phi]  # descend on -phi: parameters move along +phi
         if with_prior:
             xp = self._domain_inputs()  # (P, in)
             fp = ensemble_forward(xp.expand(m, *xp.shape), layers, self.activation)  # (m, P, d)
             zero = torch.zeros_like(fp[0])  # (P, d): the prior's mean
-            phi_p, prior_info = svgd_direction(fp.detach(), zero, self.prior_repulsion, self.prior_scale)
+            phi_p, prior_info = svgd_direction(fp.detach(), zero, self.prior_repulsion, self.prior_scale,
+                                               self.bandwidth)
             outputs.append(fp)
             directions.append(-phi_p)
             info["prior_bandwidth"] = prior_info["bandwidth"]
@@ -56,7 +59,7 @@ class SVGDSteps:
         score = fd * (-1.0 / self.prior_std ** 2)  # (m, n + M, d) the prior's score
         resid = yb - fd[:, :n]  # (m, n, d)
         score[:, :n] += (big_n / n / self.noise_std ** 2) * resid  # the likelihood's, for all N points
-        phi, info = svgd_from_score(fd, score, self.repulsion, self.kernel)
+        phi, info = svgd_from_score(fd, score, self.repulsion, self.kernel, self.bandwidth)
         info["loss"] = resid.pow(2).mean()
         self._step_along([f], [-phi])  # descend on -phi: parameters move along +phi
         return info
@@ -65,15 +68,19 @@ class SVGDSteps:
         """The authors' ``svgd_batch_values``: two independent draws A (detached, the kernel's
         reference) and B (trained) of m models, model i of both on its own minibatch i; per batch
         position l a kernel ``K_l(i, j)`` between ``A_i`` and ``B_j``, the score ``-2 beta (B_i - y_i)``
-        of the elementwise squared error, and ``phi(B_j) = (1/m) sum_i [K_l(i, j) score_i +
-        alpha grad_{A_i} K_l(i, j)]``, which repels B_j from the other draw."""
+        of the elementwise squared error, and ``phi(B_j) = (1/m) sum_i [K_l(i, j) score_i -+
+        alpha grad_{A_i} K_l(i, j)]``: minus for ``svgd="paired"`` (the authors' code, which descends
+        on the SVGD sum: the kernel term attracts B_j to the other draw), plus for
+        ``"paired_repel"`` (SVGD's sign: it repels). :func:`~hx.models.svgd.paired_direction`."""
         xb, yb = x[idx], y[idx]  # (m, n, in), (m, n, d): model i's own minibatch
         m = self.ensemble_size
         with torch.no_grad():
             fa = ensemble_forward(xb, self.generate(m), self.activation)  # (m, n, d)
         fb = ensemble_forward(xb, self.generate(m), self.activation)  # (m, n, d)
         b = fb.detach()
-        phi, info = paired_direction(fa, b, yb, self.repulsion, self.likelihood_scale)
+        form = "repel" if self.svgd == "paired_repel" else "authors"
+        phi, info = paired_direction(fa, b, yb, self.repulsion, self.likelihood_scale, form=form,
+                                     bandwidth=self.bandwidth)
         self._step_along([fb], [-phi])
         return info
 
@@ -86,7 +93,7 @@ class SVGDSteps:
         fd = f.detach()
         resid = means - fd  # (m, P, d); zero weight where a point has no data
         score = fd * (-1.0 / self.prior_std ** 2) + (counts[:, None] / self.noise_std ** 2) * resid
-        phi, info = svgd_from_score(fd, score, self.repulsion, self.kernel)
+        phi, info = svgd_from_score(fd, score, self.repulsion, self.kernel, self.bandwidth)
         seen = counts > 0
         info["loss"] = resid[:, seen].pow(2).mean() if bool(seen.any()) else resid.new_zeros(())
         self._step_along([f], [-phi])

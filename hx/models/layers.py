@@ -13,7 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-Weights = Sequence[tuple[torch.Tensor, torch.Tensor]]
+Weights = Sequence[tuple[torch.Tensor, torch.Tensor | None]]
 
 
 def swish(x: torch.Tensor) -> torch.Tensor:
@@ -25,16 +25,18 @@ ACTIVATIONS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {
     "tanh": torch.tanh,
     "relu": torch.relu,
     "swish": swish,
+    "leaky_relu": F.leaky_relu,  # slope 0.01, torch's default (the authors' target nets and generators)
 }
 
 
 # Activations applied in place to the fresh output of each layer's baddbmm: one (E, B, out) tensor
 # less to allocate (and, on a CPU, to page in) per hidden layer. Autograd allows it: baddbmm's
 # backward does not read its output, and relu's and tanh's backward read only theirs. Swish's reads
-# its input, so it stays out of place.
+# its input, so it stays out of place. Leaky ReLU's (positive slope) reads its output's sign.
 INPLACE_ACTIVATIONS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {
     "tanh": torch.tanh_,
     "relu": torch.relu_,
+    "leaky_relu": F.leaky_relu_,
 }
 
 
@@ -57,7 +59,7 @@ def ensemble_forward(x: torch.Tensor, weights: Weights, activation: str) -> torc
 
     Args:
         x: (E, B, in) inputs, one batch per member (an expanded (B, in) tensor is fine).
-        weights: per layer ``(W: (E, in, out), b: (E, 1, out))``.
+        weights: per layer ``(W: (E, in, out), b: (E, 1, out) or None)``; None: a layer without bias.
         activation: name of the hidden activation; none is applied after the last layer.
 
     Returns:
@@ -66,7 +68,7 @@ def ensemble_forward(x: torch.Tensor, weights: Weights, activation: str) -> torc
     act = INPLACE_ACTIVATIONS.get(activation) or get_activation(activation)
     last = len(weights) - 1
     for i, (w, b) in enumerate(weights):
-        x = torch.baddbmm(b, x, w)  # (E, B, out)
+        x = torch.bmm(x, w) if b is None else torch.baddbmm(b, x, w)  # (E, B, out)
         if i < last:
             x = act(x)
     return x
@@ -78,12 +80,22 @@ def layer_dims(in_dim: int, hidden_sizes: Sequence[int], out_dim: int) -> list[t
     return list(zip(dims[:-1], dims[1:]))
 
 
-def init_linear_(w: torch.Tensor, b: torch.Tensor) -> None:
-    """In place, like ``nn.Linear``: W and b uniform in +-1/sqrt(fan_in); w: (..., in, out)."""
+def init_linear_(w: torch.Tensor, b: torch.Tensor | None) -> None:
+    """In place, like ``nn.Linear``: W and b (when there is one) uniform in +-1/sqrt(fan_in); w: (..., in, out)."""
     bound = 1.0 / math.sqrt(w.shape[-2])
     with torch.no_grad():
         w.uniform_(-bound, bound)
-        b.uniform_(-bound, bound)
+        if b is not None:
+            b.uniform_(-bound, bound)
+
+
+def init_orthogonal_(w: torch.Tensor) -> None:
+    """In place, ``torch.nn.init.orthogonal_`` on each (in, out) matrix of a stack ``w: (..., in, out)``
+    (the authors' ``orthogonal_init`` of their generators): a square matrix has ``W^T W = I``, a
+    rectangular one orthonormal rows or columns, whichever are fewer."""
+    with torch.no_grad():
+        for mat in w.view(-1, *w.shape[-2:]):  # views: orthogonal_ fills w itself
+            torch.nn.init.orthogonal_(mat)
 
 
 INITS = ("torch", "max")

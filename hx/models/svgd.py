@@ -1,9 +1,25 @@
 """The SVGD direction in function space, for m models evaluated on the same minibatch."""
 from __future__ import annotations
 
+import math
+
 import torch
 
 MIN_BANDWIDTH = 1e-8  # guard of the median bandwidth: identical models give h = 0
+# The kernel's bandwidth h from the median squared distance: "median" (hx's rule, h = median) or
+# "median_log" (the authors' kernels.py, batch_rbf_xy: h = median / log m).
+BANDWIDTHS = ("median", "median_log")
+
+
+def bandwidth_from_median(median: torch.Tensor, m: int, rule: str) -> torch.Tensor:
+    """The bandwidth of ``rule`` (one of :data:`BANDWIDTHS`) from the median squared distance of m
+    particles (any shape), guarded below by :data:`MIN_BANDWIDTH`; ``median_log`` divides by
+    ``log m`` (m >= 2; with one particle there is nothing to divide and h is the median)."""
+    if rule == "median_log":
+        median = median / math.log(m) if m >= 2 else median
+    elif rule != "median":
+        raise ValueError(f"bandwidth must be one of {BANDWIDTHS}, got {rule!r}")
+    return median.clamp_min(MIN_BANDWIDTH)
 
 
 def pairwise_sq_dists(flat: torch.Tensor) -> torch.Tensor:
@@ -22,13 +38,13 @@ def median_offdiag(d: torch.Tensor) -> torch.Tensor:
     return d[iu[0], iu[1]].median()
 
 
-def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihood_scale: float
-                   ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihood_scale: float,
+                   bandwidth: str = "median") -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """SVGD update direction of every model's predictions (main text eq. 4, docs/methods.md section 1).
 
     ``log p_i = -beta * mean_{l, k} (f_i(x_l)_k - y_lk)^2``;
     ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2``; ``K_ij = exp(-d_ij / h)`` with h the median
-    off-diagonal d (detached, >= 1e-8); ``phi_i = (1/m) sum_j [K_ij grad_{f_j} log p_j +
+    off-diagonal d (over log m with ``bandwidth="median_log"``; detached, >= 1e-8); ``phi_i = (1/m) sum_j [K_ij grad_{f_j} log p_j +
     alpha grad_{f_j} K_ij]``, where ``sum_j grad_{f_j} K_ij = (2/(n h)) sum_j K_ij (f_i - f_j)``
     points from the others towards f_i: it pushes the models apart.
 
@@ -37,6 +53,7 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
         y: (n, d) targets.
         repulsion: alpha; 0 switches the repulsive term off.
         likelihood_scale: beta.
+        bandwidth: the bandwidth rule, one of :data:`BANDWIDTHS`.
 
     Returns:
         ``(phi: (m, n, d), info)``: the ascent direction, and detached scalars ``loss`` (mean MSE of
@@ -45,7 +62,7 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
     m, n, d = f.shape
     resid = f - y  # (m, n, d)
     grad_logp = (-2.0 * likelihood_scale / (n * d)) * resid  # (m, n, d) grad_{f_j} log p_j
-    phi, info = svgd_from_score(f, grad_logp, repulsion)
+    phi, info = svgd_from_score(f, grad_logp, repulsion, bandwidth=bandwidth)
     info["loss"] = resid.pow(2).mean()
     return phi, info
 
@@ -53,12 +70,12 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
 KERNELS = ("joint", "pointwise")
 
 
-def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kernel: str = "joint"
-                    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kernel: str = "joint",
+                    bandwidth: str = "median") -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """The SVGD direction of m particles f given the score ``grad_f log p`` at each of them.
 
     ``phi_i = (1/m) sum_j [K_ij score_j + alpha grad_{f_j} K_ij]`` with an RBF kernel on the
-    particles' predictions and the median bandwidth. ``kernel="joint"``: one kernel on the whole
+    particles' predictions and the median bandwidth (``bandwidth``: one of :data:`BANDWIDTHS`). ``kernel="joint"``: one kernel on the whole
     function, ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2`` (as :func:`svgd_direction`).
     ``kernel="pointwise"``: one kernel per point l on ``||f_i(x_l) - f_j(x_l)||^2`` with its own
     median bandwidth, so each point's d outputs are moved by SVGD in d dimensions instead of n*d,
@@ -69,19 +86,20 @@ def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kern
         score: (m, n, d) the log density's gradient at each model's predictions.
         repulsion: alpha; 0 switches the repulsive term off.
         kernel: ``"joint"`` or ``"pointwise"``.
+        bandwidth: ``"median"`` or ``"median_log"`` (:func:`bandwidth_from_median`).
 
     Returns:
         ``(phi: (m, n, d), info)`` with detached ``bandwidth`` (the mean over points for
         ``pointwise``) and, when alpha > 0, ``repulsion_ratio`` (|repulsive| / |driving| term).
     """
     if kernel == "pointwise":
-        return _pointwise(f, score, repulsion)
+        return _pointwise(f, score, repulsion, bandwidth)
     if kernel != "joint":
         raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
     m, n, d = f.shape
     flat = f.reshape(m, n * d)  # (m, n*d)
     dist = pairwise_sq_dists(flat) / n  # (m, m) d_ij
-    h = median_offdiag(dist).clamp_min(MIN_BANDWIDTH)  # ()
+    h = bandwidth_from_median(median_offdiag(dist), m, bandwidth)  # ()
     kernel = torch.exp(-dist / h)  # (m, m)
     drive = (kernel @ score.reshape(m, n * d)) / m  # (m, n*d)
     phi = drive
@@ -94,7 +112,7 @@ def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kern
     return phi.reshape(m, n, d), info
 
 
-def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float
+def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float, bandwidth: str
                ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """:func:`svgd_from_score` with one kernel per point: (n, m, m) kernels, batched over points."""
     m, n, d = f.shape
@@ -106,7 +124,7 @@ def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float
         h = dist.new_ones(n)
     else:
         iu = torch.triu_indices(m, m, offset=1, device=f.device)
-        h = dist[:, iu[0], iu[1]].median(dim=1).values.clamp_min(MIN_BANDWIDTH)  # (n,)
+        h = bandwidth_from_median(dist[:, iu[0], iu[1]].median(dim=1).values, m, bandwidth)  # (n,)
     kernel = torch.exp(-dist / h[:, None, None])  # (n, m, m)
     drive = (kernel @ sp) / m  # (n, m, d)
     phi = drive
@@ -119,33 +137,51 @@ def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float
     return phi.transpose(0, 1), info
 
 
+PAIRED_FORMS = ("authors", "repel")
+
+
 def paired_direction(fa: torch.Tensor, fb: torch.Tensor, y: torch.Tensor, repulsion: float,
-                     likelihood_scale: float) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+                     likelihood_scale: float, *, form: str = "authors", bandwidth: str = "median"
+                     ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """The direction of the authors' ``svgd_batch_values`` for the trained draw B.
 
     Per batch position l, a kernel between the reference draw A and B, ``K_l(i, j) = exp(-||A_i(l)
-    - B_j(l)||^2 / h_l)`` (``h_l`` the median over all (i, j)), the score of the elementwise squared
-    error ``score_i = -2 beta (B_i - y_i)``, and
-    ``phi(B_j)(l) = (1/m) sum_i [K_l(i, j) score_i(l) + alpha grad_{A_i} K_l(i, j)]``, whose second
-    term pushes B_j away from the A_i. Model i's position l may be another input than model j's
-    (each model has its own minibatch there, as in the authors' code).
+    - B_j(l)||^2 / h_l)`` (``h_l`` from the median over all m^2 pairs (i, j), :func:`bandwidth_from_median`),
+    the score of the elementwise squared error ``score_i = -2 beta (B_i - y_i)``, and
+
+    - ``form="authors"`` (what their code does): they hand ``g_j = (1/m) sum_i [K_l(i, j) 2 (B_i - y_i)
+      + alpha grad_{A_i} K_l(i, j)]`` to ``backward`` as the gradient of B_j and let Adam descend on
+      it, so B_j moves along ``phi = -g``: ``phi(B_j)(l) = (1/m) sum_i [K_l(i, j) score_i(l) - alpha
+      grad_{A_i} K_l(i, j)]`` (with beta = 1). The kernel term then ATTRACTS B_j towards the A_i.
+    - ``form="repel"`` (SVGD's sign, hx's ``svgd=paired_repel``): ``phi(B_j)(l) = (1/m) sum_i
+      [K_l(i, j) score_i(l) + alpha grad_{A_i} K_l(i, j)]``, which pushes B_j away from the A_i.
+
+    The driving term is the same in both and pulls every model towards its targets. Model i's
+    position l may be another input than model j's (each model has its own minibatch there, as in
+    the authors' code).
 
     Args:
         fa: (m, n, d) detached predictions of draw A; fb: (m, n, d) detached predictions of draw B.
         y: (m, n, d) targets of each model's minibatch.
         repulsion: alpha. likelihood_scale: beta.
+        form: ``"authors"`` or ``"repel"`` (:data:`PAIRED_FORMS`).
+        bandwidth: ``"median"`` or ``"median_log"`` (the authors': median / log m).
 
     Returns:
-        ``(phi: (m, n, d), info)`` with detached ``loss`` (B's mean squared error) and ``bandwidth``.
+        ``(phi: (m, n, d), info)``: B's ascent direction (the parameters move along +phi), with
+        detached ``loss`` (B's mean squared error) and ``bandwidth``.
     """
+    if form not in PAIRED_FORMS:
+        raise ValueError(f"form must be one of {PAIRED_FORMS}, got {form!r}")
     m = fb.shape[0]
     score = (-2.0 * likelihood_scale) * (fb - y)  # (m, n, d)
     a, b, s = fa.transpose(0, 1), fb.transpose(0, 1), score.transpose(0, 1)  # (n, m, d)
     diff = b[:, None, :, :] - a[:, :, None, :]  # (n, i, j, d): B_j - A_i
     dist = diff.pow(2).sum(-1)  # (n, m, m)
-    h = dist.flatten(1).median(dim=1).values.clamp_min(MIN_BANDWIDTH)  # (n,)
+    h = bandwidth_from_median(dist.flatten(1).median(dim=1).values, m, bandwidth)  # (n,)
     kernel = torch.exp(-dist / h[:, None, None])  # (n, i, j)
     drive = kernel.transpose(1, 2) @ s  # (n, j, d): sum_i K(i, j) score_i
     rep = (2.0 / h[:, None, None]) * (kernel[..., None] * diff).sum(1)  # (n, j, d): sum_i grad_{A_i} K(i, j)
-    phi = ((drive + repulsion * rep) / m).transpose(0, 1)  # (m, n, d)
+    sign = -1.0 if form == "authors" else 1.0
+    phi = ((drive + sign * repulsion * rep) / m).transpose(0, 1)  # (m, n, d)
     return phi, {"loss": (fb - y).pow(2).mean(), "bandwidth": h.mean()}
