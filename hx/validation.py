@@ -87,9 +87,9 @@ def _check_policy(cfg: DictConfig) -> None:
         return
     cls = _declared(policy, "policy")
     reward_cls = get_class(cfg.reward._target_) if is_set(cfg.reward) else None
-    cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
-                      reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls)
     params = values(policy)
+    cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
+                      reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls, params=params)
     cls.check_params(params)
     if "sac" in params:
         SACSettings.check_params(params["sac"] or {}, "sac")

@@ -6,5 +6,8 @@ defaults:
   - override /reward: rnd
   - override /policy: sac_reward
   - override /sac: exp
+policy:
+  agent:
+    normalize_states: false  # no dynamics model, so no model normalizer: the agent reads raw states
 method:
   name: rnd

@@ -12,4 +12,5 @@ updates: ${oc.select:scale.diff.updates,100}        # actor gradient steps after
 batch_size: ${oc.select:scale.diff.batch_size,256}  # real start states per gradient step
 horizon: 1                     # imagined steps per start state (>1: sum of rewards along the rollout)
 entropy_coef: 1.0e-3           # weight of log pi(a|s) in the loss; small: it faces a one-step reward
+normalize_states: true         # the actor reads states normalized by the model's normalizer (as MAX's agents)
 seed: ${seed}

@@ -3,6 +3,9 @@
 # n_actors parallel rollouts of `horizon` steps in the sampled models, the next state from one
 # randomly chosen model. The schedule's sizes come from the scale preset; the procedure's choices
 # below are MAX's by default (docs/fidelity.md has the source and the other value of each).
+defaults:
+  - agent: max                # MAX's agent: normalized states, actor penalty, clipping (conf/policy/agent)
+  - _self_
 _target_: hx.policies.sac_imagination.ImaginationSAC
 _partial_: true                # spaces, model, reward and device come from the run
 name: sac_imagination
@@ -19,5 +22,6 @@ reset_replay: true             # empty SAC's replay after the real updates (MAX)
 deterministic: true            # act in the real env with the mean action (MAX); false: sample
 resample: step                 # step: new models at every imagined step (authors); retrain: once per retraining
 retrain_each_episode: true     # retrain at every real episode start too (MAX); false: after refits only
+real_transitions: all          # all: the reactive updates see every real transition (MAX); whole_rows: rows of n_actors
 next_state: sample             # sample: a Gaussian model's imagined s' drawn from it (MAX); mean: its mean
 seed: ${seed}

@@ -29,6 +29,7 @@ from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import videos_for
 from hx.policies.learn_checkpoint import LearnCheckpoints
+from hx.policies.explore_sac import normalizes_states, set_state_normalization, state_normalization
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
@@ -96,8 +97,10 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     exp, tr = cfg.experiment, cfg.transfer
     training = resume.state if resume is not None and resume.resumed and "task" in resume.state else None
     source, explored, warmed = None, 0, 0
+    normalized = False  # the task agent reads states as the exploration agent did (its normalizer, frozen)
     if training is not None:
         explored, warmed = training["task"]["explored"], training["task"]["warmed"]
+        normalized = bool(training["task"].get("normalized_states", False))
     elif is_set(cfg.policy):
         if exp.explore_run_id:
             source, explored = load_exploration(log, exp.explore_run_id, device)
@@ -107,6 +110,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
                             resume=resume)
             save_exploration(found, cfg, log, out_dir, videos)
             source, explored = found.policy.agent, found.steps
+        normalized = normalizes_states(source)
 
     settings = SACSettings.create(tr.agent)
     make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
@@ -124,15 +128,17 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     checkpointing = None
     if resume is not None:
         checkpointing = LearnCheckpoints(resume.checkpoints, snapshot=lambda: {"task": {
-            "explored": explored, "warmed": warmed,
+            "explored": explored, "warmed": warmed, "normalized_states": normalized,
             "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)},
             "task_agent": task.get_state()}},
             step=lambda n: explored + warmed + n)
         env = checkpointing.wrap(env)
     agent = make_sac(env, settings, device=device, learning_starts=random_warmup, cls=task.sac_class,
-                     **task.sac_kwargs())
+                     normalized_states=normalized, **task.sac_kwargs())
     if source is not None:
-        init_actor_from(agent, source)
+        init_actor_from(agent, source)  # with the normalizer the actor was trained behind
+        if normalized:
+            set_state_normalization(agent, *state_normalization(source))  # the critics read the same states
         if tr.warmup:
             roll_into_buffer(source, env, agent, tr.warmup_steps, seed=cfg.seed)
             warmed = tr.warmup_steps

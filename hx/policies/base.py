@@ -8,7 +8,7 @@ default.
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -43,9 +43,10 @@ class Policy(Declared):
 
     @classmethod
     def check_choices(cls, name: str, *, family: str, env: str, model: str | None, reward: str | None,
-                      reward_cls: type | None) -> None:
+                      reward_cls: type | None, params: Mapping[str, Any] | None = None) -> None:
         """Raise :class:`hx.params.ConfigError` when the env, model or reward picked cannot work
-        with this policy (``name`` is its config option; model / reward None when not set)."""
+        with this policy (``name`` is its config option; model / reward None when not set;
+        ``params`` its resolved parameters)."""
         if family not in cls.families:
             refuse("policy", name, f"policy={name} {cls.family_reason}, but env={env} is a {family} env")
         if cls.needs_model and model is None:

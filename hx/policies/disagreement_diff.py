@@ -31,9 +31,10 @@ from gymnasium import spaces
 from hx.buffer import TransitionBuffer
 from hx.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.params import Int, Num, refuse
+from hx.params import Flag, Int, Num, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
+from hx.policies.explore_sac import set_state_normalization
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
 from hx.policies.sb3_logging import TrainLog
@@ -59,6 +60,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
         batch_size: real start states per gradient step (drawn with replacement from the buffer).
         horizon: imagined steps per start state; the rewards along the trajectory are summed.
         entropy_coef: weight of ``log pi(a|s)`` in the loss (a bonus on entropy); 0 disables it.
+        normalize_states: the actor reads states normalized with the model's normalizer, as it is at
+            each refit (as MAX's agents do, hx.policies.explore_sac); False: raw states.
         seed: seeds the draws of start states and followed models, and the action space.
         device: torch device of the actor.
         train_log: where the actor's loss goes (``sac/explore/actor_loss`` and ``n_updates``, at the
@@ -68,7 +71,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
     needs_model = needs_reward = True
     needs_reason = "differentiates an intrinsic reward through a learned model"
     PARAMS = {"updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
-              "seed": Int(0)}
+              "normalize_states": Flag(), "seed": Int(0)}
 
     @classmethod
     def check_choices(cls, name: str, *, reward_cls: type | None, **picked) -> None:
@@ -80,7 +83,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  updates: int = 100, batch_size: int = 256, horizon: int = 1,
-                 entropy_coef: float = DEFAULT_ENTROPY_COEF, seed: int = 0,
+                 entropy_coef: float = DEFAULT_ENTROPY_COEF, normalize_states: bool = True, seed: int = 0,
                  device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("policy=disagreement_diff differentiates an intrinsic reward through a "
@@ -89,7 +92,9 @@ class DifferentiableDisagreement(ExplorationPolicy):
         if reward.needs_next_obs:
             raise ValueError(f"policy=disagreement_diff ascends a reward of the predictions at (s, pi(s)); "
                              f"{type(reward).__name__} needs the observed next state (use reward=variance|jrd)")
-        self.check_params(dict(updates=updates, batch_size=batch_size, horizon=horizon, entropy_coef=entropy_coef))
+        self.check_params(dict(updates=updates, batch_size=batch_size, horizon=horizon, entropy_coef=entropy_coef,
+                               normalize_states=normalize_states))
+        self.normalize_states = bool(normalize_states)
         if not isinstance(action_space, spaces.Box) or not np.all(np.isfinite(action_space.low)) \
                 or not np.all(np.isfinite(action_space.high)):
             raise ValueError(f"policy=disagreement_diff needs a bounded Box action space, got {action_space}")
@@ -106,7 +111,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
         self.settings = dataclasses.replace(settings, buffer_size=1)
         venv = ImaginationVecEnv(observation_space, action_space, n_actors=1, horizon=1, seed=seed)
         log = None if train_log is None else train_log.writer("sac/explore")
-        self.agent = make_sac(venv, self.settings, device=self.device, log=log)
+        self.agent = make_sac(venv, self.settings, device=self.device, normalized_states=self.normalize_states, log=log)
         self.low = torch.as_tensor(action_space.low, dtype=torch.float32, device=self.device)  # (a,)
         self.high = torch.as_tensor(action_space.high, dtype=torch.float32, device=self.device)  # (a,)
         self.n_updates = 0  # refits trained on so far
@@ -152,6 +157,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
         obs, _, _ = buffer.tensors()  # (N, d)
         if obs.shape[0] == 0:
             raise ValueError("disagreement_diff.update needs a non-empty buffer of real states")
+        if self.normalize_states:
+            set_state_normalization(self.agent, *self.model.state_statistics())
         models = self.model.sample()
         optimizer = self.agent.actor.optimizer
         self.agent.actor.set_training_mode(True)

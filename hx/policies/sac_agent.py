@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from stable_baselines3 import SAC
+from stable_baselines3.common.buffers import ReplayBuffer
 
 from hx.params import AnyOf, Declared, Int, Num, OneOf, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
@@ -73,15 +74,21 @@ class SACSettings(Declared):
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
              train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1, cls: type[SAC] = SAC,
-             log: MLflowOutputFormat | None = None, **extra) -> SAC:
+             normalized_states: bool = False, log: MLflowOutputFormat | None = None, **extra) -> SAC:
     """An SB3 SAC (or subclass ``cls``, given ``extra`` arguments) on ``env`` with these settings,
     whose logger writes its training diagnostics to ``log`` only (None: nowhere; see
-    hx.policies.sb3_logging for who dumps it).
+    hx.policies.sb3_logging for who dumps it). With ``normalized_states`` its actor and critics
+    read states through :class:`hx.policies.explore_sac.NormalizedStates` (identity until set).
 
     No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
     the process once (``hx.utils.seed_everything``) and the env's spaces itself.
     """
+    policy_kwargs: dict = {"net_arch": list(settings.hidden_sizes)}
+    if normalized_states:
+        from hx.policies.explore_sac import NormalizedStates  # explore_sac builds on this module
+
+        policy_kwargs["features_extractor_class"] = NormalizedStates
     agent = cls(
         "MlpPolicy",
         env,
@@ -94,7 +101,7 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
         train_freq=train_freq,
         gradient_steps=gradient_steps,
         ent_coef=settings.alpha,
-        policy_kwargs={"net_arch": list(settings.hidden_sizes)},
+        policy_kwargs=policy_kwargs,
         device=device,
         verbose=0,
         **extra,
@@ -112,14 +119,34 @@ def save_agent(agent: SAC | None, path) -> Path | None:
     return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
 
 
+def real_replay(agent: SAC, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
+                next_obs: np.ndarray) -> ReplayBuffer:
+    """A replay buffer of ``agent``'s spaces holding every one of the N real transitions (N, ...).
+
+    The agent's own buffer stores rows of its ``n_envs`` (the imagination's actors) and samples
+    only whole rows, so it cannot hold N transitions when N is not a multiple of n_envs; this one
+    has one transition per row, as MAX's replay does. Actions are given in the env's action space
+    and stored as SB3 stores its own (rescaled to [-1, 1]); none is marked done (the real episodes
+    were truncated by time, never terminated).
+    """
+    n = obs.shape[0]
+    replay = ReplayBuffer(n + 1, agent.observation_space, agent.action_space, device=agent.device, n_envs=1)
+    replay.observations[:n, 0] = obs
+    replay.next_observations[:n, 0] = next_obs
+    replay.actions[:n, 0] = agent.policy.scale_action(actions)
+    replay.rewards[:n, 0] = rewards
+    replay.pos = n
+    return replay
+
+
 def add_transitions(agent: SAC, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
                     next_obs: np.ndarray) -> int:
-    """Append real transitions (N, ...) to ``agent``'s replay buffer, in rows of its n_envs.
+    """Append real transitions (N, ...) to ``agent``'s replay buffer, in whole rows of its n_envs.
 
-    SB3's buffer stores one row of ``n_envs`` transitions per add; the last N mod n_envs
-    transitions are dropped. Actions are given in the env's action space and stored as SB3 stores
-    its own (rescaled to [-1, 1]). None of them is marked done (the real episodes were truncated by
-    time, never terminated). Returns the number of transitions added.
+    SB3's buffer stores one row of ``n_envs`` transitions per add, so the last N mod n_envs
+    transitions - the newest - are dropped (``policy.real_transitions=whole_rows``, hx's earlier
+    behaviour; :func:`real_replay` keeps them all). Stored as :func:`real_replay` stores them.
+    Returns the number of transitions added.
     """
     n_envs = agent.replay_buffer.n_envs
     rows = obs.shape[0] // n_envs

@@ -11,7 +11,9 @@ After every refit of the dynamics model and at every real episode start, as MAX'
    imagined step, ``resample=step``; the first ``random_episodes`` of a fresh agent act randomly),
    with ``updates_per_episode`` gradient steps after each;
 then the real env is stepped with the agent's deterministic action (``deterministic``) until the
-next retraining.
+next retraining. The agent is MAX's (``agent``, hx.policies.explore_sac): it reads states normalized
+with the model's normalizer as it is at this retraining, and its actor loss and gradients carry
+MAX's penalty and clipping.
 """
 from __future__ import annotations
 
@@ -28,7 +30,8 @@ from hx.models.base import DynamicsModel
 from hx.params import Flag, Int, OneOf
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import NEXT_STATES, ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, save_agent
+from hx.policies.explore_sac import AgentTerms, set_state_normalization
+from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, real_replay, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
 from hx.policies.sb3_logging import TrainLog
 from hx.rewards.base import IntrinsicReward
@@ -36,6 +39,7 @@ from hx.rewards.base import IntrinsicReward
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
 STARTS = ("current", "buffer")
 RESAMPLE = ("step", "retrain")
+REAL_TRANSITIONS = ("all", "whole_rows")
 
 
 class ImaginationSAC(ExplorationPolicy):
@@ -64,6 +68,11 @@ class ImaginationSAC(ExplorationPolicy):
         next_state: ``"sample"`` (MAX): a probabilistic model's imagined next state is drawn from the
             followed member's Gaussian; ``"mean"`` (the authors, whose models are deterministic):
             its mean.
+        agent: what MAX's agent adds to SB3's SAC (:class:`AgentTerms` or a mapping of its fields:
+            state normalization, actor penalty, gradient clipping); None: SB3's SAC as it is.
+        real_transitions: ``"all"`` (MAX): the reactive updates sample every real transition;
+            ``"whole_rows"``: only the first ``n_actors * (N // n_actors)`` of them, which is what
+            fits the imagination replay's rows (the newest N mod n_actors are dropped).
         seed: seeds the imagination's draws and the action space.
         device: torch device of the agent.
         train_log: where SAC's training diagnostics go (``sac/explore/*``, logged at the end of a
@@ -76,7 +85,9 @@ class ImaginationSAC(ExplorationPolicy):
     PARAMS = {"n_actors": Int(1), "horizon": Int(1), "episodes": Int(1), "random_episodes": Int(0),
               "updates_per_episode": Int(1), "real_updates": Int(0), "fresh_agent": Flag(),
               "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
-              "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "seed": Int(0)}
+              "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES),
+              "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
+    NESTED = {"agent": AgentTerms}
 
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
@@ -84,13 +95,15 @@ class ImaginationSAC(ExplorationPolicy):
                  updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
                  start: str = "current", reset_replay: bool = True, deterministic: bool = True,
                  resample: str = "step", retrain_each_episode: bool = True, next_state: str = "sample",
-                 seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
+                 agent: AgentTerms | Mapping | None = None, real_transitions: str = "all", seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
                              "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
         self.check_params(dict(n_actors=n_actors, horizon=horizon, episodes=episodes, random_episodes=random_episodes,
                                updates_per_episode=updates_per_episode, real_updates=real_updates, start=start,
-                               resample=resample, next_state=next_state))
+                               resample=resample, next_state=next_state, real_transitions=real_transitions))
+        self.terms = AgentTerms.create(agent)
+        self.real_transitions = real_transitions
         self.start, self.resample = start, resample
         self.reset_replay, self.deterministic = bool(reset_replay), bool(deterministic)
         self.retrain_each_episode = bool(retrain_each_episode)
@@ -113,7 +126,7 @@ class ImaginationSAC(ExplorationPolicy):
         return make_sac(self.venv, self.settings, device=self.device,
                         learning_starts=self.random_episodes * per_episode,
                         train_freq=(self.horizon, "step"), gradient_steps=self.updates_per_episode,
-                        log=self.log)
+                        log=self.log, **self.terms.sac_kwargs())
 
     @torch.no_grad()
     def relabel(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
@@ -132,14 +145,13 @@ class ImaginationSAC(ExplorationPolicy):
             self.agent = self._new_agent()
         else:
             self.agent.learning_starts = 0  # random actions only for a fresh agent
+        if self.terms.normalize_states:  # the model's statistics as this refit left them
+            set_state_normalization(self.agent, *self.model.state_statistics())
         obs, act, next_obs = buffer.tensors()
         stats: dict[str, float] = {}
-        if self.real_updates > 0:
+        if self.real_updates > 0 and obs.shape[0] > 0:
             rewards = self.relabel(obs, act, next_obs) * self.settings.reward_scale
-            added = add_transitions(self.agent, obs.cpu().numpy(), act.cpu().numpy(),
-                                    rewards.cpu().numpy(), next_obs.cpu().numpy())
-            if added > 0:  # SB3 samples with replacement: any batch size works
-                self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
+            self._train_on_real(*(t.cpu().numpy() for t in (obs, act, rewards, next_obs)))
             stats["real_reward"] = float(rewards.mean()) / self.settings.reward_scale
         if self.reset_replay:
             self.agent.replay_buffer.reset()
@@ -153,6 +165,21 @@ class ImaginationSAC(ExplorationPolicy):
         stats["imagined_reward"] = self.venv.mean_reward()
         self.updates += 1
         return stats
+
+    def _train_on_real(self, obs: np.ndarray, act: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray) -> None:
+        """``real_updates`` gradient steps on the relabelled real transitions (N, ...). With
+        ``real_transitions="all"`` they sample a replay of all N (:func:`real_replay`), swapped in
+        for these steps; the agent's own replay then gets them too when it is not reset."""
+        if self.real_transitions == "all":
+            own, self.agent.replay_buffer = self.agent.replay_buffer, real_replay(self.agent, obs, act, rewards, next_obs)
+            try:  # SB3 samples with replacement: any batch size works
+                self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
+            finally:
+                self.agent.replay_buffer = own
+            if not self.reset_replay:
+                add_transitions(self.agent, obs, act, rewards, next_obs)
+        elif add_transitions(self.agent, obs, act, rewards, next_obs) > 0:
+            self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The agent's action (deterministic or sampled); uniformly random before the first update."""

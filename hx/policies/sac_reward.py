@@ -11,10 +11,11 @@ import torch
 from hx.buffer import TransitionBuffer
 from hx.checkpoint import Checkpoints
 from hx.models.base import DynamicsModel
-from hx.params import Int
+from hx.params import Int, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
+from hx.policies.explore_sac import AgentTerms, set_state_normalization
 from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DumpWhenDue, TrainLog
@@ -52,6 +53,9 @@ class RewardSAC(ExplorationPolicy):
         reward: the intrinsic reward.
         sac: SAC hyper-parameters (:class:`SACSettings` or a mapping of its fields).
         train_freq, gradient_steps: SB3's update schedule (one update per env step by default).
+        agent: what MAX's agent adds to SB3's SAC (:class:`AgentTerms` or a mapping of its fields);
+            the state normalization is the model's, updated after every refit, so it needs a model
+            (``method=rnd`` has none and turns it off). None: SB3's SAC as it is.
         seed: seeds the env's action space (warm-up actions) and first reset.
         device: torch device of the agent.
         train_log: where SAC's training diagnostics go (``sac/explore/*``, step = env steps); None: nowhere.
@@ -61,15 +65,28 @@ class RewardSAC(ExplorationPolicy):
     needs_reward = True
     needs_reason = "replaces the env's reward by an intrinsic reward; pick one (reward=variance|jrd|icm|rnd)"
     PARAMS = {"train_freq": Int(1), "gradient_steps": Int(1), "seed": Int(0)}
+    NESTED = {"agent": AgentTerms}
+
+    @classmethod
+    def check_choices(cls, name: str, *, params: Mapping | None = None, **picked) -> None:
+        super().check_choices(name, params=params, **picked)
+        agent = (params or {}).get("agent") or {}
+        if picked.get("model") is None and agent.get("normalize_states"):
+            refuse("policy.agent.normalize_states", True, f"policy={name} normalizes the agent's states with the "
+                   "dynamics model's normalizer, and model=none has none (set policy.agent.normalize_states=false)")
 
     def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
                  sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,
-                 seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
+                 agent: AgentTerms | Mapping | None = None, seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if reward is None:
             raise ValueError("sac_reward needs an intrinsic reward (reward=variance|jrd|icm|rnd)")
         self.check_params(dict(train_freq=train_freq, gradient_steps=gradient_steps, seed=seed))
         self.model, self.reward = model, reward
         self.settings = SACSettings.create(sac)
+        self.terms = AgentTerms.create(agent)
+        if self.terms.normalize_states and model is None:
+            raise ValueError("policy.agent.normalize_states=true needs a dynamics model (its normalizer); "
+                             "model=none has none")
         self.train_freq, self.gradient_steps = int(train_freq), int(gradient_steps)
         self.seed, self.device = int(seed), torch.device(device)
         self.agent = None
@@ -93,7 +110,8 @@ class RewardSAC(ExplorationPolicy):
             callback = LearnCheckpoints(checkpoints, snapshot)
             wrapped = callback.wrap(wrapped)
         self.agent = make_sac(wrapped, self.settings, device=self.device, learning_starts=warmup_steps,
-                              train_freq=self.train_freq, gradient_steps=self.gradient_steps, log=self.log)
+                              train_freq=self.train_freq, gradient_steps=self.gradient_steps, log=self.log,
+                              **self.terms.sac_kwargs())
         if resumed is not None:
             load_agent_state(self.agent, resumed["agent"])
             if restore is not None:
@@ -108,8 +126,11 @@ class RewardSAC(ExplorationPolicy):
                          log_interval=None)
 
     def update(self, buffer: TransitionBuffer, state: np.ndarray) -> dict[str, float] | None:
-        """No retraining here (SB3 trains as it steps); after each refit, the mean intrinsic reward of
-        the real steps since the last refit (``intrinsic_reward``, unscaled)."""
+        """No retraining here (SB3 trains as it steps): after each refit the agent's state
+        normalization takes the model's new statistics; returns the mean intrinsic reward of the
+        real steps since the last refit (``intrinsic_reward``, unscaled)."""
+        if self.terms.normalize_states and self.agent is not None:
+            set_state_normalization(self.agent, *self.model.state_statistics())
         mean = None if self.rewards is None else self.rewards.take_mean()
         return None if mean is None else {"intrinsic_reward": mean}
 

@@ -1,0 +1,4 @@
+# SB3's SAC as it is: raw env states, no actor penalty, no gradient clipping (hx before issue 22).
+normalize_states: false
+policy_penalty: 0.0
+grad_clip: null

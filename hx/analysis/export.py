@@ -1,0 +1,93 @@
+"""A finished run as a small JSON file, so that results outlive the machine and its MLflow store.
+
+One file per run: its identity (the job's name in a study, the overrides, method, env, seed, scale,
+git commit, package versions, MLflow run id) and the full history of every metric it logged except
+SB3's training diagnostics (``sac/*``), as ``[step, value]`` pairs. :func:`load_exports` reads a
+directory of them back; the study runner (hx.analysis.study) writes one as each job finishes and
+skips the jobs whose file exists.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+FORMAT = 1
+SKIPPED_PREFIXES = ("sac/",)  # SB3's losses: large, and not results
+IDENTITY_TAGS = ("method", "env", "model", "reward", "policy", "task_agent", "experiment", "seed", "scale",
+                 "git_commit", "overrides", "mlflow.runName")
+
+
+@dataclass
+class ExportedRun:
+    """One exported run (see the module docstring); ``metrics[key]`` is a list of ``(step, value)``."""
+
+    job: str
+    overrides: list[str]
+    identity: dict[str, str]
+    metrics: dict[str, list[tuple[int, float]]]
+    run_id: str = ""
+    wall_s: float | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def method(self) -> str:
+        return self.identity.get("method", "")
+
+    @property
+    def seed(self) -> int:
+        return int(self.identity.get("seed", 0))
+
+    def curve(self, key: str) -> tuple[list[int], list[float]]:
+        """(steps, values) of one metric, in step order; KeyError naming what there is when absent."""
+        if key not in self.metrics:
+            raise KeyError(f"run {self.job} has no metric {key!r}; it has {sorted(self.metrics)}")
+        points = sorted(self.metrics[key])
+        return [int(s) for s, _ in points], [float(v) for _, v in points]
+
+    def final(self, key: str) -> float:
+        """The last logged value of a metric."""
+        return self.curve(key)[1][-1]
+
+
+def export_run(client, run_id: str, path: Path, *, job: str, overrides: list[str]) -> ExportedRun:
+    """Read run ``run_id`` from the store behind ``client`` (an ``MlflowClient``) and write it to ``path``."""
+    run = client.get_run(run_id)
+    tags = run.data.tags
+    identity = {k: tags[k] for k in IDENTITY_TAGS if k in tags}
+    versions = {k[len("version."):]: v for k, v in run.data.params.items() if k.startswith("version.")}
+    metrics = {}
+    for key in sorted(run.data.metrics):
+        if key.startswith(SKIPPED_PREFIXES):
+            continue
+        history = client.get_metric_history(run_id, key)
+        metrics[key] = sorted((int(m.step), float(m.value)) for m in history)
+    wall = None
+    if run.info.end_time and run.info.start_time:
+        wall = (run.info.end_time - run.info.start_time) / 1000.0
+    exported = ExportedRun(job=job, overrides=list(overrides), identity=identity, metrics=metrics,
+                           run_id=run_id, wall_s=wall, extra={"status": run.info.status, "versions": versions})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"format": FORMAT, "job": job, "overrides": exported.overrides, "identity": identity,
+               "run_id": run_id, "wall_s": wall, "extra": exported.extra,
+               "metrics": {k: [[s, v] for s, v in pts] for k, pts in metrics.items()}}
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(payload, indent=0, sort_keys=True) + "\n")
+    tmp.replace(path)  # a file that exists is complete
+    return exported
+
+
+def read_export(path: Path) -> ExportedRun:
+    """One exported file back."""
+    data = json.loads(Path(path).read_text())
+    if data.get("format") != FORMAT:
+        raise ValueError(f"{path}: export format {data.get('format')!r}, this hx reads format {FORMAT}")
+    return ExportedRun(job=data["job"], overrides=list(data["overrides"]), identity=dict(data["identity"]),
+                       metrics={k: [(int(s), float(v)) for s, v in pts] for k, pts in data["metrics"].items()},
+                       run_id=data.get("run_id", ""), wall_s=data.get("wall_s"), extra=data.get("extra", {}))
+
+
+def load_exports(directory: Path) -> list[ExportedRun]:
+    """Every exported run under ``directory`` (recursively), ordered by job name."""
+    return [read_export(p) for p in sorted(Path(directory).rglob("*.json"))]
