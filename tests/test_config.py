@@ -154,6 +154,13 @@ def test_command_line_groups_override_the_preset(compose_cfg):
         (["env=acrobot", "method=ours", "model.prior_points=domain"], "model.prior_points='domain'",
          "finite set of inputs"),
         (["method=ours", "model.prior_scale=0"], "model.prior_scale=0", "> 0"),
+        (["env=acrobot", "method=max", "policy.agent.grad_clip=-1"], "policy.agent.grad_clip=-1", "null or a number > 0"),
+        (["env=acrobot", "method=max", "policy.real_transitions=some"], "policy.real_transitions='some'",
+         "all or whole_rows"),
+        (["env=acrobot", "method=rnd", "policy.agent.normalize_states=true"], "policy.agent.normalize_states=True",
+         "model=none has none"),
+        (["env=acrobot", "method=disagreement_diff", "policy.normalize_states=1"], "policy.normalize_states=1",
+         "true or false"),
     ],
 )
 def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):
@@ -244,6 +251,8 @@ def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
     e = cfg.env
     assert (e.cell_size, e.wall_height, e.obs_noise, e.reset_noise_scale, e.position_noise) == (2.0, 6.0, 0.02, 0.1, 0.0)
     assert e.metric.cell_size == 2.0
+    assert (p.agent.normalize_states, p.agent.policy_penalty, p.agent.grad_clip, p.real_transitions) == (
+        True, 1e-3, 5.0, "all")  # MAX's agent: normalized states, actor penalty, clipping, every transition
     if scale == "paper":
         assert (p.n_actors, p.horizon, p.episodes, p.random_episodes, p.real_updates, p.fresh_agent) == (
             128, 50, 50, 3, 100, True)
@@ -251,6 +260,14 @@ def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
     assert ours.reward.space == "next_state"  # the authors' variance, in env units
     wide = compose_cfg(["env=antmaze_wide", "method=max", f"scale={scale}"])
     assert (wide.env.cell_size, wide.env.wall_height, wide.env.obs_noise, wide.env.metric.cell_size) == (4.0, 2.0, 0.0, 4.0)
+
+
+@pytest.mark.parametrize("method", ["max", "ours", "icm", "rnd"])
+def test_sb3s_own_agent_is_one_override_away(compose_cfg, method):
+    cfg = compose_cfg(["env=acrobot", f"method={method}", "policy/agent=sb3"])
+    validate(cfg)
+    a = cfg.policy.agent
+    assert (a.normalize_states, a.policy_penalty, a.grad_clip) == (False, 0.0, None)
 
 
 def test_maxs_own_ensemble_training_is_one_override_away(compose_cfg):

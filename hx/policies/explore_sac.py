@@ -64,9 +64,9 @@ class AgentTerms(Declared):
 
     @classmethod
     def create(cls, terms: AgentTerms | Mapping | None) -> AgentTerms:
-        """From itself, a mapping of its fields (a DictConfig too), or None (SB3's agent: none of them)."""
+        """From itself, a mapping of its fields (a DictConfig too), or None (the defaults: MAX's agent)."""
         if terms is None:
-            return cls(normalize_states=False, policy_penalty=0.0, grad_clip=None)
+            return cls()
         if isinstance(terms, cls):
             return terms
         allowed = {f.name for f in dataclasses.fields(cls)}
@@ -74,6 +74,11 @@ class AgentTerms(Declared):
         if unknown:
             raise ValueError(f"policy.agent has unknown keys {unknown}; allowed: {sorted(allowed)}")
         return cls(**{k: v for k, v in dict(terms).items() if k in allowed})
+
+    @classmethod
+    def sb3(cls) -> AgentTerms:
+        """None of the three: SB3's SAC as it is (conf/policy/agent/sb3.yaml)."""
+        return cls(normalize_states=False, policy_penalty=0.0, grad_clip=None)
 
     def sac_kwargs(self) -> dict[str, Any]:
         """Arguments of :func:`hx.policies.sac_agent.make_sac` that build this agent."""

@@ -69,7 +69,7 @@ class ImaginationSAC(ExplorationPolicy):
             followed member's Gaussian; ``"mean"`` (the authors, whose models are deterministic):
             its mean.
         agent: what MAX's agent adds to SB3's SAC (:class:`AgentTerms` or a mapping of its fields:
-            state normalization, actor penalty, gradient clipping); None: SB3's SAC as it is.
+            state normalization, actor penalty, gradient clipping); None: MAX's (the defaults).
         real_transitions: ``"all"`` (MAX): the reactive updates sample every real transition;
             ``"whole_rows"``: only the first ``n_actors * (N // n_actors)`` of them, which is what
             fits the imagination replay's rows (the newest N mod n_actors are dropped).

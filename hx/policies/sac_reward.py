@@ -55,7 +55,7 @@ class RewardSAC(ExplorationPolicy):
         train_freq, gradient_steps: SB3's update schedule (one update per env step by default).
         agent: what MAX's agent adds to SB3's SAC (:class:`AgentTerms` or a mapping of its fields);
             the state normalization is the model's, updated after every refit, so it needs a model
-            (``method=rnd`` has none and turns it off). None: SB3's SAC as it is.
+            (``method=rnd`` has none and turns it off). None: MAX's (the defaults).
         seed: seeds the env's action space (warm-up actions) and first reset.
         device: torch device of the agent.
         train_log: where SAC's training diagnostics go (``sac/explore/*``, step = env steps); None: nowhere.
