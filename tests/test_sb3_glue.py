@@ -249,3 +249,22 @@ def test_a_gaussian_models_imagined_next_state_is_drawn_from_the_followed_member
     by_mean.set_models(models, JRD(), obs)
     deterministic, _ = by_mean.imagine(state, action, followed)
     torch.testing.assert_close(deterministic, mean.expand(n, OBS))
+
+
+def test_nonfinite_imagined_transitions_are_counted_and_replaced():
+    model, obs, _, _ = fitted()
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=4, horizon=3, seed=0)
+    venv.set_models(model.sample(), Variance(), obs)
+    venv.reset()
+
+    def broken(state, action, followed):
+        next_state, reward = state + 0.1, torch.ones(state.shape[0])
+        next_state[0, 1], reward[2] = float("inf"), float("nan")
+        return next_state, reward
+
+    venv.imagine = broken
+    out, rewards, _, _ = venv.step(np.zeros((4, ACT), np.float32))
+    assert np.isfinite(out).all() and np.isfinite(rewards).all()
+    assert venv.nonfinite_fraction() == 0.5  # rows 0 and 2 of 4
+    venv.set_models(model.sample(), Variance(), obs)
+    assert venv.nonfinite_fraction() == 0.0

@@ -59,7 +59,7 @@ class ImaginationVecEnv(VecEnv):
         self.resample: Callable[[], SampledModels] | None = None
         self.reward: IntrinsicReward | None = None
         self.starts: torch.Tensor | None = None  # (N, d) real states to start from
-        self._reward_sum, self._reward_count = 0.0, 0
+        self._reward_sum, self._reward_count, self._nonfinite = 0.0, 0, 0
         self.state: torch.Tensor | None = None  # (n, d) current imagined states
         self.t = 0
         self._actions: np.ndarray | None = None
@@ -72,11 +72,16 @@ class ImaginationVecEnv(VecEnv):
             raise ValueError(f"starts must be a non-empty (N, d) tensor, got shape {tuple(starts.shape)}")
         self.models, self.reward, self.starts = models, reward, starts
         self.resample = resample
-        self._reward_sum, self._reward_count = 0.0, 0
+        self._reward_sum, self._reward_count, self._nonfinite = 0.0, 0, 0
 
     def mean_reward(self) -> float:
         """Mean unscaled intrinsic reward of the imagined steps since the last ``set_models``."""
         return self._reward_sum / max(1, self._reward_count)
+
+    def nonfinite_fraction(self) -> float:
+        """Fraction of the imagined transitions since the last ``set_models`` whose next state or
+        reward was not finite (replaced by finite values and kept in SB3's replay; MAX drops them)."""
+        return self._nonfinite / max(1, self._reward_count)
 
     @property
     def _device(self) -> torch.device:
@@ -123,7 +128,9 @@ class ImaginationVecEnv(VecEnv):
         action = torch.as_tensor(self._actions, dtype=torch.float32, device=self._device)  # (n, a)
         followed = torch.randint(self.models.size, (self.num_envs,), generator=self.generator).to(self._device)
         next_state, reward = self.imagine(self.state, action, followed)
-        next_state = torch.nan_to_num(next_state, nan=0.0, posinf=1e6, neginf=-1e6)
+        finite = torch.isfinite(next_state).all(dim=1) & torch.isfinite(reward)  # (n,)
+        self._nonfinite += int((~finite).sum())
+        next_state = torch.nan_to_num(next_state, nan=0.0, posinf=1e6, neginf=-1e6)  # kept (MAX drops them)
         reward = torch.nan_to_num(reward, nan=0.0, posinf=0.0, neginf=0.0)
         self._reward_sum += float(reward.sum())
         self._reward_count += reward.shape[0]

@@ -163,6 +163,7 @@ class ImaginationSAC(ExplorationPolicy):
                          log_interval=None)  # SB3 would dump at imagined steps; hx dumps at real ones:
         self.agent.logger.dump(step=len(buffer))  # this retraining's last losses, step = real env steps
         stats["imagined_reward"] = self.venv.mean_reward()
+        stats["imagined_nonfinite"] = self.venv.nonfinite_fraction()
         self.updates += 1
         return stats
 
