@@ -13,12 +13,15 @@ inputs (how well the data is fitted) and the wall time of the fit.
     python -m benchmarks.generator_probe --env acrobot          # the continuous probe
 
 ``--env acrobot`` (or any continuous env) probes the models as ``scale=small`` builds them for it
-(``hx-run env=<env> method=ours scale=small <variant overrides>``): fitted on 2000 transitions of
-uniformly random actions (their fit schedule's steps once per 50 transitions, as in a run), the
+(``hx-run env=<env> method=ours scale=small <variant overrides>``; ``--scale paper`` for the
+published sizes): fitted on 2000 transitions of uniformly random actions (their fit schedule's steps
+once per 50 transitions, as in a run; a schedule that refits from scratch, as ``scale=paper``'s
+does, is fitted once on all 2000, which is its last refit and all that a run's model then holds), the
 spread (variance across models of the normalized predictions, summed over outputs) is measured on
 500 held-out transitions of the same random policy ("near") and on 500 inputs far from the data:
 each a data input pushed, in the normalized input space, by 2 data-ranges along one random
-coordinate direction ("far").
+coordinate direction ("far"); with the held-out MSE of the models' mean prediction (normalized
+targets: how well the data is fitted).
 
 docs/results.md ("The generator's SVGD variants on the chain") holds the last measured table.
 """
@@ -42,6 +45,7 @@ VARIANTS: dict[str, tuple[type, dict]] = {
     "amortized": (Generator, dict(prior_points="none", repulsion=1e-3)),
     "amortized_domain": (Generator, dict(prior_points="domain")),
     "paired": (Generator, dict(svgd="paired", repulsion=1e-3)),
+    "paired_repel": (Generator, dict(svgd="paired_repel", repulsion=1e-3)),
     "functional_joint": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0)),
     "functional_pointwise": (Generator, dict(svgd="functional", measurement="domain", repulsion=1.0,
                                              kernel="pointwise")),
@@ -96,7 +100,11 @@ def probe(cls: type, kwargs: dict, *, steps: int, samples: int, seed: int = 0) -
 CONTINUOUS: dict[str, list[str]] = {
     "ensemble": ["method=disagreement"],
     "amortized": ["method=ours"],
-    "paired": ["method=ours", "model.svgd=paired"],
+    "paired": ["method=ours", "model.svgd=paired"],  # the authors' sign: the kernel term attracts
+    "paired_repel": ["method=ours", "model.svgd=paired_repel"],
+    "shared_z": ["method=ours", "model.z_sharing=shared"],
+    "authors": ["method=ours", "model=generator_authors"],  # docs/generator_authors.md
+    "authors_repel": ["method=ours", "model=generator_authors", "model.svgd=paired_repel"],
     "functional_joint_box": ["method=ours", "model.svgd=functional", "model.repulsion=1.0", "model.measurement=box"],
     "functional_pointwise_box": ["method=ours", "model.svgd=functional", "model.repulsion=1.0",
                                  "model.measurement=box", "model.kernel=pointwise"],
@@ -104,10 +112,10 @@ CONTINUOUS: dict[str, list[str]] = {
 
 
 def continuous_probe(env_name: str, overrides: list[str], *, samples: int, seed: int = 0,
-                     n_train: int = 2000, n_test: int = 500) -> dict:
+                     n_train: int = 2000, n_test: int = 500, scale: str = "small") -> dict:
     from benchmarks.builders import build_model, compose_config, make_env
 
-    cfg = compose_config([f"env={env_name}", "scale=small", f"seed={seed}", *overrides])
+    cfg = compose_config([f"env={env_name}", f"scale={scale}", f"seed={seed}", *overrides])
     env = make_env(cfg)
     env.action_space.seed(seed)
     rows, (obs, _) = [], env.reset(seed=seed)
@@ -119,7 +127,7 @@ def continuous_probe(env_name: str, overrides: list[str], *, samples: int, seed:
     o, a, n = (torch.as_tensor(np.array(col), dtype=torch.float32) for col in zip(*rows))
     torch.manual_seed(seed)
     model = build_model(cfg, o.shape[1], a.shape[1], torch.device("cpu"))
-    every = 50
+    every = n_train if model.schedule.from_scratch else 50  # from scratch: only the last refit counts
     start = time.perf_counter()
     for end in range(every, n_train + 1, every):
         model.fit(o[:end], a[:end], n[:end])
@@ -136,7 +144,9 @@ def continuous_probe(env_name: str, overrides: list[str], *, samples: int, seed:
         drawn = model.sample(samples) if isinstance(model, Generator) else model.sample()
         near = drawn.predict_normalized(x_test)[0].var(0).sum(-1).mean()
         far = drawn.predict_normalized(x_far)[0].var(0).sum(-1).mean()
-    return {"near": float(near), "far": float(far), "ratio": float(far / near.clamp_min(1e-12)), "wall_s": wall}
+    mse = model.evaluate(o[n_train:], a[n_train:], n[n_train:])  # after the spreads: their draws stay the same
+    return {"near": float(near), "far": float(far), "ratio": float(far / near.clamp_min(1e-12)), "mse": mse,
+            "wall_s": wall}
 
 
 def main() -> None:
@@ -146,14 +156,18 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--only", nargs="*", default=None)
     parser.add_argument("--env", default="chain", help="chain, or a continuous env (acrobot, antmaze, ...)")
+    parser.add_argument("--scale", default="small", help="continuous envs: the scale preset of the models")
     args = parser.parse_args()
     if args.env != "chain":
-        print(f"continuous probe on {args.env} (scale=small models), {args.samples} models drawn, seed {args.seed}")
-        print("| variant | near (held-out, same policy) | far (2 ranges out) | far / near | fit wall s |")
-        print("|---|---|---|---|---|")
+        print(f"continuous probe on {args.env} (scale={args.scale} models), {args.samples} models drawn, "
+              f"seed {args.seed}")
+        print("| variant | near (held-out, same policy) | far (2 ranges out) | far / near | held-out MSE | fit wall s |")
+        print("|---|---|---|---|---|---|")
         for name in args.only or CONTINUOUS:
-            r = continuous_probe(args.env, CONTINUOUS[name], samples=args.samples, seed=args.seed)
-            print(f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['wall_s']:.0f} |", flush=True)
+            r = continuous_probe(args.env, CONTINUOUS[name], samples=args.samples, seed=args.seed,
+                                 scale=args.scale)
+            print(f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['mse']:.4f} "
+                  f"| {r['wall_s']:.0f} |", flush=True)
         return
     print(f"chain probe: {args.steps} fit steps, {args.samples} models drawn, seed {args.seed}")
     print("| variant | visited | unvisited | unvisited / visited | fit on visited | fit wall s |")
