@@ -158,7 +158,7 @@ class ExploreSAC(SAC):
         module.optimizer.zero_grad()
         loss.backward()
         if self.grad_clip is not None:
-            torch.nn.utils.clip_grad_value_(module.parameters(), self.grad_clip)
+            torch.nn.utils.clip_grad_value_(module.parameters(), self.grad_clip, foreach=True)
         module.optimizer.step()
 
     def _temperature(self, log_prob: torch.Tensor, losses: list[float]) -> torch.Tensor:

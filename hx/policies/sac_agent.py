@@ -84,7 +84,9 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
     the process once (``hx.utils.seed_everything``) and the env's spaces itself.
     """
-    policy_kwargs: dict = {"net_arch": list(settings.hidden_sizes)}
+    # Adam with its fused kernel: the same update as SB3's default Adam (to float rounding) in one pass
+    # over all tensors instead of a Python loop per tensor (make bench: sac_update).
+    policy_kwargs: dict = {"net_arch": list(settings.hidden_sizes), "optimizer_kwargs": {"fused": True}}
     if normalized_states:
         from hx.policies.explore_sac import NormalizedStates  # explore_sac builds on this module
 
