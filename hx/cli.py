@@ -32,6 +32,7 @@ def _run(cfg: DictConfig) -> float | None:
     job = Job.current()
     if job.sweep_dir is None:
         try:
+            _check_not_a_sweep(job)
             return _validate_and_run(cfg)
         except ConfigError as err:
             log.error(f"hx-run: invalid configuration\n{err}")
@@ -53,6 +54,24 @@ def _run(cfg: DictConfig) -> float | None:
         record_failure(job.sweep_dir, job.number, list(job.overrides), err)
         report_job_failure(job.number, err)
         return None
+
+
+def _check_not_a_sweep(job) -> None:
+    """A sweep preset (``experiment=chain``: ``hydra.sweeper.params``) run without ``-m`` would
+    silently run one job of it: refuse, with the command that runs the sweep."""
+    import shlex
+
+    from hydra.core.hydra_config import HydraConfig
+
+    from hx.config import ConfigError
+
+    if not HydraConfig.initialized():
+        return
+    params = HydraConfig.get().sweeper.get("params") or {}
+    if params:
+        command = " ".join(shlex.quote(w) for w in ("hx-run", "-m", *job.overrides))
+        raise ConfigError(f"this config is a sweep over {', '.join(params)} (hydra.sweeper.params), and hx-run "
+                          f"without -m would run one job of it; run the sweep with: {command}")
 
 
 def _validate_and_run(cfg: DictConfig) -> float | None:

@@ -6,6 +6,7 @@
     hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
     hx-report explore [--parent RUN_ID] [--env ENV]     final count per env and method (pure exploration)
     hx-report lr [--study NAME] [--storage URL]         best learning rates per method (experiment=lr_search)
+    hx-report claims [--exports DIR] [--page PATH]      the supplement's claims checked (studies/claims.yaml)
 
 Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m
 experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name;
@@ -149,12 +150,14 @@ def cmd_explore(args) -> None:
         selection = _select(client, args, None, None)
     else:
         runs = store.find_runs(client, args.experiment, kind="explore", env=args.env)
-        where = f"every explore run{f' of env={args.env}' if args.env else ''} in experiment {args.experiment!r}"
+        where = f"the explore runs{f' of env={args.env}' if args.env else ''} in experiment {args.experiment!r}"
         selection = Selection(runs, None, where)
     runs = [r for r in selection.runs if not args.env or r.data.tags.get("env") == args.env]
     table = exploration(runs, source=selection.source)
     if not table.rows:
-        raise NoRuns(f"none of {selection.source} is a finished exploration run of a continuous env")
+        hint = "; the chain's table is `hx-report chain`" if args.env == "chain" else ""
+        raise NoRuns(f"no finished exploration run of a continuous env among {selection.source} "
+                     f"({len(runs)} runs){hint}")
     fig = profile_plot(runs)
     md = table.markdown() + "\n![performance profile of final coverage](explore.png)\n"
     paths = _write("explore", _out(args, "explore"), {"explore.md": md, "explore.csv": table.csv()},
@@ -212,7 +215,7 @@ def parser() -> argparse.ArgumentParser:
                         "over seeds) and a performance profile"}
     for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain),
                           ("curves", cmd_curves), ("explore", cmd_explore)):
-        p = sub.add_parser(name, help=helps[name], description=helps[name])
+        p = sub.add_parser(name, help=helps[name].replace("%", "%%"), description=helps[name])  # help is %-formatted
         p.add_argument("--uri", help="MLflow tracking URI (default: $MLFLOW_TRACKING_URI, else ./mlflow.db)")
         p.add_argument("--experiment", default="hx", help="MLflow experiment (tracking.experiment; default hx)")
         p.add_argument("--parent", metavar="RUN_ID", help="a sweep's parent run: read its children")
@@ -225,6 +228,9 @@ def parser() -> argparse.ArgumentParser:
     from hx.analysis.lr_search import add_parser as add_lr  # its own options: an Optuna storage, not runs
 
     add_lr(sub)
+    from hx.analysis.claims_report import add_parser as add_claims  # the registry's claims, from exports or a store
+
+    add_claims(sub)
     return top
 
 

@@ -221,7 +221,7 @@ class Transfer(Steps):
         if is_set(cfg.policy):
             policy = cfg.policy.get("name")
             if not getattr(get_class(cfg.policy._target_), "transferable", False):
-                refuse("policy", policy, f"experiment=transfer (the default of env={env.name}) needs an "
+                refuse("policy", policy, "experiment=transfer needs an "
                                          "exploration policy with weights to transfer, and policy="
                                          f"{policy} has none; use experiment=explore for pure exploration, "
                                          "or method=sac for the baseline")

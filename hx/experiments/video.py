@@ -55,8 +55,9 @@ class Videos(Declared):
         modes = list(getattr(env_cls, "metadata", {}).get("render_modes", []))
         if "rgb_array" not in modes:
             refuse("experiment.video", True, f"env={env} cannot render images (its render modes: {modes or 'none'}); "
-                                             "videos need an env that renders rgb_array (halfcheetah, antmaze, "
-                                             "hand_block), or experiment.video=false")
+                                             "videos need an env that renders rgb_array: acrobot (the base install "
+                                             "renders it), or halfcheetah, antmaze, hand_block (with their "
+                                             "extras); or experiment.video=false")
         if importlib.util.find_spec("moviepy") is None:
             refuse("experiment.video", True, f"recording needs the Python package moviepy, which is not installed: "
                                              f"{MOVIEPY_HINT}")

@@ -1,0 +1,80 @@
+"""Issue 25, "a researcher's second day": each item run as a user would, as a subprocess, checking the
+exit code, the lines printed, and what is left in the store and on disk."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from hx.analysis.report import parser
+
+
+def _lines(text: str) -> list[str]:
+    return [line for line in text.splitlines() if line.strip()]
+
+
+def _refused(proc, lines: int = 2) -> str:
+    """A refusal: exit 2, ``lines`` lines on stderr (hx-run's header and the message), no traceback."""
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len(_lines(proc.stderr)) == lines, proc.stderr
+    return proc.stderr
+
+
+def _report(*args: str, cwd) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
+    return subprocess.run([sys.executable, "-m", "hx.analysis.report", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+# ---- 1. small things -----------------------------------------------------------------------
+def test_hx_report_help_and_every_subcommands_help_exit_0(tmp_path):
+    top = _report("--help", cwd=tmp_path)
+    assert top.returncode == 0, top.stderr
+    (sub,) = [a for a in parser()._actions if a.choices and a.dest == "command"]
+    assert {"table1", "table2", "chain", "curves", "explore"} <= set(sub.choices)
+    for name in sub.choices:
+        proc = _report(name, "--help", cwd=tmp_path)
+        assert proc.returncode == 0, (name, proc.stderr)
+        assert proc.stdout.startswith(f"usage: hx-report {name}") and not proc.stderr
+        if name == "explore":
+            assert "[95%" in proc.stdout and "%%" not in proc.stdout
+
+
+def test_a_sweep_preset_without_m_is_refused_with_the_command_that_runs_it(hx_run, tmp_path):
+    err = _refused(hx_run("experiment=chain", "scale=smoke", check=False))
+    assert "run the sweep with: hx-run -m " in err and err.rstrip().endswith("experiment=chain scale=smoke")
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+def test_video_on_the_chain_suggests_acrobot(hx_run, tmp_path):
+    err = _refused(hx_run("experiment.video=true", "scale=smoke", check=False))
+    assert "env=chain cannot render images" in err and "acrobot (the base install renders it)" in err
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+def test_the_transfer_refusal_does_not_call_transfer_a_default(hx_run):
+    err = _refused(hx_run("env=acrobot", "experiment=transfer", "method=random", "scale=smoke", check=False))
+    assert "experiment=transfer needs an exploration policy with weights to transfer" in err
+    assert "the default of" not in err
+
+
+@pytest.fixture(scope="module")
+def chain_store(tmp_path_factory):
+    """One finished chain run at scale=smoke, uninterrupted: (tmp dir, its metrics)."""
+    from resume_support import CASES, _only_run, _run
+
+    tmp = tmp_path_factory.mktemp("chain-store")
+    _run(tmp, "run", CASES["chain"])
+    return tmp, _only_run(tmp)
+
+
+def test_report_explore_on_the_chain_says_where_the_chain_table_is(chain_store):
+    tmp, _ = chain_store
+    proc = _report("explore", "--env", "chain", "--uri", f"sqlite:///{tmp / 'mlflow.db'}", cwd=tmp)
+    assert proc.returncode == 1
+    (line,) = _lines(proc.stderr)
+    assert line == ("hx-report: no finished exploration run of a continuous env among the explore runs of "
+                    "env=chain in experiment 'hx' (1 runs); the chain's table is `hx-report chain`")
