@@ -195,8 +195,8 @@ class Generator(SVGDSteps, DynamicsModel):
         return list(biases) if len(biases) else [None] * n
 
     def num_streams(self) -> int:
-        """1: SVGD compares all models on one shared minibatch; m for ``svgd="paired"``, whose
-        models each draw their own minibatch (the authors' code)."""
+        """1: SVGD compares all models on one shared minibatch; m for ``svgd="paired"`` and
+        ``"paired_repel"``, whose models each draw their own minibatch (the authors' code)."""
         return self.ensemble_size if self.svgd in PAIRED else 1
 
     @torch.no_grad()
