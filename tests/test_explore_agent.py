@@ -9,7 +9,6 @@ import torch
 from gymnasium import spaces
 from stable_baselines3 import SAC
 
-from hx.buffer import TransitionBuffer
 from hx.models.ensemble import Ensemble
 from hx.params import ConfigError
 from hx.policies.explore_sac import (AgentTerms, ExploreSAC, NormalizedStates, set_state_normalization,

@@ -91,3 +91,48 @@ def read_export(path: Path) -> ExportedRun:
 def load_exports(directory: Path) -> list[ExportedRun]:
     """Every exported run under ``directory`` (recursively), ordered by job name."""
     return [read_export(p) for p in sorted(Path(directory).rglob("*.json"))]
+
+
+PATH_OVERRIDES = ("hydra.run.dir=", "hydra.sweep.dir=", "tracking.uri=", "hydra.job.chdir=")
+
+
+def identity_key(run: ExportedRun) -> tuple:
+    """What makes two runs the same experiment: env, method, seed, scale and every other override
+    except where its files and store went."""
+    overrides = tuple(sorted(o for o in run.overrides if not o.startswith(PATH_OVERRIDES)))
+    ident = run.identity
+    return ident.get("env"), ident.get("method"), ident.get("seed"), ident.get("scale"), overrides
+
+
+def dedupe(runs: list[ExportedRun]) -> tuple[list[ExportedRun], list[ExportedRun]]:
+    """``(kept, dropped)``: one run per :func:`identity_key` (the first one given), so that a rerun
+    never counts twice."""
+    kept: dict[tuple, ExportedRun] = {}
+    dropped = []
+    for run in runs:
+        key = identity_key(run)
+        if key in kept:
+            dropped.append(run)
+        else:
+            kept[key] = run
+    return list(kept.values()), dropped
+
+
+def from_store(client, experiment: str = "hx") -> list[ExportedRun]:
+    """Every FINISHED run of ``experiment`` in the store behind ``client``, as :class:`ExportedRun`
+    objects (read in memory, nothing written), newest first."""
+    exp = client.get_experiment_by_name(experiment)
+    if exp is None:
+        return []
+    found = []
+    for run in client.search_runs([exp.experiment_id], filter_string="attributes.status = 'FINISHED'",
+                                  order_by=["attributes.start_time DESC"], max_results=5000):
+        tags = run.data.tags
+        if "method" not in tags:  # a sweep's parent run
+            continue
+        metrics = {k: sorted((int(m.step), float(m.value)) for m in client.get_metric_history(run.info.run_id, k))
+                   for k in run.data.metrics if not k.startswith(SKIPPED_PREFIXES)}
+        found.append(ExportedRun(job=run.info.run_name, overrides=tags.get("overrides", "").split(),
+                                 identity={k: tags[k] for k in IDENTITY_TAGS if k in tags}, metrics=metrics,
+                                 run_id=run.info.run_id))
+    return found

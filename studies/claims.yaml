@@ -1,0 +1,162 @@
+# The supplement's claims, each checked by hx from runs anyone can rebuild (docs/claims.md).
+#
+#   python -m hx.analysis.study run studies/claims.yaml      # the runs: missing ones only, 2 at a time
+#   hx-report claims --page docs/claims.md                   # the verdicts, from the exports in results/
+#
+# `groups` are the runs (hx.analysis.study: every combination of a grid is one hx-run job, exported to
+# results/claims/<group>/<job>.json when it finishes). `claims` read every exported run under results/
+# by env, scale and method (and the overrides a series names), so runs of other studies with the same
+# code and defaults count too (studies/fidelity2.yaml's Ant Maze and Acrobot runs of ours, max and
+# disagreement). Order of the groups: the order to run them in.
+name: claims
+export: results/claims
+common: [scale=small]
+groups:
+  - name: a2_hand            # A.2 Figure 1(c), with max and random for context
+    grid: {env: [hand_block], seed: [0, 1, 2], method: [ours, disagreement, disagreement_diff, max, random]}
+  - name: a2_diff            # A.2 Figure 1(a), (b): the full Disagreement method (ours, max, disagreement: fidelity2)
+    grid: {env: [acrobot, antmaze], seed: [0, 1, 2], method: [disagreement_diff, random]}
+  - name: fig2b              # A.3 Figure 2(b): RND in pure exploration on Ant Maze (ours: fidelity2)
+    grid: {env: [antmaze], seed: [0, 1, 2], method: [rnd]}
+  - name: table2             # Table 2's SAC v1 row: ours and SAC, with and without warm-up
+    grid: {env: [halfcheetah], seed: [0, 1, 2], method: [ours, sac], transfer.warmup: [true, false]}
+    overrides: [experiment=transfer, sac@transfer.agent=sac_v1]
+  - name: fig2a              # A.3 Figure 2(a): RND's bonus and PSNE (ours and SAC: table2's warm-up cells, the defaults)
+    grid: {env: [halfcheetah], seed: [0, 1, 2], method: [rnd_bonus, psne]}
+    overrides: [experiment=transfer]
+  - name: chain              # the chain: episodes to full coverage
+    grid: {env: [chain], seed: [0, 1, 2], method: [ours, max, disagreement]}
+
+claims:
+  - id: a2-acrobot
+    source: Supplement A.2, Figure 1(a)
+    says: on Acrobot ours is the most sample-efficient of ours, disagreement (reward only) and disagreement_diff (the full method)
+    env: acrobot
+    metric: coverage
+    statistic: auc
+    best: ours
+    over: [disagreement, disagreement_diff]
+    context: [max, random]
+  - id: a2-acrobot-diff
+    source: Supplement A.2, Figure 1(a)
+    says: on Acrobot the full Disagreement method improves on its reward alone
+    env: acrobot
+    metric: coverage
+    statistic: auc
+    better: disagreement_diff
+    than: disagreement
+  - id: a2-antmaze
+    source: Supplement A.2, Figure 1(b)
+    says: on Ant Maze ours is the most sample-efficient of ours, disagreement and disagreement_diff
+    env: antmaze
+    metric: coverage
+    statistic: auc
+    best: ours
+    over: [disagreement, disagreement_diff]
+    context: [max, random]
+  - id: a2-antmaze-diff
+    source: Supplement A.2, Figure 1(b)
+    says: on Ant Maze the full Disagreement method improves on its reward alone
+    env: antmaze
+    metric: coverage
+    statistic: auc
+    better: disagreement_diff
+    than: disagreement
+  - id: a2-antmaze-reach
+    source: Supplement A.2, Figure 1(b)
+    says: on Ant Maze ours reaches 90 % of the maze (7 of 7 cells) in fewer steps than disagreement and disagreement_diff
+    env: antmaze
+    metric: coverage
+    statistic: reach
+    level: 0.9
+    best: ours
+    over: [disagreement, disagreement_diff]
+    context: [max]
+  - id: a2-hand
+    source: Supplement A.2, Figure 1(c)
+    says: on HandManipulateBlock ours is the most sample-efficient of ours, disagreement and disagreement_diff
+    env: hand_block
+    metric: coverage
+    statistic: auc
+    best: ours
+    over: [disagreement, disagreement_diff]
+    context: [max, random]
+  - id: a2-hand-diff
+    source: Supplement A.2, Figure 1(c)
+    says: on HandManipulateBlock the full Disagreement method improves on its reward alone
+    env: hand_block
+    metric: coverage
+    statistic: auc
+    better: disagreement_diff
+    than: disagreement
+  - id: fig2b-antmaze-rnd
+    source: Supplement A.3, Figure 2(b)
+    says: in pure exploration of Ant Maze ours is more sample-efficient than RND
+    env: antmaze
+    metric: coverage
+    statistic: auc
+    better: ours
+    than: rnd
+  - id: fig2a-halfcheetah
+    source: Supplement A.3, Figure 2(a)
+    says: on HalfCheetah with the external reward, exploring with ours and then transferring gives a better task return than RND's bonus, PSNE and SAC
+    env: halfcheetah
+    metric: eval/return
+    statistic: final
+    xlabel: environment steps (exploration included)
+    series:
+      ours: {method: ours, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      rnd_bonus: {method: rnd_bonus, where: [experiment=transfer]}
+      psne: {method: psne, where: [experiment=transfer]}
+      sac: {method: sac, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
+    best: ours
+    over: [rnd_bonus, psne, sac]
+  - id: table2-warmup-ours
+    source: Supplement Table 2 (SAC v1 row)
+    says: for ours, the warm-up with the exploration policy gives a better final return than transferring the weights alone
+    env: halfcheetah
+    metric: eval/return
+    statistic: final
+    xlabel: environment steps (exploration included)
+    series:
+      ours (warm-up): {method: ours, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      ours: {method: ours, where: [transfer.warmup=false, sac@transfer.agent=sac_v1]}
+    better: ours (warm-up)
+    than: ours
+    published: {ours (warm-up): 10999 +- 355, ours: 9701 +- 210}
+  - id: table2-warmup-sac
+    source: Supplement Table 2 (SAC v1 row)
+    says: for SAC, a warm-up of random steps gives a better final return than none
+    env: halfcheetah
+    metric: eval/return
+    statistic: final
+    xlabel: environment steps
+    series:
+      sac (warm-up): {method: sac, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      sac: {method: sac, where: [transfer.warmup=false, sac@transfer.agent=sac_v1]}
+    better: sac (warm-up)
+    than: sac
+    published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
+  - id: table2-ours-vs-sac
+    source: Supplement Table 2 (SAC v1 row)
+    says: with warm-up, ours gives a better final return than SAC
+    env: halfcheetah
+    metric: eval/return
+    statistic: final
+    xlabel: environment steps
+    series:
+      ours (warm-up): {method: ours, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      sac (warm-up): {method: sac, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
+    better: ours (warm-up)
+    than: sac (warm-up)
+    published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}
+  - id: chain
+    source: Supplement, toy chain environment
+    says: on the 40-state chain ours tries every transition in fewer episodes than max and disagreement
+    env: chain
+    metric: transitions_explored
+    statistic: reach
+    level: 1.0
+    xlabel: episodes
+    best: ours
+    over: [max, disagreement]

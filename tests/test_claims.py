@@ -1,0 +1,138 @@
+"""The claims registry, its statistics and verdicts, the export of runs, and a study that skips what is exported."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hx.analysis.claims import (CONTRADICTED, HOLDS, INCONCLUSIVE, NOT_MEASURED, check, load_claims, statistic,
+                                _claim)
+from hx.analysis.claims_report import figure, page, table
+from hx.analysis.export import ExportedRun, dedupe, export_run, load_exports, read_export
+from hx.analysis.study import load_study, run_study
+
+REPO = Path(__file__).resolve().parent.parent
+STEPS = list(range(250, 10001, 250))
+
+
+def run(method: str, seed: int, curve, env: str = "antmaze", overrides=(), scale: str = "small") -> ExportedRun:
+    values = [float(curve(s)) for s in STEPS]
+    return ExportedRun(job=f"{env}-{method}-s{seed}", overrides=[f"env={env}", f"method={method}", f"seed={seed}",
+                                                                   *overrides],
+                       identity={"env": env, "method": method, "seed": str(seed), "scale": scale, "git_commit": "abc1234"},
+                       metrics={"coverage": list(zip(STEPS, values))})
+
+
+def claim(**kw):
+    spec = dict(id="t", source="Supplement A.2", says="ours is faster", env="antmaze", metric="coverage",
+                statistic="auc", best="ours", over=["disagreement"])
+    spec.update(kw)
+    return _claim(spec)
+
+
+def test_the_statistics_of_a_known_curve():
+    c = claim()
+    ramp = run("ours", 0, lambda s: min(1.0, s / 5000))  # linear to 1 at step 5000, then flat
+    assert statistic(c, ramp)[0] == pytest.approx(0.75, abs=1e-9)  # 1 - half the ramp's share
+    assert statistic(claim(statistic="reach", level=0.9), ramp) == (4500.0, False)
+    assert statistic(claim(statistic="reach", level=0.9), run("ours", 0, lambda s: 0.5)) == (10000.0, True)
+    assert statistic(claim(statistic="final"), ramp) == (1.0, False)
+
+
+def test_made_up_curves_get_the_verdict_they_should():
+    fast = [run("ours", s, lambda x, s=s: min(1, x / (2000 + 100 * s))) for s in range(3)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(3)]
+    assert check(claim(), fast + slow).verdict == HOLDS
+    assert check(claim(best="disagreement", over=["ours"]), fast + slow).verdict == CONTRADICTED
+    # reaching earlier is better: the sign flips for `reach`
+    assert check(claim(statistic="reach"), fast + slow).verdict == HOLDS
+    noisy = [run("disagreement", s, lambda x, s=s: min(1, x / [1500, 9000, 2500][s])) for s in range(3)]
+    assert check(claim(), fast + noisy).verdict == INCONCLUSIVE
+    assert check(claim(), fast + slow[:1]).verdict == INCONCLUSIVE  # one seed is not enough
+    assert check(claim(), fast).verdict == NOT_MEASURED
+    other_scale = [run("disagreement", s, lambda x: 0.1, scale="paper") for s in range(3)]
+    assert check(claim(), fast + other_scale).verdict == NOT_MEASURED  # another scale's runs do not count
+
+
+def test_series_select_by_overrides_and_the_best_claim_needs_every_comparison():
+    c = claim(series={"ours (warm-up)": {"method": "ours", "where": ["transfer.warmup=true"]},
+                      "ours": {"method": "ours", "where": ["transfer.warmup=false"]}},
+              best="ours (warm-up)", over=["ours"], statistic="final")
+    warm = [run("ours", s, lambda x: 0.9, overrides=["transfer.warmup=true"]) for s in range(3)]
+    cold = [run("ours", s, lambda x, s=s: 0.5 + 0.01 * s, overrides=["transfer.warmup=false"]) for s in range(3)]
+    verdict = check(c, warm + cold)
+    assert verdict.verdict == HOLDS and len(verdict.runs["ours"]) == 3
+    three = claim(over=["disagreement", "max"])
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s))) for s in range(3)]
+    faster = [run("max", s, lambda x, s=s: min(1, x / (1000 + s))) for s in range(3)]
+    assert check(three, fast + slow + faster).verdict == CONTRADICTED
+
+
+def test_the_registry_loads_and_every_claim_names_its_source_and_a_known_statistic():
+    claims = load_claims(REPO / "studies" / "claims.yaml")
+    ids = {c.id for c in claims}
+    for expected in ("a2-acrobot", "a2-antmaze", "a2-hand", "fig2a-halfcheetah", "fig2b-antmaze-rnd",
+                     "table2-warmup-ours", "table2-warmup-sac", "table2-ours-vs-sac", "chain"):
+        assert expected in ids
+    assert all(c.source.startswith("Supplement") for c in claims)
+    study = load_study(REPO / "studies" / "claims.yaml")
+    envs_methods = {(o.split("=")[1]) for j in study.jobs for o in j.overrides if o.startswith("method=")}
+    assert {"disagreement_diff", "rnd", "rnd_bonus", "psne", "sac"} <= envs_methods
+    with pytest.raises(ValueError, match="statistic='median'"):
+        claim(statistic="median")
+
+
+def test_the_report_table_page_and_figure(tmp_path):
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(3)]
+    verdict = check(claim(), fast + slow)
+    text = table([verdict])
+    assert "**holds**" in text and "ours 0.9" in text and "(n=3)" in text
+    fig = figure(verdict)
+    assert [line.get_label() for line in fig.axes[0].get_lines()] == ["ours (n=3)", "disagreement (n=3)"]
+    assert "commit abc1234" in fig.texts[0].get_text()
+    assert "![t](claims/t.png)" in page([verdict], {"t": "claims/t.png"}, 0, "6 runs")
+
+
+def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    exp = client.create_experiment("hx")
+    r = client.create_run(exp, tags={"method": "ours", "env": "antmaze", "seed": "1", "scale": "small",
+                                     "git_commit": "f00"}, run_name="ours-antmaze-s1")
+    for step, value in ((250, 0.2), (500, 0.5), (750, 1.0)):
+        client.log_metric(r.info.run_id, "coverage", value, step=step)
+        client.log_metric(r.info.run_id, "sac/explore/actor_loss", -value, step=step)
+    client.set_terminated(r.info.run_id)
+    path = tmp_path / "out" / "g" / "antmaze-ours-s1.json"
+    export_run(client, r.info.run_id, path, job="g/antmaze-ours-s1", overrides=["env=antmaze", "method=ours"])
+    back = read_export(path)
+    assert back.curve("coverage") == ([250, 500, 750], [0.2, 0.5, 1.0])
+    assert "sac/explore/actor_loss" not in back.metrics  # SB3's losses are not results
+    assert (back.method, back.seed, back.identity["git_commit"]) == ("ours", 1, "f00")
+    twice = load_exports(tmp_path / "out") + [read_export(path)]
+    kept, dropped = dedupe(twice)
+    assert len(kept) == 1 and len(dropped) == 1
+
+
+def test_a_study_runs_only_what_is_not_exported(tmp_path):
+    root = tmp_path / "repo"
+    (root / "studies").mkdir(parents=True)
+    (root / "studies" / "tiny.yaml").write_text(
+        "name: tiny\nexport: results/tiny\ncommon: [scale=smoke, experiment.episodes=2]\n"
+        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [random]}\n")
+    study = load_study(root / "studies" / "tiny.yaml")
+    assert [j.name for j in study.jobs] == ["g/chain-random-s0", "g/chain-random-s1"]
+    study.exported(study.jobs[1]).parent.mkdir(parents=True)
+    study.exported(study.jobs[1]).write_text("{}")  # as if exported on another machine
+    assert run_study(study, tmp_path / "work", jobs=1) == 0
+    done = read_export(study.exported(study.jobs[0]))
+    assert done.method == "random" and done.curve("transitions_explored")[0] == [1, 2]
+    assert not (tmp_path / "work" / "g" / "chain-random-s1").exists()  # the exported job never ran
+    out = subprocess.run([sys.executable, "-m", "hx.analysis.study", "run", str(root / "studies" / "tiny.yaml"),
+                          "--work", str(tmp_path / "work2")], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "2 of 2 jobs exported" in out.stdout and "running 0" in out.stdout
