@@ -268,3 +268,19 @@ def test_nonfinite_imagined_transitions_are_counted_and_replaced():
     assert venv.nonfinite_fraction() == 0.5  # rows 0 and 2 of 4
     venv.set_models(model.sample(), Variance(), obs)
     assert venv.nonfinite_fraction() == 0.0
+
+
+def test_follow_mean_steps_every_actor_to_the_models_mean():
+    model, obs, _, _ = fitted()
+    models = model.sample()
+    venv = ImaginationVecEnv(box(OBS), box(ACT), n_actors=3, horizon=2, follow="mean", seed=0)
+    venv.set_models(models, Variance(), obs)
+    state = torch.as_tensor(venv.reset())
+    action = torch.rand(3, ACT) * 2 - 1
+    next_state, reward = venv.imagine(state, action, torch.tensor([0, 1, 2]))
+    pred = models.predict(state, action)
+    torch.testing.assert_close(next_state, pred.next_obs.mean(0))
+    torch.testing.assert_close(reward, Variance()(pred, next_state))
+    assert (reward > 0).all()  # hx's variance is across the models, not of the repeated mean
+    with pytest.raises(ValueError, match="policy.follow"):
+        ImaginationVecEnv(box(OBS), box(ACT), n_actors=3, horizon=2, follow="best")

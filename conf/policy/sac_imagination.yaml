@@ -23,5 +23,6 @@ deterministic: true            # act in the real env with the mean action (MAX);
 resample: step                 # step: new models at every imagined step (authors); retrain: once per retraining
 retrain_each_episode: true     # retrain at every real episode start too (MAX); false: after refits only
 real_transitions: all          # all: the reactive updates see every real transition (MAX); whole_rows: rows of n_actors
+follow: member                 # member: each actor follows one random model (MAX); mean: the models' mean (authors, some versions)
 next_state: sample             # sample: a Gaussian model's imagined s' drawn from it (MAX); mean: its mean
 seed: ${seed}

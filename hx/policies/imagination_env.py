@@ -22,6 +22,7 @@ from hx.rewards.base import IntrinsicReward
 
 
 NEXT_STATES = ("sample", "mean")
+FOLLOW = ("member", "mean")
 
 
 class ImaginationVecEnv(VecEnv):
@@ -39,16 +40,23 @@ class ImaginationVecEnv(VecEnv):
         reward_scale: factor on the intrinsic reward handed to SB3 (SAC v1's reward scale).
         next_state: ``"sample"`` (MAX): a probabilistic model's next state is drawn from the followed
             member's Gaussian; ``"mean"``: its mean. Deterministic models give their prediction either way.
+        follow: ``"member"`` (MAX): each actor steps to the prediction of one randomly chosen model;
+            ``"mean"`` (some versions of the authors' imagination, ``imagination.py`` at 157a7b4):
+            every actor steps to the mean over the sampled models' (mean) predictions.
         seed: seeds the draws of start states, of the followed model and of sampled next states.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, *, n_actors: int,
-                 horizon: int, reward_scale: float = 1.0, next_state: str = "sample", seed: int = 0) -> None:
+                 horizon: int, reward_scale: float = 1.0, next_state: str = "sample", follow: str = "member",
+                 seed: int = 0) -> None:
         if n_actors < 1 or horizon < 1:
             raise ValueError(f"n_actors and horizon must be >= 1, got {n_actors}, {horizon}")
         if next_state not in NEXT_STATES:
             raise ValueError(f"policy.next_state must be one of {list(NEXT_STATES)}, got {next_state!r}")
+        if follow not in FOLLOW:
+            raise ValueError(f"policy.follow must be one of {list(FOLLOW)}, got {follow!r}")
         self.sample_next = next_state == "sample"
+        self.follow_mean = follow == "mean"
         self.render_mode = None
         super().__init__(n_actors, observation_space, action_space)
         self.horizon = int(horizon)
@@ -113,6 +121,9 @@ class ImaginationVecEnv(VecEnv):
             intrinsic reward of all m predictions at (s, a).
         """
         pred = self.models.predict(state, action)  # next_obs: (m, n, d)
+        if self.follow_mean:  # every actor to the models' mean prediction (the authors' variant)
+            next_state = pred.next_obs.mean(dim=0)  # (n, d)
+            return next_state, self.reward(pred, next_state)
         arange = torch.arange(state.shape[0], device=state.device)
         next_state = pred.next_obs[followed, arange]  # (n, d)
         if self.sample_next and pred.var is not None:  # var: (m, n, d) in the normalized output space

@@ -29,7 +29,7 @@ from hx.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.params import Flag, Int, OneOf
 from hx.policies.base import ExplorationPolicy
-from hx.policies.imagination_env import NEXT_STATES, ImaginationVecEnv
+from hx.policies.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
 from hx.policies.explore_sac import AgentTerms, set_state_normalization
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, real_replay, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
@@ -68,6 +68,8 @@ class ImaginationSAC(ExplorationPolicy):
         next_state: ``"sample"`` (MAX): a probabilistic model's imagined next state is drawn from the
             followed member's Gaussian; ``"mean"`` (the authors, whose models are deterministic):
             its mean.
+        follow: ``"member"`` (MAX): each imagined actor follows one randomly chosen model; ``"mean"``:
+            every actor steps to the mean over the sampled models (a version of the authors' code).
         agent: what MAX's agent adds to SB3's SAC (:class:`AgentTerms` or a mapping of its fields:
             state normalization, actor penalty, gradient clipping); None: MAX's (the defaults).
         real_transitions: ``"all"`` (MAX): the reactive updates sample every real transition;
@@ -85,7 +87,7 @@ class ImaginationSAC(ExplorationPolicy):
     PARAMS = {"n_actors": Int(1), "horizon": Int(1), "episodes": Int(1), "random_episodes": Int(0),
               "updates_per_episode": Int(1), "real_updates": Int(0), "fresh_agent": Flag(),
               "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
-              "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES),
+              "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "follow": OneOf(*FOLLOW),
               "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
     NESTED = {"agent": AgentTerms}
 
@@ -95,13 +97,15 @@ class ImaginationSAC(ExplorationPolicy):
                  updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
                  start: str = "current", reset_replay: bool = True, deterministic: bool = True,
                  resample: str = "step", retrain_each_episode: bool = True, next_state: str = "sample",
+                 follow: str = "member",
                  agent: AgentTerms | Mapping | None = None, real_transitions: str = "all", seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
                              "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
         self.check_params(dict(n_actors=n_actors, horizon=horizon, episodes=episodes, random_episodes=random_episodes,
                                updates_per_episode=updates_per_episode, real_updates=real_updates, start=start,
-                               resample=resample, next_state=next_state, real_transitions=real_transitions))
+                               resample=resample, next_state=next_state, follow=follow,
+                               real_transitions=real_transitions))
         self.terms = AgentTerms.create(agent)
         self.real_transitions = real_transitions
         self.start, self.resample = start, resample
@@ -115,7 +119,7 @@ class ImaginationSAC(ExplorationPolicy):
         self.device = torch.device(device)
         self.venv = ImaginationVecEnv(observation_space, action_space, n_actors=n_actors,
                                       horizon=horizon, reward_scale=self.settings.reward_scale,
-                                      next_state=next_state, seed=seed)
+                                      next_state=next_state, follow=follow, seed=seed)
         self.action_space = action_space
         self.agent = None
         self.updates = 0
