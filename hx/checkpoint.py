@@ -8,8 +8,9 @@ the newest ``keep`` stay. At resume the newest that loads is used; one that does
 reported (logged, and returned in ``Checkpoints.rejected``) and the one before it is tried.
 
 Loops save at their natural boundaries (the end of an episode) once ``every`` env steps have passed
-since the last save, and at once when a SIGTERM or SIGUSR1 arrived (Slurm's and submitit's
-preemption signals): then they raise :class:`Preempted`, and rerunning the same command resumes.
+since the last save, and at once when a SIGTERM or SIGUSR1 (Slurm's and submitit's preemption
+signals) or a SIGINT (Ctrl-C) arrived: then they raise :class:`Preempted`, and rerunning the same
+command resumes. A second Ctrl-C before that boundary interrupts at once (KeyboardInterrupt).
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ from hx.rng_state import global_rng_state
 log = _get_log(__name__)
 
 FILE = re.compile(r"^step-(\d+)\.pt$")
-STOP_SIGNALS = ("SIGTERM", "SIGUSR1")
+STOP_SIGNALS = ("SIGTERM", "SIGUSR1", "SIGINT")  # SIGINT: Ctrl-C
 HANDOFF_S = 60  # seconds a submitit job waits for an episode end before it requeues anyway
 
 
@@ -108,7 +109,7 @@ class Checkpoints(Declared):
 
     # -- signals
     def install_signal_handlers(self) -> None:
-        """SIGTERM / SIGUSR1 ask the loop to save and stop at its next boundary (main thread only).
+        """SIGTERM / SIGUSR1 / SIGINT ask the loop to save and stop at its next boundary (main thread only).
 
         Under submitit (a Slurm job of ``hydra/launcher=slurm``) its own handlers stay: SIGTERM is
         ignored as submitit ignores it, and its preemption signal (USR2) first lets the loop save at
@@ -155,6 +156,8 @@ class Checkpoints(Declared):
         handler(self.stop_signal, None)
 
     def _on_signal(self, signum, frame) -> None:
+        if signum == signal.SIGINT and self.stop_signal == signal.SIGINT:  # Ctrl-C twice: stop now
+            raise KeyboardInterrupt
         self.stop_signal = signum
         log.warning(f"[hx] {signal.Signals(signum).name}: saving a checkpoint at the next episode end, then "
                     "stopping; rerun the same command to resume")

@@ -39,6 +39,9 @@ def _run(cfg: DictConfig) -> float | None:
             raise SystemExit(2) from None
         except Preempted as err:  # checkpoint saved; the shell sees the signal's usual status
             raise SystemExit(128 + err.signum) from None
+        except KeyboardInterrupt:  # before the run's own handlers (a run's is closed in hx.lifecycle)
+            log.warning("[hx] interrupted (Ctrl-C) before any run was opened; nothing was logged")
+            raise SystemExit(130) from None
         except Diverged as err:
             log.error(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED")
             raise SystemExit(1) from None

@@ -3,6 +3,7 @@ output directory, :mod:`hx.resume`), record what reproduces it, run the experime
 it FINISHED, FAILED or KILLED, and tell the user where everything is."""
 from __future__ import annotations
 
+import signal
 import time
 import traceback
 from collections.abc import Callable
@@ -19,6 +20,7 @@ from hx.resume import Resume, begin, prepare
 from hx.store_checks import check_store_references
 
 log = get_log(__name__)
+ERROR_FILE = "error.txt"  # in <output dir>/hx: the traceback of a run that failed (logged as an artifact)
 
 #: An experiment loop: (cfg, run, output directory, resume) -> its result (a number, or None).
 Experiment = Callable[[DictConfig, tracking.Run, Path, Resume], "float | None"]
@@ -87,17 +89,23 @@ def run_tracked(cfg: DictConfig, experiment: Experiment, job: Job | None = None)
         run.end("KILLED")
         log.warning(f"[hx] {why}. Resume with: {job.rerun_command()}")
         raise
+    except KeyboardInterrupt:  # a second Ctrl-C before the checkpoint: stopped, not failed
+        run.set_tag("hx.preempted", "interrupted (Ctrl-C twice) before its checkpoint")
+        run.end("KILLED")
+        log.warning(f"[hx] interrupted before its checkpoint; resume from the last one with: {job.rerun_command()}")
+        raise SystemExit(128 + signal.SIGINT) from None
     except BaseException as err:
         run.set_tag("error", f"{type(err).__name__}: {err}"[:5000])
-        error_file = job.hx_dir / "error.txt"
+        error_file = job.hx_dir / ERROR_FILE
         error_file.write_text(traceback.format_exc())
         run.log_artifact(error_file)
-        run.end("KILLED" if isinstance(err, KeyboardInterrupt) else "FAILED")
+        run.end("FAILED")
         raise
     finally:
         resume.checkpoints.restore_signal_handlers()
     run.end("FINISHED")
     resume.checkpoints.clear()
+    (job.hx_dir / ERROR_FILE).unlink(missing_ok=True)  # an earlier attempt's, resumed and now finished
     log.info(
         f"[hx] done in {time.time() - start:.0f} s. MLflow run '{run.name}' ({run.run_id}) in experiment "
         f"'{cfg.tracking.experiment}' at {run.uri}\n"

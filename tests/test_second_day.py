@@ -3,6 +3,7 @@ exit code, the lines printed, and what is left in the store and on disk."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 
@@ -78,3 +79,36 @@ def test_report_explore_on_the_chain_says_where_the_chain_table_is(chain_store):
     (line,) = _lines(proc.stderr)
     assert line == ("hx-report: no finished exploration run of a continuous env among the explore runs of "
                     "env=chain in experiment 'hx' (1 runs); the chain's table is `hx-report chain`")
+
+
+# ---- 2. interrupts -------------------------------------------------------------------------
+def test_ctrl_c_saves_says_how_to_resume_in_one_line_and_the_same_command_finishes_the_run(tmp_path, chain_store):
+    from resume_support import CASES, _histories, _only_run, _run, _start_and_wait_for_checkpoint
+
+    overrides = CASES["chain"]
+    proc = _start_and_wait_for_checkpoint(tmp_path, "stopped", overrides)
+    first = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    said = [line[line.index("[hx]"):] for line in stderr.splitlines() if "[hx]" in line]  # after a progress bar
+    assert len(said) == 2, said  # the signal seen, then the stop with its resume command
+    assert said[0].startswith("[hx] SIGINT: saving a checkpoint")
+    assert said[1].startswith("[hx] stopped by SIGINT at env step ") and "Resume with: hx-run " in said[1]
+    assert f"hydra.run.dir={tmp_path / 'stopped'}" in said[1]
+    saved = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
+    assert saved - first, "SIGINT saved no new checkpoint"
+    (stopped,) = _histories(f"sqlite:///{tmp_path / 'mlflow.db'}").values()
+    assert stopped["run"].info.status == "KILLED" and "hx.preempted" in stopped["run"].data.tags
+    (tmp_path / "stopped" / "hx" / "error.txt").write_text("an earlier attempt's traceback\n")
+
+    again = _run(tmp_path, "stopped", overrides)
+    assert "[hx] resuming MLflow run" in again.stdout
+    resumed = _only_run(tmp_path)  # one run in the store; _histories checks no step was logged twice
+    assert resumed["run"].info.run_id == stopped["run"].info.run_id
+    assert resumed["run"].info.status == "FINISHED"
+    assert resumed["metrics"] == chain_store[1]["metrics"]  # every step of every metric, the final one too
+    left = sorted(p.relative_to(tmp_path / "stopped" / "hx").as_posix()
+                  for p in (tmp_path / "stopped" / "hx").rglob("*") if p.is_file())
+    assert "error.txt" not in left and not [p for p in left if p.startswith("checkpoints/")], left
