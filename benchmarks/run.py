@@ -14,7 +14,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from benchmarks import (chain_explore, chain_run, ensemble_step, generator_step, imagination, mcts_step,
-                        sac_wrapper, scaling)
+                        sac_update, sac_wrapper, scaling)
 from benchmarks.machine import load_average, machine_info
 from benchmarks.table import check_targets, format_table
 from hx.utils import resolve_device, seed_everything
@@ -25,6 +25,7 @@ BENCHMARKS = {
     "generator_step": generator_step.run,
     "imagination": imagination.run,
     "sac_wrapper_overhead": sac_wrapper.run,
+    "sac_update": sac_update.run,
     "mcts_step": mcts_step.run,
     "chain_run": chain_run.run,
     "chain_explore": chain_explore.run,

@@ -22,6 +22,8 @@ SECTIONS = {
     "mcts_step": ["action_ms", "default_action_ms", "tabulate_ms", "refit_ms", "chain_run"],
     "imagination": ["transitions_per_s", "step_ms", "gemm_floor_step_ms", "imagination_vs_gemm_floor"],
     "sac_wrapper_overhead": ["plain_steps_per_s", "wrapped_steps_per_s", "reward_wrapper_vs_plain"],
+    "sac_update": ["loop_updates_per_s", "foreach_updates_per_s", "fused_updates_per_s", "gemm_floor_updates_per_s",
+                   "fused_vs_loop", "update_vs_gemm_floor"],
     "chain_explore": ["runs", "ours_wall_s", "disagreement_wall_s", "ours_vs_disagreement_to_full"],
     "scaling": ["ensemble_sizes", "batch_sizes", "rows"],
 }
@@ -117,3 +119,17 @@ def test_machine_info_and_targets(quick):
     for name, t in results["targets"].items():
         assert isinstance(t["met"], bool) and math.isfinite(t["value"]) and t["target"][:2] in ("<=", ">=")
         assert name in stdout  # the printed table lists every target
+
+
+def test_the_sac_update_floor_counts_the_updates_matmuls():
+    from benchmarks.gemm import flops
+    from benchmarks.sac_update import Sizes, update_gemms
+
+    s = Sizes(obs_dim=4, act_dim=2, hidden=8, batch=10, updates=1, repeats=1)
+    actor_fwd = 2 * 10 * (4 * 8 + 8 * 8 + 8 * 4)          # per pass over the batch
+    critic_fwd = 2 * 2 * 10 * (6 * 8 + 8 * 8 + 8 * 1)      # both critics
+    actor_bwd = 2 * 10 * (4 * 8 + 8 * 8 + 8 * 4) + 2 * 10 * (8 * 8 + 8 * 4)  # dW at every layer, dX past the first
+    critic_bwd = 2 * 2 * 10 * (6 * 8 + 8 * 8 + 8 * 1) + 2 * 2 * 10 * (8 * 8 + 8 * 1)
+    to_actions = 2 * 2 * 10 * 8 * 6                       # dX of the first critic layer, down to the actions
+    expected = (actor_fwd + actor_bwd) + actor_fwd + critic_fwd + (critic_fwd + critic_bwd) * 2 + to_actions
+    assert flops(update_gemms(s)) == expected
