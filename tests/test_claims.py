@@ -136,3 +136,29 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
     out = subprocess.run([sys.executable, "-m", "hx.analysis.study", "run", str(root / "studies" / "tiny.yaml"),
                           "--work", str(tmp_path / "work2")], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and "2 of 2 jobs exported" in out.stdout and "running 0" in out.stdout
+
+
+def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    from hx.analysis.study import export_from_store, group_commands
+
+    commands = group_commands(REPO / "studies" / "claims.yaml", scale="paper", launcher="slurm")
+    table2 = next(c for c in commands if "claims_table2" in c)
+    assert table2.startswith("hx-run -m hydra/launcher=slurm ")
+    assert "transfer.warmup=true,false" in table2 and "scale=paper" in table2 and "scale=small" not in table2
+    root = tmp_path / "repo"
+    (root / "studies").mkdir(parents=True)
+    (root / "studies" / "s.yaml").write_text("name: s\nexport: results/s\ncommon: [scale=paper]\n"
+                                             "groups:\n  - name: g\n    grid: {env: [acrobot], seed: [0, 1], method: [max]}\n")
+    study = load_study(root / "studies" / "s.yaml")
+    uri = f"sqlite:///{tmp_path / 'cluster.db'}"
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.create_experiment("hx")
+    r = client.create_run(exp, tags={"method": "max", "env": "acrobot", "seed": "1", "scale": "paper",
+                                     "overrides": "hydra/launcher=slurm env=acrobot seed=1 method=max scale=paper"})
+    client.log_metric(r.info.run_id, "coverage", 0.5, step=100)
+    client.set_terminated(r.info.run_id)
+    export_from_store(study, uri)
+    assert [j.name for j in study.missing()] == ["g/acrobot-max-s0"]  # seed 1 came from the cluster's store
+    assert read_export(study.exported(study.jobs[1])).final("coverage") == 0.5

@@ -18,6 +18,8 @@ export yet, ``--jobs`` at a time (each with ``OMP_NUM_THREADS=1``), each in ``DI
 store ``DIR/mlflow.db``; a job stopped mid-way resumes from its checkpoint when the same command
 runs again on the same machine. Each finished job is exported to ``<export>/<job>.json``
 (hx.analysis.export), which is what survives a new machine. ``status`` lists done and missing jobs.
+On a cluster, ``commands --scale paper --launcher slurm`` prints one ``hx-run -m`` sweep per group,
+and ``export --uri <the cluster's store>`` writes the exports of the jobs it finished.
 """
 from __future__ import annotations
 
@@ -56,9 +58,14 @@ class Study:
         return [job for job in self.jobs if not self.exported(job).is_file()]
 
 
+def _value(v: object) -> str:
+    """A grid value as Hydra's override grammar writes it (YAML's booleans as true / false)."""
+    return str(v).lower() if isinstance(v, bool) else str(v)
+
+
 def _job_name(group: str, values: dict[str, object]) -> str:
     head = [str(values[k]) for k in ("env", "method") if k in values]
-    rest = [f"{k.split('.')[-1]}{values[k]}" for k in values if k not in ("env", "method", "seed")]
+    rest = [f"{k.split('.')[-1]}{_value(values[k])}" for k in values if k not in ("env", "method", "seed")]
     tail = [f"s{values['seed']}"] if "seed" in values else []
     return f"{group}/{'-'.join(head + rest + tail)}"
 
@@ -77,7 +84,7 @@ def load_study(path: Path, root: Path | None = None) -> Study:
         keys = list(grid)
         for combo in itertools.product(*(grid[k] for k in keys)):
             values = dict(zip(keys, combo))
-            overrides = [f"{k}={v}" for k, v in values.items()] + common + [str(o) for o in group.get("overrides", [])]
+            overrides = [f"{k}={_value(v)}" for k, v in values.items()] + common + [str(o) for o in group.get("overrides", [])]
             jobs.append(Job(_job_name(group["name"], values), tuple(overrides)))
     names = [j.name for j in jobs]
     doubled = sorted({n for n in names if names.count(n) > 1})
@@ -143,16 +150,67 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) 
     return failed
 
 
+def group_commands(path: Path, scale: str | None = None, launcher: str | None = None) -> list[str]:
+    """One ``hx-run -m`` per group of the study file (a Hydra sweep over its grid), for a cluster:
+    ``scale`` replaces the study's ``scale=`` override, ``launcher`` adds ``hydra/launcher=...``."""
+    spec = yaml.safe_load(Path(path).read_text())
+    common = [str(o) for o in spec.get("common", [])]
+    if scale is not None:
+        common = [o for o in common if not o.startswith("scale=")] + [f"scale={scale}"]
+    commands = []
+    for group in spec["groups"]:
+        grid = " ".join(f"{k}={','.join(_value(v) for v in values)}" for k, values in (group.get("grid") or {}).items())
+        words = ["hx-run -m", *(f"hydra/launcher={launcher}",) * (launcher is not None), grid, *common,
+                 *[str(o) for o in group.get("overrides", [])], f"++experiment.sweep={spec['name']}_{group['name']}"]
+        commands.append(" ".join(w for w in words if w))
+    return commands
+
+
+def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Path]:
+    """Export the study's missing jobs from runs of a store (a cluster's sweeps): a FINISHED run is a
+    job's when it carries every one of the job's overrides; the newest such run is taken."""
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.get_experiment_by_name(experiment)
+    if exp is None:
+        return []
+    runs = client.search_runs([exp.experiment_id], filter_string="attributes.status = 'FINISHED'",
+                              order_by=["attributes.start_time DESC"], max_results=5000)
+    written = []
+    for job in study.missing():
+        for run in runs:
+            if set(job.overrides) <= set(run.data.tags.get("overrides", "").split()):
+                written.append(export_run(client, run.info.run_id, study.exported(job), job=job.name,
+                                          overrides=list(job.overrides)) and study.exported(job))
+                break
+    return written
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hx.analysis.study", description=__doc__.split("\n")[0])
-    parser.add_argument("command", choices=["run", "status"])
+    parser.add_argument("command", choices=["run", "status", "commands", "export"],
+                        help="run the missing jobs here; status; commands: one hx-run -m per group (for a "
+                             "cluster); export: the missing jobs from the runs of --uri")
     parser.add_argument("study", type=Path, help="the study file, e.g. studies/fidelity2.yaml")
     parser.add_argument("--work", type=Path, default=Path.home() / "hx-studies",
                         help="where the jobs' output directories and MLflow store go (outside the checkout)")
     parser.add_argument("--jobs", type=int, default=2, help="jobs at a time (default 2)")
     parser.add_argument("--only", default=None, help="run only the jobs whose name starts with this")
+    parser.add_argument("--scale", default=None, help="commands: the scale to sweep at (default: the study's)")
+    parser.add_argument("--launcher", default=None, help="commands: a hydra/launcher option (slurm, ray, local)")
+    parser.add_argument("--uri", default=None, help="export: the MLflow store the cluster's runs went to")
     args = parser.parse_args(argv)
     study = load_study(args.study)
+    if args.command == "commands":
+        print("\n".join(group_commands(args.study, args.scale, args.launcher)))
+        return 0
+    if args.command == "export":
+        if not args.uri:
+            parser.error("export needs --uri, the store the runs went to")
+        written = export_from_store(study, args.uri)
+        print(f"[study] exported {len(written)} jobs from {args.uri}; {len(study.missing())} still missing")
+        return 0
     if args.command == "status":
         missing = set(study.missing())
         for job in study.jobs:
