@@ -162,3 +162,12 @@ def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(t
     export_from_store(study, uri)
     assert [j.name for j in study.missing()] == ["g/acrobot-max-s0"]  # seed 1 came from the cluster's store
     assert read_export(study.exported(study.jobs[1])).final("coverage") == 0.5
+
+
+def test_the_committed_claims_page_is_what_the_committed_exports_give():
+    from hx.analysis.claims_report import report
+
+    _, text, _ = report(REPO / "studies" / "claims.yaml", [REPO / "results"], page_path=Path("docs/claims.md"))
+    text = text.replace(f"`{REPO / 'results'}`", "`results`")
+    assert (REPO / "docs" / "claims.md").read_text() == text, \
+        "docs/claims.md is stale: rebuild it with `hx-report claims --page docs/claims.md`"

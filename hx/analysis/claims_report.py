@@ -105,7 +105,7 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
            "the stratified bootstrap interval (95 %) of the difference of the two series' means over seeds: "
            "**holds** when it excludes 0 on the claimed side, **contradicted** when it excludes 0 on the other, "
            "**inconclusive** otherwise (or with fewer than 2 seeds a side), **not measured** without runs. The registry is `studies/claims.yaml`; "
-           "how to rebuild every run is in its header.", "",
+           "how its runs are made, what they cost and what `scale=small` leaves out: [claims_study.md](claims_study.md).", "",
            f"Verdicts: {counts.get('holds', 0)} hold, {counts.get('contradicted', 0)} contradicted, "
            f"{counts.get('inconclusive', 0)} inconclusive, {counts.get('not measured', 0)} not measured yet."
            + (f" {dropped} duplicate run(s) were dropped (one run per env, method, seed, scale and overrides)." if dropped else ""),
@@ -141,25 +141,30 @@ def gather(exports: list[Path], uri: str | None, experiment: str) -> tuple[list[
     return kept, len(dropped), " and ".join(words) or "no runs"
 
 
+def report(registry: Path, exports: list[Path], uri: str | None = None, experiment: str = "hx",
+           page_path: Path = Path("docs/claims.md")) -> tuple[list[Verdict], str, int]:
+    """Every claim checked on the runs found: (verdicts, the page's text for ``page_path``, duplicates dropped)."""
+    runs, dropped, sources = gather(exports, uri, experiment)
+    verdicts = [check(c, runs) for c in load_claims(registry)]
+    figures = {v.claim.id: f"{page_path.stem}/{v.claim.id}.png" for v in verdicts if any(v.runs.values())}
+    return verdicts, page(verdicts, figures, dropped, sources), dropped
+
+
 def cmd_claims(args: argparse.Namespace) -> None:
-    claims = load_claims(args.registry)
-    runs, dropped, sources = gather(args.exports or [Path("results")], args.uri, args.experiment)
-    verdicts = [check(c, runs) for c in claims]
+    page_path = Path(args.page) if args.page else Path("docs/claims.md")
+    verdicts, text, dropped = report(args.registry, args.exports or [Path("results")], args.uri, args.experiment,
+                                     page_path)
     print(table(verdicts))
     if dropped:
         print(f"hx-report claims: dropped {dropped} duplicate run(s) (same env, method, seed, scale and overrides)")
     if args.page:
-        page_path = Path(args.page)
         fig_dir = page_path.parent / page_path.stem
         fig_dir.mkdir(parents=True, exist_ok=True)
-        figures = {}
-        for v in verdicts:
-            if any(v.runs.values()):
-                fig = figure(v)
-                fig.savefig(fig_dir / f"{v.claim.id}.png", dpi=110)
-                figures[v.claim.id] = f"{fig_dir.name}/{v.claim.id}.png"
-        page_path.write_text(page(verdicts, figures, dropped, sources))
-        print(f"hx-report claims: wrote {page_path} and {len(figures)} figures in {fig_dir}")
+        drawn = [v for v in verdicts if any(v.runs.values())]
+        for v in drawn:
+            figure(v).savefig(fig_dir / f"{v.claim.id}.png", dpi=110)
+        page_path.write_text(text)
+        print(f"hx-report claims: wrote {page_path} and {len(drawn)} figures in {fig_dir}")
 
 
 def add_parser(sub) -> None:
