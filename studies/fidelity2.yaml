@@ -21,3 +21,6 @@ groups:
   - name: antmaze_whole_rows # ablation, seed 0: the newest N mod n_actors real transitions dropped
     grid: {env: [antmaze], seed: [0], method: [ours, max]}
     overrides: [policy.real_transitions=whole_rows]
+  - name: antmaze_authors   # the authors' generator (model=generator_authors) beside the default, seed 0
+    grid: {env: [antmaze], seed: [0], method: [ours]}
+    overrides: [model=generator_authors]

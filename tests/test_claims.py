@@ -133,6 +133,12 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
     done = read_export(study.exported(study.jobs[0]))
     assert done.method == "random" and done.curve("transitions_explored")[0] == [1, 2]
     assert not (tmp_path / "work" / "g" / "chain-random-s1").exists()  # the exported job never ran
+    first = study.exported(study.jobs[0])
+    first.unlink()  # a runner stopped between the job's end and its export
+    log = (tmp_path / "work" / "g" / "chain-random-s0.log").read_text()
+    assert run_study(study, tmp_path / "work", jobs=1) == 0
+    assert read_export(first).run_id == done.run_id  # exported again from the finished run, not rerun
+    assert (tmp_path / "work" / "g" / "chain-random-s0.log").read_text() == log
     out = subprocess.run([sys.executable, "-m", "hx.analysis.study", "run", str(root / "studies" / "tiny.yaml"),
                           "--work", str(tmp_path / "work2")], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and "2 of 2 jobs exported" in out.stdout and "running 0" in out.stdout

@@ -104,7 +104,9 @@ def _start(job: Job, work: Path) -> subprocess.Popen:
     command = [_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     log = open(work / f"{job.name}.log", "a")  # noqa: SIM115 - closed with the process
-    return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+    proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+    (work / f"{job.name}.pid").write_text(str(proc.pid))
+    return proc
 
 
 def _export(study: Study, job: Job, work: Path) -> Path:
@@ -117,9 +119,49 @@ def _export(study: Study, job: Job, work: Path) -> Path:
     return path
 
 
+def _finished_run(job: Job, work: Path) -> bool:
+    """Whether the job's MLflow run in the study's store FINISHED (a runner stopped before exporting it)."""
+    id_file = work / job.name / "hx" / "mlflow_run_id"
+    if not id_file.is_file() or not (work / "mlflow.db").is_file():
+        return False
+    from mlflow.tracking import MlflowClient
+
+    try:
+        run = MlflowClient(tracking_uri=f"sqlite:///{work / 'mlflow.db'}").get_run(id_file.read_text().strip())
+    except Exception:  # a run the store does not have: not finished
+        return False
+    return run.info.status == "FINISHED"
+
+
+def _running_elsewhere(job: Job, work: Path) -> bool:
+    """Whether another runner's process still runs the job (its lock file names a live process)."""
+    lock = work / f"{job.name}.pid"
+    if not lock.is_file():
+        return False
+    try:
+        os.kill(int(lock.read_text().strip()), 0)
+    except (ValueError, ProcessLookupError):
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) -> int:
-    """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed."""
-    pending = [j for j in study.missing() if only is None or j.name.startswith(only)]
+    """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
+
+    A job whose run already FINISHED in the study's store (a runner stopped before exporting it) is
+    exported without running again; a job another runner's live process holds is left to it."""
+    pending = []
+    for job in study.missing():
+        if only is not None and not job.name.startswith(only):
+            continue
+        if _finished_run(job, work):
+            print(f"[study] {job.name} had finished; exported to {_export(study, job, work)}", flush=True)
+        elif _running_elsewhere(job, work):
+            print(f"[study] {job.name} is running in another process ({work / job.name}.pid); left to it", flush=True)
+        else:
+            pending.append(job)
     total, failed = len(pending), 0
     print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
           f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
