@@ -84,6 +84,7 @@ def _sweep(uri: str, sweep_dir: Path, jobs: int, n_jobs: int, episodes: int, res
     cmd = [str(Path(sys.executable).parent / "hx-run"), "-m", "env=chain", "method=random", "scale=smoke",
            f"seed=range({jobs})", "hydra/launcher=local", f"hydra.launcher.n_jobs={n_jobs}",
            f"experiment.episodes={episodes}", "experiment.stop_when_complete=false", f"tracking.uri={uri}",
+           "tracking.startup_wait_s=300",  # jobs that start while the server restarts wait for it
            f"hydra.sweep.dir={sweep_dir}", "+hydra.callbacks.ledger._target_=benchmarks.tracking_load.Ledger"]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "MLFLOW_TRACKING_URI": ""}
     start = time.time()

@@ -41,6 +41,10 @@ tracking:
   # How long a job keeps retrying a store that is away (an http server restarting, its database
   # down, a locked SQLite file) before it fails with its checkpoint kept (docs/tracking.md).
   retry_timeout_s: 300
+  # How long the start-up check waits for an http(s) server that does not answer before it refuses
+  # tracking.uri: short, so that a mistyped port fails in seconds. A sweep whose jobs may start while
+  # its server restarts (a cluster) asks for longer: tracking.startup_wait_s=300.
+  startup_wait_s: 5
 
 hydra:
   job:

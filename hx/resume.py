@@ -22,7 +22,7 @@ from hx.job import hx_dir
 RUN_ID_FILE = "mlflow_run_id"
 #: Keys that do not change what a run computes: a resume may change them (a longer retry window
 #: for a server being moved, checkpoints kept more or less often).
-RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "checkpoint.every", "checkpoint.keep")
+RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "tracking.startup_wait_s", "checkpoint.every", "checkpoint.keep")
 
 
 @dataclass

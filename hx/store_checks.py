@@ -9,10 +9,15 @@ from omegaconf import DictConfig, OmegaConf
 from hx.params import ConfigError, refuse
 
 
+#: The schemes of the stores MLflow opens (a database's ``dialect+driver`` counts as its dialect).
+STORE_SCHEMES = ("sqlite", "http", "https", "file", "postgresql", "mysql", "mssql", "databricks")
+
+
 def check_tracking(cfg: DictConfig) -> None:
-    """An http(s) tracking server must answer before any compute is spent on a run it cannot log.
-    One that is away (restarting, as in a sweep on a cluster) is waited for up to
-    ``tracking.retry_timeout_s``, as the run's own calls would be, with a line saying so."""
+    """The store's URI must have a scheme MLflow opens, and an http(s) tracking server must answer
+    before any compute is spent on a run it cannot log. One that does not is waited for up to
+    ``tracking.startup_wait_s`` (a few seconds by default; longer for a server that is restarting,
+    as in a sweep on a cluster), with a line saying so."""
     import os
     import time
     import urllib.error
@@ -24,11 +29,20 @@ def check_tracking(cfg: DictConfig) -> None:
     if not uri or uri.startswith("sqlite:") or "://" not in uri:  # a SQLite file (a bare path is one)
         _check_sqlite_path(uri)
         return
-    if not uri.startswith(("http://", "https://")):
+    scheme = uri.split("://", 1)[0].split("+", 1)[0].lower()
+    if scheme not in STORE_SCHEMES:
+        import difflib
+
+        near = difflib.get_close_matches(scheme, STORE_SCHEMES, n=1, cutoff=0.5)
+        hint = f"did you mean {near[0]}://...? " if near else ""
+        raise ConfigError(f"tracking.uri={uri!r} is not allowed: {scheme}:// is not a store MLflow opens; {hint}"
+                          "expected sqlite:////absolute/path/mlflow.db, http(s)://host:port, postgresql://... "
+                          "or file:///directory")
+    if scheme not in ("http", "https"):
         return
-    wait = cfg.tracking.get("retry_timeout_s") or 0
+    wait = cfg.tracking.get("startup_wait_s") or 0
     if isinstance(wait, bool) or not isinstance(wait, (int, float)) or wait < 0:
-        refuse("tracking.retry_timeout_s", wait, "expected a number of seconds >= 0")
+        refuse("tracking.startup_wait_s", wait, "expected a number of seconds >= 0")
     wait = float(wait)
     deadline, delay = time.monotonic() + wait, 1.0
     while True:
@@ -46,11 +60,11 @@ def check_tracking(cfg: DictConfig) -> None:
                 break
             if delay == 1.0:
                 get_log(__name__).warning(f"[hx] no MLflow server answers at {uri} yet ({err}); waiting up to "
-                                          f"{wait:.0f} s (tracking.retry_timeout_s)")
+                                          f"{wait:.0f} s (tracking.startup_wait_s)")
             time.sleep(min(delay, left))
             delay = min(delay * 2, 30.0)
     raise ConfigError(f"tracking.uri={uri!r} is not allowed: no MLflow server answers there ({problem}) after "
-                      f"{wait:.0f} s (tracking.retry_timeout_s). Start one (`hx-server`, or `mlflow server --host "
+                      f"{wait:.0f} s (tracking.startup_wait_s). Start one (`hx-server`, or `mlflow server --host "
                       "127.0.0.1 --port 5000`), or leave tracking.uri unset for the local SQLite store.")
 
 

@@ -26,6 +26,8 @@ def validate(cfg: DictConfig) -> None:
     device = str(cfg.get("device", "auto"))
     if not (device in ("auto", "cpu") or device.startswith("cuda")):
         refuse("device", device, "expected auto, cpu, cuda or cuda:N")
+    if device.startswith("cuda"):
+        _check_cuda(device)
     if cfg.get("checkpoint") is None:
         refuse("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
     Checkpoints.check_params(values(cfg.checkpoint))
@@ -40,6 +42,19 @@ def validate(cfg: DictConfig) -> None:
         _check_model_and_reward(cfg)
     except ConfigError as err:
         raise _as_method_error(cfg, err) from None
+
+
+def _check_cuda(device: str) -> None:
+    """``device=cuda[:N]`` needs a torch built with CUDA that sees that GPU."""
+    import torch
+
+    if not torch.cuda.is_available():
+        why = "a CPU-only build" if torch.version.cuda is None else "no GPU is visible"
+        refuse("device", device, f"this torch ({torch.__version__}) cannot use CUDA here ({why}); use device=auto "
+                                 "(CUDA when available, else CPU) or device=cpu")
+    index = device.split(":", 1)[1] if ":" in device else "0"
+    if not index.isdigit() or int(index) >= torch.cuda.device_count():
+        refuse("device", device, f"expected cuda or cuda:N with N < {torch.cuda.device_count()} (the GPUs visible)")
 
 
 def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
@@ -121,6 +136,9 @@ def _check_model_and_reward(cfg: DictConfig) -> None:
     if reward_cls is None:
         return
     reward_cls.check_params(values(reward))
+    if cfg.env.family not in reward_cls.families:
+        refuse("reward", reward.name, f"reward={reward.name} {reward_cls.family_reason}, but env={cfg.env.name} is a "
+                                     f"{cfg.env.family} env")
     if is_set(model):
         members = model.ensemble_size
         if members < reward_cls.min_members:

@@ -32,7 +32,8 @@ ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yam
 def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compose_cfg, env, scale):
     for method in ALL_METHODS:
         cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}"])
-        if env == "chain" and method in ("rnd", "rnd_bonus", "sac", "psne", "disagreement_diff"):  # SAC: continuous actions
+        # SAC: continuous actions; icm: MCTS's imagined transitions have no observed next state
+        if env == "chain" and method in ("rnd", "rnd_bonus", "sac", "psne", "disagreement_diff", "icm"):
             with pytest.raises(ConfigError, match="env=chain"):
                 validate(cfg)
             continue
@@ -203,12 +204,12 @@ def test_an_unreachable_tracking_server_fails_at_start_up(compose_cfg):
         port = probe.getsockname()[1]
     start = time.monotonic()
     with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server.*after 2 s"):
-        validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.retry_timeout_s=2", "scale=smoke"]))
+        validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=2", "scale=smoke"]))
     assert time.monotonic() - start >= 2  # it waited for a server that might be restarting
 
 
 def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg):
-    """A server that comes back within tracking.retry_timeout_s: the start-up check passes."""
+    """A server that comes back within tracking.startup_wait_s: the start-up check passes."""
     import http.server
     import socket
     import threading
@@ -233,7 +234,7 @@ def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg):
 
     threading.Thread(target=come_back, daemon=True).start()
     start = time.monotonic()
-    validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.retry_timeout_s=20", "scale=smoke"]))
+    validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=20", "scale=smoke"]))
     assert 1.0 <= time.monotonic() - start < 20
 
 

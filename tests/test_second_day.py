@@ -112,3 +112,43 @@ def test_ctrl_c_saves_says_how_to_resume_in_one_line_and_the_same_command_finish
     left = sorted(p.relative_to(tmp_path / "stopped" / "hx").as_posix()
                   for p in (tmp_path / "stopped" / "hx").rglob("*") if p.is_file())
     assert "error.txt" not in left and not [p for p in left if p.startswith("checkpoints/")], left
+
+
+# ---- 3. nothing opens a run before every check has passed ------------------------------------
+@pytest.mark.parametrize("overrides, expected", [
+    (("env=chain", "method=icm"), "method=icm cannot run on env=chain (it uses reward=icm): reward='icm' is not "
+                                  "allowed: reward=icm needs the observed next observation"),
+    (("env=acrobot", "method=max", "reward=jsd"), "reward='jsd' is not allowed: reward=jsd reads each member's "
+                                                  "outputs as logits over the finite next states, but env=acrobot"),
+    (("tracking.uri=htp://127.0.0.1:5999",), "tracking.uri='htp://127.0.0.1:5999' is not allowed: htp:// is not a "
+                                             "store MLflow opens; did you mean http://...?"),
+])
+def test_an_option_pairing_or_uri_that_cannot_work_is_refused_before_any_run(hx_run, tmp_path, overrides, expected):
+    err = _refused(hx_run(*overrides, "scale=smoke", check=False))
+    assert expected in err.splitlines()[1]
+    assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()
+
+
+def test_device_cuda_without_cuda_is_refused_naming_device(hx_run, tmp_path):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this torch sees a GPU")
+    err = _refused(hx_run("device=cuda", "scale=smoke", check=False))
+    assert err.splitlines()[1].startswith("device='cuda' is not allowed: this torch")
+    assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()
+
+
+def test_a_server_that_does_not_answer_fails_within_seconds_by_default(hx_run, tmp_path):
+    import socket
+    import time
+
+    with socket.socket() as probe:  # a loopback port nobody listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    start = time.monotonic()
+    err = _refused(hx_run(f"tracking.uri=http://127.0.0.1:{port}", "scale=smoke", check=False), lines=3)
+    assert time.monotonic() - start < 60  # 5 s of waiting, the rest is start-up
+    assert "waiting up to 5 s (tracking.startup_wait_s)" in err.splitlines()[0]
+    assert "no MLflow server answers there" in err.splitlines()[2] and "after 5 s" in err.splitlines()[2]
+    assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()

@@ -29,6 +29,8 @@ class Policy(Declared):
         needs_model: it plans or trains in a learned dynamics model.
         needs_reward: it maximizes an intrinsic reward.
         needs_reason: what it does with them, said when one is missing.
+        imagined_only: it scores only transitions it imagines in the models, which have no
+            observed next observation: a reward that needs one (``needs_next_obs``) cannot work.
         transferable: its final policy is an SB3 SAC whose actor experiment=transfer can start the
             task agent from (random actions have none).
     """
@@ -39,6 +41,7 @@ class Policy(Declared):
     needs_model: ClassVar[bool] = False
     needs_reward: ClassVar[bool] = False
     needs_reason: ClassVar[str] = ""
+    imagined_only: ClassVar[bool] = False
     transferable: ClassVar[bool] = False
 
     @classmethod
@@ -53,6 +56,10 @@ class Policy(Declared):
             refuse("policy", name, f"policy={name} {cls.needs_reason}, but model=none")
         if cls.needs_reward and reward is None:
             refuse("policy", name, f"policy={name} {cls.needs_reason}, but reward=none")
+        if cls.imagined_only and getattr(reward_cls, "needs_next_obs", False):
+            refuse("reward", reward, f"reward={reward} needs the observed next observation, and policy={name} "
+                                     "scores only imagined transitions, which lack one; use a reward of the "
+                                     "predictions alone (variance, jsd, jrd)")
 
 
 class ExplorationPolicy(Policy):

@@ -252,6 +252,7 @@ class MCTSPolicy(Policy):
     family_reason = "plans over a finite state set with discrete actions"
     needs_model = needs_reward = True
     needs_reason = "plans in learned models, scoring them by an intrinsic reward; pick a model, or method=random"
+    imagined_only = True  # the tree's transitions are the models' predictions (hx.policies.model_table)
     PARAMS = {**MCTS.PARAMS, "seed": Int(0)}
 
     def __init__(self, seed: int = 0, **search) -> None:

@@ -22,6 +22,8 @@ class IntrinsicReward(Declared):
         learns: the reward has networks of its own, refit from the exploration buffer like a model
             (``fit``, ``fit_every``, ``get_state`` / ``set_state``); logged as ``<label>_loss``.
         label: the name of its fit loss in the logs, when it learns.
+        families: the env families whose predictions it can read (``"discrete"``: a model's
+            outputs are logits over the finite next states); ``family_reason`` says why, when not all.
     """
 
     GROUP = "reward"
@@ -31,6 +33,8 @@ class IntrinsicReward(Declared):
     min_members: int = 1
     learns: bool = False
     label: str = "reward"
+    families: tuple[str, ...] = ("discrete", "continuous")
+    family_reason: str = ""
 
     def check(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> None:
         """Raise ValueError if ``pred`` (or ``next_obs``) cannot feed this reward."""

@@ -25,6 +25,8 @@ class JSD(IntrinsicReward):
     needs_variance = False
     needs_next_obs = False
     min_members = 2
+    families = ("discrete",)
+    family_reason = "reads each member's outputs as logits over the finite next states"
 
     PARAMS = {"temperature": Num(low=0)}
 
