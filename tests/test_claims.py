@@ -177,3 +177,16 @@ def test_the_committed_claims_page_is_what_the_committed_exports_give():
     text = text.replace(f"`{REPO / 'results'}`", "`results`")
     assert (REPO / "docs" / "claims.md").read_text() == text, \
         "docs/claims.md is stale: rebuild it with `hx-report claims --page docs/claims.md`"
+
+
+def test_the_per_seed_table_gives_each_runs_final_value_and_when_it_got_there():
+    from hx.analysis.runs_table import markdown
+
+    runs = [run("ours", 0, lambda s: min(1.0, s / 5000)), run("ours", 1, lambda s: 0.5),
+            run("max", 0, lambda s: min(1.0, s / 2000))]
+    for r in runs:
+        r.job = f"antmaze/{r.job}"
+    text = markdown(runs, "coverage")
+    assert "| antmaze | ours | 1 (1 at 5000) | 0.5 (0.5 at 250) | 0.75 +- 0.35 |" in text
+    assert "| antmaze | max | 1 (1 at 2000) | not run | 1 |" in text
+    assert "0.5 (0.9 never)" in markdown(runs, "coverage", reach=0.9)
