@@ -190,3 +190,13 @@ def test_the_per_seed_table_gives_each_runs_final_value_and_when_it_got_there():
     assert "| antmaze | ours | 1 (1 at 5000) | 0.5 (0.5 at 250) | 0.75 +- 0.35 |" in text
     assert "| antmaze | max | 1 (1 at 2000) | not run | 1 |" in text
     assert "0.5 (0.9 never)" in markdown(runs, "coverage", reach=0.9)
+
+
+def test_an_ablation_run_is_not_counted_as_the_method_it_ablates():
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
+    ablated = [run("ours", s, lambda x: 0.1, overrides=["policy.agent.normalize_states=false"]) for s in range(3)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s)), overrides=["hydra.run.dir=/x"])
+            for s in range(3)]
+    verdict = check(claim(), fast + ablated + slow)
+    assert len(verdict.runs["ours"]) == 3 and verdict.scores["ours"].min() > 0.5
+    assert len(verdict.runs["disagreement"]) == 3  # where a run's files went does not make it another experiment

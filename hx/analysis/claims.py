@@ -1,7 +1,8 @@
 """The supplement's claims as data, and hx's verdict on each from its runs.
 
 A claim (an entry of ``studies/claims.yaml``) names its source in the supplement, the runs it reads
-(env, scale, and per series the method and any overrides the runs must carry), a metric and a
+(env, scale, and per series the method and the overrides its runs carry - exactly those: a run with
+one more, an ablation, belongs to no series), a metric and a
 per-run statistic of its curve, and a comparison:
 
 - ``better: A, than: B`` - series A beats series B;
@@ -32,7 +33,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from hx.analysis.export import ExportedRun
+from hx.analysis.export import ExportedRun, setting_overrides
 from hx.analysis.robust import CONFIDENCE, REPS
 
 STATISTICS = ("auc", "reach", "final")
@@ -48,7 +49,9 @@ class Series:
     where: tuple[str, ...] = ()
 
     def matches(self, run: ExportedRun) -> bool:
-        return run.method == self.method and all(o in run.overrides for o in self.where)
+        """The run is this series': its method, and exactly the series' overrides beyond env, method,
+        seed and scale (an ablation run with one more override is another experiment)."""
+        return run.method == self.method and setting_overrides(run) == set(self.where)
 
 
 @dataclass

@@ -93,7 +93,14 @@ def load_exports(directory: Path) -> list[ExportedRun]:
     return [read_export(p) for p in sorted(Path(directory).rglob("*.json"))]
 
 
-PATH_OVERRIDES = ("hydra.run.dir=", "hydra.sweep.dir=", "tracking.uri=", "hydra.job.chdir=")
+# Overrides that say where a run's files, store and compute went, not what it measured.
+PATH_OVERRIDES = ("hydra.", "hydra/", "tracking.", "checkpoint.", "device=", "++experiment.sweep=", "experiment.sweep=")
+IDENTITY_OVERRIDES = ("env=", "method=", "seed=", "scale=")
+
+
+def setting_overrides(run: ExportedRun) -> set[str]:
+    """The run's overrides that change what it measures beyond its env, method, seed and scale."""
+    return {o for o in run.overrides if not o.startswith(PATH_OVERRIDES + IDENTITY_OVERRIDES)}
 
 
 def identity_key(run: ExportedRun) -> tuple:
