@@ -22,6 +22,9 @@ defaults:
 seed: 0
 # With -m: list each job, its env steps and where it would log, and run nothing.
 dry_run: false
+# A rerun into an output directory (hydra.run.dir / hydra.sweep.dir) whose run finished reports that
+# run and runs nothing; rerun=true starts a new MLflow run there. Unfinished runs always resume.
+rerun: false
 # auto: CUDA when available, else CPU. Or cpu, cuda, cuda:1.
 device: auto
 

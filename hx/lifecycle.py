@@ -20,6 +20,7 @@ from hx.resume import Resume, begin, prepare
 from hx.store_checks import check_store_references
 
 log = get_log(__name__)
+RESULT_TAG = "hx.result"  # the experiment's return value (a sweeper's objective), reported by a rerun
 ERROR_FILE = "error.txt"  # in <output dir>/hx: the traceback of a run that failed (logged as an artifact)
 
 #: An experiment loop: (cfg, run, output directory, resume) -> its result (a number, or None).
@@ -46,16 +47,20 @@ def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
     return tags
 
 
-def open_run(cfg: DictConfig, job: Job) -> tuple[tracking.Run, Resume]:
+def run_name(cfg: DictConfig, resume: Resume) -> str:
+    """``<method>-<env>-s<seed>-<experiment>``, and ``-resumed`` once a job was continued, so that
+    explore runs, transfers and resumed runs of one method are told apart in the runs table."""
+    name = f"{cfg.method.name}-{cfg.env.name}-s{cfg.seed}-{cfg.experiment.name}"
+    return f"{name}-resumed" if resume.run_id else name
+
+
+def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume) -> tracking.Run:
     """The job's MLflow run, opened or reopened, with its params and reproducibility files logged."""
-    uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
-    check_store_references(cfg, uri)
-    resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id))
     commit = provenance.git_commit(Path(__file__).resolve().parent)
     run = tracking.Run(
         uri,
         cfg.tracking.experiment,
-        run_name=f"{cfg.method.name}-{cfg.env.name}-s{cfg.seed}",
+        run_name=run_name(cfg, resume),
         tags=_tags(cfg, job, commit),
         parent_run_id=sweep_run.parent_run_id(job.sweep_dir),
         artifact_location=tracking.artifact_root(uri, cfg.tracking.artifact_root),
@@ -65,6 +70,7 @@ def open_run(cfg: DictConfig, job: Job) -> tuple[tracking.Run, Resume]:
     if resume.run_id:
         where = f"env step {resume.step}" if resume.resumed else "the start (no usable checkpoint)"
         run.set_tag("hx.resumed_from", where)
+        tracking.retry_locked(run.client.update_run, run.run_id, name=run.name)
         log.info(f"[hx] resuming MLflow run {run.run_id} from {where}")
     params = tracking.flatten(OmegaConf.to_container(cfg, resolve=True))
     params.update(provenance.runtime(str(cfg.device)))
@@ -73,13 +79,36 @@ def open_run(cfg: DictConfig, job: Job) -> tuple[tracking.Run, Resume]:
         run.log_artifact(path)
     log.info(f"[hx] MLflow run '{run.name}' ({run.run_id}) in experiment '{cfg.tracking.experiment}' at {uri}\n"
              f"[hx] output directory {job.out_dir}; if stopped, resume with: {job.rerun_command()}")
-    return run, resume
+    return run
+
+
+def report_finished(done, uri: str, job: Job) -> float | None:
+    """A rerun into the directory of a finished run: say what it measured, run nothing; its result."""
+    run_id = done.info.run_id
+    finals = {k: v for k, v in sorted(done.data.metrics.items()) if k.startswith("final_")}
+    measured = ", ".join(f"{k}={v:.4g}" for k, v in finals.items()) or "no final_* metric"
+    log.info(f"[hx] MLflow run '{done.info.run_name}' ({run_id}) in {job.out_dir} already FINISHED: {measured}; "
+             f"nothing was run (rerun=true starts a new run there)\n"
+             f"[hx] open it: {tracking.ui_hint(uri, done.info.experiment_id, run_id)}")
+    result = done.data.tags.get(RESULT_TAG)
+    return float(result) if result not in (None, "None") else None
 
 
 def run_tracked(cfg: DictConfig, experiment: Experiment, job: Job | None = None) -> float | None:
-    """Run ``experiment`` inside the job's MLflow run and close the run with the outcome."""
+    """Run ``experiment`` inside the job's MLflow run and close the run with the outcome; a job whose
+    run finished already in its output directory is reported instead (:func:`report_finished`)."""
     job = job or Job.current()
-    run, resume = open_run(cfg, job)
+    uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
+    check_store_references(cfg, uri)
+    resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id))
+    if resume.finished:
+        from mlflow.tracking import MlflowClient
+
+        done = tracking.retry_locked(MlflowClient(tracking_uri=uri).get_run, resume.finished)
+        if done.data.tags.get("overrides") == " ".join(job.overrides):  # the same command: done already
+            return report_finished(done, uri, job)
+        resume = Resume(None, resume.checkpoints)  # other overrides into this directory: a new run
+    run = open_run(cfg, job, uri, resume)
     start = time.time()
     try:
         result = experiment(cfg, run, job.out_dir, resume)
@@ -103,6 +132,7 @@ def run_tracked(cfg: DictConfig, experiment: Experiment, job: Job | None = None)
         raise
     finally:
         resume.checkpoints.restore_signal_handlers()
+    run.set_tag(RESULT_TAG, str(result))
     run.end("FINISHED")
     resume.checkpoints.clear()
     (job.hx_dir / ERROR_FILE).unlink(missing_ok=True)  # an earlier attempt's, resumed and now finished

@@ -5,7 +5,8 @@ checkpoints to ``<output dir>/hx/checkpoints`` (:mod:`hx.checkpoint`). On start,
 a usable checkpoint reopens that MLflow run and continues from the checkpoint's step; one that finds
 only the id of an unfinished run reopens it and starts over (the steps it logged before are not
 logged again). A checkpoint made with another configuration is refused with the keys that differ.
-Once a run finishes its checkpoints are removed: a later rerun there starts a new MLflow run.
+Once a run finishes its checkpoints are removed, and a later rerun there runs nothing: it reports
+the finished run (``Resume.finished``), unless ``rerun=true`` asks for a new MLflow run.
 """
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ from hx.job import hx_dir
 RUN_ID_FILE = "mlflow_run_id"
 #: Keys that do not change what a run computes: a resume may change them (a longer retry window
 #: for a server being moved, checkpoints kept more or less often).
-RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "tracking.startup_wait_s", "checkpoint.every", "checkpoint.keep")
+RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "tracking.startup_wait_s", "checkpoint.every", "checkpoint.keep",
+                     "rerun")
 
 
 @dataclass
@@ -34,6 +36,7 @@ class Resume:
     step: int | None = None
     state: dict | None = None  # the experiment's part of the checkpoint
     rng: dict | None = None  # the process-wide generators at the checkpoint
+    finished: str | None = None  # the id of the run that already finished in this directory: run nothing
 
     @property
     def resumed(self) -> bool:
@@ -66,8 +69,11 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
     checkpoints = Checkpoints(files / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep)
     id_file = files / RUN_ID_FILE
     run_id = id_file.read_text().strip() if id_file.is_file() else None
-    if run_id and run_status(run_id) in (None, "FINISHED"):
-        run_id = None  # finished (or gone from the store): this is a new run
+    status = run_status(run_id) if run_id else None
+    if run_id and status == "FINISHED" and not cfg.get("rerun"):
+        return Resume(None, checkpoints, finished=run_id)  # done already: a rerun is reported, not run
+    if run_id and status in (None, "FINISHED"):
+        run_id = None  # gone from the store, or finished and rerun=true: this is a new run
         checkpoints.clear()
     found = checkpoints.load_latest() if run_id else None
     if found is None:

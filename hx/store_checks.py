@@ -96,6 +96,20 @@ def _check_sqlite_path(uri: str) -> None:
                           f"({err.strerror or err} in {where}); {expected}") from None
 
 
+def _check_same_method(cfg: DictConfig, key: str, run_id: str, tags: dict) -> None:
+    """A run that reuses another's exploration is tagged (and reported) as that method: its method,
+    model and reward must be the reused run's, or the tables would count one method as another."""
+    groups = ("method", "model", "reward")
+    theirs = {g: tags.get(g) for g in groups}
+    ours = {g: cfg[g].get("name") for g in groups}
+    differ = [g for g in groups if theirs[g] is not None and theirs[g] != ours[g]]
+    if differ:
+        shown = ", ".join(f"{g}={theirs[g]}" for g in groups)
+        refuse(key, run_id, f"an exploration of the same {' and '.join(differ)}; that run explored with {shown}, this "
+                           f"one is {', '.join(f'{g}={ours[g]}' for g in groups)}: add method={theirs['method']} "
+                           "(and its model and reward, if overridden) to transfer from it")
+
+
 def check_store_references(cfg: DictConfig, uri: str) -> None:
     """What the config names in the tracking store exists: the earlier run the experiment reuses
     (its declared ``reused_run_key``, e.g. a transfer's ``experiment.explore_run_id``) is a run of
@@ -118,6 +132,7 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     if source.data.tags.get("env") != cfg.env.name:
         refuse(key, run_id, f"expected an exploration run of env={cfg.env.name}; that run explored "
                            f"env={source.data.tags.get('env')}")
+    _check_same_method(cfg, key, run_id, source.data.tags)
     names = {a.path for a in retry_locked(client.list_artifacts, run_id)}
     wanted = experiment.reused_run_artifacts
     missing = sorted(set(wanted) - names)

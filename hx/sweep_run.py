@@ -2,7 +2,9 @@
 
 Every job of a multirun nests under one parent run, whose id is written to
 ``<sweep dir>/mlflow_parent_run_id``; jobs read it wherever they run (in-process, joblib workers,
-Slurm nodes sharing the file system, Ray actors).
+Slurm nodes sharing the file system, Ray actors). Rerunning a sweep with its ``hydra.sweep.dir``
+reopens that parent (its unfinished jobs resume, its finished ones are reported); a finished sweep
+rerun with the same overrides launches nothing. ``rerun=true`` starts a new parent.
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, read_write
 
-from hx.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, set_retry_timeout, ui_hint
+from hx.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, run_status, set_retry_timeout, ui_hint
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
 
@@ -46,6 +48,11 @@ class SweepParentRun(Callback):
         uri = resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
         overrides = list(config.hydra.overrides.task)
         name = config.experiment.get("sweep") or "sweep"  # experiment=chain|table1|table2 name theirs
+        previous = parent_run_id(sweep_dir)
+        status = run_status(uri, previous) if previous and not config.get("rerun") else None
+        if status is not None:
+            self._reopen(uri, config, previous, status, overrides)
+            return
         run = Run(
             uri,
             config.tracking.experiment,
@@ -57,6 +64,29 @@ class SweepParentRun(Callback):
         (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)
         self._run = run
         print(f"[hx] sweep parent run {run.run_id} in {uri}")
+
+    def _reopen(self, uri: str, config: DictConfig, parent: str, status: str, overrides: list[str]) -> None:
+        """The sweep ran in this directory before: a finished one with the same overrides is
+        reported and nothing is launched; otherwise its parent is reopened for the jobs."""
+        from mlflow.tracking import MlflowClient
+
+        from hx.tracking import retry_locked
+
+        client = MlflowClient(tracking_uri=uri)
+        before = retry_locked(client.get_run, parent)
+        experiment_id = before.info.experiment_id
+        if status == "FINISHED" and before.data.tags.get("overrides") == " ".join(overrides):
+            children = retry_locked(client.search_runs, [experiment_id],
+                                    f"tags.mlflow.parentRunId = '{parent}'")
+            done = sum(r.info.status == "FINISHED" for r in children)
+            print(f"[hx] this sweep finished already: parent run {parent} in {uri}, {done} of {len(children)} "
+                  f"runs FINISHED; nothing was run (rerun=true starts new runs)\n"
+                  f"[hx] runs table: {ui_hint(uri, experiment_id)}")
+            raise SystemExit(0)
+        self._run = Run(uri, config.tracking.experiment, run_name=before.info.run_name, tags={},
+                        resume_run_id=parent)
+        self._run.set_tag("overrides", " ".join(overrides))  # what it swept last: a rerun of it launches nothing
+        print(f"[hx] sweep parent run {parent} in {uri} (reopened: finished jobs are reported, the others resume)")
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from hx.failures import read_failures, summary

@@ -17,7 +17,7 @@ def test_parallel_launchers_nest_every_job_under_the_sweep(hx_run, launcher):
     parent = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
     children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
     assert len(parent) == 1 and parent[0].info.status == "FINISHED"
-    assert sorted(r.info.run_name for r in children) == ["disagreement-chain-s0", "disagreement-chain-s1"]
+    assert sorted(r.info.run_name for r in children) == ["disagreement-chain-s0-explore", "disagreement-chain-s1-explore"]
     assert all(r.data.tags["mlflow.parentRunId"] == parent[0].info.run_id for r in children)
     assert all(r.info.status == "FINISHED" and "transitions_explored" in r.data.metrics for r in children)
 

@@ -152,3 +152,63 @@ def test_a_server_that_does_not_answer_fails_within_seconds_by_default(hx_run, t
     assert "waiting up to 5 s (tracking.startup_wait_s)" in err.splitlines()[0]
     assert "no MLflow server answers there" in err.splitlines()[2] and "after 5 s" in err.splitlines()[2]
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()
+
+
+# ---- 4. reruns are idempotent ----------------------------------------------------------------
+def _said(text: str) -> list[str]:
+    return [line[line.index("[hx]"):] for line in text.splitlines() if "[hx]" in line]
+
+
+def test_a_finished_runs_command_again_reports_it_and_runs_nothing_and_rerun_true_starts_anew(chain_store):
+    from resume_support import CASES, _histories, _run
+
+    tmp, first = chain_store
+    uri = f"sqlite:///{tmp / 'mlflow.db'}"
+    assert first["run"].info.run_name == "disagreement-chain-s0-explore"
+    again = _run(tmp, "run", CASES["chain"])
+    said = _said(again.stdout + again.stderr)
+    assert len(said) == 2, said
+    assert said[0].startswith(f"[hx] MLflow run 'disagreement-chain-s0-explore' ({first['run'].info.run_id}) in "
+                              f"{tmp / 'run'} already FINISHED: final_states_visited=")
+    assert "nothing was run (rerun=true starts a new run there)" in said[0] and said[1].startswith("[hx] open it: ")
+    assert "explore:" not in again.stderr  # no progress bar: nothing ran
+    assert list(_histories(uri)) == [first["run"].info.run_id]
+    assert not list((tmp / "run" / "hx").glob("checkpoints/*.pt"))
+
+    anew = _run(tmp, "run", [*CASES["chain"], "rerun=true"])
+    assert "already FINISHED" not in anew.stdout
+    runs = _histories(uri)
+    assert len(runs) == 2 and all(r["run"].info.status == "FINISHED" for r in runs.values())
+
+
+def test_a_finished_sweep_rerun_with_its_sweep_dir_launches_no_job_and_adds_no_run(hx_run, tmp_path):
+    from resume_support import _histories
+
+    sweep = ("method=random", "seed=0,1", "scale=smoke")
+    hx_run(*sweep, multirun=True)
+    before = _histories(hx_run.uri)
+    assert len(before) == 3  # the parent and two jobs
+    again = hx_run(*sweep, multirun=True)
+    said = _said(again.stdout + again.stderr)
+    assert len(said) == 2, said
+    assert said[0].startswith("[hx] this sweep finished already: parent run ") and "2 of 2 runs FINISHED" in said[0]
+    assert "nothing was run" in said[0] and said[1].startswith("[hx] runs table: ")
+    after = _histories(hx_run.uri)
+    assert {k: v["run"].info.status for k, v in after.items()} == {k: v["run"].info.status for k, v in before.items()}
+    assert sorted(p.name for p in (tmp_path / "multirun").iterdir() if p.is_dir()) == ["0", "1"]
+
+
+def test_a_transfer_from_another_methods_exploration_is_refused(hx_run, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(hx_run.uri)
+    experiment = client.create_experiment("hx", artifact_location=str(tmp_path / "mlartifacts"))
+    tags = {"env": "acrobot", "method": "max", "model": "max_ensemble", "reward": "max_continuous"}
+    source = client.create_run(experiment, tags=tags, run_name="max-acrobot-s0-explore").info.run_id
+    client.set_terminated(source, "FINISHED")
+    err = _refused(hx_run("env=acrobot", "experiment=transfer", "method=ours", "scale=smoke",
+                          f"experiment.explore_run_id={source}", check=False))
+    assert f"experiment.explore_run_id='{source}' is not allowed" in err
+    assert "that run explored with method=max, model=max_ensemble, reward=max_continuous" in err
+    assert "add method=max" in err
+    assert [r.info.run_id for r in client.search_runs([experiment])] == [source]  # no run opened
