@@ -25,7 +25,7 @@ def _run(cfg: DictConfig) -> float | None:
     from hx.checkpoint import Preempted
     from hx.divergence import Diverged
     from hx.config import ConfigError
-    from hx.job import Job
+    from hx.job import Job, remove_unused
     from hx.log import get as get_log
 
     log = get_log("hx.cli")
@@ -36,11 +36,13 @@ def _run(cfg: DictConfig) -> float | None:
             return _validate_and_run(cfg)
         except ConfigError as err:
             log.error(f"hx-run: invalid configuration\n{err}")
+            remove_unused(job.out_dir, job.launch_dir)  # a refusal leaves no outputs/<date>/<time>
             raise SystemExit(2) from None
         except Preempted as err:  # checkpoint saved; the shell sees the signal's usual status
             raise SystemExit(128 + err.signum) from None
         except KeyboardInterrupt:  # before the run's own handlers (a run's is closed in hx.lifecycle)
             log.warning("[hx] interrupted (Ctrl-C) before any run was opened; nothing was logged")
+            remove_unused(job.out_dir, job.launch_dir)
             raise SystemExit(130) from None
         except Diverged as err:
             log.error(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED")
@@ -80,6 +82,7 @@ def _check_not_a_sweep(job) -> None:
 def _validate_and_run(cfg: DictConfig) -> float | None:
     # Imported here so that `hx-run --help` stays fast.
     from hx.experiments import run_experiment
+    from hx.job import Job, remove_unused
     from hx.validation import validate
 
     validate(cfg)
@@ -87,6 +90,9 @@ def _validate_and_run(cfg: DictConfig) -> float | None:
         from hx.dry_run import describe_job
 
         describe_job(cfg)
+        job = Job.current()
+        if job.sweep_dir is None:  # a sweep's job directories go at the sweep's end (hx.sweep_run)
+            remove_unused(job.out_dir, job.launch_dir)
         return None
     return run_experiment(cfg)
 

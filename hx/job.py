@@ -7,6 +7,42 @@ from dataclasses import dataclass
 from pathlib import Path
 
 
+def _only_hydras(path: Path) -> bool:
+    """Whether a directory holds nothing but what Hydra writes at a job's start (``.hydra/``, the
+    job's log): no run, checkpoint or file of hx's was ever made there."""
+    return path.is_dir() and all(p.name == ".hydra" or (p.is_file() and p.suffix == ".log") for p in path.iterdir())
+
+
+def remove_unused(directory: str | Path, launch_dir: str | Path, also: tuple[str, ...] = ()) -> None:
+    """Remove an output directory in which nothing ran (a refused job, a dry run), then its parents
+    up to ``launch_dir`` while they are empty, so that a refusal leaves no ``outputs/<date>/<time>``.
+
+    Args:
+        directory: a job's output directory, or a sweep's (its job directories are looked at).
+        launch_dir: where hx-run was started; never removed, nor anything outside it.
+        also: names of files of hx's own to remove from ``directory`` first (a dry run's job list).
+    """
+    import shutil
+
+    directory, launch_dir = Path(directory).resolve(), Path(launch_dir).resolve()
+    if not directory.is_dir() or directory == launch_dir or launch_dir not in directory.parents:
+        return
+    for name in also:
+        (directory / name).unlink(missing_ok=True)
+    for child in [p for p in directory.iterdir() if p.is_dir() and p.name != ".hydra"]:
+        if _only_hydras(child):  # a sweep's job directory
+            shutil.rmtree(child)
+    if not [p for p in directory.iterdir() if p.name != "multirun.yaml"]:  # a sweep's, all of whose jobs went
+        (directory / "multirun.yaml").unlink()
+    if not _only_hydras(directory):
+        return
+    shutil.rmtree(directory)
+    for parent in directory.parents:
+        if parent == launch_dir or launch_dir not in parent.parents or any(parent.iterdir()):
+            return
+        parent.rmdir()
+
+
 def hx_dir(out_dir: str | Path) -> Path:
     """Where hx keeps its files in a job's output directory: the MLflow run id, checkpoints, the
     reproducibility files, figures and videos before they are logged."""

@@ -1,6 +1,7 @@
-"""The command line's keys, checked before Hydra composes the job: a key the config tree does not
-have (``sed=3``) stops hx-run with one line that names it and the nearest valid key, instead of
-Hydra's "not in struct" traceback."""
+"""The command line's keys and group options, checked before Hydra composes the job: a key the
+config tree does not have (``sed=3``) or an option a group does not have (``method=ours_``) stops
+hx-run with one line that names it and the nearest valid one, instead of Hydra's "not in struct"
+traceback or its search-path listing."""
 from __future__ import annotations
 
 import difflib
@@ -22,9 +23,27 @@ def _keys(node: DictConfig, prefix: str = "") -> list[str]:
     return out
 
 
+def _options(group_dir: Path) -> list[str]:
+    return sorted(p.stem for p in group_dir.glob("*.yaml"))
+
+
+def _unknown_option(name: str, values: list[str], conf: Path) -> str | None:
+    """The message for the first of ``values`` that ``conf/<name>/`` has no yaml for, else None."""
+    options = _options(conf / name)
+    for value in values:
+        if value in options or value in ("null", "None"):
+            continue
+        near = difflib.get_close_matches(value, options, n=1, cutoff=0.5)
+        hint = f"did you mean {name}={near[0]}?" if near else "`hx-run --help` lists the options"
+        return (f"{name}={value} is not allowed: {name} has no option {value!r}; {hint} "
+                f"({name}: {', '.join(options)})")
+    return None
+
+
 def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     """The message for the first override that sets a key the composed config lacks, else None.
 
+    A group option must be one of the group's yaml files (every value of a sweep is checked).
     Group choices are composed first (a sweep's first value stands for the sweep), so keys that
     exist only under some option (``policy.leaf`` with policy=mcts) are checked against the options
     actually chosen. Additions (``+key=``), deletions (``~key``) and ``hydra.*`` are Hydra's.
@@ -47,10 +66,13 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
         name = override.key_or_group
         if override.type != OverrideType.CHANGE or name.startswith("hydra") or override.package:
             continue
-        if name in groups:
-            value = next(iter(override.sweep_string_iterator())) if override.is_sweep_override() else \
-                override.get_value_element_as_str()
-            choices.append(f"{name}={value}")
+        if name in groups or (conf / name).is_dir():
+            values = list(override.sweep_string_iterator()) if override.is_sweep_override() else \
+                [override.get_value_element_as_str()]
+            problem = _unknown_option(name, values, conf)
+            if problem:
+                return problem
+            choices.append(f"{name}={values[0]}")
         else:
             keys.append(override)
     static = OmegaConf.load(conf / "config.yaml")  # the keys config.yaml itself sets: no compose needed

@@ -92,9 +92,11 @@ class SweepParentRun(Callback):
         from hx.failures import read_failures, summary
 
         if config.get("dry_run"):
-            from hx.dry_run import summarize
+            from hx.dry_run import JOBS_FILE, summarize
+            from hx.job import remove_unused
 
             summarize(config.hydra.sweep.dir)
+            remove_unused(config.hydra.sweep.dir, config.hydra.runtime.cwd, also=(JOBS_FILE,))  # a dry run makes none
         failures = read_failures(config.hydra.sweep.dir)
         run = getattr(self, "_run", None)
         if run is not None:

@@ -212,3 +212,45 @@ def test_a_transfer_from_another_methods_exploration_is_refused(hx_run, tmp_path
     assert "that run explored with method=max, model=max_ensemble, reward=max_continuous" in err
     assert "add method=max" in err
     assert [r.info.run_id for r in client.search_runs([experiment])] == [source]  # no run opened
+
+
+# ---- 5. misspelled options, and refusals and dry runs leave no directory ---------------------
+def _hx_here(tmp_path, *args: str) -> subprocess.CompletedProcess:
+    """hx-run as a user types it, in an empty directory: Hydra's default outputs/ and multirun/."""
+    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
+    return subprocess.run([sys.executable, "-m", "hx.cli", *args], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
+@pytest.mark.parametrize("typed, expected", [
+    ("method=ours_", "method=ours_ is not allowed: method has no option 'ours_'; did you mean method=ours?"),
+    ("env=chian", "env=chian is not allowed: env has no option 'chian'; did you mean env=chain?"),
+    ("scale=tiny", "scale=tiny is not allowed: scale has no option 'tiny'; `hx-run --help` lists the options "
+                   "(scale: paper, small, smoke)"),
+])
+def test_a_misspelled_group_option_gets_a_did_you_mean_and_exit_2(tmp_path, typed, expected):
+    err = _refused(_hx_here(tmp_path, typed, "scale=smoke" if not typed.startswith("scale") else "seed=0"))
+    assert err.splitlines()[1].startswith(expected)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_misspelled_option_of_a_sweep_is_caught_in_any_of_its_values(tmp_path):
+    err = _refused(_hx_here(tmp_path, "-m", "method=ours,maxx", "scale=smoke"))
+    assert "did you mean method=max?" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_refusal_after_composition_leaves_no_outputs_directory(tmp_path):
+    _refused(_hx_here(tmp_path, "env=chain", "method=icm", "scale=smoke"))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_dry_run_creates_no_directory(tmp_path):
+    single = _hx_here(tmp_path, "dry_run=true", "scale=smoke")
+    assert single.returncode == 0, single.stderr
+    assert len(_said(single.stdout)) == 1 and list(tmp_path.iterdir()) == []
+    sweep = _hx_here(tmp_path, "-m", "dry_run=true", "scale=smoke", "method=ours,max", "seed=0,1")
+    assert sweep.returncode == 0, sweep.stderr
+    said = _said(sweep.stdout)
+    assert len(said) == 5 and said[-1] == "[hx] dry run: 4 jobs, 392 env steps in all; nothing was run or logged"
+    assert list(tmp_path.iterdir()) == []
