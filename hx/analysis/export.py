@@ -51,12 +51,15 @@ class ExportedRun:
         return self.curve(key)[1][-1]
 
 
-def export_run(client, run_id: str, path: Path, *, job: str, overrides: list[str]) -> ExportedRun:
-    """Read run ``run_id`` from the store behind ``client`` (an ``MlflowClient``) and write it to ``path``."""
+def export_run(client, run_id: str, path: Path, *, job: str, overrides: list[str],
+               versions: dict[str, str] | None = None) -> ExportedRun:
+    """Read run ``run_id`` from the store behind ``client`` (an ``MlflowClient``) and write it to ``path``;
+    ``versions``: the package versions the run recorded (its ``hx/versions.json``), when at hand."""
     run = client.get_run(run_id)
     tags = run.data.tags
     identity = {k: tags[k] for k in IDENTITY_TAGS if k in tags}
-    versions = {k[len("version."):]: v for k, v in run.data.params.items() if k.startswith("version.")}
+    versions = dict(versions or {})
+    threads = {k: v for k, v in run.data.params.items() if k.startswith("runtime.")}
     metrics = {}
     for key in sorted(run.data.metrics):
         if key.startswith(SKIPPED_PREFIXES):
@@ -67,7 +70,8 @@ def export_run(client, run_id: str, path: Path, *, job: str, overrides: list[str
     if run.info.end_time and run.info.start_time:
         wall = (run.info.end_time - run.info.start_time) / 1000.0
     exported = ExportedRun(job=job, overrides=list(overrides), identity=identity, metrics=metrics,
-                           run_id=run_id, wall_s=wall, extra={"status": run.info.status, "versions": versions})
+                           run_id=run_id, wall_s=wall,
+                           extra={"status": run.info.status, "versions": versions, "runtime": threads})
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "job": job, "overrides": exported.overrides, "identity": identity,
                "run_id": run_id, "wall_s": wall, "extra": exported.extra,

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import os
 import subprocess
 import sys
@@ -112,10 +113,12 @@ def _start(job: Job, work: Path) -> subprocess.Popen:
 def _export(study: Study, job: Job, work: Path) -> Path:
     from mlflow.tracking import MlflowClient
 
-    run_id = (work / job.name / "hx" / "mlflow_run_id").read_text().strip()
+    files = work / job.name / "hx"
+    run_id = (files / "mlflow_run_id").read_text().strip()
+    versions = json.loads((files / "versions.json").read_text()) if (files / "versions.json").is_file() else None
     client = MlflowClient(tracking_uri=f"sqlite:///{work / 'mlflow.db'}")
     path = study.exported(job)
-    export_run(client, run_id, path, job=job.name, overrides=list(job.overrides))
+    export_run(client, run_id, path, job=job.name, overrides=list(job.overrides), versions=versions)
     return path
 
 
