@@ -93,7 +93,7 @@ def test_coverage_on_scripted_walk():
         for a in range(2):
             cov.update(s, a, int(env.transition_table()[s, a]))
     assert cov.complete and cov.transitions_explored == 1.0 and cov.states_visited == 1.0
-    assert cov.metrics() == {"transitions_explored": 1.0, "states_visited": 1.0}
+    assert cov.values() == {"transitions_explored": 1.0, "states_visited": 1.0}
     with pytest.raises(ValueError, match="action"):
         cov.update(0, 2, 1)
 

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from hx.params import Declared, Int
+from hx.envs.finite import FiniteEnv
+from hx.params import Int
 
 #: Reward for arriving in state 0 (the near, small reward of NChain).
 SMALL_REWARD = 0.001
@@ -19,7 +19,7 @@ SMALL_REWARD = 0.001
 LARGE_REWARD = 1.0
 
 
-class ChainEnv(Declared, gymnasium.Env):
+class ChainEnv(FiniteEnv):
     """A chain of ``n_states`` states; start in state 1; one action moves right, the other left.
 
     Which of the two actions moves right is drawn once per state from
@@ -28,6 +28,8 @@ class ChainEnv(Declared, gymnasium.Env):
     see the same chain. Moves clamp at both ends. The reward is ``SMALL_REWARD`` when the next
     state is 0, ``LARGE_REWARD`` when it is N - 1, else 0. Observations are one-hot float32
     vectors of length N. Episodes are truncated (never terminated) after ``episode_length`` steps.
+    A :class:`~hx.envs.finite.FiniteEnv`: its coverage metric is the default one (pairs tried,
+    states visited).
 
     Args:
         n_states: number of states N (>= 2).
@@ -40,7 +42,6 @@ class ChainEnv(Declared, gymnasium.Env):
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
-    GROUP = "env"
     PARAMS = {"n_states": Int(2), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
 
     def __init__(
@@ -80,11 +81,17 @@ class ChainEnv(Declared, gymnasium.Env):
         table[states, 1 - self.right_action] = left
         return table
 
-    # -- helpers ---------------------------------------------------------------------------
+    # -- the finite env's contract ----------------------------------------------------------
+    @property
+    def horizon(self) -> int:
+        """Steps per episode (``episode_length``)."""
+        return self.episode_length
+
     def observations(self) -> np.ndarray:
         """All observations, (N, N) float32: row i is the one-hot observation of state i."""
         return np.eye(self.n_states, dtype=np.float32)
 
+    # -- helpers ---------------------------------------------------------------------------
     def transition_table(self) -> np.ndarray:
         """Next state per (state, action), (N, 2) int64 (a copy)."""
         return self._table.copy()

@@ -1,11 +1,14 @@
-"""Exploration metrics of the chain: fractions of (state, action) pairs tried and states visited."""
+"""Coverage metrics: of a finite env, the fractions of (state, action) pairs tried and of states
+visited (:class:`TabularCoverage`); of a continuous env, the fraction of a fixed set of bins visited
+(:class:`BinCoverage`)."""
 from __future__ import annotations
 
 import numpy as np
 
 
-class ChainCoverage:
-    """Cumulative coverage of a tabular environment with ``n_states`` x ``n_actions`` transitions.
+class TabularCoverage:
+    """Cumulative coverage of a finite env with ``n_states`` x ``n_actions`` transitions: the
+    default metric of :class:`hx.envs.finite.FiniteEnv` (the chain's, the grid's).
 
     The counts accumulate over the whole run (all episodes); read the properties at the end of
     each episode for the per-episode curve of docs/methods.md section 4. Call ``reset(state)`` with the
@@ -70,9 +73,13 @@ class ChainCoverage:
         self.transition_counts = np.asarray(state["transition_counts"], dtype=np.int64).copy()
         self.visited = np.asarray(state["visited"], dtype=bool).copy()
 
-    def metrics(self) -> dict[str, float]:
-        """Both fractions, keyed for logging."""
+    def values(self) -> dict[str, float]:
+        """Both fractions, keyed for logging; the first is the run's final metric."""
         return {"transitions_explored": self.transitions_explored, "states_visited": self.states_visited}
+
+
+#: The chain's name for it (hx.envs.ChainCoverage).
+ChainCoverage = TabularCoverage
 
 
 class BinCoverage:
