@@ -84,7 +84,7 @@ def test_a_pending_retraining_survives_a_checkpoint(pending):
     buffer = TransitionBuffer(OBS, 1, capacity=4)
     args = dict(warmup_steps=1, log_every=1000, total_steps=4, log=Log())
     rec = Recorder(buffer, AntMazeCoverage(), {"model": Learner()}, on_refit=None, **args)
-    rec.pending, rec.refits = pending, 2
+    rec.pending, rec.refitting.refits = pending, 2
     state = rec.get_state()
     rec.close()
     calls = []
@@ -93,4 +93,4 @@ def test_a_pending_retraining_survives_a_checkpoint(pending):
     again.set_state(state)
     again.on_reset(np.full(OBS, 7.0))
     again.close()
-    assert again.refits == 2 and calls == ([7.0] if pending else [])
+    assert again.refitting.refits == 2 and calls == ([7.0] if pending else [])

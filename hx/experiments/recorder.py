@@ -1,14 +1,20 @@
-"""The bookkeeping of continuous exploration, fed by every real transition.
+"""The bookkeeping of exploration, fed by every real transition.
 
-Store the transition, update the coverage metric, refit what learns from the buffer every k steps
+:class:`Refits`, the schedule both explore loops refit through: what learns from the buffer (the
+model, a reward with networks of its own) is refit on all of it every k env steps after the
+warm-up, and a non-finite loss stops the run.
+
+:class:`Recorder`, the continuous loop's: store the transition, update the coverage metric, refit
 and retrain the policy after a refit of the model, from the real state it acts from next (when the
 refit's step ended an episode: from the reset state, as MAX does), log coverage every ``log_every``
-steps and the task return of every episode, all with step = environment steps.
+steps and the task return of every episode, all with step = environment steps. The discrete loop
+(hx.experiments.explore_discrete) logs once per episode and uses :class:`Refits` alone.
 """
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -17,6 +23,61 @@ from hx.buffer import TransitionBuffer
 from hx.divergence import check_loss
 from hx.envs.coverage import BinCoverage
 from hx.tracking import Run
+
+
+def learners_of(model: Any, reward: Any) -> dict[str, Any]:
+    """What is refit from the buffer, by label: the model (if any) first, then a reward that
+    learns (``reward.learns``), under its ``label``."""
+    learners = {"model": model} if model is not None else {}
+    if reward is not None and reward.learns:
+        learners[reward.label] = reward
+    return learners
+
+
+class Refits:
+    """Refit every learner on the whole buffer every ``learner.fit_every`` env steps, counted from
+    ``warmup_steps`` (refits at warmup, warmup + k, ...); the last loss of each is kept in ``losses``
+    as ``<label>_loss``.
+
+    Args:
+        buffer: the exploration buffer.
+        learners: by label, each with ``fit(obs, act, next_obs) -> dict`` (a ``"loss"``),
+            ``fit_every``, ``get_state`` / ``set_state``; the first is the one the policy follows.
+        warmup_steps: env steps before the first refit.
+
+    A loss that is NaN or inf stops the run with :class:`hx.divergence.Diverged` naming the step.
+    """
+
+    def __init__(self, buffer: TransitionBuffer, learners: Mapping, warmup_steps: int = 0) -> None:
+        self.buffer, self.learners, self.warmup_steps = buffer, dict(learners), int(warmup_steps)
+        self.refits = 0  # refits of the first learner so far
+        self.losses: dict[str, float] = {}
+
+    def after_step(self, step: int, on_first: Callable[[], None] | None = None) -> None:
+        """Refit what is due after env step ``step``; ``on_first()`` right after the first learner's
+        refit (before the next learner's)."""
+        if step < self.warmup_steps:
+            return
+        since = step - self.warmup_steps
+        for i, (label, learner) in enumerate(self.learners.items()):
+            if since % learner.fit_every:
+                continue
+            info = learner.fit(*self.buffer.tensors())
+            self.losses[f"{label}_loss"] = check_loss(float(info["loss"]), type(learner).__name__, step)
+            if i == 0:
+                self.refits += 1
+                if on_first is not None:
+                    on_first()
+
+    def get_state(self) -> dict:
+        """The counter, the last losses and every learner."""
+        return {"refits": self.refits, "losses": dict(self.losses),
+                "learners": {label: learner.get_state() for label, learner in self.learners.items()}}
+
+    def set_state(self, state: dict) -> None:
+        self.refits, self.losses = int(state["refits"]), dict(state["losses"])
+        for label, learner in self.learners.items():
+            learner.set_state(state["learners"][label])
 
 
 @dataclass
@@ -52,17 +113,17 @@ class Recorder:
     def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,
                  on_refit: Callable[[TransitionBuffer, np.ndarray], dict | None] | None, warmup_steps: int,
                  log_every: int, total_steps: int, log: Run, retrain_each_episode: bool = False) -> None:
-        self.buffer, self.metric, self.learners = buffer, metric, dict(learners)
+        self.buffer, self.metric = buffer, metric
+        self.refitting = Refits(buffer, learners, warmup_steps)
         self.on_refit = on_refit
         self.retrain_each_episode = bool(retrain_each_episode)
-        self.refits = 0  # refits of the first learner so far
         self.pending = False  # a retraining waits for the next reset's state
-        self.warmup_steps, self.log_every, self.total_steps = warmup_steps, log_every, total_steps
+        self.log_every, self.total_steps = log_every, total_steps
         self.log = log
         self.step = 0
         self.episode_return = 0.0
         self.curves = Curves()
-        self.stats: dict[str, float] = {}
+        self.stats: dict[str, float] = {}  # the policy's last retraining stats
         self.bar = tqdm(total=total_steps, unit="step", desc="explore", dynamic_ncols=True, mininterval=1.0)
 
     # ---- TransitionSink ---------------------------------------------------------------------
@@ -71,7 +132,7 @@ class Recorder:
         self.episode_return = 0.0
         if self.step >= self.total_steps:  # the reset after the run's last step: nothing acts again
             return
-        if self.pending or (self.retrain_each_episode and self.refits > 0):
+        if self.pending or (self.retrain_each_episode and self.refitting.refits > 0):
             self.pending = False
             self._retrain(obs)
 
@@ -83,27 +144,17 @@ class Recorder:
         if episode_over:
             self.curves.episode_returns.append(self.episode_return)
             self.log.log_metrics({"task_return": self.episode_return}, step=self.step)
-        if self.step >= self.warmup_steps:
-            self._refit(next_obs, episode_over)
+        self.refitting.after_step(self.step, lambda: self._after_model_refit(next_obs, episode_over))
         if self.step % self.log_every == 0 or self.step == self.total_steps:
             self._log()
         self.bar.update(1)
 
     # ---- the schedule -----------------------------------------------------------------------
-    def _refit(self, state: np.ndarray, episode_over: bool) -> None:
-        since = self.step - self.warmup_steps
-        for i, (label, learner) in enumerate(self.learners.items()):
-            if since % learner.fit_every:
-                continue
-            info = learner.fit(*self.buffer.tensors())
-            loss = check_loss(float(info["loss"]), type(learner).__name__, self.step)
-            self.stats[f"{label}_loss"] = loss
-            if i == 0:
-                self.refits += 1
-                if episode_over:  # the policy acts next from the reset state: retrain there
-                    self.pending = True
-                else:
-                    self._retrain(state)
+    def _after_model_refit(self, state: np.ndarray, episode_over: bool) -> None:
+        if episode_over:  # the policy acts next from the reset state: retrain there
+            self.pending = True
+        else:
+            self._retrain(state)
 
     def _retrain(self, state: np.ndarray) -> None:
         if self.on_refit is not None:
@@ -113,28 +164,26 @@ class Recorder:
         values = self.metric.values()
         self.curves.steps.append(self.step)
         self.curves.values.append(values)
-        self.log.log_metrics({**values, **self.stats}, step=self.step)
+        self.log.log_metrics({**values, **self.refitting.losses, **self.stats}, step=self.step)
         self.bar.set_postfix(coverage=f"{values['coverage']:.3f}")
 
     # ---- checkpoints ------------------------------------------------------------------------
     def get_state(self) -> dict:
-        """Counters, curves, last stats, the buffer, the metric and every learner."""
+        """Counters, curves, last stats, the buffer, the metric and the refits (every learner)."""
         curves = self.curves
-        return {"step": self.step, "episode_return": self.episode_return, "stats": dict(self.stats),
-                "refits": self.refits, "pending": self.pending,
+        return {"step": self.step, "episode_return": self.episode_return, "pending": self.pending,
                 "curves": {"steps": curves.steps, "values": curves.values, "episode_returns": curves.episode_returns},
-                "buffer": self.buffer.get_state(), "metric": self.metric.get_state(),
-                "learners": {label: learner.get_state() for label, learner in self.learners.items()}}
+                "stats": dict(self.stats), "refitting": self.refitting.get_state(),
+                "buffer": self.buffer.get_state(), "metric": self.metric.get_state()}
 
     def set_state(self, state: dict) -> None:
         self.step, self.episode_return = int(state["step"]), float(state["episode_return"])
+        self.refitting.set_state(state["refitting"])
         self.stats = dict(state["stats"])
-        self.refits, self.pending = int(state.get("refits", 0)), bool(state.get("pending", False))
+        self.pending = bool(state.get("pending", False))
         self.curves = Curves(**state["curves"])
         self.buffer.set_state(state["buffer"])
         self.metric.set_state(state["metric"])
-        for label, learner in self.learners.items():
-            learner.set_state(state["learners"][label])
         self.bar.reset(total=self.total_steps)
         self.bar.update(self.step)
 
