@@ -2,7 +2,7 @@
 
 The chain at paper scale, as ``hx-run env=chain method=disagreement`` builds it: a static ensemble
 of 5 MLPs of 4 x 256 tanh, fit once on a random walk, the variance reward and the experiment's
-:class:`~hx.experiments.explore.Planner`, at the root of a fresh episode (the longest search). Two
+:class:`~hx.policies.mcts.MCTSPolicy` (sample, tabulate, search), at the root of a fresh episode (the longest search). Two
 planners: the supplement's 25 iterations x 10 random rollouts of depth 10 (``policy=mcts_supplement``)
 and the default ``policy=mcts`` (25 iterations, exact leaf values). Beside them, measured in the
 same rounds: the tabulation alone and one refit of the model (10 minibatch steps), the other cost of
@@ -17,8 +17,8 @@ import torch
 
 from benchmarks.builders import build_model, compose_config, make_env
 from benchmarks.timing import interleaved, scaled, stats
-from hx.config import build
-from hx.experiments.explore import Planner
+from hx.config import build, build_with
+from hx.envs.finite import episode_horizon, one_hot_actions
 from hx.policies.model_table import tabulate
 
 CHAIN = ["env=chain", "method=disagreement"]  # the quickstart run; policy=mcts, scale=paper
@@ -55,22 +55,23 @@ def run(*, quick: bool, device: torch.device) -> dict:
     sizes = QUICK if quick else FULL
     cfg = compose_config(sizes.overrides)
     env = make_env(cfg)
-    horizon = env.spec.max_episode_steps or env.unwrapped.episode_length
+    horizon = episode_horizon(env)
     obs_dim, n_actions = int(env.observation_space.shape[0]), int(env.action_space.n)
     model = build_model(cfg, obs_dim, n_actions, device)
     reward = build(cfg.reward)
     data = [t.to(device) for t in random_walk(env, sizes.walk)]
     model.fit(*data)
     observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)
-    planners = {name: Planner(build(compose_config([*sizes.overrides, choice]).policy), model, reward,
-                              observations, n_actions) for name, choice in POLICIES.items()}
-    actions = planners["default"].action_vectors
+    planners = {name: build_with(compose_config([*sizes.overrides, choice]).policy, model=model, reward=reward,
+                                 observations=observations, action_space=env.action_space)
+                for name, choice in POLICIES.items()}
+    actions = one_hot_actions(n_actions, device=device)
     fns = {f"{name}_action": (lambda p=p: p.act(0, steps_left=horizon)) for name, p in planners.items()}
     fns["tabulate"] = lambda: tabulate(model.sample(), observations, actions, reward)
     fns["refit"] = lambda: model.fit(*data)
     rounds = interleaved(fns, repeats=sizes.repeats, device=device)
     ms = {name: scaled(stats(samples, "s"), 1e3, "ms") for name, samples in rounds.items()}
-    policy = planners["supplement"].policy.mcts
+    policy = planners["supplement"].mcts
     env.close()
     return {
         "config": {"n_states": int(observations.shape[0]), "horizon": int(horizon),

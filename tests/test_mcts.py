@@ -117,7 +117,7 @@ def test_tabulate_against_fake_model():
     torch.testing.assert_close(table.reward, expected)
     # and the search on that table goes for the disagreement when it is one step away
     policy = MCTSPolicy(seed=0)
-    assert policy.act(table, 5, 20) == 1
+    assert policy.plan(table, 5, 20) == 1
 
 
 def test_tabulate_rejects_rewards_that_need_next_obs():
@@ -134,7 +134,7 @@ def test_tabulate_rejects_rewards_that_need_next_obs():
 
 def test_policies_seeded_and_validated():
     table = chain_table(10, {})
-    a = [MCTSPolicy(seed=3).act(table, 4, 10) for _ in range(2)]
+    a = [MCTSPolicy(seed=3).plan(table, 4, 10) for _ in range(2)]
     assert a[0] == a[1]
     rp = RandomPolicy(2, seed=1)
     acts = [rp.act(table, 0, 5) for _ in range(50)]

@@ -1,5 +1,6 @@
 # Pure exploration: act with the policy, add to the buffer, refit the model every k steps, log coverage.
-_target_: hx.experiments.explore.Explore   # the class that checks, counts and runs it (hx.experiments.base)
+# The class that checks, counts and runs it (hx.experiments.base): the env family's loop (conf/family/).
+_target_: ${env.explore}
 name: explore
 # Discrete envs (the chain), counted in episodes:
 episodes: 30              # stop after this many episodes...

@@ -1,3 +1,5 @@
 # @package env
-# Set by discrete-action envs (the chain). Methods read it to pick family-specific parts.
+# Set by finite envs (a finite state set, discrete actions: the chain, the grid; hx.envs.finite.FiniteEnv).
+# Methods read `family` to pick family-specific parts; `explore` is experiment=explore's loop here.
 family: discrete
+explore: hx.experiments.explore_discrete.ExploreDiscrete

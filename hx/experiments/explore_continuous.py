@@ -23,7 +23,8 @@ from hx.config import build, build_with, env_kwargs, is_set
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
 from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
-from hx.experiments.recorder import Curves, Recorder
+from hx.experiments.explore import Explore
+from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
 from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
 from hx.resume import Resume, restore_rng
@@ -87,9 +88,7 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     train_log = TrainLog(log, cfg.experiment.get("train_log_every", DEFAULT_EVERY))
     policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
                         model=model, reward=reward, device=device, train_log=train_log)
-    learners = {"model": model} if model is not None else {}
-    if reward is not None and reward.learns:
-        learners[reward.label] = reward
+    learners = learners_of(model, reward)
 
     buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
     recorder = Recorder(buffer, metric, learners, on_refit=policy.update,
@@ -180,3 +179,21 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
                     resume=resume)
     return save_exploration(found, cfg, log, out_dir, videos)["coverage"]
+
+
+class ExploreContinuous(Explore):
+    """``experiment=explore`` on a continuous env (``conf/family/continuous.yaml``): counted in env
+    steps, a random warm-up first (:func:`run`)."""
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        cls.check_steps(cfg)
+
+    @classmethod
+    def env_steps(cls, cfg: DictConfig) -> int:
+        return int(cfg.experiment.steps)
+
+    @classmethod
+    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        return run(cfg, log, out_dir, resume)

@@ -1,8 +1,11 @@
-"""Policy optimizers: MCTS in a tabulated model for discrete envs, and the random baseline."""
+"""Policy optimizers: MCTS in a tabulated model for finite envs (hx.policies.finite), SAC-based
+policies for continuous ones (hx.policies.base), and the random baseline of both."""
 from __future__ import annotations
 
+from hx.policies.finite import FinitePolicy
 from hx.policies.mcts import MCTS, MCTSPolicy, rollout_returns
-from hx.policies.model_table import ModelTable, nearest_rows, tabulate
+from hx.policies.model_table import ModelTable, TablePlanner, nearest_rows, tabulate
 from hx.policies.random import RandomPolicy
 
-__all__ = ["MCTS", "MCTSPolicy", "ModelTable", "RandomPolicy", "nearest_rows", "rollout_returns", "tabulate"]
+__all__ = ["MCTS", "FinitePolicy", "MCTSPolicy", "ModelTable", "RandomPolicy", "TablePlanner", "nearest_rows",
+           "rollout_returns", "tabulate"]

@@ -8,13 +8,13 @@ taken, and the tree is discarded.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from hx.rng_state import generator_state, set_generator_state
 from hx.params import Declared, Flag, Int, Num, OneOf
-from hx.policies.base import Policy
-from hx.policies.model_table import ModelTable
+from hx.policies.model_table import ModelTable, TablePlanner
 from hx.policies.table_values import horizon_values
 
 BACKUPS = ("mean", "max")
@@ -240,27 +240,29 @@ class MCTS(Declared):
         return _argmax_random(self.search_values(table, root, steps_left, rng), rng)
 
 
-class MCTSPolicy(Policy):
-    """An MCTS with its own seeded random generator: ``act(table, state, steps_left) -> action``.
+class MCTSPolicy(TablePlanner):
+    """An MCTS in the table of a freshly sampled ensemble, with its own seeded random generator.
+
+    ``act(state, steps_left)`` at every real step (:class:`~hx.policies.model_table.TablePlanner`);
+    ``plan(table, state, steps_left)`` searches a given table.
 
     Args:
         seed: seed of the numpy Generator behind expansion order, rollouts and ties.
+        model, reward, observations, action_space: as :class:`~hx.policies.model_table.TablePlanner`.
         **search: the arguments of :class:`MCTS` (its defaults are the paper's settings).
     """
 
-    families = ("discrete",)
-    family_reason = "plans over a finite state set with discrete actions"
-    needs_model = needs_reward = True
-    needs_reason = "plans in learned models, scoring them by an intrinsic reward; pick a model, or method=random"
     imagined_only = True  # the tree's transitions are the models' predictions (hx.policies.model_table)
     PARAMS = {**MCTS.PARAMS, "seed": Int(0)}
 
-    def __init__(self, seed: int = 0, **search) -> None:
+    def __init__(self, seed: int = 0, *, model: Any = None, reward: Any = None, observations: Any = None,
+                 action_space: Any = None, **search: Any) -> None:
+        super().__init__(model=model, reward=reward, observations=observations, action_space=action_space)
         self.mcts = MCTS(**search)
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
 
-    def act(self, table: ModelTable, state: int, steps_left: int) -> int:
+    def plan(self, table: ModelTable, state: int, steps_left: int) -> int:
         """Search a fresh tree at ``state`` in ``table`` and return the chosen action."""
         return self.mcts.search(table, state, steps_left, self.rng)
 

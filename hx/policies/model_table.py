@@ -5,16 +5,19 @@ rollout can reach is one of them, once each predicted next observation is snappe
 valid observation. So the models can be queried ONCE per real step, on all S x A inputs in one
 batched call, and the tree search then runs on the resulting table: exact, not an approximation,
 for rollouts that snap to valid observations, and far cheaper than querying the models at every
-node and rollout step.
+node and rollout step. :class:`TablePlanner` is the policy that does so: the base of the planners of
+finite envs that plan in the models (MCTS).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 import torch
 
+from hx.envs.finite import one_hot_actions
 from hx.models.prediction import Prediction
+from hx.policies.finite import FinitePolicy
 
 
 class PredictsBatch(Protocol):
@@ -124,3 +127,43 @@ def tabulate(
         next_state=next_state.reshape(n_states, n_actions).to(observations.device),
         reward=reward.detach().reshape(n_states, n_actions).to(observations.device),
     )
+
+
+class TablePlanner(FinitePolicy):
+    """A planner in the models' table: at every real step sample a fresh ensemble from the model,
+    tabulate it on every (state, action) of the env (:func:`tabulate`), and plan there (:meth:`plan`).
+
+    Built as :mod:`hx.policies.finite` says; without a model it can only :meth:`plan` in a given table.
+
+    Args:
+        model: the model, ``sample() -> PredictsBatch``.
+        reward: the intrinsic reward, ``(pred) -> (B,)``.
+        observations: (S, do) every observation of the env; row s is state s.
+        action_space: the env's ``Discrete(A)``; the models read action a as a one-hot vector.
+    """
+
+    needs_model = needs_reward = True
+    needs_reason = "plans in learned models, scoring them by an intrinsic reward; pick a model, or method=random"
+
+    def __init__(self, *, model: Any = None, reward: Callable[[Prediction], torch.Tensor] | None = None,
+                 observations: torch.Tensor | None = None, action_space: Any = None) -> None:
+        self.model, self.reward = model, reward
+        self.observations = observations  # (S, do)
+        self.action_vectors = None  # (A, A) one-hot
+        if observations is not None and action_space is not None:
+            self.action_vectors = one_hot_actions(int(action_space.n), device=observations.device)
+
+    def table(self) -> ModelTable:
+        """The table of a freshly sampled ensemble."""
+        if self.model is None or self.observations is None or self.action_vectors is None:
+            raise ValueError(f"{type(self).__name__} plans in a model's table: build it with model, reward, "
+                             "observations and action_space (hx.policies.finite)")
+        with torch.no_grad():
+            return tabulate(self.model.sample(), self.observations, self.action_vectors, self.reward)
+
+    def plan(self, table: ModelTable, state: int, steps_left: int) -> int:
+        """The action at ``state`` by planning in ``table`` (arguments as :meth:`act`)."""
+        raise NotImplementedError
+
+    def act(self, state: int, steps_left: int) -> int:
+        return int(self.plan(self.table(), state, steps_left))

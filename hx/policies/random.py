@@ -9,10 +9,12 @@ from gymnasium import spaces
 from hx.rng_state import generator_state, set_generator_state
 from hx.params import Int
 from hx.policies.base import ExplorationPolicy
+from hx.policies.finite import FinitePolicy
 
 
-class RandomPolicy(ExplorationPolicy):
-    """Draws actions uniformly at random, ignoring everything it is given.
+class RandomPolicy(ExplorationPolicy, FinitePolicy):
+    """Draws actions uniformly at random, ignoring everything it is given: an exploration policy
+    of both families (:class:`~hx.policies.base.ExplorationPolicy`, :class:`~hx.policies.finite.FinitePolicy`).
 
     Args:
         action_space: a number of actions n (for ``Discrete(n)``), a ``Discrete`` space, or a
@@ -20,7 +22,7 @@ class RandomPolicy(ExplorationPolicy):
         seed: seed of the policy's numpy Generator.
 
     ``act(...)`` returns an int for discrete spaces and a float array of the Box's shape and dtype
-    otherwise; it accepts (and ignores) the arguments of ``MCTSPolicy.act``.
+    otherwise; it accepts (and ignores) the arguments of ``FinitePolicy.act``.
     """
 
     families = ("discrete", "continuous")

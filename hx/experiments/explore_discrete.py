@@ -1,0 +1,186 @@
+"""Pure exploration on a finite env (the chain, the grid), as the supplement describes it:
+
+at every real step the policy acts (MCTS plans in the table of a freshly sampled ensemble, by
+intrinsic reward), the transition is stored, the model is refit; the env's coverage metric is
+logged after every episode; the run stops after ``episodes`` or once every transition is tried.
+The env is read only through :class:`hx.envs.finite.FiniteEnv`, the policy only through
+:class:`hx.policies.finite.FinitePolicy`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from omegaconf import DictConfig
+from tqdm.auto import tqdm
+
+from hx.buffer import TransitionBuffer
+from hx.config import build, build_with, env_kwargs, is_set
+from hx.divergence import Diverged
+from hx.envs import env_class  # importing hx.envs registers the hx/ envs
+from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, one_hot_actions
+from hx.experiments.explore import Explore
+from hx.experiments.plots import coverage_figure, save_figure, visits_figure
+from hx.experiments.recorder import Refits, learners_of
+from hx.job import hx_dir
+from hx.params import refuse
+from hx.policies.finite import FinitePolicy
+from hx.policies.model_table import all_inputs
+from hx.resume import Resume, restore_rng
+from hx.rng_state import env_rng_state, set_env_rng_state
+from hx.tracking import Run
+from hx.utils import resolve_device, seed_everything
+
+
+@dataclass
+class ExploreResult:
+    """Per-episode values of the coverage metric and, when reached, the first complete episode."""
+
+    curves: dict[str, list[float]] = field(default_factory=dict)  # metric name -> one value per episode
+    episodes_to_full: int | None = None
+    visits: np.ndarray | None = None  # (S, A) times each (state, action) pair was tried
+
+
+def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage: FiniteCoverage, *,
+                   episodes: int, stop_when_complete: bool, seed: int, log: Run,
+                   resume: Resume | None = None) -> ExploreResult:
+    """Act, store, refit, log: the exploration loop of a finite env.
+
+    With ``resume``, a checkpoint is saved at the end of an episode when due (and then the loop
+    stops if a stop signal came); a resumed loop continues after the checkpoint's episode."""
+    finite: FiniteEnv = env.unwrapped
+    horizon = episode_horizon(env)
+    buffer = refits.buffer
+    actions = one_hot_actions(int(env.action_space.n), device=buffer.device)  # (A, A)
+    result = ExploreResult()
+    step, done = 0, 0
+
+    def state() -> dict:
+        return {"episode": episode, "step": step, "refits": refits.get_state(), "coverage": coverage.get_state(),
+                "buffer": buffer.get_state(), "policy": policy.get_state(), "env": env_rng_state(env),
+                "result": {"curves": result.curves, "episodes_to_full": result.episodes_to_full}}
+
+    if resume is not None and resume.resumed:
+        saved = resume.state
+        done, step = saved["episode"], saved["step"]
+        coverage.set_state(saved["coverage"])
+        buffer.set_state(saved["buffer"])
+        refits.set_state(saved["refits"])
+        policy.set_state(saved["policy"])
+        result = ExploreResult(**saved["result"])
+        env.reset()  # a fresh env must be reset once; the generators below make this the next reset
+        set_env_rng_state(env, saved["env"])
+        restore_rng(resume)
+    bar = tqdm(total=episodes * horizon, initial=step, unit="step", desc="explore", dynamic_ncols=True,
+               mininterval=1.0)
+    for episode in range(done + 1, episodes + 1):
+        obs, info = env.reset(seed=seed if episode == 1 else None)
+        now = finite.state_in(obs, info)
+        coverage.reset(now)
+        for t in range(horizon):
+            action = policy.act(now, steps_left=horizon - t)
+            next_obs, _, terminated, truncated, info = env.step(action)
+            after = finite.state_in(next_obs, info)
+            buffer.add(obs, actions[action], next_obs)
+            coverage.update(now, action, after)
+            step += 1
+            try:
+                refits.after_step(step)
+            except Diverged as err:
+                if resume is not None:
+                    err.args = (f"{err} (its state: {resume.checkpoints.save_failed(step, state())})",)
+                raise
+            obs, now = next_obs, after
+            bar.update(1)
+            if terminated or truncated:
+                break
+        values = coverage.values()
+        for name, value in values.items():
+            result.curves.setdefault(name, []).append(value)
+        losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
+        log.log_metrics({**values, **losses}, step=episode)
+        headline, value = next(iter(values.items()))
+        bar.set_postfix(episode=episode, **{headline: f"{value:.3f}"})
+        if coverage.complete and result.episodes_to_full is None:
+            result.episodes_to_full = episode
+            if stop_when_complete:
+                break
+        if resume is not None and episode < episodes:
+            resume.checkpoints.at_boundary(step, state)
+    bar.close()
+    result.visits = coverage.transition_counts.copy()
+    return result
+
+
+def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+    """Build env, model, reward and policy from the config, explore, log the results."""
+    seed_everything(cfg.seed)
+    device = resolve_device(cfg.device)
+    env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
+    finite: FiniteEnv = env.unwrapped
+    obs_dim, n_actions = int(env.observation_space.shape[0]), int(env.action_space.n)
+
+    model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
+    reward = build(cfg.reward) if is_set(cfg.reward) else None
+    observations = torch.as_tensor(finite.observations(), dtype=torch.float32, device=device)  # (S, do)
+    policy = build_with(cfg.policy, model=model, reward=reward, observations=observations,
+                        action_space=env.action_space)
+    if model is not None:  # every (state, action) input: the generator's prior_points=domain reads it
+        model.set_input_domain(*all_inputs(observations, one_hot_actions(n_actions, device=device)))
+    refits = Refits(TransitionBuffer(obs_dim, n_actions, device=device), learners_of(model, reward))
+
+    result = explore_finite(env, policy, refits, finite.coverage(), episodes=cfg.experiment.episodes,
+                            stop_when_complete=cfg.experiment.stop_when_complete, seed=cfg.seed, log=log,
+                            resume=resume)
+    env.close()
+    episodes = len(next(iter(result.curves.values())))
+    final = {name: curve[-1] for name, curve in result.curves.items()}
+    summary = {f"final_{name}": value for name, value in final.items()}
+    if result.episodes_to_full is not None:
+        summary["episodes_to_full"] = result.episodes_to_full
+    log.log_metrics(summary, step=episodes)
+
+    curves = {name.replace("_", " "): curve for name, curve in result.curves.items()}
+    title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
+    figures = {"coverage.png": coverage_figure(curves, title), "visits.png": visits_figure(result.visits, title)}
+    for name, figure in figures.items():
+        save_figure(figure, hx_dir(out_dir) / name)
+        log.log_artifact(hx_dir(out_dir) / name)
+    full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
+    shown = ", ".join(f"{name.replace('_', ' ')} {value:.3f}" for name, value in final.items())
+    print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {episodes} episodes ({full})")
+    return next(iter(final.values()))
+
+
+def finite_horizon(env_cfg: DictConfig) -> int:
+    """Steps per episode of the configured finite env (as the loop reads it from the made env)."""
+    env = gym.make(env_cfg.id, **env_kwargs(env_cfg))
+    try:
+        return episode_horizon(env)
+    finally:
+        env.close()
+
+
+class ExploreDiscrete(Explore):
+    """``experiment=explore`` on a finite env (``conf/family/discrete.yaml``): counted in episodes,
+    it may stop once every transition is tried (:func:`run`). The env must be a
+    :class:`~hx.envs.finite.FiniteEnv`; its episode length bounds the env steps."""
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        env_cls = env_class(cfg.env.id)
+        if not (isinstance(env_cls, type) and issubclass(env_cls, FiniteEnv)):
+            refuse("env.id", cfg.env.id, f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
+                                         "be a finite env (a subclass of hx.envs.finite.FiniteEnv)")
+
+    @classmethod
+    def env_steps(cls, cfg: DictConfig) -> int:
+        return int(cfg.experiment.episodes) * finite_horizon(cfg.env)
+
+    @classmethod
+    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        return run(cfg, log, out_dir, resume)
