@@ -18,6 +18,7 @@ from hx.envs.chain import ChainEnv
 from hx.envs.coverage import ChainCoverage
 
 CHAIN_ID = "hx/Chain-v0"
+GRID_ID = "hx/Grid-v0"
 ACROBOT_ID = "hx/Acrobot-v0"
 ANTMAZE_ID = "hx/AntMaze-v0"
 HAND_BLOCK_ID = "hx/HandBlock-v0"
@@ -83,8 +84,9 @@ def _register(env_id: str, entry_point: str, **kwargs: Any) -> None:
         gymnasium.register(id=env_id, entry_point=entry_point, **kwargs)
 
 
-# The chain truncates itself after its episode_length; no TimeLimit wrapper (max_episode_steps).
+# The finite envs truncate themselves after their episode_length; no TimeLimit wrapper (max_episode_steps).
 _register(CHAIN_ID, "hx.envs.chain:ChainEnv")
+_register(GRID_ID, "hx.envs.grid:GridEnv")
 _register(ACROBOT_ID, "hx.envs.acrobot:ContinuousAcrobotEnv", max_episode_steps=500)
 _register(ANTMAZE_ID, "hx.envs.antmaze:AntMazeExploreEnv", max_episode_steps=300)
 _register(HAND_BLOCK_ID, "hx.envs.hand_block:HandBlockExploreEnv", max_episode_steps=300)
@@ -94,6 +96,7 @@ __all__ = [
     "ACROBOT_ID",
     "ANTMAZE_ID",
     "CHAIN_ID",
+    "GRID_ID",
     "HALFCHEETAH_ID",
     "HAND_BLOCK_ID",
     "ChainCoverage",
