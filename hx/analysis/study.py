@@ -234,9 +234,10 @@ def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Pa
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hx.analysis.study", description=__doc__.split("\n")[0])
-    parser.add_argument("command", choices=["run", "status", "commands", "export"],
+    parser.add_argument("command", choices=["run", "status", "commands", "export", "reexport"],
                         help="run the missing jobs here; status; commands: one hx-run -m per group (for a "
-                             "cluster); export: the missing jobs from the runs of --uri")
+                             "cluster); export: the missing jobs from the runs of --uri; reexport: rewrite "
+                             "the exports of the jobs whose run directories are under --work")
     parser.add_argument("study", type=Path, help="the study file, e.g. studies/fidelity2.yaml")
     parser.add_argument("--work", type=Path, default=Path.home() / "hx-studies",
                         help="where the jobs' output directories and MLflow store go (outside the checkout)")
@@ -263,6 +264,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(study.jobs) - len(missing)} of {len(study.jobs)} exported in {study.export}")
         return 0
     work = args.work / study.name
+    if args.command == "reexport":
+        done = [j for j in study.jobs if study.exported(j).is_file() and (work / j.name / "hx" / "mlflow_run_id").is_file()]
+        for job in done:
+            _export(study, job, work)
+        print(f"[study] re-exported {len(done)} jobs from {work}")
+        return 0
     work.mkdir(parents=True, exist_ok=True)
     return 1 if run_study(study, work, args.jobs, args.only) else 0
 
