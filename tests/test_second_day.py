@@ -254,3 +254,37 @@ def test_a_dry_run_creates_no_directory(tmp_path):
     said = _said(sweep.stdout)
     assert len(said) == 5 and said[-1] == "[hx] dry run: 4 jobs, 392 env steps in all; nothing was run or logged"
     assert list(tmp_path.iterdir()) == []
+
+
+# ---- 6. hx-watch ---------------------------------------------------------------------------
+def _watch(*args: str, cwd) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "OMP_NUM_THREADS": "1", "SDL_AUDIODRIVER": "dummy"}
+    return subprocess.run([sys.executable, "-m", "hx.watch", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_hx_watch_rolls_out_an_acrobot_exploration_policy_and_records_it(tmp_path):
+    from resume_support import _histories, _run
+
+    pytest.importorskip("moviepy")
+    _run(tmp_path, "run", ["env=acrobot", "method=max", "scale=smoke", "env.max_episode_steps=60"])
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    (run_id,) = _histories(uri)
+    proc = _watch(run_id, "--uri", uri, "--episodes", "2", "--video", str(tmp_path / "watch.mp4"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    said = _said(proc.stdout)
+    assert len(said) == 3, said
+    for episode, line in enumerate(said[:2]):
+        assert line.startswith(f"[hx] episode {episode}: return ") and " in 60 steps; " in line
+        assert "angle_bins_visited " in line  # the env's own exploration count
+    assert said[2] == f"[hx] video of 2 episodes saved to {tmp_path / 'watch.mp4'}"
+    assert (tmp_path / "watch.mp4").stat().st_size > 1000
+    assert list(_histories(uri)) == [run_id]  # watching logs nothing
+
+
+def test_hx_watch_says_in_one_line_when_a_run_has_no_policy(chain_store):
+    tmp, first = chain_store
+    proc = _watch(first["run"].info.run_id, "--uri", f"sqlite:///{tmp / 'mlflow.db'}", cwd=tmp)
+    assert proc.returncode == 1
+    (line,) = _lines(proc.stderr)
+    assert line.startswith(f"hx-watch: run {first['run'].info.run_id} logged no policy (task_policy.zip or policy.zip)")
