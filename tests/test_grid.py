@@ -79,6 +79,12 @@ def test_every_method_composes_and_validates_on_the_grid_or_says_why_not(compose
         assert cfg.experiment._target_ == "hx.experiments.explore_discrete.ExploreDiscrete"  # the family's loop
 
 
+def test_a_discrete_env_whose_class_is_not_a_finite_env_is_refused(compose_cfg):
+    cfg = compose_cfg(["env=acrobot", "family=discrete", "method=random", "scale=smoke"])
+    with pytest.raises(ConfigError, match="env.id='hx/Acrobot-v0' .*hx.envs.finite.FiniteEnv"):
+        validate(cfg)
+
+
 def test_the_experiments_never_name_a_finite_env():
     """The discrete loop reads the env only through hx.envs.finite: no module under hx/experiments
     imports the chain's or the grid's module or class."""
