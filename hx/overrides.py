@@ -23,13 +23,31 @@ def _keys(node: DictConfig, prefix: str = "") -> list[str]:
     return out
 
 
-def _options(group_dir: Path) -> list[str]:
-    return sorted(p.stem for p in group_dir.glob("*.yaml"))
+def _options(name: str, confs: list[Path]) -> list[str]:
+    """The options of group ``name``: its yaml files in every config directory searched."""
+    return sorted({p.stem for conf in confs for p in (conf / name).glob("*.yaml")})
 
 
-def _unknown_option(name: str, values: list[str], conf: Path) -> str | None:
-    """The message for the first of ``values`` that ``conf/<name>/`` has no yaml for, else None."""
-    options = _options(conf / name)
+def _search_dirs(parsed) -> tuple[list[Path], bool]:
+    """The extra config directories a ``hydra.searchpath=[file://...]`` override adds, and whether it
+    adds any this check cannot list (``pkg://``: then an unknown option is left to Hydra)."""
+    dirs, opaque = [], False
+    for override in parsed:
+        if override.key_or_group != "hydra.searchpath":
+            continue
+        value = override.value()
+        for entry in value if isinstance(value, list) else [value]:
+            entry = str(entry)
+            if entry.startswith("file://"):
+                dirs.append(Path(entry[len("file://"):]))
+            else:
+                opaque = True
+    return dirs, opaque
+
+
+def _unknown_option(name: str, values: list[str], confs: list[Path]) -> str | None:
+    """The message for the first of ``values`` that no ``<conf>/<name>/`` has a yaml for, else None."""
+    options = _options(name, confs)
     for value in values:
         if value in options or value in ("null", "None"):
             continue
@@ -60,7 +78,9 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     except Exception:  # noqa: BLE001 - a syntax error: Hydra's own message says it best
         return None
     conf = Path(conf_dir)
-    groups = {p.name for p in conf.iterdir() if p.is_dir()}
+    extra, opaque = _search_dirs(parsed)
+    confs = [conf, *extra]
+    groups = {p.name for c in confs if c.is_dir() for p in c.iterdir() if p.is_dir()}
     choices, keys = [], []
     for override in parsed:
         name = override.key_or_group
@@ -69,7 +89,7 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
         if name in groups or (conf / name).is_dir():
             values = list(override.sweep_string_iterator()) if override.is_sweep_override() else \
                 [override.get_value_element_as_str()]
-            problem = _unknown_option(name, values, conf)
+            problem = None if opaque else _unknown_option(name, values, confs)
             if problem:
                 return problem
             choices.append(f"{name}={values[0]}")
