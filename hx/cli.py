@@ -2,21 +2,13 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
 
+from hx import config_dir  # noqa: F401  (re-exported: the config tree's location)
 
-def config_dir() -> str:
-    """The config tree: inside the installed package (wheel), else beside it in a source checkout."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "conf", here.parent / "conf"):
-        if (candidate / "config.yaml").is_file():
-            return str(candidate)
-    raise FileNotFoundError(
-        f"hx cannot find its config tree: looked for config.yaml in {here / 'conf'} and {here.parent / 'conf'}"
-    )
+
 
 
 def _run(cfg: DictConfig) -> float | None:

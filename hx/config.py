@@ -44,13 +44,14 @@ def build_with(node: DictConfig, **available: Any) -> Any:
     return build(node, **{k: v for k, v in available.items() if takes_all or k in params})
 
 
-ENV_KEYS = ("name", "id", "family", "explore", "metric", "requires", "generator")
+ENV_KEYS = ("name", "id", "entry_point", "family", "explore", "metric", "requires", "generator")
 
 
 def env_kwargs(env: DictConfig) -> dict[str, Any]:
     """The env node's keys that go to ``gymnasium.make(env.id, ...)``: all but ``ENV_KEYS``.
 
-    ``family`` and ``explore`` are the env family and its explore loop (conf/family/), ``metric``
+    ``entry_point`` is the env's class (hx.envs registers ``id`` with it), ``family`` and
+    ``explore`` are the env family and its explore loop (conf/family/), ``metric``
     names the env's coverage metric (built by the experiment), ``requires`` the
     optional Python packages the env needs (checked at start-up), and ``generator`` the
     generator's SVGD variant on this env (keys of ``model=generator``).

@@ -306,3 +306,33 @@ def test_halfcheetah_coverage_bins_and_clipping():
     np.testing.assert_array_equal(m.bin_index(obs), [i * 20 + j for i, j in expected])
     m.update(obs)
     assert m.values() == {"coverage": 6 / 400, "pitch_velocity_bins_visited": 6.0}
+
+
+def test_every_env_is_registered_from_its_yaml_and_a_new_yaml_registers_a_new_env(tmp_path):
+    import gymnasium as gym
+    import yaml
+
+    from hx import config_dir
+    from hx.envs import register_from_config
+
+    for path in (Path(config_dir()) / "env").glob("*.yaml"):
+        env = yaml.safe_load(path.read_text())["env"]
+        if "id" not in env:  # a variant of another env's yaml (antmaze_wide, chain_supplement)
+            continue
+        spec = gym.spec(env["id"])
+        if "entry_point" in env:
+            assert spec.entry_point == env["entry_point"]
+        if "max_episode_steps" in env:
+            assert spec.max_episode_steps == env["max_episode_steps"], path.name
+    (tmp_path / "env").mkdir()
+    (tmp_path / "env" / "toy.yaml").write_text(
+        "env:\n  id: hx/ToyAcrobot-v0\n  entry_point: hx.envs.acrobot:ContinuousAcrobotEnv\n  max_episode_steps: 7\n")
+    assert register_from_config(tmp_path) == ["hx/ToyAcrobot-v0"]
+    env = gym.make("hx/ToyAcrobot-v0")
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        steps += 1
+        if any(env.step(env.action_space.sample())[2:4]):
+            break
+    assert steps == 7

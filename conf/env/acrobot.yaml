@@ -7,6 +7,7 @@ defaults:
 env:
   name: acrobot
   id: hx/Acrobot-v0
+  entry_point: hx.envs.acrobot:ContinuousAcrobotEnv   # the env's class: hx/envs registers id -> entry_point (and max_episode_steps)
   requires: []
   # Coverage of a 20x20 grid over (theta1, theta2), and the highest tip height reached.
   metric:

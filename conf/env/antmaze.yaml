@@ -8,6 +8,7 @@ defaults:
 env:
   name: antmaze
   id: hx/AntMaze-v0
+  entry_point: hx.envs.antmaze:AntMazeExploreEnv   # the env's class: hx/envs registers id -> entry_point (and max_episode_steps)
   requires: [gymnasium_robotics]
   # Number and fraction of the 7 open cells the torso (obs[0:2] = x, y from the start) has been in.
   metric:

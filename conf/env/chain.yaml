@@ -7,6 +7,7 @@ defaults:
 env:
   name: chain
   id: hx/Chain-v0
+  entry_point: hx.envs.chain:ChainEnv   # the env's class: hx/envs registers id -> entry_point (and max_episode_steps)
   # Every key but name, id and family is passed to gymnasium.make(id, ...).
   n_states: 40
   layout_seed: 0        # seeds the fixed per-state flip of which action moves right

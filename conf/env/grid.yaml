@@ -9,6 +9,7 @@ defaults:
 env:
   name: grid
   id: hx/Grid-v0
+  entry_point: hx.envs.grid:GridEnv   # the env's class: hx/envs registers id -> entry_point (and max_episode_steps)
   # Every key but name, id, family and explore is passed to gymnasium.make(id, ...).
   width: 5
   height: 5

@@ -8,6 +8,7 @@ defaults:
 env:
   name: halfcheetah
   id: hx/HalfCheetah-v0
+  entry_point: hx.envs.halfcheetah:HalfCheetahFloat32Env   # the env's class: hx/envs registers id -> entry_point (and max_episode_steps)
   requires: [mujoco]
   # Coverage of a 20x20 grid over (pitch obs[1], forward velocity obs[8] in [-5, 15] m/s).
   metric:

@@ -7,6 +7,7 @@ defaults:
 env:
   name: hand_block
   id: hx/HandBlock-v0
+  entry_point: hx.envs.hand_block:HandBlockExploreEnv   # the env's class: hx/envs registers id -> entry_point (and max_episode_steps)
   requires: [gymnasium_robotics]
   # Block orientation as xyz Euler angles, 8 bins of 45 degrees each: bins visited of 8^3 = 512.
   metric:

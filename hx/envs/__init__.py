@@ -4,16 +4,21 @@ Importing this package registers the envs (idempotently), after which
 ``gymnasium.make("hx/Chain-v0", n_states=10)`` works; ``gymnasium.make("hx.envs:hx/Chain-v0")``
 imports it on the fly. The continuous envs are registered by entry-point string, so their modules
 (and mujoco and gymnasium-robotics, optional: ``hx[mujoco]``, ``hx[robotics]``) load on first
-``make``; ``import hx`` and the chain never import either. Every continuous env never terminates on its own; the TimeLimit set here truncates it.
+``make``; ``import hx`` and the chain never import either. Every continuous env never terminates on
+its own; the TimeLimit of its yaml (``env.max_episode_steps``) truncates it. Each env's id, entry
+point and TimeLimit are read from its ``conf/env/<name>.yaml`` (:func:`register_from_config`).
 """
 from __future__ import annotations
 
 import importlib
 import importlib.util
+from pathlib import Path
 from typing import Any
 
 import gymnasium
+import yaml
 
+from hx import config_dir
 from hx.envs.chain import ChainEnv
 from hx.envs.coverage import ChainCoverage
 
@@ -84,13 +89,23 @@ def _register(env_id: str, entry_point: str, **kwargs: Any) -> None:
         gymnasium.register(id=env_id, entry_point=entry_point, **kwargs)
 
 
-# The finite envs truncate themselves after their episode_length; no TimeLimit wrapper (max_episode_steps).
-_register(CHAIN_ID, "hx.envs.chain:ChainEnv")
-_register(GRID_ID, "hx.envs.grid:GridEnv")
-_register(ACROBOT_ID, "hx.envs.acrobot:ContinuousAcrobotEnv", max_episode_steps=500)
-_register(ANTMAZE_ID, "hx.envs.antmaze:AntMazeExploreEnv", max_episode_steps=300)
-_register(HAND_BLOCK_ID, "hx.envs.hand_block:HandBlockExploreEnv", max_episode_steps=300)
-_register(HALFCHEETAH_ID, "hx.envs.halfcheetah:HalfCheetahFloat32Env", max_episode_steps=1000)
+def register_from_config(conf: str | Path | None = None) -> list[str]:
+    """Register every env that a ``conf/env/*.yaml`` defines: its ``env.id`` at its ``env.entry_point``,
+    with its ``env.max_episode_steps`` as the TimeLimit (none for the finite envs, which truncate
+    themselves). The yaml is the one place these are written; a yaml without an ``entry_point``
+    (``antmaze_wide``, ``chain_supplement``) reuses another's id. Returns the ids registered."""
+    ids = []
+    for path in sorted((Path(conf or config_dir()) / "env").glob("*.yaml")):
+        env = (yaml.safe_load(path.read_text()) or {}).get("env") or {}
+        if "entry_point" not in env:
+            continue
+        limit = {"max_episode_steps": int(env["max_episode_steps"])} if "max_episode_steps" in env else {}
+        _register(env["id"], env["entry_point"], **limit)
+        ids.append(env["id"])
+    return ids
+
+
+register_from_config()
 
 __all__ = [
     "ACROBOT_ID",
