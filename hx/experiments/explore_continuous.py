@@ -2,12 +2,13 @@
 
 act with the policy (uniformly random for the first ``warmup_steps``), store the transition, refit
 the model every k steps and retrain the policy on it, log the coverage metric with step = env
-steps; at the end save the exploration buffer and the final policy as artifacts.
+steps; at the end save the exploration buffer, the final policy and the trained model (``model.pt``,
+hx.models.artifact) as artifacts.
 """
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from hx.experiments.plots import coverage_figure, grid_figure, positions_figure,
 from hx.experiments.explore import Explore
 from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
+from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
 from hx.resume import Resume, restore_rng
 from hx.tracking import Run
@@ -61,13 +63,15 @@ def save_buffer(buffer: TransitionBuffer, path: Path) -> Path:
 
 @dataclass
 class Exploration:
-    """What an exploration stage leaves: the policy, the buffer, the metric and its curves."""
+    """What an exploration stage leaves: the policy, the buffer, the metric and its curves, and what
+    learned from the buffer (hx.models.artifact.learner_entries: saved as ``model.pt``)."""
 
     policy: Any
     buffer: TransitionBuffer
     metric: BinCoverage
     curves: Curves
     steps: int
+    learners: dict = field(default_factory=dict)
 
 
 def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_every: int,
@@ -135,13 +139,15 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     finally:
         recorder.close()
         env.close()
-    return Exploration(policy, buffer, metric, recorder.curves, recorder.step)
+    entries = learner_entries(cfg, model, reward, model_kwargs={"obs_dim": obs_dim, "act_dim": act_dim},
+                              reward_kwargs={"obs_dim": obs_dim})
+    return Exploration(policy, buffer, metric, recorder.curves, recorder.step, entries)
 
 
 def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Path,
                      videos: Videos | None = None) -> dict[str, float]:
-    """Log the final metric values, the buffer, the policy and the figures (and, with ``videos``, an
-    episode of the final policy); returns the final values."""
+    """Log the final metric values, the buffer, the policy, the trained model (``model.pt``) and the
+    figures (and, with ``videos``, an episode of the final policy); returns the final values."""
     metric, buffer, policy = found.metric, found.buffer, found.policy
     final = metric.values()
     log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)
@@ -151,6 +157,9 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     saved = policy.save(files / "policy.zip")
     if saved is not None:
         log.log_artifact(saved)
+    model_file = save_learners(files / MODEL_FILE, found.learners, buffer.tensors())
+    if model_file is not None:
+        log.log_artifact(model_file)
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
     curves = {"coverage": [v["coverage"] for v in found.curves.values]}
     figures = {
@@ -166,8 +175,10 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     if videos is not None:
         videos.record(policy.act, "explore")
     shown = ", ".join(f"{k} {v:.3g}" for k, v in final.items())
+    kept = ["buffer"] + (["policy"] if saved else []) + ([f"{MODEL_FILE} ({', '.join(found.learners)})"]
+                                                          if model_file else [])
     print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {found.steps} env steps; "
-          f"buffer{' and policy' if saved else ''} saved as run artifacts")
+          f"{', '.join(kept)} saved as run artifacts")
     return final
 
 

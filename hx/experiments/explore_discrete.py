@@ -2,7 +2,8 @@
 
 at every real step the policy acts (MCTS plans in the table of a freshly sampled ensemble, by
 intrinsic reward), the transition is stored, the model is refit; the env's coverage metric is
-logged after every episode; the run stops after ``episodes`` or once every transition is tried.
+logged after every episode; the run stops after ``episodes`` or once every transition is tried; the
+trained model is logged as ``model.pt`` (hx.models.artifact).
 The env is read only through :class:`hx.envs.finite.FiniteEnv`, the policy only through
 :class:`hx.policies.finite.FinitePolicy`.
 """
@@ -26,6 +27,7 @@ from hx.experiments.explore import Explore
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.experiments.recorder import Refits, learners_of
 from hx.job import hx_dir
+from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.params import refuse
 from hx.policies.finite import FinitePolicy
 from hx.policies.model_table import all_inputs
@@ -149,9 +151,15 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     for name, figure in figures.items():
         save_figure(figure, hx_dir(out_dir) / name)
         log.log_artifact(hx_dir(out_dir) / name)
+    entries = learner_entries(cfg, model, reward, model_kwargs={"obs_dim": obs_dim, "act_dim": n_actions},
+                              reward_kwargs={})
+    model_file = save_learners(hx_dir(out_dir) / MODEL_FILE, entries, refits.buffer.tensors())
+    if model_file is not None:
+        log.log_artifact(model_file)
     full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
     shown = ", ".join(f"{name.replace('_', ' ')} {value:.3f}" for name, value in final.items())
-    print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {episodes} episodes ({full})")
+    kept = f"; {MODEL_FILE} ({', '.join(entries)}) saved as a run artifact" if model_file else ""
+    print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {episodes} episodes ({full}){kept}")
     return next(iter(final.values()))
 
 
