@@ -98,7 +98,8 @@ def load_exports(directory: Path) -> list[ExportedRun]:
 
 
 # Overrides that say where a run's files, store and compute went, not what it measured.
-PATH_OVERRIDES = ("hydra.", "hydra/", "tracking.", "checkpoint.", "device=", "++experiment.sweep=", "experiment.sweep=")
+PATH_OVERRIDES = ("hydra.", "hydra/", "tracking.", "checkpoint.", "device=", "++experiment.sweep=", "experiment.sweep=",
+                  "rerun=")  # rerun=true: a new run of the same experiment (hx-run), not another experiment
 IDENTITY_OVERRIDES = ("env=", "method=", "seed=", "scale=")
 
 

@@ -11,6 +11,9 @@
 Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m
 experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name;
 explore reads every exploration run of the continuous envs (of ``--env`` only, if given).
+Every command counts one run per (method, env, seed, scale and every other override): a rerun's
+duplicate is dropped, and the table's notes say so; the notes name the scales of the runs counted,
+and ``--scale NAME`` (smoke, small, paper) reads only the runs of that scale.
 Each command prints its table and writes ``<out>/<name>.md``, ``.csv`` (and ``.png``) to ``--out``
 (default ``reports/<name>``); with a sweep parent run, the files are also logged on it as artifacts
 (under ``report/<name>``). The store: ``--uri``, else ``$MLFLOW_TRACKING_URI``, else ``./mlflow.db``.
@@ -20,7 +23,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
@@ -33,6 +36,34 @@ class Selection:
     runs: list
     parent_id: str | None
     source: str
+    notes: list[str] = field(default_factory=list)  # what was counted: duplicates dropped, the scales
+
+
+def _counted(selection: Selection, scale: str | None) -> Selection:
+    """Only the runs at ``scale`` (when given), one per (method, env, seed, scale and every other
+    override: hx.analysis.store.unique_runs); notes that say what was dropped and which scales remain."""
+    runs = selection.runs
+    if scale:
+        runs = [r for r in runs if r.data.tags.get("scale") == scale]
+        if not runs:
+            there = sorted({r.data.tags.get("scale", "?") for r in selection.runs})
+            raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is at scale={scale}; "
+                         f"their scales: {', '.join(there)}")
+    kept, dropped = store.unique_runs(runs)
+    notes = []
+    if dropped:
+        shown = ", ".join(r.info.run_id[:8] for r in dropped[:8]) + (" ..." if len(dropped) > 8 else "")
+        notes.append(f"One run counted per (method, env, seed, scale and every other override): {len(dropped)} "
+                     f"duplicate run(s) dropped ({shown}); the newest finished one of each is kept.")
+    scales = sorted({r.data.tags.get("scale", "?") for r in kept})
+    notes.append(f"Runs at scale={', '.join(scales)}" + (" (pooled; --scale reads one)." if len(scales) > 1 else "."))
+    return Selection(kept, selection.parent_id, selection.source + (f" at scale={scale}" if scale else ""), notes)
+
+
+def _noted(table, selection: Selection):
+    """The table with the selection's notes after its own."""
+    table.notes.extend(selection.notes)
+    return table
 
 
 def _select(client, args, default_sweep: str | None, fallback: dict | None) -> Selection:
@@ -63,7 +94,7 @@ def _select(client, args, default_sweep: str | None, fallback: dict | None) -> S
     if not selection.runs:
         raise NoRuns(f"no matching runs in experiment {args.experiment!r} of the store at {client.tracking_uri}: "
                      f"looked for {selection.source}")
-    return selection
+    return _counted(selection, args.scale)
 
 
 def _write(name: str, out: Path, files: dict[str, str | bytes], figures: dict[str, object]) -> list[Path]:
@@ -104,7 +135,7 @@ def cmd_table1(args) -> None:
     if args.parent or args.sweep:
         client = store.connect(args.uri)
         selection = _select(client, args, None, None)
-        table = table1(runs=selection.runs, source=selection.source)
+        table = _noted(table1(runs=selection.runs, source=selection.source), selection)
     else:
         table = table1()
     paths = _write("table1", _out(args, "table1"), {"table1.md": table.markdown(), "table1.csv": table.csv()}, {})
@@ -117,7 +148,7 @@ def cmd_table2(args) -> None:
 
     client = store.connect(args.uri)
     selection = _select(client, args, "table2", {"kind": "transfer", "env": "halfcheetah"})
-    table = table2(selection.runs, source=selection.source)
+    table = _noted(table2(selection.runs, source=selection.source), selection)
     if not any(r["n"] for r in table.records):
         raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is a finished run of a Table 2 cell "
                      "(a transfer run of method ours or sac with final_return)\n" + table.text())
@@ -133,7 +164,7 @@ def cmd_chain(args) -> None:
 
     client = store.connect(args.uri)
     selection = _select(client, args, "chain", {"kind": "explore", "env": "chain"})
-    table = chain(selection.runs, source=selection.source)
+    table = _noted(chain(selection.runs, source=selection.source), selection)
     if not table.rows:
         raise NoRuns(f"none of {selection.source} logged final_transitions_explored (a chain explore run)")
     fig = coverage_curves(selection.runs, "transitions_explored", client=client, title="The chain: transitions explored")
@@ -152,8 +183,10 @@ def cmd_explore(args) -> None:
         runs = store.find_runs(client, args.experiment, kind="explore", env=args.env)
         where = f"the explore runs{f' of env={args.env}' if args.env else ''} in experiment {args.experiment!r}"
         selection = Selection(runs, None, where)
+        if runs:
+            selection = _counted(selection, args.scale)
     runs = [r for r in selection.runs if not args.env or r.data.tags.get("env") == args.env]
-    table = exploration(runs, source=selection.source)
+    table = _noted(exploration(runs, source=selection.source), selection)
     if not table.rows:
         hint = "; the chain's table is `hx-report chain`" if args.env == "chain" else ""
         raise NoRuns(f"no finished exploration run of a continuous env among {selection.source} "
@@ -195,10 +228,36 @@ def cmd_curves(args) -> None:
         lines += [f"- {what}: {len(runs)} runs", "", f"![{what}]({stem}.png)", ""]
     if not figures:
         raise NoRuns(f"none of {selection.source} logged coverage, transitions_explored or eval/return")
+    lines += [f"- {note}" for note in selection.notes] + [""]
     text = "\n".join(lines) + "\n"
     paths = _write("curves", _out(args, "curves"), {"curves.md": text, "curves.csv": "\n".join(csv_parts) + "\n"},
                    figures)
     _finish(client, args, "curves", text, paths, selection.parent_id)
+
+
+SWEEP_TABLES = {"chain": "chain", "table1": "table1", "table2": "table2"}  # sweep name -> its table
+FALLBACK_TABLES = ("chain", "explore", "table2", "curves")  # else the first that finds runs it reads
+
+
+def sweep_summary(uri: str, parent_id: str, sweep_name: str | None, out: Path, experiment: str = "hx",
+                  log: bool = True) -> str | None:
+    """The table ``hx-report`` prints for the sweep whose parent run is ``parent_id``: the sweep's own
+    (``experiment=chain`` -> ``hx-report chain``, table1, table2), else the first of chain, explore,
+    table2, curves that finds runs it reads. Printed, written under ``out/<name>`` and (``log``) logged
+    on the parent run under ``report/<name>``, as ``hx-report <name> --parent ID`` does; the command's
+    name, or None when no table reads the sweep's runs."""
+    commands = {"table1": cmd_table1, "table2": cmd_table2, "chain": cmd_chain, "explore": cmd_explore,
+                "curves": cmd_curves}
+    names = [SWEEP_TABLES[sweep_name]] if sweep_name in SWEEP_TABLES else list(FALLBACK_TABLES)
+    for name in names:
+        args = argparse.Namespace(uri=uri, experiment=experiment, parent=parent_id, sweep=None, scale=None,
+                                  env=None, out=str(Path(out) / name), no_log=not log)
+        try:
+            commands[name](args)
+        except NoRuns:
+            continue
+        return name
+    return None
 
 
 def parser() -> argparse.ArgumentParser:
@@ -222,6 +281,7 @@ def parser() -> argparse.ArgumentParser:
         p.add_argument("--sweep", metavar="NAME", help="read the newest sweep of this name (chain, table1, table2, sweep)")
         p.add_argument("--out", metavar="DIR", help=f"where to write the files (default reports/{name})")
         p.add_argument("--no-log", action="store_true", help="do not log the files on the sweep's parent run")
+        p.add_argument("--scale", help="only the runs of this scale (smoke, small, paper; the tag scale)")
         if name == "explore":
             p.add_argument("--env", help="only this env's runs")
         p.set_defaults(func=command)
