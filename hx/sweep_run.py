@@ -4,7 +4,8 @@ Every job of a multirun nests under one parent run, whose id is written to
 ``<sweep dir>/mlflow_parent_run_id``; jobs read it wherever they run (in-process, joblib workers,
 Slurm nodes sharing the file system, Ray actors). Rerunning a sweep with its ``hydra.sweep.dir``
 reopens that parent (its unfinished jobs resume, its finished ones are reported); a finished sweep
-rerun with the same overrides launches nothing. ``rerun=true`` starts a new parent.
+rerun with the same overrides launches nothing. ``rerun=true`` starts a new parent. A sweep ends
+with its summary: the table ``hx-report`` prints for it, on the console and logged on the parent run.
 """
 from __future__ import annotations
 
@@ -79,6 +80,7 @@ class SweepParentRun(Callback):
             children = retry_locked(client.search_runs, [experiment_id],
                                     f"tags.mlflow.parentRunId = '{parent}'")
             done = sum(r.info.status == "FINISHED" for r in children)
+            print_summary(uri, parent, config, log=False)  # logged on the parent when the sweep ended
             print(f"[hx] this sweep finished already: parent run {parent} in {uri}, {done} of {len(children)} "
                   f"runs FINISHED; nothing was run (rerun=true starts new runs)\n"
                   f"[hx] runs table: {ui_hint(uri, experiment_id)}")
@@ -102,6 +104,7 @@ class SweepParentRun(Callback):
         if run is not None:
             if failures:
                 run.set_tag("hx.failed_jobs", ", ".join(f"#{f['job']}" for f in failures))
+            print_summary(run.uri, run.run_id, config)
             run.end("FAILED" if failures else "FINISHED")
             print(f"[hx] sweep finished; runs table: {ui_hint(run.uri, run.experiment_id)}\n"
                   f"[hx] jobs' output directories: {config.hydra.sweep.dir}/<job number>; rerun the same "
@@ -109,6 +112,24 @@ class SweepParentRun(Callback):
         if failures:
             print(summary(failures), file=sys.stderr)
             raise SystemExit(1)
+
+
+def print_summary(uri: str, parent: str, config: DictConfig, log: bool = True) -> None:
+    """Print the sweep's summary, the table ``hx-report`` would print for it (hx.analysis.report.sweep_summary),
+    written under ``<sweep dir>/report/`` and, with ``log``, logged on the parent run (``report/<name>``).
+    A summary that cannot be made is one line; the sweep's outcome does not depend on it."""
+    from hx.analysis.report import sweep_summary
+
+    try:
+        name = sweep_summary(uri, parent, config.experiment.get("sweep"), Path(config.hydra.sweep.dir) / "report",
+                             config.tracking.experiment, log=log)
+    except Exception as err:  # noqa: BLE001 - a summary never fails the sweep
+        print(f"[hx] no sweep summary: {type(err).__name__}: {err}", file=sys.stderr)
+        return
+    if name is None:
+        print("[hx] no sweep summary: no hx-report table reads this sweep's runs (none finished?)")
+    else:
+        print(f"[hx] the sweep's summary above is `hx-report {name} --parent {parent} --uri {uri}`")
 
 
 def parent_run_id(sweep_dir: str | os.PathLike | None) -> str | None:

@@ -190,12 +190,14 @@ def test_a_finished_sweep_rerun_with_its_sweep_dir_launches_no_job_and_adds_no_r
     assert len(before) == 3  # the parent and two jobs
     again = hx_run(*sweep, multirun=True)
     said = _said(again.stdout + again.stderr)
-    assert len(said) == 2, said
-    assert said[0].startswith("[hx] this sweep finished already: parent run ") and "2 of 2 runs FINISHED" in said[0]
-    assert "nothing was run" in said[0] and said[1].startswith("[hx] runs table: ")
+    assert len(said) == 3, said  # its summary (the table hx-report prints for it), then that nothing ran
+    assert said[0].startswith("[hx] the sweep's summary above is `hx-report chain --parent ")
+    assert "The chain: episodes to full coverage" in again.stdout
+    assert said[1].startswith("[hx] this sweep finished already: parent run ") and "2 of 2 runs FINISHED" in said[1]
+    assert "nothing was run" in said[1] and said[2].startswith("[hx] runs table: ")
     after = _histories(hx_run.uri)
     assert {k: v["run"].info.status for k, v in after.items()} == {k: v["run"].info.status for k, v in before.items()}
-    assert sorted(p.name for p in (tmp_path / "multirun").iterdir() if p.is_dir()) == ["0", "1"]
+    assert sorted(p.name for p in (tmp_path / "multirun").iterdir() if p.is_dir()) == ["0", "1", "report"]
 
 
 def test_a_transfer_from_another_methods_exploration_is_refused(hx_run, tmp_path):
