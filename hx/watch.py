@@ -50,6 +50,10 @@ def watch(run_id: str, uri: str, episodes: int = 3, video: Path | None = None, s
     from hx.config import env_kwargs, is_set
 
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")  # two small files: no bars
+    if video is not None:
+        from hx.experiments.video import offscreen
+
+        offscreen()  # no display needed, and no XDG_RUNTIME_DIR message from pygame
     client = MlflowClient(tracking_uri=uri)
     try:
         client.get_run(run_id)

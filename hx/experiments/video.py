@@ -3,7 +3,9 @@
 One episode of the final exploration policy (``video/explore-episode-0.mp4``) and, in a transfer,
 one of the trained task policy acting deterministically (``video/task-episode-0.mp4``), each in a
 fresh env made with ``render_mode="rgb_array"`` and recorded by gymnasium's ``RecordVideo``
-(which encodes with moviepy). MuJoCo renders offscreen with ``MUJOCO_GL=egl`` (set when unset).
+(which encodes with moviepy). Rendering is offscreen (:func:`offscreen`): MuJoCo with ``MUJOCO_GL=egl``,
+pygame (Acrobot) with SDL's dummy video driver, each set only when unset. Each video saved is
+said in one line with its path and its artifact.
 
 Frames are drawn without MuJoCo's shadows and multisampling: on a machine without a GPU (EGL on
 Mesa's software renderer) a 480x480 frame with the default 4096-pixel shadow map takes about
@@ -33,6 +35,15 @@ from hx.job import hx_dir
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
 MOVIEPY_HINT = "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"
+
+
+def offscreen() -> None:
+    """Render without a display: MuJoCo through EGL (``MUJOCO_GL=egl``) and pygame, which draws the
+    classic-control envs, to SDL's dummy video driver (``SDL_VIDEODRIVER=dummy``), whose default probing
+    of X11 / Wayland prints "error: XDG_RUNTIME_DIR is invalid or not set" at every ``pygame.init()``
+    on a machine without a desktop session. A value already set is kept (MUJOCO_GL=osmesa, a display)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 
 class Videos(Declared):
@@ -67,7 +78,7 @@ class Videos(Declared):
         self.check_params({"video_length": video_length})
         self.make_env, self.video_length = make_env, int(video_length)
         self.folder, self.log, self.seed = Path(folder), log, int(seed)
-        os.environ.setdefault("MUJOCO_GL", "egl")
+        offscreen()
 
     def _env(self) -> gym.Env:
         env = self.make_env(render_mode="rgb_array")
@@ -115,6 +126,8 @@ class Videos(Declared):
         if not path.is_file():
             raise RuntimeError(f"RecordVideo wrote no {path}")
         self.log.log_artifact(path, "video")
+        print(f"[hx] video of the {name} policy ({frames} frames) saved to {path}, logged as run artifact "
+              f"video/{path.name}")
         return path
 
 
