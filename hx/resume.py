@@ -6,7 +6,8 @@ a usable checkpoint reopens that MLflow run and continues from the checkpoint's 
 only the id of an unfinished run reopens it and starts over (the steps it logged before are not
 logged again). A checkpoint made with another configuration is refused with the keys that differ.
 Once a run finishes its checkpoints are removed, and a later rerun there runs nothing: it reports
-the finished run (``Resume.finished``), unless ``rerun=true`` asks for a new MLflow run.
+the finished run (``Resume.finished``), unless ``rerun=true`` asks for a new MLflow run or the
+configuration differs from the finished run's (other overrides into the same directory: a new run).
 """
 from __future__ import annotations
 
@@ -57,6 +58,16 @@ def _diff(saved: dict, current: dict, prefix: str = "") -> list[str]:
     return out
 
 
+def _same_config(files: Path, cfg: DictConfig) -> bool:
+    """Whether the finished run of this directory had this configuration (its ``config.yaml``); a
+    directory without one counts as the same. Other overrides into the directory start a new run."""
+    saved = files / "config.yaml"
+    if not saved.is_file():
+        return True
+    before = OmegaConf.to_container(OmegaConf.load(saved), resolve=False)
+    return not _diff(before, OmegaConf.to_container(cfg, resolve=True))
+
+
 def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
     """Read the output directory: which MLflow run to continue, and from which checkpoint.
 
@@ -70,7 +81,7 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
     id_file = files / RUN_ID_FILE
     run_id = id_file.read_text().strip() if id_file.is_file() else None
     status = run_status(run_id) if run_id else None
-    if run_id and status == "FINISHED" and not cfg.get("rerun"):
+    if run_id and status == "FINISHED" and not cfg.get("rerun") and _same_config(files, cfg):
         return Resume(None, checkpoints, finished=run_id)  # done already: a rerun is reported, not run
     if run_id and status in (None, "FINISHED"):
         run_id = None  # gone from the store, or finished and rerun=true: this is a new run

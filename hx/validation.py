@@ -32,12 +32,14 @@ def validate(cfg: DictConfig) -> None:
         refuse("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
     Checkpoints.check_params(values(cfg.checkpoint))
     check_tracking(cfg)
+    if cfg.get("sac") is not None:  # the sac group (Table 1's rows) by its own rules, named as the user sets it
+        SACSettings.check_params(values(cfg.sac))
     _check_env(cfg)
     try:
         experiment = _declared(cfg.experiment, "experiment")
-        experiment.check(cfg)
-        if experiment.uses_task_agent:
+        if experiment.uses_task_agent:  # first: what the task agent needs of the env is its own rule
             _check_task_agent(cfg)
+        experiment.check(cfg)
         _check_policy(cfg)
         _check_model_and_reward(cfg)
     except ConfigError as err:
@@ -105,9 +107,7 @@ def _check_policy(cfg: DictConfig) -> None:
     params = values(policy)
     cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
                       reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls, params=params)
-    cls.check_params(params)
-    if "sac" in params:
-        SACSettings.check_params(params["sac"] or {}, "sac")
+    cls.check_params(params)  # the SAC settings too, where the policy declares them (NESTED)
 
 
 def _check_task_agent(cfg: DictConfig) -> None:
@@ -117,8 +117,10 @@ def _check_task_agent(cfg: DictConfig) -> None:
         refuse("task_agent", None if node is None else node.get("name"), "expected one of conf/task_agent "
                                                                         "(sac, psne, rnd_bonus)")
     cls = _declared(node, "task_agent")
+    reward = cfg.get("reward")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
-                      reward=cfg.reward.get("name") if cfg.get("reward") is not None else None)
+                      reward=reward.get("name") if reward is not None else None,
+                      reward_cls=get_class(reward._target_) if reward is not None and is_set(reward) else None)
     cls.check_params(values(node))
 
 

@@ -129,7 +129,7 @@ def test_a_missing_or_unfit_exploration_run_fails_before_any_run_opens(transfer,
     (["env=halfcheetah", "method=random"], "experiment=explore"),
     (["env=acrobot", "method=sac", "experiment=explore"], "policy='none' is not allowed: experiment=explore needs"),
     (["env=halfcheetah", "method=psne", "task_agent.adaptation=1"], "task_agent.adaptation=1 is not allowed"),
-    (["env=halfcheetah", "method=ours", "task_agent=rnd_bonus"], "task_agent=rnd_bonus uses the rnd reward"),
+    (["env=halfcheetah", "method=ours", "task_agent=rnd_bonus"], "task_agent=rnd_bonus adds the bonus of hx.rewards.rnd.RND"),
     (["env=halfcheetah", "transfer.eval_every=0"], "transfer.eval_every=0"),
 ])
 def test_transfer_mismatches_fail_at_start_up(compose_cfg, overrides, text):

@@ -214,11 +214,7 @@ class Transfer(Steps):
         super().check(cfg)
         from hydra.utils import get_class
 
-        env = cfg.env
-        if env.family != "continuous":
-            refuse("experiment", "transfer", f"transfer trains an SB3 SAC task agent, which needs continuous "
-                                             f"actions; env={env.name} has discrete ones")
-        if is_set(cfg.policy):
+        if is_set(cfg.policy):  # the env's actions: the task agent's own check (validation, before this)
             policy = cfg.policy.get("name")
             if not getattr(get_class(cfg.policy._target_), "transferable", False):
                 refuse("policy", policy, "experiment=transfer needs an "

@@ -17,6 +17,7 @@ import numpy as np
 
 from hx.buffer import TransitionBuffer
 from hx.params import Declared, refuse
+from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
 
 class Policy(Declared):
@@ -36,8 +37,8 @@ class Policy(Declared):
     """
 
     GROUP = "policy"
-    families: ClassVar[tuple[str, ...]] = ("continuous",)
-    family_reason: ClassVar[str] = "trains SAC, which needs continuous (Box) actions"
+    families: ClassVar[tuple[str, ...]] = SAC_FAMILIES
+    family_reason: ClassVar[str] = f"trains SAC: {SAC_NEEDS}"
     needs_model: ClassVar[bool] = False
     needs_reward: ClassVar[bool] = False
     needs_reason: ClassVar[str] = ""

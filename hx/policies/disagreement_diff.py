@@ -72,6 +72,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
     needs_reason = "differentiates an intrinsic reward through a learned model"
     PARAMS = {"updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
               "normalize_states": Flag(), "seed": Int(0)}
+    NESTED = {"sac": SACSettings}
 
     @classmethod
     def check_choices(cls, name: str, *, reward_cls: type | None, **picked) -> None:

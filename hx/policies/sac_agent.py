@@ -23,6 +23,11 @@ from hx.params import AnyOf, Declared, Int, Num, OneOf, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
+# The one statement of SB3's SAC's requirement on the env; policies, task agents and the transfer read it.
+SAC_FAMILIES = ("continuous",)
+SAC_NEEDS = "SB3's SAC needs continuous (Box) actions"
+
+
 @dataclass
 class SACSettings(Declared):
     """SAC hyper-parameters in the paper's terms (Table 1).

@@ -89,7 +89,7 @@ class ImaginationSAC(ExplorationPolicy):
               "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
               "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "follow": OneOf(*FOLLOW),
               "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
-    NESTED = {"agent": AgentTerms}
+    NESTED = {"agent": AgentTerms, "sac": SACSettings}
 
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,

@@ -65,7 +65,7 @@ class RewardSAC(ExplorationPolicy):
     needs_reward = True
     needs_reason = "replaces the env's reward by an intrinsic reward; pick one (reward=variance|jrd|icm|rnd)"
     PARAMS = {"train_freq": Int(1), "gradient_steps": Int(1), "seed": Int(0)}
-    NESTED = {"agent": AgentTerms}
+    NESTED = {"agent": AgentTerms, "sac": SACSettings}
 
     @classmethod
     def check_choices(cls, name: str, *, params: Mapping | None = None, **picked) -> None:

@@ -7,6 +7,7 @@ import gymnasium as gym
 from stable_baselines3 import SAC
 
 from hx.params import Declared, refuse
+from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
 
 class TaskAgent(Declared):
@@ -14,24 +15,26 @@ class TaskAgent(Declared):
 
     Class attributes:
         sac_class: the SB3 SAC (sub)class the task agent is.
-        needs_reward: the intrinsic reward (its config ``name``) the agent uses, None for none; the
-            transfer builds it from ``reward`` and hands it to :meth:`wrap_env`.
+        needs_reward: the class of the intrinsic reward the agent uses (a subclass of it is
+            fine), None for none; the transfer builds it from ``reward`` and hands it to :meth:`wrap_env`.
     """
 
     GROUP: ClassVar[str] = "task_agent"
     PARAMS: ClassVar[dict] = {}
     sac_class: ClassVar[type[SAC]] = SAC
-    needs_reward: ClassVar[str | None] = None
+    needs_reward: ClassVar[type | None] = None
 
     @classmethod
-    def check_choices(cls, name: str, *, family: str, env: str, reward: str | None) -> None:
+    def check_choices(cls, name: str, *, family: str, env: str, reward: str | None,
+                      reward_cls: type | None = None) -> None:
         """Refuse an env or reward this task agent cannot use (called before any compute)."""
-        if family != "continuous":
-            refuse("task_agent", name, f"task_agent={name} is an SB3 SAC, which needs continuous (Box) actions, "
-                                       f"and env={env} has discrete actions")
-        if cls.needs_reward is not None and reward != cls.needs_reward:
-            refuse("reward", reward, f"task_agent={name} uses the {cls.needs_reward} reward "
-                                     f"(reward={cls.needs_reward}; method={name} picks it)")
+        if family not in SAC_FAMILIES:
+            refuse("task_agent", name, f"task_agent={name} is an SB3 SAC and {SAC_NEEDS}; env={env} has "
+                                       f"discrete actions")
+        wanted = cls.needs_reward
+        if wanted is not None and not (isinstance(reward_cls, type) and issubclass(reward_cls, wanted)):
+            refuse("reward", reward, f"task_agent={name} adds the bonus of {wanted.__module__}.{wanted.__name__}, "
+                                     f"and reward={reward} is not one (method={name} picks it)")
 
     def sac_kwargs(self) -> dict[str, Any]:
         """Arguments of :attr:`sac_class` beyond SAC's own."""

@@ -69,16 +69,15 @@ class RNDBonusAgent(TaskAgent):
     """The task agent trained on the task reward plus RND's bonus (:class:`RNDBonus`)."""
 
     PARAMS = {"bonus_scale": Num(low=0, closed=True)}
-    needs_reward = "rnd"
+    needs_reward = RND
 
     def __init__(self, bonus_scale: float = 1.0) -> None:
         self.check_params({"bonus_scale": bonus_scale})
         self.bonus_scale = float(bonus_scale)
         self.bonus: RNDBonus | None = None
 
-    def wrap_env(self, env: gym.Env, reward=None) -> gym.Env:
-        if not isinstance(reward, RND):
-            raise TypeError(f"task_agent=rnd_bonus needs the RND reward, got {type(reward).__name__}")
+    def wrap_env(self, env: gym.Env, reward: RND | None = None) -> gym.Env:
+        """The env with RND's bonus added; ``reward`` is the RND that start-up validation checked."""
         self.bonus = RNDBonus(env, reward, self.bonus_scale)
         return self.bonus
 
