@@ -222,7 +222,19 @@ class Transfer(Steps):
                                          f"{policy} has none; use experiment=explore for pure exploration, "
                                          "or method=sac for the baseline")
             cls.check_steps(cfg)
+            cls.check_budget(cfg)
         TransferStage.check_params(values(cfg.transfer))
+
+    @classmethod
+    def check_budget(cls, cfg: DictConfig) -> None:
+        """Refuse a ``transfer.total_steps`` that exploration and warm-up would use up, before either
+        runs (a reused exploration run's length is known only from its buffer: checked when read)."""
+        tr = cfg.transfer
+        explored = 0 if cfg.experiment.explore_run_id else int(cfg.experiment.steps)
+        warmed = int(tr.warmup_steps) if tr.warmup else 0
+        if int(tr.total_steps) - explored - warmed < 1:
+            refuse("transfer.total_steps", tr.total_steps, f"expected more than the exploration ({explored}) and "
+                                                           f"warm-up ({warmed}) steps it counts: none would be left to train")
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:
