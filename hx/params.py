@@ -13,6 +13,7 @@ them); a class with checks across parameters overrides :meth:`Declared.check_par
 """
 from __future__ import annotations
 
+import dataclasses
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -190,3 +191,29 @@ class Declared:
         for key, nested in cls.NESTED.items():
             if isinstance(params.get(key), Mapping):
                 nested.check_params(params[key], f"{prefix}{key}")
+
+
+class Settings(Declared):
+    """Base of the dataclasses of declared parameters (``SACSettings``, ``AgentTerms``): each checks
+    its values when made, and :meth:`create` builds one from itself, a mapping of its fields (a
+    DictConfig too; a ``name`` key is the option's label and ignored), or None (the defaults)."""
+
+    def __post_init__(self) -> None:
+        self.check_params(dataclasses.asdict(self))  # type: ignore[call-overload]
+
+    @classmethod
+    def prepare(cls, kwargs: dict[str, Any]) -> dict[str, Any]:
+        """The fields as the constructor takes them (a subclass converts what it must)."""
+        return kwargs
+
+    @classmethod
+    def create(cls, given: Any) -> Any:
+        if given is None:
+            return cls()
+        if isinstance(given, cls):
+            return given
+        allowed = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        unknown = sorted(set(given) - allowed - {"name"})
+        if unknown:
+            raise ValueError(f"{cls.GROUP} has unknown keys {unknown}; allowed: {sorted(allowed)}")
+        return cls(**cls.prepare({k: v for k, v in dict(given).items() if k in allowed}))

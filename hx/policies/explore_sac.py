@@ -21,8 +21,6 @@ clipping it computes what ``SAC.train`` computes), and SB3's replay, logger and 
 """
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,12 +33,13 @@ from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.utils import polyak_update
 
-from hx.params import Declared, Flag, Num
+from hx.params import Flag, Num, Settings
 
 
 @dataclass
-class AgentTerms(Declared):
-    """What MAX's exploration SAC adds to SB3's (``policy.agent``; module docstring).
+class AgentTerms(Settings):
+    """What MAX's exploration SAC adds to SB3's (``policy.agent``; module docstring). ``create(None)``
+    gives these defaults, MAX's; :meth:`sb3` none of them.
 
     Attributes:
         normalize_states: the agent reads states normalized with the dynamics model's normalizer
@@ -58,22 +57,6 @@ class AgentTerms(Declared):
     GROUP = "policy.agent"
     PARAMS = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
               "grad_clip": Num(low=0, optional=True)}
-
-    def __post_init__(self) -> None:
-        self.check_params(dataclasses.asdict(self))
-
-    @classmethod
-    def create(cls, terms: AgentTerms | Mapping | None) -> AgentTerms:
-        """From itself, a mapping of its fields (a DictConfig too), or None (the defaults: MAX's agent)."""
-        if terms is None:
-            return cls()
-        if isinstance(terms, cls):
-            return terms
-        allowed = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(terms) - allowed - {"name"})
-        if unknown:
-            raise ValueError(f"policy.agent has unknown keys {unknown}; allowed: {sorted(allowed)}")
-        return cls(**{k: v for k, v in dict(terms).items() if k in allowed})
 
     @classmethod
     def sb3(cls) -> AgentTerms:

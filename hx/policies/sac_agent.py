@@ -9,8 +9,6 @@ reward it hands to SB3 by ``reward_scale`` and SB3's ``ent_coef`` is ``alpha``.
 """
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,7 +17,7 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
-from hx.params import AnyOf, Declared, Int, Num, OneOf, Sizes
+from hx.params import AnyOf, Int, Num, OneOf, Settings, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
@@ -29,7 +27,7 @@ SAC_NEEDS = "SB3's SAC needs continuous (Box) actions"
 
 
 @dataclass
-class SACSettings(Declared):
+class SACSettings(Settings):
     """SAC hyper-parameters in the paper's terms (Table 1).
 
     Attributes:
@@ -57,24 +55,11 @@ class SACSettings(Declared):
               "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1), "tau": Num(low=0, high=1),
               "reward_scale": Num(low=0), "buffer_size": Int(1)}
 
-    def __post_init__(self) -> None:
-        self.check_params(dataclasses.asdict(self))
-
     @classmethod
-    def create(cls, settings: SACSettings | Mapping | None) -> SACSettings:
-        """From itself, a mapping of its fields (a DictConfig too), or None (the defaults)."""
-        if settings is None:
-            return cls()
-        if isinstance(settings, cls):
-            return settings
-        allowed = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(settings) - allowed - {"name"})
-        if unknown:
-            raise ValueError(f"sac has unknown keys {unknown}; allowed: {sorted(allowed)}")
-        kwargs = {k: v for k, v in dict(settings).items() if k in allowed}
+    def prepare(cls, kwargs: dict) -> dict:
         if "hidden_sizes" in kwargs:
             kwargs["hidden_sizes"] = [int(h) for h in kwargs["hidden_sizes"]]
-        return cls(**kwargs)
+        return kwargs
 
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
