@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TORCH  := torch==2.13.0
 
-.PHONY: install run test bench ui server lint clean check-install
+.PHONY: install run test test-fast bench ui server lint clean check-install
 
 install: $(STAMP)
 
@@ -26,6 +26,11 @@ run: install
 PYTEST_ARGS ?= -n auto --dist loadfile
 test: install
 	OMP_NUM_THREADS=$${OMP_NUM_THREADS:-1} $(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# The fast tier: every test that does not start a real job, server or notebook (tests/conftest.py
+# marks the others slow); a few minutes. `make test` is the whole suite, what CI runs.
+test-fast: install
+	OMP_NUM_THREADS=$${OMP_NUM_THREADS:-1} $(BIN)/python -m pytest $(PYTEST_ARGS) -m "not slow"
 
 # The benchmark suite (benchmarks/, issue 7): one process, every figure a ratio against a reference
 # measured in the same run; writes benchmarks/results.json and prints a table. ARGS=--quick: seconds.

@@ -63,3 +63,19 @@ def reference(tmp_path_factory):
         return done[case]
 
     return _reference
+
+
+# The fast tier (`make test-fast`): every test but those that start real jobs. A test is slow when it
+# uses a fixture that runs hx-run (or a sweep, a transfer, a server), or lives in a module that does
+# nothing else; everything else - units, compose-and-validate, statistics, exports - runs in the tier.
+SLOW_FIXTURES = {"hx_run", "reference", "transfer", "chain_store", "quick", "server", "pg", "hx_server"}
+SLOW_MODULES = {"test_resume_chain", "test_resume_acrobot", "test_resume_transfer", "test_server", "test_launchers",
+                "test_notebooks", "test_explore_e2e", "test_explore_continuous_e2e", "test_concurrent_logging",
+                "test_packaging", "test_results_api", "test_second_day", "test_diagnostics", "test_lr_search"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1] if item.module is not None else ""
+        if module in SLOW_MODULES or SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
