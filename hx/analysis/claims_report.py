@@ -150,10 +150,23 @@ def report(registry: Path, exports: list[Path], uri: str | None = None, experime
     return verdicts, page(verdicts, figures, dropped, sources), dropped
 
 
+def _registry(given: Path) -> Path:
+    """The claims file: as given, else the source checkout's ``studies/claims.yaml``; a missing one is
+    one line (hx-report's NoRuns), not a traceback."""
+    from hx import config_dir
+    from hx.analysis.store import NoRuns
+
+    for candidate in (given, Path(config_dir()).parent / given):
+        if candidate.is_file():
+            return candidate
+    raise NoRuns(f"no claims registry at {given} (nor in the hx checkout): pass --registry PATH to a studies/claims.yaml")
+
+
 def cmd_claims(args: argparse.Namespace) -> None:
+    args.registry = _registry(args.registry)
     page_path = Path(args.page) if args.page else Path("docs/claims.md")
-    verdicts, text, dropped = report(args.registry, args.exports or [Path("results")], args.uri, args.experiment,
-                                     page_path)
+    exports = args.exports or [Path("results") if Path("results").is_dir() else args.registry.resolve().parent.parent / "results"]
+    verdicts, text, dropped = report(args.registry, exports, args.uri, args.experiment, page_path)
     print(table(verdicts))
     if dropped:
         print(f"hx-report claims: dropped {dropped} duplicate run(s) (same env, method, seed, scale and overrides)")
@@ -173,7 +186,7 @@ def add_parser(sub) -> None:
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--registry", type=Path, default=Path("studies/claims.yaml"), help="the claims file")
     p.add_argument("--exports", type=Path, action="append",
-                   help="a directory of exported runs (repeatable; default: results)")
+                   help="a directory of exported runs (repeatable; default: ./results, else the registry's checkout's)")
     p.add_argument("--uri", help="also read the FINISHED runs of this MLflow store")
     p.add_argument("--experiment", default="hx", help="MLflow experiment of --uri (default hx)")
     p.add_argument("--page", help="write the Markdown page here (and its figures beside it)")
