@@ -51,31 +51,37 @@ class ExportedRun:
         return self.curve(key)[1][-1]
 
 
+def read_run(client, run, *, job: str | None = None, overrides: list[str] | None = None,
+             metrics: bool = True) -> ExportedRun:
+    """An MLflow run (a ``Run`` of the store behind ``client``) as an :class:`ExportedRun`, in memory:
+    its identity from its tags, its overrides (``overrides``, else its ``overrides`` tag), and with
+    ``metrics`` every metric history but SB3's losses."""
+    tags = run.data.tags
+    histories = {}
+    for key in sorted(run.data.metrics) if metrics else ():
+        if not key.startswith(SKIPPED_PREFIXES):
+            history = client.get_metric_history(run.info.run_id, key)
+            histories[key] = sorted((int(m.step), float(m.value)) for m in history)
+    wall = None
+    if run.info.end_time and run.info.start_time:
+        wall = (run.info.end_time - run.info.start_time) / 1000.0
+    runtime = {k: v for k, v in run.data.params.items() if k.startswith("runtime.")}
+    return ExportedRun(job=job if job is not None else run.info.run_name,
+                       overrides=list(overrides) if overrides is not None else tags.get("overrides", "").split(),
+                       identity={k: tags[k] for k in IDENTITY_TAGS if k in tags}, metrics=histories,
+                       run_id=run.info.run_id, wall_s=wall, extra={"status": run.info.status, "runtime": runtime})
+
+
 def export_run(client, run_id: str, path: Path, *, job: str, overrides: list[str],
                versions: dict[str, str] | None = None) -> ExportedRun:
     """Read run ``run_id`` from the store behind ``client`` (an ``MlflowClient``) and write it to ``path``;
     ``versions``: the package versions the run recorded (its ``hx/versions.json``), when at hand."""
-    run = client.get_run(run_id)
-    tags = run.data.tags
-    identity = {k: tags[k] for k in IDENTITY_TAGS if k in tags}
-    versions = dict(versions or {})
-    threads = {k: v for k, v in run.data.params.items() if k.startswith("runtime.")}
-    metrics = {}
-    for key in sorted(run.data.metrics):
-        if key.startswith(SKIPPED_PREFIXES):
-            continue
-        history = client.get_metric_history(run_id, key)
-        metrics[key] = sorted((int(m.step), float(m.value)) for m in history)
-    wall = None
-    if run.info.end_time and run.info.start_time:
-        wall = (run.info.end_time - run.info.start_time) / 1000.0
-    exported = ExportedRun(job=job, overrides=list(overrides), identity=identity, metrics=metrics,
-                           run_id=run_id, wall_s=wall,
-                           extra={"status": run.info.status, "versions": versions, "runtime": threads})
+    exported = read_run(client, client.get_run(run_id), job=job, overrides=overrides)
+    exported.extra["versions"] = dict(versions or {})
     path.parent.mkdir(parents=True, exist_ok=True)
-    payload = {"format": FORMAT, "job": job, "overrides": exported.overrides, "identity": identity,
-               "run_id": run_id, "wall_s": wall, "extra": exported.extra,
-               "metrics": {k: [[s, v] for s, v in pts] for k, pts in metrics.items()}}
+    payload = {"format": FORMAT, "job": job, "overrides": exported.overrides, "identity": exported.identity,
+               "run_id": run_id, "wall_s": exported.wall_s, "extra": exported.extra,
+               "metrics": {k: [[s, v] for s, v in pts] for k, pts in exported.metrics.items()}}
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(payload, indent=0, sort_keys=True) + "\n")
     tmp.replace(path)  # a file that exists is complete
@@ -131,20 +137,9 @@ def dedupe(runs: list[ExportedRun]) -> tuple[list[ExportedRun], list[ExportedRun
 
 
 def from_store(client, experiment: str = "hx") -> list[ExportedRun]:
-    """Every FINISHED run of ``experiment`` in the store behind ``client``, as :class:`ExportedRun`
+    """Every FINISHED job run of ``experiment`` in the store behind ``client``, as :class:`ExportedRun`
     objects (read in memory, nothing written), newest first."""
-    exp = client.get_experiment_by_name(experiment)
-    if exp is None:
-        return []
-    found = []
-    for run in client.search_runs([exp.experiment_id], filter_string="attributes.status = 'FINISHED'",
-                                  order_by=["attributes.start_time DESC"], max_results=5000):
-        tags = run.data.tags
-        if "method" not in tags:  # a sweep's parent run
-            continue
-        metrics = {k: sorted((int(m.step), float(m.value)) for m in client.get_metric_history(run.info.run_id, k))
-                   for k in run.data.metrics if not k.startswith(SKIPPED_PREFIXES)}
-        found.append(ExportedRun(job=run.info.run_name, overrides=tags.get("overrides", "").split(),
-                                 identity={k: tags[k] for k in IDENTITY_TAGS if k in tags}, metrics=metrics,
-                                 run_id=run.info.run_id))
-    return found
+    from hx.analysis.store import find_runs
+
+    return [read_run(client, run) for run in reversed(find_runs(client, experiment, status="FINISHED"))
+            if "method" in run.data.tags]

@@ -120,17 +120,11 @@ def unique_runs(runs: list) -> tuple[list, list]:
     ``PATH_OVERRIDES``), so that a rerun never counts twice. Of a group the newest FINISHED run is
     kept (else the newest); ``kept`` keeps the order given. A run without an ``overrides`` tag (not
     logged by hx-run) cannot be told apart and is always kept."""
-    from hx.analysis.export import IDENTITY_TAGS, ExportedRun, dedupe
-
-    def as_exported(run) -> ExportedRun:
-        tags = run.data.tags
-        return ExportedRun(job=run.info.run_id, overrides=tags["overrides"].split(),
-                           identity={k: tags[k] for k in IDENTITY_TAGS if k in tags}, metrics={},
-                           run_id=run.info.run_id)
+    from hx.analysis.export import dedupe, read_run
 
     known = [r for r in runs if "overrides" in r.data.tags]
     preferred = sorted(known, key=lambda r: (r.info.status != "FINISHED", -(r.info.start_time or 0)))
-    kept_ids = {e.run_id for e in dedupe([as_exported(r) for r in preferred])[0]}
+    kept_ids = {e.run_id for e in dedupe([read_run(None, r, metrics=False) for r in preferred])[0]}
     keep = ["overrides" not in r.data.tags or r.info.run_id in kept_ids for r in runs]
     return [r for r, k in zip(runs, keep) if k], [r for r, k in zip(runs, keep) if not k]
 

@@ -216,18 +216,16 @@ def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Pa
     job's when it carries every one of the job's overrides; the newest such run is taken."""
     from mlflow.tracking import MlflowClient
 
+    from hx.analysis.store import find_runs
+
     client = MlflowClient(tracking_uri=uri)
-    exp = client.get_experiment_by_name(experiment)
-    if exp is None:
-        return []
-    runs = client.search_runs([exp.experiment_id], filter_string="attributes.status = 'FINISHED'",
-                              order_by=["attributes.start_time DESC"], max_results=5000)
+    runs = list(reversed(find_runs(client, experiment, status="FINISHED")))  # newest first
     written = []
     for job in study.missing():
         for run in runs:
             if set(job.overrides) <= set(run.data.tags.get("overrides", "").split()):
-                written.append(export_run(client, run.info.run_id, study.exported(job), job=job.name,
-                                          overrides=list(job.overrides)) and study.exported(job))
+                export_run(client, run.info.run_id, study.exported(job), job=job.name, overrides=list(job.overrides))
+                written.append(study.exported(job))
                 break
     return written
 
