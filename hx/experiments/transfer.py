@@ -29,7 +29,7 @@ from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import videos_for
 from hx.policies.learn_checkpoint import LearnCheckpoints
-from hx.policies.explore_sac import normalizes_states, set_state_normalization, state_normalization
+from hx.policies.explore_sac import set_state_normalization, state_normalization
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
@@ -97,7 +97,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     exp, tr = cfg.experiment, cfg.transfer
     training = resume.state if resume is not None and resume.resumed and "task" in resume.state else None
     source, explored, warmed = None, 0, 0
-    normalized = False  # the task agent reads states as the exploration agent did (its normalizer, frozen)
+    stats = None  # the exploration agent's state normalization (mean, std), which the task agent keeps, frozen
+    normalized = False
     if training is not None:
         explored, warmed = training["task"]["explored"], training["task"]["warmed"]
         normalized = bool(training["task"].get("normalized_states", False))
@@ -110,7 +111,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
                             resume=resume)
             save_exploration(found, cfg, log, out_dir, videos)
             source, explored = found.policy.agent, found.steps
-        normalized = normalizes_states(source)
+        stats = state_normalization(source)
+        normalized = stats is not None
 
     settings = SACSettings.create(tr.agent)
     make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
@@ -137,8 +139,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
                      normalized_states=normalized, **task.sac_kwargs())
     if source is not None:
         init_actor_from(agent, source)  # with the normalizer the actor was trained behind
-        if normalized:
-            set_state_normalization(agent, *state_normalization(source))  # the critics read the same states
+        if stats is not None:
+            set_state_normalization(agent, *stats)  # the critics read the same states
         if tr.warmup:
             roll_into_buffer(source, env, agent, tr.warmup_steps, seed=cfg.seed)
             warmed = tr.warmup_steps

@@ -93,11 +93,6 @@ def _normalizers(agent: SAC) -> list[NormalizedStates]:
     return [m for m in agent.policy.modules() if isinstance(m, NormalizedStates)]
 
 
-def normalizes_states(agent: SAC) -> bool:
-    """Whether ``agent``'s networks read normalized states (built with ``normalized_states``)."""
-    return bool(_normalizers(agent))
-
-
 def set_state_normalization(agent: SAC, mean: torch.Tensor, std: torch.Tensor) -> None:
     """Set the (d,) statistics every network of ``agent`` normalizes its states with.
 
