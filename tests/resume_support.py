@@ -137,3 +137,13 @@ def same_seed_twice(tmp_path: Path, case: str, reference) -> None:
         _run(tmp_path / name, "run", [*CASES[case], f"seed={seed}"])
     assert _only_run(tmp_path / "again")["metrics"] == reference(case)
     assert _only_run(tmp_path / "other")["metrics"] != reference(case)
+
+
+def stop_with(tmp: Path, sig: int, overrides: list[str]) -> tuple[subprocess.Popen, str, set[str]]:
+    """A run into ``tmp/stopped`` sent ``sig`` once its first checkpoint is on disk: the finished process,
+    its stderr, and the checkpoint files there were when the signal went."""
+    proc = _start_and_wait_for_checkpoint(tmp, "stopped", overrides)
+    first = {p.name for p in (tmp / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=120)
+    return proc, stderr, first

@@ -7,7 +7,7 @@ import signal
 from mlflow.tracking import MlflowClient
 
 from resume_support import (CASES, _histories, _only_run, _run, _start_and_wait_for_checkpoint,
-                            diverged_fit, same_seed_twice, sigkill_then_rerun)
+                            diverged_fit, same_seed_twice, sigkill_then_rerun, stop_with)
 
 
 def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, reference):
@@ -16,10 +16,7 @@ def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_pat
 
 def test_sigterm_saves_a_checkpoint_stops_and_the_rerun_finishes_the_same_run(tmp_path, reference):
     overrides = CASES["chain"]
-    proc = _start_and_wait_for_checkpoint(tmp_path, "stopped", overrides)
-    first = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
-    proc.send_signal(signal.SIGTERM)
-    _, stderr = proc.communicate(timeout=120)
+    proc, stderr, first = stop_with(tmp_path, signal.SIGTERM, overrides)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
     assert "Resume with: hx-run " in stderr and f"hydra.run.dir={tmp_path / 'stopped'}" in stderr
     saved = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}

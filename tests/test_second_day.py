@@ -83,13 +83,10 @@ def test_report_explore_on_the_chain_says_where_the_chain_table_is(chain_store):
 
 # ---- 2. interrupts -------------------------------------------------------------------------
 def test_ctrl_c_saves_says_how_to_resume_in_one_line_and_the_same_command_finishes_the_run(tmp_path, chain_store):
-    from resume_support import CASES, _histories, _only_run, _run, _start_and_wait_for_checkpoint
+    from resume_support import CASES, _histories, _only_run, _run, stop_with
 
     overrides = CASES["chain"]
-    proc = _start_and_wait_for_checkpoint(tmp_path, "stopped", overrides)
-    first = {p.name for p in (tmp_path / "stopped" / "hx" / "checkpoints").glob("step-*.pt")}
-    proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=120)
+    proc, stderr, first = stop_with(tmp_path, signal.SIGINT, overrides)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
     said = [line[line.index("[hx]"):] for line in stderr.splitlines() if "[hx]" in line]  # after a progress bar
