@@ -38,7 +38,8 @@ def head_parameters(model) -> list[torch.nn.Parameter]:
     return [*model.head_weights, *model.head_biases, *model.bias_head_weights, *model.bias_head_biases]
 
 
-def measure(copies: int = 24) -> dict:
+def measure(copies: int = 24, timer=_cold_ms) -> dict:
+    """The passes' times on one head (``timer(fn, operands)``, in ms: ``_cold_ms``), scaled to all heads."""
     model, _ = shipped_chain_generator(torch.device("cpu"))
     heads = head_parameters(model)
     total = sum(p.numel() for p in heads)
@@ -47,18 +48,18 @@ def measure(copies: int = 24) -> dict:
     operands = [torch.randn(hidden, columns) for _ in range(copies)]
     h, dy = torch.randn(model.ensemble_size, hidden), torch.randn(model.ensemble_size, columns)
     mb = widest.numel() * 4 / 1e6
-    reference = _cold_ms(lambda a: a.sum(), operands)  # a plain read: the rate the GEMMs could reach
+    reference = timer(lambda a: a.sum(), operands)  # a plain read: the rate the GEMMs could reach
     passes = {
-        "forward h @ A": _cold_ms(lambda a: torch.mm(h, a), operands),
-        "backward dY @ A^T": _cold_ms(lambda a: torch.mm(dy, a.t()), operands),
-        "gradient h^T @ dY (fresh)": _cold_ms(lambda a: torch.mm(h.t(), dy), operands),
+        "forward h @ A": timer(lambda a: torch.mm(h, a), operands),
+        "backward dY @ A^T": timer(lambda a: torch.mm(dy, a.t()), operands),
+        "gradient h^T @ dY (fresh)": timer(lambda a: torch.mm(h.t(), dy), operands),
     }
     for p in heads:
         p.grad = torch.randn_like(p)
     opt = torch.optim.AdamW(heads, lr=1e-3, weight_decay=1e-6, fused=True)
     opt.step()  # allocates the moments
     per_step = {k: v * total / widest.numel() for k, v in passes.items()}
-    per_step["fused AdamW"] = _cold_ms(lambda _: opt.step(), [torch.empty(0)] * 5)
+    per_step["fused AdamW"] = timer(lambda _: opt.step(), [torch.empty(0)] * 5)
     return {
         "threads": torch.get_num_threads(), "head_mb": round(mb, 1), "chain_head_params": total,
         "read_ms": round(reference, 2), "read_gb_per_s": round(mb / reference, 1),
