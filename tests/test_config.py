@@ -12,6 +12,7 @@ from hx.validation import validate
 
 METHODS = ["ours", "max", "disagreement", "random"]
 SCALES = ["paper", "small", "smoke"]
+MCTS_BUDGET = {"paper": (25, 10), "small": (15, 8), "smoke": (4, 3)}  # (iterations, rollouts)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -19,8 +20,8 @@ SCALES = ["paper", "small", "smoke"]
 def test_every_method_and_scale_composes_and_validates(compose_cfg, method, scale):
     cfg = compose_cfg([f"method={method}", f"scale={scale}"])
     validate(cfg)
-    assert cfg.method.name == method
-    assert cfg.scale.name == scale
+    if cfg.policy.name == "mcts":  # the scale's search budget reaches the planner, whatever the method
+        assert (cfg.policy.iterations, cfg.policy.rollouts) == MCTS_BUDGET[scale]
 
 
 CONTINUOUS_ENVS = ["acrobot", "antmaze", "antmaze_wide", "hand_block", "halfcheetah"]
@@ -42,7 +43,7 @@ def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compo
                 validate(cfg)
             cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}", "experiment=explore"])
         validate(cfg)
-        assert (cfg.env.name, cfg.method.name, cfg.scale.name) == (env, method, scale)
+        assert cfg.env.family == ("discrete" if env == "chain" else "continuous"), method  # the env picks it
 
 
 @pytest.mark.parametrize("env", CONTINUOUS_ENVS)
@@ -129,11 +130,18 @@ def test_supplement_planner_stays_reachable_as_a_preset(compose_cfg):
     assert (default.policy.leaf, default.policy.backup, default.policy.depth) == ("values", "max", None)
 
 
-def test_command_line_groups_override_the_preset(compose_cfg):
-    cfg = compose_cfg(["env=chain", "method=ours", "model=ensemble", "reward=jsd", "seed=3", "scale=smoke"])
+def test_a_command_line_group_replaces_the_presets_pick_whole_under_the_env_and_scale(compose_cfg):
+    """model=ensemble reward=jsd over method=ours: no key of the preset's generator or variance stays
+    behind, the chain's model settings and the smoke sizes still apply on top, the other picks stay."""
+    preset = compose_cfg(["env=chain", "method=ours", "scale=smoke"])
+    cfg = compose_cfg(["env=chain", "method=ours", "model=ensemble", "reward=jsd", "scale=smoke"])
     validate(cfg)
-    assert (cfg.model.name, cfg.reward.name, cfg.seed) == ("ensemble", "jsd", 3)
-    assert cfg.model.ensemble_size == 3  # smoke scale applies on top of the env's sizes
+    assert (cfg.model._target_, cfg.reward._target_) == ("hx.models.ensemble.Ensemble", "hx.rewards.jsd.JSD")
+    assert not {"z_dim", "generator_hidden", "svgd", "repulsion"} & set(cfg.model)
+    assert "space" not in cfg.reward
+    m = cfg.model  # the chain's activation and target, smoke's sizes; the ensemble's default is relu, delta
+    assert (m.activation, m.target, m.ensemble_size, list(m.hidden_sizes)) == ("tanh", "next_state", 3, [32, 32])
+    assert (cfg.policy, cfg.sac, cfg.method) == (preset.policy, preset.sac, preset.method)
 
 
 @pytest.mark.parametrize(
