@@ -204,30 +204,57 @@ def test_help_lists_every_group_and_its_options(hx_run):
         assert f"{group}: {', '.join(options)}" in out
 
 
-def test_an_unreachable_tracking_server_fails_at_start_up(compose_cfg):
+class StoppedClock:
+    """time.monotonic and time.sleep for the start-up check: the clock moves only when it sleeps, and
+    each sleep is recorded (``then`` runs at the first one), so the waiting is seen, not timed. Other
+    threads (a server's, pytest's) keep the real clock."""
+
+    def __init__(self, monkeypatch, then=None) -> None:
+        import threading
+
+        self.now, self.slept, self.then = 0.0, [], then
+        real_monotonic, real_sleep, main = time.monotonic, time.sleep, threading.main_thread()
+
+        def here() -> bool:
+            return threading.current_thread() is main
+
+        monkeypatch.setattr(time, "monotonic", lambda: self.now if here() else real_monotonic())
+        monkeypatch.setattr(time, "sleep", lambda s: self.sleep(s) if here() else real_sleep(s))
+
+    def sleep(self, seconds: float) -> None:
+        if not self.slept and self.then is not None:
+            self.then()
+        self.slept.append(seconds)
+        self.now += seconds
+
+
+def _free_port() -> int:
     import socket
 
     with socket.socket() as probe:  # a loopback port nobody listens on
         probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    start = time.monotonic()
-    with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server.*after 2 s"):
-        validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=2", "scale=smoke"]))
-    assert time.monotonic() - start >= 2  # it waited for a server that might be restarting
+        return probe.getsockname()[1]
 
 
-def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg):
+def test_an_unreachable_tracking_server_is_waited_for_then_refused(compose_cfg, monkeypatch):
+    port = _free_port()
+    cfg = compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=7", "scale=smoke"])
+    clock = StoppedClock(monkeypatch)
+    with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server.*after 7 s"):
+        validate(cfg)
+    assert clock.slept == [1.0, 2.0, 4.0]  # it asked again with growing pauses for all 7 s, then refused
+
+
+def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg, monkeypatch):
     """A server that comes back within tracking.startup_wait_s: the start-up check passes."""
     import http.server
-    import socket
     import threading
 
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
+    port, asked = _free_port(), []
 
     class Health(http.server.BaseHTTPRequestHandler):
         def do_GET(self):  # noqa: N802 - the http.server API
+            asked.append(self.path)
             self.send_response(200)
             self.end_headers()
             self.wfile.write(b"OK")
@@ -235,15 +262,21 @@ def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg):
         def log_message(self, *args):
             pass
 
-    def come_back():  # the server is away for ~1.5 s, then answers
-        time.sleep(1.5)
-        server = http.server.HTTPServer(("127.0.0.1", port), Health)
-        threading.Thread(target=server.serve_forever, daemon=True).start()
+    servers = []
 
-    threading.Thread(target=come_back, daemon=True).start()
-    start = time.monotonic()
-    validate(compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=20", "scale=smoke"]))
-    assert 1.0 <= time.monotonic() - start < 20
+    def come_back():  # the server is away at the first probe and answers once the check waits
+        servers.append(http.server.HTTPServer(("127.0.0.1", port), Health))
+        threading.Thread(target=servers[0].serve_forever, daemon=True).start()
+
+    cfg = compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=20", "scale=smoke"])
+    clock = StoppedClock(monkeypatch, then=come_back)
+    try:
+        validate(cfg)
+    finally:
+        if servers:
+            servers[0].shutdown()
+    assert clock.slept == [1.0]  # refused once, waited, then answered
+    assert asked == ["/health"]
 
 
 @pytest.mark.parametrize("scale", SCALES)

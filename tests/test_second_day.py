@@ -136,16 +136,15 @@ def test_device_cuda_without_cuda_is_refused_naming_device(hx_run, tmp_path):
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()
 
 
-def test_a_server_that_does_not_answer_fails_within_seconds_by_default(hx_run, tmp_path):
+def test_a_server_that_does_not_answer_is_refused_after_the_default_5_s(hx_run, tmp_path):
+    """How it waits is tests/test_config.py's (a clock that moves only when it sleeps); here, that
+    hx-run waits the default tracking.startup_wait_s, says so, and starts nothing."""
     import socket
-    import time
 
     with socket.socket() as probe:  # a loopback port nobody listens on
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    start = time.monotonic()
     err = _refused(hx_run(f"tracking.uri=http://127.0.0.1:{port}", "scale=smoke", check=False), lines=3)
-    assert time.monotonic() - start < 60  # 5 s of waiting, the rest is start-up
     assert "waiting up to 5 s (tracking.startup_wait_s)" in err.splitlines()[0]
     assert "no MLflow server answers there" in err.splitlines()[2] and "after 5 s" in err.splitlines()[2]
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()

@@ -98,6 +98,15 @@ def _later(delay: float, fn) -> Future:
     return ThreadPoolExecutor(1).submit(lambda: (time.sleep(delay), fn()))
 
 
+def _answers(url: str) -> bool:
+    """Whether an MLflow server answers its health check at ``url`` now."""
+    try:
+        with urllib.request.urlopen(f"{url}/health", timeout=5) as response:
+            return response.status == 200
+    except OSError:
+        return False
+
+
 def _log_steps(run: tracking.Run, steps: range) -> None:
     for step in steps:
         run.log_metrics({k: step * (i + 1) / 10 for i, k in enumerate(KEYS)}, step)
@@ -130,7 +139,7 @@ def test_a_run_survives_hx_server_stopped_and_started_again_mid_run(server, tmp_
     run = _new_run(server.url, "restart", tmp_path)
     assert server.stop() == 0
     restarter = _later(2, server.start)
-    start = time.time()
+    assert not _answers(server.url), "the server was never away"  # when the logging below starts
     try:
         _log_steps(run, range(STEPS // 2, STEPS))  # the first of these meet no server and are retried
         (tmp_path / "second.txt").write_text("logged after")
@@ -138,7 +147,6 @@ def test_a_run_survives_hx_server_stopped_and_started_again_mid_run(server, tmp_
         run.end()
     finally:
         restarter.result()
-    assert time.time() - start > 2, "the server was never away"
     _check_run(server.url, run.run_id, {"first.txt", "second.txt"})
     files = {p.name for p in (server.data_dir / "artifacts").rglob("*.txt")}
     assert {"first.txt", "second.txt"} <= files, "artifacts are not in the server's artifact store"
@@ -229,15 +237,19 @@ def test_a_store_that_stays_away_fails_the_call_with_a_clear_message(monkeypatch
     monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
     monkeypatch.setenv("HX_TRACKING_RETRY_TIMEOUT_S", "1.5")
     monkeypatch.setattr(tracking, "_gave_up", set())
+    slept = []  # tracking's clock moves only when it sleeps: the waiting is counted, not timed
+    clock = type("Clock", (), {"monotonic": staticmethod(lambda: sum(slept)), "sleep": staticmethod(slept.append),
+                               "time": staticmethod(time.time)})
+    monkeypatch.setattr(tracking, "time", clock)
     client = MlflowClient(f"http://127.0.0.1:{free_port()}")  # nothing listens there
-    start = time.time()
     with pytest.raises(tracking.TrackingUnavailable, match=r"tracking.retry_timeout_s=1.5.*rerun the same command"):
         tracking.retry_locked(client.get_experiment_by_name, "hx")
-    assert 1.5 <= time.time() - start < 30
-    start = time.time()
+    assert len(slept) > 5 and sum(slept) == pytest.approx(1.5)  # retried with pauses for the whole 1.5 s
+    assert slept == sorted(slept[:-1]) + slept[-1:]  # growing pauses, the last one cut to the time left
+    del slept[:]
     with pytest.raises(tracking.TrackingUnavailable):  # given up already: one try, no second wait
         tracking.retry_locked(client.get_experiment_by_name, "hx")
-    assert time.time() - start < 1.5
+    assert slept == []
     with pytest.raises(ValueError, match=r"tracking.retry_timeout_s='soon': expected a number"):
         tracking.set_retry_timeout("soon")
 
