@@ -126,11 +126,8 @@ def test_an_option_pairing_or_uri_that_cannot_work_is_refused_before_any_run(hx_
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()
 
 
-def test_device_cuda_without_cuda_is_refused_naming_device(hx_run, tmp_path):
-    import torch
-
-    if torch.cuda.is_available():
-        pytest.skip("this torch sees a GPU")
+def test_device_cuda_without_cuda_is_refused_naming_device(hx_run, tmp_path, monkeypatch):
+    monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "")  # no GPU for hx-run, on any machine
     err = _refused(hx_run("device=cuda", "scale=smoke", check=False))
     assert err.splitlines()[1].startswith("device='cuda' is not allowed: this torch")
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run" / "hx").exists()
