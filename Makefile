@@ -46,7 +46,7 @@ ui: install
 	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///$(CURDIR)/mlflow.db --host 127.0.0.1 --port 5000
 
-# MLflow on PostgreSQL with served artifacts (hx/server.py, docs/tracking.md); data in ./hx-server.
+# MLflow on PostgreSQL with served artifacts (hx/store/server.py, docs/tracking.md); data in ./hx-server.
 # ARGS="--host 0.0.0.0 --port 5000" for a cluster's nodes. Prints the tracking.uri to pass to hx-run.
 server: install
 	$(BIN)/hx-server $(ARGS)

@@ -15,8 +15,8 @@ from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers the hx/ envs)
-from hx.cli import config_dir
-from hx.config import build, env_kwargs
+from hx import config_dir
+from hx.core.config import build, env_kwargs
 
 
 def compose_config(overrides: Sequence[str]) -> DictConfig:

@@ -17,7 +17,7 @@ from benchmarks.builders import build_model, compose_config, env_dims, make_env,
 from benchmarks.ensemble_step import PAPER, SMOKE
 from benchmarks.gemm import GemmRunner, forward_gemms
 from benchmarks.timing import interleaved, inverted, ratio, scaled, stats
-from hx.config import build
+from hx.core.config import build
 from hx.policies.imagination_env import ImaginationVecEnv
 
 

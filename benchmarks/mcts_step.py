@@ -17,7 +17,7 @@ import torch
 
 from benchmarks.builders import build_model, compose_config, make_env
 from benchmarks.timing import interleaved, scaled, stats
-from hx.config import build, build_with
+from hx.core.config import build, build_with
 from hx.envs.finite import episode_horizon, one_hot_actions
 from hx.policies.model_table import tabulate
 

@@ -19,10 +19,10 @@ from benchmarks.builders import build_model, compose_config, env_dims, make_env,
 from benchmarks.ensemble_step import PAPER, fit_bench
 from benchmarks.generator_probe import shipped_chain_generator
 from benchmarks.generator_step import GENERATOR
-from hx.config import build
+from hx.core.config import build
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
-from hx.utils import resolve_device
+from hx.core.utils import resolve_device
 
 STEPS = 4
 

@@ -17,7 +17,7 @@ from benchmarks import (chain_explore, chain_run, ensemble_step, generator_step,
                         sac_update, sac_wrapper, scaling)
 from benchmarks.machine import load_average, machine_info
 from benchmarks.table import check_targets, format_table
-from hx.utils import resolve_device, seed_everything
+from hx.core.utils import resolve_device, seed_everything
 
 # Result key -> benchmark, in the order they run. chain_run's result goes inside mcts_step's.
 BENCHMARKS = {

@@ -17,7 +17,7 @@ import torch
 from benchmarks.builders import build_model, compose_config, env_dims, make_env, random_transitions
 from benchmarks.ensemble_step import PAPER, SMOKE
 from benchmarks.timing import interleaved, inverted, ratio, stats
-from hx.config import build
+from hx.core.config import build
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
 from hx.policies.sac_agent import SACSettings, make_sac
 

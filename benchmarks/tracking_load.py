@@ -6,7 +6,7 @@ SQLite file; every run, metric step and artifact counted against what each job l
     python -m benchmarks.tracking_load --jobs 4 --n-jobs 4 --restart-after 0.3 [--fault postgresql] ...
 
 What each job logged is its own ledger: the Hydra callback ``Ledger`` (added to the sweep with
-``+hydra.callbacks.ledger``) wraps ``hx.tracking.Run.log_metrics`` and ``log_artifact`` in the job's
+``+hydra.callbacks.ledger``) wraps ``hx.store.tracking.Run.log_metrics`` and ``log_artifact`` in the job's
 process and writes every (metric, step) and artifact name asked for to ``<job dir>/ledger.jsonl``
 before the call. Results go to stdout as JSON and, with --write, into the marked section of
 docs/tracking.md.
@@ -28,7 +28,7 @@ from typing import Any
 
 from hydra.experimental.callback import Callback
 
-from hx.server import free_port
+from hx.store.server import free_port
 
 ROOT = Path(__file__).resolve().parent.parent
 _ledger: dict[str, Path | None] = {"path": None}
@@ -44,7 +44,7 @@ class Ledger(Callback):
     """Hydra callback: in each job's process, note every metric step and artifact the job logs."""
 
     def on_job_start(self, config: Any, **kwargs: Any) -> None:
-        from hx import tracking
+        from hx.store import tracking
 
         path = Path(config.hydra.runtime.output_dir) / "ledger.jsonl"
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -67,7 +67,7 @@ class Ledger(Callback):
 
 def _start_server(data_dir: Path, port: int) -> tuple[subprocess.Popen, int]:
     """Start hx-server; its process and the port of the PostgreSQL it started."""
-    proc = subprocess.Popen([sys.executable, "-m", "hx.server", "--data-dir", str(data_dir), "--port", str(port)],
+    proc = subprocess.Popen([sys.executable, "-m", "hx.store.server", "--data-dir", str(data_dir), "--port", str(port)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines, pg_port = [], None
     for line in proc.stdout:
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def restart() -> None:
         if args.fault == "postgresql":
-            from hx.server import Postgres
+            from hx.store.server import Postgres
 
             pg = Postgres(work / "server", server["pg_port"])
             pg.stop()

@@ -52,6 +52,7 @@ tracking:
 hydra:
   job:
     chdir: false
+    name: cli             # the job's log is <output dir>/cli.log (Hydra would name it after hx/cli/main.py)
   run:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweep:
@@ -59,4 +60,4 @@ hydra:
     subdir: ${hydra.job.num}
   callbacks:
     mlflow_sweep:
-      _target_: hx.sweep_run.SweepParentRun
+      _target_: hx.run.sweep_parent.SweepParentRun

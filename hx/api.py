@@ -29,7 +29,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-RUN_ID_FILE = "mlflow_run_id"  # <output dir>/hx/mlflow_run_id, written by hx.resume when the run opens
+RUN_ID_FILE = "mlflow_run_id"  # <output dir>/hx/mlflow_run_id, written by hx.run.resume when the run opens
 POLICIES = ("task_policy.zip", "policy.zip")  # a transfer's task agent first, else the exploration policy
 
 
@@ -42,7 +42,7 @@ class RunFailed(RuntimeError):
 
 
 def _uri(uri: str | None, cwd: str | os.PathLike | None = None) -> str:
-    from hx.tracking import resolve_uri
+    from hx.store.tracking import resolve_uri
 
     return resolve_uri(uri, Path(cwd) if cwd is not None else Path.cwd())
 
@@ -91,7 +91,7 @@ def run(overrides: Sequence[str], tracking_uri: str | None = None, *, run_dir: s
     if proc.returncode != 0:
         raise RunFailed(proc.returncode, "".join(tail).rstrip(), command)
     if multirun:
-        from hx.sweep_run import parent_run_id
+        from hx.run.sweep_parent import parent_run_id
 
         found = parent_run_id(out)
     else:
@@ -133,7 +133,7 @@ def make_env(run_id: str, uri: str | None = None, **kwargs: Any):
     import gymnasium as gym
 
     import hx.envs  # noqa: F401 - registers hx/<Name>-v0
-    from hx.config import env_kwargs
+    from hx.core.config import env_kwargs
 
     cfg = load_config(run_id, uri)
     return gym.make(cfg.env.id, **env_kwargs(cfg.env), **kwargs)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from hx.cli import config_dir
+from hx import config_dir
 
 REPO = Path(__file__).resolve().parents[1]
 

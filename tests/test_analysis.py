@@ -14,7 +14,7 @@ from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
 from hx.analysis.curves import coverage_curves, return_curves, save
 from hx.analysis.exploration import exploration
 from hx.analysis.report import main
-from hx.tracking import Run, artifact_root, flatten
+from hx.store.tracking import Run, artifact_root, flatten
 
 SAC_V1 = {"name": "sac_v1", "learning_rate": 3e-4, "batch_size": 256, "alpha": 1.0, "hidden_sizes": [256, 256],
           "gamma": 0.99, "tau": 5e-3, "reward_scale": 5.0}

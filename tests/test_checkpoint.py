@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import torch
 
-from hx import checkpoint as ck
-from hx import rng_state
-from hx.checkpoint import Checkpoints, Preempted
+from hx.core import checkpoint as ck
+from hx.core import rng_state
+from hx.core.checkpoint import Checkpoints, Preempted
 
 
 def _state(x: float) -> dict:

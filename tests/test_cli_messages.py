@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from hx.cli import config_dir
-from hx.help import describe
-from hx.resume import _diff
+from hx import config_dir
+from hx.cli.help import describe
+from hx.run.resume import _diff
 
 
 def _one_message(proc) -> str:

@@ -89,7 +89,7 @@ def test_four_parallel_jobs_through_a_loopback_mlflow_server(tmp_path, mlflow_se
 
 
 def test_calls_that_meet_a_locked_database_are_retried_and_other_errors_are_not(monkeypatch):
-    from hx import tracking
+    from hx.store import tracking
 
     monkeypatch.setattr(tracking.time, "sleep", lambda s: None)
     calls = []

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from hx.cli import config_dir
-from hx.config import ConfigError
-from hx.validation import validate
+from hx import config_dir
+from hx.core.config import ConfigError
+from hx.cli.validation import validate
 
 METHODS = ["ours", "max", "disagreement", "random"]
 SCALES = ["paper", "small", "smoke"]

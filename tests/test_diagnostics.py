@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
-from hx.config import ConfigError
+from hx.core.config import ConfigError
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_reward import RewardMeans
 from hx.policies.sb3_logging import DumpWhenDue, MLflowOutputFormat, TrainLog
-from hx.validation import validate
+from hx.cli.validation import validate
 
 HAS_MOVIEPY = importlib.util.find_spec("moviepy") is not None
 
 
 class FakeRun:
-    """What the writer needs of hx.tracking.Run: log_metrics(metrics, step)."""
+    """What the writer needs of hx.store.tracking.Run: log_metrics(metrics, step)."""
 
     def __init__(self) -> None:
         self.logged: list[tuple[int, dict[str, float]]] = []
@@ -159,7 +159,7 @@ def test_a_video_has_the_frames_asked_for_and_draws_nothing_from_the_runs_genera
 
 def test_a_resumed_run_writes_on_the_uninterrupted_runs_intervals():
     run = FakeRun()
-    run.logged_steps = {"sac/task/actor_loss": 302, "coverage": 390}  # what hx.tracking.Run found when reopening
+    run.logged_steps = {"sac/task/actor_loss": 302, "coverage": 390}  # what hx.store.tracking.Run found when reopening
     writer = MLflowOutputFormat(run, "sac/task", every=50)  # resumed at step 330
     for step in (331, 349, 351):
         writer.write({"train/actor_loss": 1.0}, {}, step=step)

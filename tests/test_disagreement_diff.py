@@ -8,7 +8,7 @@ from gymnasium import spaces
 
 from hx.policies.disagreement_diff import DifferentiableDisagreement
 from hx.rewards import Variance
-from hx.validation import validate
+from hx.cli.validation import validate
 
 import toy
 

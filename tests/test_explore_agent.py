@@ -10,7 +10,7 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 
 from hx.models.ensemble import Ensemble
-from hx.params import ConfigError
+from hx.core.params import ConfigError
 from hx.policies.explore_sac import (AgentTerms, ExploreSAC, NormalizedStates, set_state_normalization,
                                      state_normalization)
 from hx.policies.imagination_env import ImaginationVecEnv

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
-from hx.config import ConfigError
+from hx.core.config import ConfigError
 from hx.experiments import run_experiment
-from hx.validation import validate
+from hx.cli.validation import validate
 
 ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
 METHODS = ["ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "random"]

@@ -23,7 +23,7 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert resume.endswith(f"env=chain method=ours seed=3 scale=smoke model=ensemble reward=jsd hydra.run.dir={out_dir}")
     # Hydra's job log holds hx's lines (they go through logging), with time stamps.
     job_log = (Path(out_dir) / "cli.log").read_text()
-    assert "[hx.lifecycle][INFO] [hx] done in" in job_log
+    assert "[hx.run.lifecycle][INFO] [hx] done in" in job_log
     assert run.info.status == "FINISHED"
     tags = run.data.tags
     assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == ("ours", "chain", "ensemble", "jsd", "mcts")

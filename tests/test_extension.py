@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from hx.models.ensemble import Ensemble
-from hx.params import Int, Num
+from hx.core.params import Int, Num
 from hx.policies.base import ExplorationPolicy
 from hx.rewards.base import IntrinsicReward
 

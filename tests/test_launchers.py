@@ -6,7 +6,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 from mlflow.tracking import MlflowClient
 
-from hx.cli import config_dir
+from hx import config_dir
 
 
 @pytest.mark.parametrize("launcher", ["local", "submitit_local"])

@@ -12,7 +12,7 @@ from omegaconf import OmegaConf
 
 optuna = pytest.importorskip("optuna")
 
-from hx.params import ConfigError  # noqa: E402
+from hx.core.params import ConfigError  # noqa: E402
 from hx.tune import study as st  # noqa: E402
 from hx.tune.plan import make_plan  # noqa: E402
 from hx.tune.score import objective  # noqa: E402
@@ -137,7 +137,7 @@ def test_a_key_is_searched_where_the_job_uses_it(method, env, searched):
     """conf/experiment/lr_search.yaml's search space, read by each job's composed config."""
     from hydra import compose, initialize_config_dir
 
-    from hx.cli import config_dir
+    from hx import config_dir
 
     with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
         cfg = compose(config_name="config", overrides=["experiment=lr_search", f"env={env}", f"method={method}",

@@ -11,7 +11,7 @@ from hx.models import (Ensemble, FitSchedule, Generator, IndexSampler, MaxEnsemb
                        Standardizer, ensemble_forward)
 from hx.models.generator import DEFAULT_LIKELIHOOD_SCALE, DEFAULT_REPULSION
 from hx.models.sampled import bounded_logvar
-from hx.params import ConfigError
+from hx.core.params import ConfigError
 from hx.models.svgd import paired_direction, pairwise_sq_dists, svgd_direction, svgd_from_score
 
 FAMILIES = [Ensemble, MaxEnsemble, Generator]

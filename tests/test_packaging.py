@@ -26,7 +26,7 @@ def test_wheel_contains_the_config_tree(tmp_path):
     expected = {f"hx/conf/{p.relative_to(REPO / 'conf').as_posix()}" for p in (REPO / "conf").rglob("*.yaml")}
     assert "hx/conf/config.yaml" in expected
     assert expected <= names
-    assert "hx/cli.py" in names
+    assert "hx/cli/main.py" in names
 
 
 # ------------------------------------------------------------ the base install, without MuJoCo

@@ -85,7 +85,7 @@ def test_scripts_targets_links_and_reports_named_exist():
 def test_every_hx_run_command_composes_and_validates(compose_cfg, overrides):
     import importlib.util
 
-    from hx.validation import validate
+    from hx.cli.validation import validate
 
     if "experiment.video=true" in overrides and importlib.util.find_spec("moviepy") is None:
         pytest.skip("moviepy is not installed (hx[video]; make install includes it)")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hx.buffer import TransitionBuffer
+from hx.core.buffer import TransitionBuffer
 from hx.envs.antmaze import AntMazeCoverage
 from hx.experiments.recorder import Recorder
 

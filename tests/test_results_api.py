@@ -52,7 +52,7 @@ def test_a_saved_model_loads_back_with_equal_parameters_and_predictions(tmp_path
     """In process: the model a run ends with (here an ensemble fitted by hand) and its reload."""
     from omegaconf import OmegaConf
 
-    from hx.config import build
+    from hx.core.config import build
 
     node = OmegaConf.create({"_target_": "hx.models.ensemble.Ensemble", "ensemble_size": 3, "hidden_sizes": [8],
                              "fit": {"steps": 5, "batch_size": 4}})
@@ -118,7 +118,7 @@ def test_hx_watch_with_a_video_prints_no_xdg_message(acrobot):
     tmp, _, run = acrobot
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
     env.pop("SDL_VIDEODRIVER", None)
-    proc = subprocess.run([sys.executable, "-m", "hx.watch", run.info.run_id, "--episodes", "1", "--video",
+    proc = subprocess.run([sys.executable, "-m", "hx.cli.watch", run.info.run_id, "--episodes", "1", "--video",
                            str(tmp / "w.mp4"), "--uri", f"sqlite:///{tmp / 'mlflow.db'}"], cwd=tmp, env=env,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr

@@ -8,7 +8,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from hx.config import build
+from hx.core.config import build
 from hx.models.ensemble import Ensemble
 from hx.models.prediction import Prediction
 from hx.rewards import ICM, RND

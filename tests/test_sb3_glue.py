@@ -7,7 +7,7 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from hx.buffer import TransitionBuffer
+from hx.core.buffer import TransitionBuffer
 from hx.models.ensemble import Ensemble
 from hx.models.max_ensemble import MaxEnsemble
 from hx.policies.imagination_env import ImaginationVecEnv

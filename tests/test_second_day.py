@@ -254,7 +254,7 @@ def test_a_dry_run_creates_no_directory(tmp_path):
 # ---- 6. hx-watch ---------------------------------------------------------------------------
 def _watch(*args: str, cwd) -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "OMP_NUM_THREADS": "1", "SDL_AUDIODRIVER": "dummy"}
-    return subprocess.run([sys.executable, "-m", "hx.watch", *args], cwd=cwd, env=env, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "hx.cli.watch", *args], cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=300)
 
 

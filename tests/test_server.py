@@ -20,8 +20,9 @@ from pathlib import Path
 
 import pytest
 
-from hx import sweep_run, tracking
-from hx.server import Postgres, free_port, postgres_bin
+from hx.run import sweep_parent
+from hx.store import tracking
+from hx.store.server import Postgres, free_port, postgres_bin
 
 STEPS = 10
 KEYS = ("reward", "loss")
@@ -37,7 +38,7 @@ class HxServer:
         self.pg_port = 0
 
     def start(self) -> None:
-        cmd = [sys.executable, "-m", "hx.server", "--data-dir", str(self.data_dir), "--port", str(self.port),
+        cmd = [sys.executable, "-m", "hx.store.server", "--data-dir", str(self.data_dir), "--port", str(self.port),
                "--workers", "1"]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
@@ -195,7 +196,7 @@ def _rest(url: str, endpoint: str, **query) -> dict:
 def test_migration_of_a_nested_sqlite_sweep_keeps_runs_and_metric_histories(server, tmp_path):
     from mlflow.tracking import MlflowClient
 
-    from hx.migrate import MIGRATED, PARENT, main, migrate
+    from hx.store.migrate import MIGRATED, PARENT, main, migrate
 
     source = _sqlite_sweep(tmp_path)
     assert main(["--from", source, "--to", server.url]) == 0
@@ -286,7 +287,7 @@ def test_a_data_dir_postgresql_cannot_enter_is_refused_naming_the_directory():
 
 
 def test_hx_migrate_names_what_is_wrong_with_its_arguments(tmp_path, capsys):
-    from hx.migrate import main
+    from hx.store.migrate import main
 
     assert main(["--from", str(tmp_path / "none.db"), "--to", "http://127.0.0.1:1"]) == 1
     assert "no such SQLite file" in capsys.readouterr().err
@@ -298,7 +299,7 @@ def test_each_job_takes_its_retry_timeout_from_the_config(monkeypatch):
     from omegaconf import OmegaConf
 
     monkeypatch.setattr(tracking, "RETRY_TIMEOUT_S", tracking.RETRY_TIMEOUT_S)
-    sweep_run.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": 12}}), task_function=None)
+    sweep_parent.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": 12}}), task_function=None)
     assert tracking.RETRY_TIMEOUT_S == 12.0
     with pytest.raises(ValueError, match=r"tracking.retry_timeout_s=-1: expected a number of seconds >= 0"):
-        sweep_run.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": -1}}))
+        sweep_parent.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": -1}}))

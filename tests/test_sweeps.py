@@ -6,8 +6,8 @@ import itertools
 import pytest
 from hydra import compose, initialize_config_dir
 
-from hx.cli import config_dir
-from hx.validation import validate
+from hx import config_dir
+from hx.cli.validation import validate
 
 SWEEPS = {"chain": 20, "table1": 30, "table2": 24, "extended_disagreement": 27, "rnd_psne": 12,
           "rnd_psne_antmaze": 6}

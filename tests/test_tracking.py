@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hx.tracking import artifact_root, flatten, resolve_uri
+from hx.store.tracking import artifact_root, flatten, resolve_uri
 
 
 def test_default_store_is_an_absolute_sqlite_file_in_the_launch_dir(tmp_path, monkeypatch):
@@ -42,7 +42,7 @@ def test_parallel_jobs_opening_a_new_sqlite_store_all_get_their_run(tmp_path):
     import sys
 
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    code = ("import sys; from hx.tracking import Run; "
+    code = ("import sys; from hx.store.tracking import Run; "
             "Run(sys.argv[1], 'hx', run_name=sys.argv[2], tags={}).end()")
     procs = [subprocess.Popen([sys.executable, "-c", code, uri, f"job{i}"], stderr=subprocess.PIPE, text=True)
              for i in range(3)]

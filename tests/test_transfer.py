@@ -10,11 +10,11 @@ import torch
 from mlflow.tracking import MlflowClient
 
 import hx.envs  # noqa: F401
-from hx.config import ConfigError
+from hx.core.config import ConfigError
 from hx.experiments import run_experiment
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
-from hx.validation import validate
+from hx.cli.validation import validate
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import torch
 
-from hx.buffer import TransitionBuffer
+from hx.core.buffer import TransitionBuffer
 from hx.models.ensemble import Ensemble
 
 OBS, ACT = 3, 2

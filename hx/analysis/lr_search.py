@@ -18,7 +18,7 @@ PUBLISHED = ("published: model lr 1e-4 [supp A.1] (MAX's code 1e-3; hx's chain 1
 
 def storage_url(args) -> str:
     """The storage ``hx-run -m experiment=lr_search`` used for the store ``args.uri`` resolves to."""
-    from hx.tracking import resolve_uri
+    from hx.store.tracking import resolve_uri
     from hx.tune.study import resolve_storage
 
     cwd = Path.cwd()

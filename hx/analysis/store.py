@@ -1,4 +1,4 @@
-"""Finding runs in the MLflow store that ``hx-run`` writes to (hx.tracking), and reading their metrics.
+"""Finding runs in the MLflow store that ``hx-run`` writes to (hx.store.tracking), and reading their metrics.
 
 Every function takes an ``MlflowClient``; :func:`connect` makes one for the same store ``hx-run`` would
 use: an explicit URI, else ``$MLFLOW_TRACKING_URI``, else ``sqlite:///<cwd>/mlflow.db``.
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hx.tracking import resolve_uri
+from hx.store.tracking import resolve_uri
 
 PARENT_TAG = "mlflow.parentRunId"
 SWEEP_TAG = "hx.sweep"
@@ -23,7 +23,7 @@ class NoRuns(LookupError):
 
 
 def connect(uri: str | None = None, cwd: str | os.PathLike | None = None):
-    """An ``MlflowClient`` on ``uri`` resolved as hx-run resolves it (see hx.tracking.resolve_uri).
+    """An ``MlflowClient`` on ``uri`` resolved as hx-run resolves it (see hx.store.tracking.resolve_uri).
 
     A SQLite store that does not exist is an error here: a report must not create an empty store.
     """

@@ -51,7 +51,7 @@ def compose_sac(methods: Sequence[str] = tuple(m for m, _ in paper.TABLE1_METHOD
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    from hx.cli import config_dir
+    from hx import config_dir
 
     out = {}
     with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):

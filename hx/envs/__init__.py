@@ -69,8 +69,8 @@ def import_robotics(env_name: str) -> Any:
 
 def env_class(env_id: str) -> Any:
     """The class behind a registered env id (its entry point), or None when it is not a class;
-    raises :class:`hx.params.ConfigError` for an id nothing is registered under."""
-    from hx.params import ConfigError
+    raises :class:`hx.core.params.ConfigError` for an id nothing is registered under."""
+    from hx.core.params import ConfigError
 
     try:
         entry = gymnasium.spec(env_id).entry_point

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hx.envs.finite import FiniteEnv
-from hx.params import Int
+from hx.core.params import Int
 
 #: Reward for arriving in state 0 (the near, small reward of NChain).
 SMALL_REWARD = 0.001

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 
 from hx.envs.coverage import TabularCoverage
-from hx.params import Declared
+from hx.core.params import Declared
 
 
 class FiniteCoverage(Protocol):

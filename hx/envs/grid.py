@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hx.envs.finite import FiniteEnv
-from hx.params import Int
+from hx.core.params import Int
 
 #: The four moves as (dx, dy): up, down, left, right.
 MOVES = np.array([[0, 1], [0, -1], [-1, 0], [1, 0]], dtype=np.int64)  # (4, 2)

@@ -12,13 +12,13 @@ from typing import TYPE_CHECKING, ClassVar
 
 from omegaconf import DictConfig
 
-from hx.config import values
+from hx.core.config import values
 
-from hx.params import Declared, Int, refuse
+from hx.core.params import Declared, Int, refuse
 
 if TYPE_CHECKING:
-    from hx.resume import Resume
-    from hx.tracking import Run
+    from hx.run.resume import Resume
+    from hx.store.tracking import Run
 
 
 class Experiment(Declared):
@@ -27,7 +27,7 @@ class Experiment(Declared):
     Attributes:
         reused_run_key: the config key holding the id of an earlier run in the store that a job
             reuses (None: it reuses none); checked before the job's own run opens
-            (:func:`hx.store_checks.check_store_references`).
+            (:func:`hx.run.store_checks.check_store_references`).
         reused_run_artifacts: the artifacts that run must have.
         uses_task_agent: it trains the ``task_agent`` group's agent (checked at start-up).
     """
@@ -39,7 +39,7 @@ class Experiment(Declared):
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
-        """Raise :class:`hx.params.ConfigError` for what cannot work; before any compute. The
+        """Raise :class:`hx.core.params.ConfigError` for what cannot work; before any compute. The
         diagnostics keys are declared by the classes that take them."""
         from hx.envs import env_class
         from hx.experiments.video import Videos

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from omegaconf import DictConfig
 
-from hx.config import is_set
+from hx.core.config import is_set
 from hx.experiments.base import Steps
-from hx.params import Flag, Int, refuse
+from hx.core.params import Flag, Int, refuse
 
 
 class Explore(Steps):

@@ -17,10 +17,10 @@ import numpy as np
 from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
-from hx.buffer import TransitionBuffer
-from hx.divergence import Diverged
-from hx.rng_state import env_rng_state, set_env_rng_state
-from hx.config import build, build_with, env_kwargs, is_set
+from hx.core.buffer import TransitionBuffer
+from hx.core.nonfinite import Diverged
+from hx.core.rng_state import env_rng_state, set_env_rng_state
+from hx.core.config import build, build_with, env_kwargs, is_set
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
 from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
@@ -29,10 +29,10 @@ from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
-from hx.resume import Resume, restore_rng
-from hx.tracking import Run
-from hx.utils import resolve_device, seed_everything
-from hx.job import hx_dir
+from hx.run.resume import Resume, restore_rng
+from hx.store.tracking import Run
+from hx.core.utils import resolve_device, seed_everything
+from hx.run.job import hx_dir
 
 
 def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, start: int = 0,

@@ -18,23 +18,23 @@ import torch
 from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
-from hx.buffer import TransitionBuffer
-from hx.config import build, build_with, env_kwargs, is_set
-from hx.divergence import Diverged
+from hx.core.buffer import TransitionBuffer
+from hx.core.config import build, build_with, env_kwargs, is_set
+from hx.core.nonfinite import Diverged
 from hx.envs import env_class  # importing hx.envs registers the hx/ envs
 from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, one_hot_actions
 from hx.experiments.explore import Explore
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.experiments.recorder import Refits, learners_of
-from hx.job import hx_dir
+from hx.run.job import hx_dir
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
-from hx.params import refuse
+from hx.core.params import refuse
 from hx.policies.finite import FinitePolicy
 from hx.policies.model_table import all_inputs
-from hx.resume import Resume, restore_rng
-from hx.rng_state import env_rng_state, set_env_rng_state
-from hx.tracking import Run
-from hx.utils import resolve_device, seed_everything
+from hx.run.resume import Resume, restore_rng
+from hx.core.rng_state import env_rng_state, set_env_rng_state
+from hx.store.tracking import Run
+from hx.core.utils import resolve_device, seed_everything
 
 
 @dataclass

@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from hx.buffer import TransitionBuffer
-from hx.divergence import check_loss
+from hx.core.buffer import TransitionBuffer
+from hx.core.nonfinite import check_loss
 from hx.envs.coverage import BinCoverage
-from hx.tracking import Run
+from hx.store.tracking import Run
 
 
 def learners_of(model: Any, reward: Any) -> dict[str, Any]:
@@ -45,7 +45,7 @@ class Refits:
             ``fit_every``, ``get_state`` / ``set_state``; the first is the one the policy follows.
         warmup_steps: env steps before the first refit.
 
-    A loss that is NaN or inf stops the run with :class:`hx.divergence.Diverged` naming the step.
+    A loss that is NaN or inf stops the run with :class:`hx.core.nonfinite.Diverged` naming the step.
     """
 
     def __init__(self, buffer: TransitionBuffer, learners: Mapping, warmup_steps: int = 0) -> None:
@@ -107,7 +107,7 @@ class Recorder:
         total_steps: the run's length, for the progress bar and the last log.
         log: the MLflow run.
 
-    A learner's loss that is NaN or inf stops the run with :class:`hx.divergence.Diverged` naming the step.
+    A learner's loss that is NaN or inf stops the run with :class:`hx.core.nonfinite.Diverged` naming the step.
     """
 
     def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,

@@ -23,8 +23,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
-from hx.rng_state import set_env_rng_state
-from hx.config import ConfigError, build_with, env_kwargs, is_set, values
+from hx.core.rng_state import set_env_rng_state
+from hx.core.config import ConfigError, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import videos_for
@@ -34,12 +34,12 @@ from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
 from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
-from hx.resume import Resume, restore_rng
-from hx.tracking import Run
-from hx.utils import resolve_device, seed_everything
-from hx.job import hx_dir
+from hx.run.resume import Resume, restore_rng
+from hx.store.tracking import Run
+from hx.core.utils import resolve_device, seed_everything
+from hx.run.job import hx_dir
 from hx.experiments.base import Steps
-from hx.params import AnyOf, Declared, Flag, Int, OneOf, Text, refuse
+from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Text, refuse
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
 
@@ -77,7 +77,7 @@ class Evaluations(BaseCallback):
 
 def load_exploration(log: Run, run_id: str, device) -> tuple[SAC, int]:
     """The policy of an earlier exploration run (its ``policy.zip``) and its number of env steps;
-    the run was checked at start-up (:func:`hx.validation.check_store_references`)."""
+    the run was checked at start-up (:func:`hx.cli.validation.check_store_references`)."""
     with tempfile.TemporaryDirectory() as tmp:
         policy = Path(log.client.download_artifacts(run_id, "policy.zip", tmp))
         buffer = Path(log.client.download_artifacts(run_id, "buffer.npz", tmp))

@@ -28,10 +28,10 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
-from hx.config import env_kwargs
-from hx.params import Declared, Flag, Int, refuse
-from hx.tracking import Run
-from hx.job import hx_dir
+from hx.core.config import env_kwargs
+from hx.core.params import Declared, Flag, Int, refuse
+from hx.store.tracking import Run
+from hx.run.job import hx_dir
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
 MOVIEPY_HINT = "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"

@@ -13,7 +13,7 @@ run and logged as the run's ``model.pt`` artifact. The file is a ``torch.save`` 
                "outputs": {label: tensor}}}                   # what the final networks gave on them
 
 :func:`load_learners` rebuilds each learner from its config node and arguments (as the run did,
-``hx.config.build_with``), loads its weights and checks that it gives the saved ``outputs`` on the
+``hx.core.config.build_with``), loads its weights and checks that it gives the saved ``outputs`` on the
 probe: a file that loads back predicts what the run's final model predicted. ``outputs`` are
 :func:`predict`'s: a dynamics model's sampled next states under ``torch.manual_seed(0)`` (the
 generator draws its models' codes), RND's novelty of ``next_obs``.
@@ -78,7 +78,7 @@ def load_learners(path: str | Path, device: str = "cpu", check: bool = True) -> 
     """The learners of a ``model.pt`` (label -> module, in eval mode, on ``device``), rebuilt from their
     config nodes; with ``check``, each must give the file's saved outputs on its probe (to float
     tolerance, exactly on the device it was saved from)."""
-    from hx.config import build_with
+    from hx.core.config import build_with
 
     data = torch.load(Path(path), map_location="cpu", weights_only=False)
     if not isinstance(data, dict) or data.get("format") != FORMAT:

@@ -14,8 +14,8 @@ from hx.models.normalizer import Standardizer
 from hx.models.sampled import SampledModels
 from hx.models.sampler import IndexSampler
 from hx.models.schedule import FitSchedule, Refitted
-from hx.params import Declared, Flag, Int, Num, OneOf, Sizes
-from hx.utils import make_adam, resolve_device
+from hx.core.params import Declared, Flag, Int, Num, OneOf, Sizes
+from hx.core.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
 
@@ -59,7 +59,7 @@ class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
 
     @classmethod
     def check_env(cls, params: Mapping, *, family: str, env: str) -> None:
-        """Raise :class:`hx.params.ConfigError` when these parameters cannot work on the env
+        """Raise :class:`hx.core.params.ConfigError` when these parameters cannot work on the env
         (``family`` ``"discrete"`` or ``"continuous"``); by default every env is fine."""
 
     def __init__(self, *, obs_dim: int, act_dim: int, ensemble_size: int,

@@ -11,7 +11,7 @@ from typing import ClassVar
 import torch
 
 from hx.models.sampler import IndexSampler
-from hx.params import ConfigError, Declared, Flag, Int, Num, fail
+from hx.core.params import ConfigError, Declared, Flag, Int, Num, fail
 
 
 @dataclass

@@ -15,8 +15,8 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from hx.buffer import TransitionBuffer
-from hx.params import Declared, refuse
+from hx.core.buffer import TransitionBuffer
+from hx.core.params import Declared, refuse
 from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
 
@@ -48,7 +48,7 @@ class Policy(Declared):
     @classmethod
     def check_choices(cls, name: str, *, family: str, env: str, model: str | None, reward: str | None,
                       reward_cls: type | None, params: Mapping[str, Any] | None = None) -> None:
-        """Raise :class:`hx.params.ConfigError` when the env, model or reward picked cannot work
+        """Raise :class:`hx.core.params.ConfigError` when the env, model or reward picked cannot work
         with this policy (``name`` is its config option; model / reward None when not set;
         ``params`` its resolved parameters)."""
         if family not in cls.families:

@@ -28,10 +28,10 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from hx.buffer import TransitionBuffer
-from hx.rng_state import generator_state, set_generator_state
+from hx.core.buffer import TransitionBuffer
+from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.params import Flag, Int, Num, refuse
+from hx.core.params import Flag, Int, Num, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.explore_sac import set_state_normalization

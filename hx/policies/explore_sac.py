@@ -33,7 +33,7 @@ from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.utils import polyak_update
 
-from hx.params import Flag, Num, Settings
+from hx.core.params import Flag, Num, Settings
 
 
 @dataclass

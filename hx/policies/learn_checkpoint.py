@@ -18,8 +18,8 @@ from collections.abc import Callable
 import gymnasium as gym
 from stable_baselines3.common.callbacks import BaseCallback
 
-from hx.checkpoint import Checkpoints
-from hx.rng_state import env_rng_state
+from hx.core.checkpoint import Checkpoints
+from hx.core.rng_state import env_rng_state
 from hx.policies.sac_state import agent_state
 
 

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from hx.rng_state import generator_state, set_generator_state
-from hx.params import Declared, Flag, Int, Num, OneOf
+from hx.core.rng_state import generator_state, set_generator_state
+from hx.core.params import Declared, Flag, Int, Num, OneOf
 from hx.policies.model_table import ModelTable, TablePlanner
 from hx.policies.table_values import horizon_values
 

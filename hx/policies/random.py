@@ -6,8 +6,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from hx.rng_state import generator_state, set_generator_state
-from hx.params import Int
+from hx.core.rng_state import generator_state, set_generator_state
+from hx.core.params import Int
 from hx.policies.base import ExplorationPolicy
 from hx.policies.finite import FinitePolicy
 

@@ -17,7 +17,7 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
-from hx.params import AnyOf, Int, Num, OneOf, Settings, Sizes
+from hx.core.params import AnyOf, Int, Num, OneOf, Settings, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
@@ -72,7 +72,7 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
 
     No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
-    the process once (``hx.utils.seed_everything``) and the env's spaces itself.
+    the process once (``hx.core.utils.seed_everything``) and the env's spaces itself.
     """
     # Adam with its fused kernel: the same update as SB3's default Adam (to float rounding) in one pass
     # over all tensors instead of a Python loop per tensor (make bench: sac_update).

@@ -24,10 +24,10 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from hx.buffer import TransitionBuffer
-from hx.rng_state import generator_state, set_generator_state
+from hx.core.buffer import TransitionBuffer
+from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.params import Flag, Int, OneOf
+from hx.core.params import Flag, Int, OneOf
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
 from hx.policies.explore_sac import AgentTerms, set_state_normalization

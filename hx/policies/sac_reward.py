@@ -8,10 +8,10 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from hx.buffer import TransitionBuffer
-from hx.checkpoint import Checkpoints
+from hx.core.buffer import TransitionBuffer
+from hx.core.checkpoint import Checkpoints
 from hx.models.base import DynamicsModel
-from hx.params import Int, refuse
+from hx.core.params import Int, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper

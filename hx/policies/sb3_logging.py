@@ -20,8 +20,8 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter, Logger
 
-from hx.params import Declared, Int
-from hx.tracking import Run
+from hx.core.params import Declared, Int
+from hx.store.tracking import Run
 
 SB3_TRAIN = "train/"
 HX_NAMESPACES = ("psne/", "rnd_bonus/")  # what hx records into SB3's logger itself, kept as named
@@ -29,7 +29,7 @@ DEFAULT_EVERY = 1000  # env steps between logged values (experiment.train_log_ev
 
 
 class MLflowOutputFormat(KVWriter):
-    """An SB3 output format that logs to an :class:`hx.tracking.Run`, namespaced and throttled.
+    """An SB3 output format that logs to an :class:`hx.store.tracking.Run`, namespaced and throttled.
 
     Args:
         run: the job's MLflow run.

@@ -4,7 +4,7 @@ from __future__ import annotations
 import torch
 
 from hx.models.prediction import Prediction
-from hx.params import Declared
+from hx.core.params import Declared
 
 
 class IntrinsicReward(Declared):

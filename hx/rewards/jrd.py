@@ -7,7 +7,7 @@ import torch
 
 from hx.models.prediction import Prediction
 from hx.models.sampled import LOGVAR_MAX
-from hx.params import Num
+from hx.core.params import Num
 from hx.rewards.base import IntrinsicReward
 
 

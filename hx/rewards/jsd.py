@@ -6,7 +6,7 @@ import math
 import torch
 
 from hx.models.prediction import Prediction
-from hx.params import Num
+from hx.core.params import Num
 from hx.rewards.base import IntrinsicReward
 
 

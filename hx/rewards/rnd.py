@@ -15,9 +15,9 @@ from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
 from hx.models.sampler import IndexSampler
-from hx.params import Int, Num, OneOf, Sizes
+from hx.core.params import Int, Num, OneOf, Sizes
 from hx.rewards.base import IntrinsicReward
-from hx.utils import make_adam, resolve_device
+from hx.core.utils import make_adam, resolve_device
 
 # the fit schedule when none is given: one minibatch step per env step, as Burda et al. update the
 # predictor along with the policy (conf/reward/rnd.yaml says the same)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import torch
 
 from hx.models.prediction import Prediction
-from hx.params import OneOf
+from hx.core.params import OneOf
 from hx.rewards.base import IntrinsicReward
 
 #: Where the variance is taken: ``next_state`` = the predicted next states in environment units

@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 from stable_baselines3 import SAC
 
-from hx.params import Declared, refuse
+from hx.core.params import Declared, refuse
 from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
-from hx.params import Int, Num
+from hx.core.params import Int, Num
 from hx.task_agents.base import TaskAgent
 
 #: PSNE's parameters, one rule each (checked by PSNE from the config and by PSNESAC when built).

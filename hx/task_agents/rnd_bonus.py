@@ -11,9 +11,9 @@ import numpy as np
 import torch
 from stable_baselines3.common.logger import Logger
 
-from hx.buffer import TransitionBuffer
-from hx.divergence import check_loss
-from hx.params import Num
+from hx.core.buffer import TransitionBuffer
+from hx.core.nonfinite import check_loss
+from hx.core.params import Num
 from hx.rewards.rnd import RND
 from hx.task_agents.base import TaskAgent
 

@@ -17,7 +17,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.params import ConfigError
+from hx.core.params import ConfigError
 
 # Fixed overrides that do not change what a study measures: resuming with another store, device or
 # checkpoint interval is the same study.

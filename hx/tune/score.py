@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from hx.params import OneOf, fail
+from hx.core.params import OneOf, fail
 
 NORMALIZE = OneOf("gap", "ratio", "none")
 

@@ -22,7 +22,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.params import Flag, Num, fail
+from hx.core.params import Flag, Num, fail
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,9 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from hx.params import ConfigError
+from hx.core.params import ConfigError
 from hx.tune import import_optuna
-from hx.tracking import resolve_uri
+from hx.store.tracking import resolve_uri
 
 STORAGE_FILE = "optuna.db"
 SETTINGS_ATTR = "hx.settings"

@@ -17,8 +17,9 @@ from typing import Any
 from hydra.plugins.sweeper import Sweeper
 from omegaconf import DictConfig, OmegaConf
 
-from hx import sweep_run, tracking
-from hx.params import ConfigError, Int, Num, OneOf, fail
+from hx.run import sweep_parent
+from hx.store import tracking
+from hx.core.params import ConfigError, Int, Num, OneOf, fail
 from hx.tune.plan import Plan, StudySpec, key_of, make_plan, merge, path_value
 from hx.tune.score import check_normalize
 from hx.tune.space import Bound, format_value, parse_space
@@ -120,7 +121,7 @@ class StudySweeper(Sweeper):
 
     def _prepare(self, spec: StudySpec, plan: Plan, bounds: list[Bound]) -> Study:
         """Compose and validate every job of the study (before any compute); find what it searches."""
-        from hx.validation import validate
+        from hx.cli.validation import validate
 
         fields = {"sweep": self.config.experiment.get("sweep") or "sweep", "study": "-".join(spec.labels.values()),
                   **spec.labels}
@@ -213,7 +214,7 @@ class StudySweeper(Sweeper):
     # -- bookkeeping ------------------------------------------------------------------------------
 
     def _parent_id(self) -> str | None:
-        return sweep_run.parent_run_id(self.sweep_dir)
+        return sweep_parent.parent_run_id(self.sweep_dir)
 
     def _end_parent(self, status: str) -> None:
         """End the sweep's parent run when the sweep stops early (Hydra then skips on_multirun_end)."""

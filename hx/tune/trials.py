@@ -2,7 +2,7 @@
 
 A trial's run nests under the sweep's parent run; its directory ``<sweep dir>/<study>/trial-<n>``
 holds that run's id, and its jobs get ``hydra.sweep.dir=<that directory>``, so that each job's run
-nests under the trial's (hx.tracking reads a job's parent from its sweep directory).
+nests under the trial's (hx.store.tracking reads a job's parent from its sweep directory).
 """
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hx import sweep_run, tracking
+from hx.run import sweep_parent
+from hx.store import tracking
 from hx.tune.plan import Plan, StudySpec, metric_name, path_value
 from hx.tune.score import objective
 from hx.tune.space import Bound, format_value
@@ -72,10 +73,10 @@ def job_value(result) -> float | None:
 
 
 def child_dir(directory: Path, parent_run_id: str | None) -> Path:
-    """A directory whose jobs nest under ``parent_run_id`` (hx.tracking reads the id file there)."""
+    """A directory whose jobs nest under ``parent_run_id`` (hx.store.tracking reads the id file there)."""
     directory.mkdir(parents=True, exist_ok=True)
     if parent_run_id:
-        (directory / sweep_run.PARENT_ID_FILE).write_text(parent_run_id)
+        (directory / sweep_parent.PARENT_ID_FILE).write_text(parent_run_id)
     return directory
 
 
@@ -149,7 +150,7 @@ class Trials:
 
     def forward_failures(self, pending: Pending) -> None:
         """Copy a trial's failed-job records into the sweep's, so the sweep ends FAILED and lists them."""
-        from hx.failures import FAILURES_FILE
+        from hx.run.failures import FAILURES_FILE
 
         source = pending.directory / FAILURES_FILE
         if not source.is_file():

@@ -9,7 +9,7 @@ formatters:
     format: '[%(asctime)s][%(name)s][%(levelname)s] %(message)s'
 filters:
   below_warning:
-    (): hx.log.BelowWarning
+    (): hx.core.console.BelowWarning
 handlers:
   stdout:
     class: logging.StreamHandler

@@ -13,5 +13,5 @@ cpus_per_task: 8
 gpus_per_node: 1
 mem_gb: 32
 # Requeues of a preempted or timed-out job; a requeued job resumes from its last checkpoint into the
-# same MLflow run (hx.checkpoint: the run saves at its next episode end, then submitit requeues).
+# same MLflow run (hx.core.checkpoint: the run saves at its next episode end, then submitit requeues).
 max_num_timeout: 0

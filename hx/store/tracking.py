@@ -198,7 +198,7 @@ def run_status(uri: str, run_id: str) -> str | None:
         return None
 
 
-RETRY_TIMEOUT_S = 300.0  # tracking.retry_timeout_s; hx.sweep_run.SweepParentRun.on_job_start sets it in each job
+RETRY_TIMEOUT_S = 300.0  # tracking.retry_timeout_s; hx.run.sweep_parent.SweepParentRun.on_job_start sets it in each job
 # The store did not process the request (any call may be resent), or it may have (resent unless
 # create_run, which would make a second run; hx's other calls are idempotent: a metric carries its
 # timestamp, and MLflow drops an identical copy).

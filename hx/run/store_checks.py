@@ -1,12 +1,12 @@
 """Start-up checks of the tracking store: the server answers (or is waited for), a SQLite file is
-writable, and an earlier run a job reuses exists with what it needs. Called by hx.validation and
+writable, and an earlier run a job reuses exists with what it needs. Called by hx.cli.validation and
 the run lifecycle before any run is opened or any compute starts."""
 from __future__ import annotations
 
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from hx.params import ConfigError, refuse
+from hx.core.params import ConfigError, refuse
 
 
 #: The schemes of the stores MLflow opens (a database's ``dialect+driver`` counts as its dialect).
@@ -23,7 +23,7 @@ def check_tracking(cfg: DictConfig) -> None:
     import urllib.error
     import urllib.request
 
-    from hx.log import get as get_log
+    from hx.core.console import get as get_log
 
     uri = cfg.tracking.get("uri") or os.environ.get("MLFLOW_TRACKING_URI") or ""
     if not uri or uri.startswith("sqlite:") or "://" not in uri:  # a SQLite file (a bare path is one)
@@ -74,7 +74,7 @@ def _check_sqlite_path(uri: str) -> None:
     import tempfile
     from pathlib import Path
 
-    from hx.tracking import resolve_uri
+    from hx.store.tracking import resolve_uri
 
     path = Path(resolve_uri(uri or None, Path.cwd())[len("sqlite:///"):])
     shown = uri or str(path)
@@ -121,7 +121,7 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
         return
     from mlflow.tracking import MlflowClient
 
-    from hx.tracking import retry_locked
+    from hx.store.tracking import retry_locked
 
     client = MlflowClient(tracking_uri=uri)
     try:

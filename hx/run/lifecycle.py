@@ -1,5 +1,5 @@
 """A job's MLflow run from start to end: open it (or reopen the one a killed job left in the same
-output directory, :mod:`hx.resume`), record what reproduces it, run the experiment inside it, close
+output directory, :mod:`hx.run.resume`), record what reproduces it, run the experiment inside it, close
 it FINISHED, FAILED or KILLED, and tell the user where everything is."""
 from __future__ import annotations
 
@@ -11,13 +11,14 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx import provenance, sweep_run, tracking
-from hx.checkpoint import Preempted
-from hx.config import choices
-from hx.job import Job
-from hx.log import get as get_log
-from hx.resume import Resume, begin, prepare
-from hx.store_checks import check_store_references
+from hx.run import provenance, sweep_parent
+from hx.store import tracking
+from hx.core.checkpoint import Preempted
+from hx.core.config import choices
+from hx.run.job import Job
+from hx.core.console import get as get_log
+from hx.run.resume import Resume, begin, prepare
+from hx.run.store_checks import check_store_references
 
 log = get_log(__name__)
 RESULT_TAG = "hx.result"  # the experiment's return value (a sweeper's objective), reported by a rerun
@@ -62,7 +63,7 @@ def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume) -> tracking.Ru
         cfg.tracking.experiment,
         run_name=run_name(cfg, resume),
         tags=_tags(cfg, job, commit),
-        parent_run_id=sweep_run.parent_run_id(job.sweep_dir),
+        parent_run_id=sweep_parent.parent_run_id(job.sweep_dir),
         artifact_location=tracking.artifact_root(uri, cfg.tracking.artifact_root),
         resume_run_id=resume.run_id,
     )

@@ -7,9 +7,9 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from hx import tracking
-from hx.job import Job
-from hx.log import get as get_log
+from hx.store import tracking
+from hx.run.job import Job
+from hx.core.console import get as get_log
 
 log = get_log(__name__)
 

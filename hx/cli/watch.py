@@ -47,7 +47,7 @@ def watch(run_id: str, uri: str, episodes: int = 3, video: Path | None = None, s
     from stable_baselines3 import SAC
 
     import hx.envs  # noqa: F401 - registers hx/<Name>-v0
-    from hx.config import env_kwargs, is_set
+    from hx.core.config import env_kwargs, is_set
 
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")  # two small files: no bars
     if video is not None:
@@ -116,7 +116,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     top.add_argument("--video", metavar="PATH", type=Path, help="record the episodes as one mp4 at PATH")
     args = top.parse_args(argv)
 
-    from hx.tracking import resolve_uri
+    from hx.store.tracking import resolve_uri
 
     uri = resolve_uri(args.uri, Path.cwd())  # else $MLFLOW_TRACKING_URI, else ./mlflow.db
     try:

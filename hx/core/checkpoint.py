@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from hx.log import get as _get_log
-from hx.params import Declared, Int
-from hx.rng_state import global_rng_state
+from hx.core.console import get as _get_log
+from hx.core.params import Declared, Int
+from hx.core.rng_state import global_rng_state
 
 log = _get_log(__name__)
 

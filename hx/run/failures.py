@@ -11,7 +11,7 @@ import os
 import traceback
 from pathlib import Path
 
-from hx.log import get as _get_log
+from hx.core.console import get as _get_log
 
 log = _get_log(__name__)
 
@@ -42,7 +42,7 @@ def summary(failures: list[dict]) -> str:
 
 def report_job_failure(job: int | str, err: BaseException) -> None:
     """Print a failed job's traceback (a bad config: its message) to stderr; the sweep goes on."""
-    from hx.config import ConfigError
+    from hx.core.config import ConfigError
 
     if isinstance(err, ConfigError):
         log.error(f"hx-run: invalid configuration\n{err}")

@@ -48,7 +48,7 @@ def runtime(device: str) -> dict[str, str]:
     variables as set, the device actually used, the host. Logged as ``runtime.*`` params."""
     import torch
 
-    from hx.utils import resolve_device
+    from hx.core.utils import resolve_device
 
     used = resolve_device(device)
     info = {

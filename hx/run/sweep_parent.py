@@ -17,7 +17,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, read_write
 
-from hx.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, run_status, set_retry_timeout, ui_hint
+from hx.store.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, run_status, set_retry_timeout, ui_hint
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
 
@@ -42,7 +42,7 @@ class SweepParentRun(Callback):
         with read_write(config.hydra.sweep):
             config.hydra.sweep.dir = str(sweep_dir)
         if config.get("dry_run"):
-            from hx.dry_run import start
+            from hx.run.dry_run import start
 
             start(sweep_dir)
             return  # nothing is logged
@@ -71,7 +71,7 @@ class SweepParentRun(Callback):
         reported and nothing is launched; otherwise its parent is reopened for the jobs."""
         from mlflow.tracking import MlflowClient
 
-        from hx.tracking import retry_locked
+        from hx.store.tracking import retry_locked
 
         client = MlflowClient(tracking_uri=uri)
         before = retry_locked(client.get_run, parent)
@@ -91,11 +91,11 @@ class SweepParentRun(Callback):
         print(f"[hx] sweep parent run {parent} in {uri} (reopened: finished jobs are reported, the others resume)")
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from hx.failures import read_failures, summary
+        from hx.run.failures import read_failures, summary
 
         if config.get("dry_run"):
-            from hx.dry_run import JOBS_FILE, summarize
-            from hx.job import remove_unused
+            from hx.run.dry_run import JOBS_FILE, summarize
+            from hx.run.job import remove_unused
 
             summarize(config.hydra.sweep.dir)
             remove_unused(config.hydra.sweep.dir, config.hydra.runtime.cwd, also=(JOBS_FILE,))  # a dry run makes none

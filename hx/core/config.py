@@ -1,4 +1,4 @@
-"""Building objects from config nodes, and the error type of start-up validation (hx.validation)."""
+"""Building objects from config nodes, and the error type of start-up validation (hx.cli.validation)."""
 from __future__ import annotations
 
 import inspect
@@ -8,7 +8,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from hx.params import ConfigError  # noqa: F401  (re-exported: validation's error type)
+from hx.core.params import ConfigError  # noqa: F401  (re-exported: validation's error type)
 
 
 def is_set(node: DictConfig | None) -> bool:

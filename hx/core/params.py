@@ -2,7 +2,7 @@
 
 A model, reward or policy class sets ``GROUP`` (its config group, for messages) and ``PARAMS``
 (constructor argument -> :class:`Rule`). Its constructor checks its arguments with
-:meth:`Declared.check_params`, and start-up validation (:mod:`hx.validation`) calls the same
+:meth:`Declared.check_params`, and start-up validation (:mod:`hx.cli.validation`) calls the same
 classmethod on the composed config's values before any run is opened or any compute starts, so a
 constraint is written in one place. ``PARAMS`` of base classes are inherited (a subclass adds to
 them); a class with checks across parameters overrides :meth:`Declared.check_params` and calls

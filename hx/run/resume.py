@@ -1,7 +1,7 @@
 """Resume: rerunning a command with the same output directory continues the run that died there.
 
 A job writes ``<output dir>/hx/mlflow_run_id`` when its MLflow run opens, and its loop writes
-checkpoints to ``<output dir>/hx/checkpoints`` (:mod:`hx.checkpoint`). On start, a job that finds
+checkpoints to ``<output dir>/hx/checkpoints`` (:mod:`hx.core.checkpoint`). On start, a job that finds
 a usable checkpoint reopens that MLflow run and continues from the checkpoint's step; one that finds
 only the id of an unfinished run reopens it and starts over (the steps it logged before are not
 logged again). A checkpoint made with another configuration is refused with the keys that differ.
@@ -16,10 +16,10 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.checkpoint import Checkpoints
-from hx.rng_state import set_global_rng_state
-from hx.config import ConfigError
-from hx.job import hx_dir
+from hx.core.checkpoint import Checkpoints
+from hx.core.rng_state import set_global_rng_state
+from hx.core.config import ConfigError
+from hx.run.job import hx_dir
 
 RUN_ID_FILE = "mlflow_run_id"
 #: Keys that do not change what a run computes: a resume may change them (a longer retry window

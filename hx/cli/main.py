@@ -6,19 +6,19 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from hx import config_dir  # noqa: F401  (re-exported: the config tree's location)
+from hx import config_dir
 
 
 
 
 def _run(cfg: DictConfig) -> float | None:
     """Validate and run one job. In a multirun a failing job is recorded and the sweep goes on
-    (hx.failures); the sweep's end reports every failed job and exits non-zero."""
-    from hx.checkpoint import Preempted
-    from hx.divergence import Diverged
-    from hx.config import ConfigError
-    from hx.job import Job, remove_unused
-    from hx.log import get as get_log
+    (hx.run.failures); the sweep's end reports every failed job and exits non-zero."""
+    from hx.core.checkpoint import Preempted
+    from hx.core.nonfinite import Diverged
+    from hx.core.config import ConfigError
+    from hx.run.job import Job, remove_unused
+    from hx.core.console import get as get_log
 
     log = get_log("hx.cli")
     job = Job.current()
@@ -32,7 +32,7 @@ def _run(cfg: DictConfig) -> float | None:
             raise SystemExit(2) from None
         except Preempted as err:  # checkpoint saved; the shell sees the signal's usual status
             raise SystemExit(128 + err.signum) from None
-        except KeyboardInterrupt:  # before the run's own handlers (a run's is closed in hx.lifecycle)
+        except KeyboardInterrupt:  # before the run's own handlers (a run's is closed in hx.run.lifecycle)
             log.warning("[hx] interrupted (Ctrl-C) before any run was opened; nothing was logged")
             remove_unused(job.out_dir, job.launch_dir)
             raise SystemExit(130) from None
@@ -46,7 +46,7 @@ def _run(cfg: DictConfig) -> float | None:
     except (KeyboardInterrupt, GeneratorExit, SystemExit):  # SystemExit: e.g. submitit requeueing the job
         raise
     except BaseException as err:  # the other jobs still run
-        from hx.failures import record_failure, report_job_failure
+        from hx.run.failures import record_failure, report_job_failure
 
         record_failure(job.sweep_dir, job.number, list(job.overrides), err)
         report_job_failure(job.number, err)
@@ -60,7 +60,7 @@ def _check_not_a_sweep(job) -> None:
 
     from hydra.core.hydra_config import HydraConfig
 
-    from hx.config import ConfigError
+    from hx.core.config import ConfigError
 
     if not HydraConfig.initialized():
         return
@@ -74,16 +74,16 @@ def _check_not_a_sweep(job) -> None:
 def _validate_and_run(cfg: DictConfig) -> float | None:
     # Imported here so that `hx-run --help` stays fast.
     from hx.experiments import run_experiment
-    from hx.job import Job, remove_unused
-    from hx.validation import validate
+    from hx.run.job import Job, remove_unused
+    from hx.cli.validation import validate
 
     validate(cfg)
     if cfg.get("dry_run"):
-        from hx.dry_run import describe_job
+        from hx.run.dry_run import describe_job
 
         describe_job(cfg)
         job = Job.current()
-        if job.sweep_dir is None:  # a sweep's job directories go at the sweep's end (hx.sweep_run)
+        if job.sweep_dir is None:  # a sweep's job directories go at the sweep's end (hx.run.sweep_parent)
             remove_unused(job.out_dir, job.launch_dir)
         return None
     return run_experiment(cfg)
@@ -92,11 +92,11 @@ def _validate_and_run(cfg: DictConfig) -> float | None:
 def main() -> None:
     args = sys.argv[1:]
     if "--help" in args or "-h" in args:  # hx's own page: one line per option, internal groups hidden
-        from hx.help import text
+        from hx.cli.help import text
 
         print(text(config_dir()))
         return
-    from hx.overrides import unknown_key_message
+    from hx.cli.overrides import unknown_key_message
 
     problem = unknown_key_message(args, config_dir())
     if problem:

@@ -6,8 +6,8 @@ from __future__ import annotations
 from hydra.utils import get_class
 from omegaconf import DictConfig
 
-from hx.config import ConfigError, env_kwargs, is_set, values
-from hx.params import Declared, Int, refuse
+from hx.core.config import ConfigError, env_kwargs, is_set, values
+from hx.core.params import Declared, Int, refuse
 from hx.policies.sac_agent import SACSettings
 
 
@@ -19,8 +19,8 @@ class TopLevel(Declared):
 
 def validate(cfg: DictConfig) -> None:
     """Raise ConfigError for values that cannot work; called by hx-run before any compute."""
-    from hx.checkpoint import Checkpoints
-    from hx.store_checks import check_tracking
+    from hx.core.checkpoint import Checkpoints
+    from hx.run.store_checks import check_tracking
 
     TopLevel.check_params({"seed": cfg.get("seed")})
     device = str(cfg.get("device", "auto"))
@@ -63,7 +63,7 @@ def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
     """A group the user did not type (nor any key under it) was picked by the method or the env: say
     so in terms of the method (``env=chain method=rnd``: "method=rnd cannot run on env=chain ..."),
     not the option."""
-    from hx.job import Job
+    from hx.run.job import Job
 
     group = (err.key or "").split(".", 1)[0]
     typed = {word.split("=", 1)[0].lstrip("+~").split(".", 1)[0] for word in Job.current().overrides}
@@ -88,7 +88,7 @@ def _check_env(cfg: DictConfig) -> None:
 
 
 def _declared(node: DictConfig, group: str) -> type:
-    """The class a group's ``_target_`` names; it must declare its contract (hx.params.Declared)."""
+    """The class a group's ``_target_`` names; it must declare its contract (hx.core.params.Declared)."""
     cls = get_class(node._target_)
     if not (isinstance(cls, type) and issubclass(cls, Declared)):
         refuse(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "

@@ -7,7 +7,7 @@ history (each value's step and timestamp), and its artifacts (downloaded from th
 store and uploaded through the server). Nested sweeps keep their shape: a child's ``mlflow.parentRunId``
 tag is rewritten to the parent's new id. Each copy carries ``hx.migrated_from=<source uri>#<run id>``,
 so running the command again copies only what is not there yet. Calls to the server go through
-``hx.tracking.retry_locked``: a server restart mid-copy is waited out.
+``hx.store.tracking.retry_locked``: a server restart mid-copy is waited out.
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from hx.tracking import resolve_uri, retry_locked
+from hx.store.tracking import resolve_uri, retry_locked
 
 PARENT = "mlflow.parentRunId"
 MIGRATED = "hx.migrated_from"

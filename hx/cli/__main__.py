@@ -1,0 +1,4 @@
+"""``python -m hx.cli``: hx-run."""
+from hx.cli.main import main
+
+main()
