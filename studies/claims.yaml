@@ -24,8 +24,8 @@ groups:
   - name: fig2a              # A.3 Figure 2(a): RND's bonus and PSNE (ours and SAC: table2's warm-up cells, the defaults)
     grid: {env: [halfcheetah], seed: [0, 1, 2], method: [rnd_bonus, psne]}
     overrides: [experiment=transfer]
-  - name: chain              # the chain: episodes to full coverage
-    grid: {env: [chain], seed: [0, 1, 2], method: [ours, max, disagreement]}
+  - name: chain              # the chain: episodes to full coverage; 10 seeds, as a job takes about a minute
+    grid: {env: [chain], seed: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9], method: [ours, max, disagreement]}
 
 claims:
   - id: a2-acrobot
