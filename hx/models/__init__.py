@@ -5,10 +5,10 @@ from hx.models.ensemble import Ensemble, StaticEnsemble
 from hx.models.generator import Generator
 from hx.models.layers import ensemble_forward
 from hx.models.max_ensemble import MaxEnsemble
+from hx.models.minibatch_indices import IndexSampler
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
-from hx.models.sampled import SampledModels
-from hx.models.sampler import IndexSampler
+from hx.models.sampled_models import SampledModels
 
 __all__ = [
     "DynamicsModel", "Ensemble", "FitSchedule", "Generator", "IndexSampler", "MaxEnsemble",

@@ -10,9 +10,9 @@ from torch import nn
 
 from hx.models.fitted_state import FittedState
 from hx.models.layers import ACTIVATIONS, INITS
+from hx.models.minibatch_indices import IndexSampler
 from hx.models.normalizer import Standardizer
-from hx.models.sampled import SampledModels
-from hx.models.sampler import IndexSampler
+from hx.models.sampled_models import SampledModels
 from hx.models.schedule import FitSchedule, Refitted
 from hx.core.params import Declared, Flag, Int, Num, OneOf, Sizes
 from hx.core.utils import make_adam, resolve_device

@@ -5,7 +5,7 @@ import torch
 
 from hx.models.base import DynamicsModel
 from hx.models.layers import ensemble_forward, init_layers_, layer_dims, make_ensemble_params
-from hx.models.sampled import SampledModels
+from hx.models.sampled_models import SampledModels
 
 
 class StaticEnsemble(DynamicsModel):

@@ -16,7 +16,7 @@ from torch import nn
 from hx.models.base import DynamicsModel
 from hx.models.layers import (ensemble_forward, get_activation, init_linear_, init_orthogonal_, layer_dims,
                               make_ensemble_params)
-from hx.models.sampled import SampledModels
+from hx.models.sampled_models import SampledModels
 from hx.models.generator_steps import SVGDSteps
 from hx.models.svgd import BANDWIDTHS, KERNELS
 from hx.core.params import Flag, Int, Num, OneOf, Sizes, refuse

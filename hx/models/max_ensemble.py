@@ -4,7 +4,7 @@ from __future__ import annotations
 import torch
 
 from hx.models.ensemble import StaticEnsemble
-from hx.models.sampled import bounded_logvar
+from hx.models.sampled_models import bounded_logvar
 
 
 class MaxEnsemble(StaticEnsemble):

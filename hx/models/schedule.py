@@ -10,7 +10,7 @@ from typing import ClassVar
 
 import torch
 
-from hx.models.sampler import IndexSampler
+from hx.models.minibatch_indices import IndexSampler
 from hx.core.params import ConfigError, Declared, Flag, Int, Num, fail
 
 

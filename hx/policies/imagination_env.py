@@ -17,7 +17,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
-from hx.models.sampled import SampledModels
+from hx.models.sampled_models import SampledModels
 from hx.rewards.base import IntrinsicReward
 
 

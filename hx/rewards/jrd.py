@@ -6,7 +6,7 @@ import math
 import torch
 
 from hx.models.prediction import Prediction
-from hx.models.sampled import LOGVAR_MAX
+from hx.models.sampled_models import LOGVAR_MAX
 from hx.core.params import Num
 from hx.rewards.base import IntrinsicReward
 

@@ -14,7 +14,7 @@ from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
-from hx.models.sampler import IndexSampler
+from hx.models.minibatch_indices import IndexSampler
 from hx.core.params import Int, Num, OneOf, Sizes
 from hx.rewards.base import IntrinsicReward
 from hx.core.utils import make_adam, resolve_device
