@@ -94,15 +94,16 @@ def load_study(path: Path, root: Path | None = None) -> Study:
     return Study(spec["name"], root / spec["export"], jobs)
 
 
-def _hx_run() -> str:
-    found = Path(sys.executable).with_name("hx-run")
-    return str(found) if found.exists() else "hx-run"
+def _hx_run() -> list[str]:
+    """hx-run as this interpreter's ``python -m hx.cli``: the jobs import the same hx as the runner
+    (a checkout or snapshot on PYTHONPATH), whatever console script an installed venv holds."""
+    return [sys.executable, "-m", "hx.cli"]
 
 
 def _start(job: Job, work: Path) -> subprocess.Popen:
     run_dir = work / job.name
     run_dir.mkdir(parents=True, exist_ok=True)
-    command = [_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
+    command = [*_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     log = open(work / f"{job.name}.log", "a")  # noqa: SIM115 - closed with the process
     proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
