@@ -16,7 +16,7 @@ from hx.policies.explore_sac import (AgentTerms, ExploreSAC, NormalizedStates, s
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, make_sac, real_replay
 from hx.policies.sac_imagination import ImaginationSAC
-from hx.policies.transfer import init_actor_from
+from hx.policies.warm_start import init_actor_from
 from hx.rewards import Variance
 
 import toy

@@ -13,7 +13,7 @@ import hx.envs  # noqa: F401
 from hx.core.config import ConfigError
 from hx.experiments import run_experiment
 from hx.policies.sac_agent import SACSettings, make_sac
-from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
+from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
 from hx.cli.validation import validate
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
@@ -155,9 +155,9 @@ def test_the_task_agents_buffer_before_training_holds_exactly_the_warm_up(transf
         return original(self, *args, **kwargs)
 
     seen_source = {}
-    from hx.policies import transfer as transfer_module
+    from hx.policies import warm_start
 
-    original_init = transfer_module.init_actor_from
+    original_init = warm_start.init_actor_from
 
     def init_actor_from(task, source):
         seen_source["actor"] = {k: v.clone() for k, v in source.actor.state_dict().items()}

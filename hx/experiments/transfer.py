@@ -33,7 +33,7 @@ from hx.policies.explore_sac import set_state_normalization, state_normalization
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
-from hx.policies.transfer import evaluate, init_actor_from, roll_into_buffer
+from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
 from hx.run.resume import Resume, restore_rng
 from hx.store.tracking import Run
 from hx.core.utils import resolve_device, seed_everything

@@ -1,4 +1,5 @@
-"""From an exploration policy to a task agent [supp A.4]: copy the actor, warm up the buffer, evaluate."""
+"""A task agent's warm start from an exploration policy [supp A.4]: copy the actor, warm up the buffer;
+and the evaluation of the agent's deterministic policy."""
 from __future__ import annotations
 
 import gymnasium as gym
