@@ -102,7 +102,8 @@ def test_diagnostics_keys_are_checked_at_start_up(compose_cfg, overrides, text):
 
 def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_policy(compose_cfg, tmp_path,
                                                                                 monkeypatch):
-    from hx.experiments import run_experiment
+    from hx.run.job import Job
+    from hx.run.lifecycle import run_tracked
 
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     monkeypatch.chdir(tmp_path)
@@ -110,7 +111,7 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
     cfg = compose_cfg(["env=halfcheetah", "method=disagreement", "scale=smoke", f"tracking.uri={uri}",
                        "experiment.train_log_every=50", *video])
     validate(cfg)
-    run_experiment(cfg)
+    run_tracked(cfg, Job.current())
     client = MlflowClient(uri)
     run = client.search_runs([client.get_experiment_by_name("hx").experiment_id])[0]
 

@@ -8,7 +8,8 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hx.core.config import ConfigError
-from hx.experiments import run_experiment
+from hx.run.job import Job
+from hx.run.lifecycle import run_tracked
 from hx.cli.validation import validate
 
 ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
@@ -27,7 +28,7 @@ def explore(compose_cfg, tmp_path, monkeypatch):
     def _explore(*overrides):
         cfg = compose_cfg([*overrides, f"tracking.uri={uri}"])
         validate(cfg)
-        run_experiment(cfg)
+        run_tracked(cfg, Job.current())
         client = MlflowClient(uri)
         runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
         assert len(runs) == 1

@@ -242,7 +242,8 @@ def test_the_preset_composes_and_validates_on_every_env_and_scale(compose_cfg, e
 
 
 def test_the_preset_explores_acrobot_at_smoke_scale(compose_cfg, tmp_path, monkeypatch):
-    from hx.experiments import run_experiment
+    from hx.run.job import Job
+    from hx.run.lifecycle import run_tracked
 
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     monkeypatch.chdir(tmp_path)
@@ -250,7 +251,7 @@ def test_the_preset_explores_acrobot_at_smoke_scale(compose_cfg, tmp_path, monke
     cfg = compose_cfg(["env=acrobot", "method=ours", "model=generator_authors", "scale=smoke",
                        f"tracking.uri={uri}"])
     validate(cfg)
-    run_experiment(cfg)
+    run_tracked(cfg, Job.current())
     client = MlflowClient(uri)
     (run,) = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
     assert run.info.status == "FINISHED"

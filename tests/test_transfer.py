@@ -11,7 +11,8 @@ from mlflow.tracking import MlflowClient
 
 import hx.envs  # noqa: F401
 from hx.core.config import ConfigError
-from hx.experiments import run_experiment
+from hx.run.job import Job
+from hx.run.lifecycle import run_tracked
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
 from hx.cli.validation import validate
@@ -65,7 +66,7 @@ def transfer(compose_cfg, tmp_path, monkeypatch):
     def _transfer(*overrides):
         cfg = compose_cfg(["env=halfcheetah", "scale=smoke", f"tracking.uri={uri}", *overrides])
         validate(cfg)
-        run_experiment(cfg)
+        run_tracked(cfg, Job.current())
         client = MlflowClient(uri)
         runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id], order_by=["start_time DESC"])
         return client, runs[0]

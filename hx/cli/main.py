@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
 import hydra
 from omegaconf import DictConfig
 
 from hx import config_dir
 
-
+if TYPE_CHECKING:
+    from hx.run.job import Job
 
 
 def _run(cfg: DictConfig) -> float | None:
@@ -21,11 +23,11 @@ def _run(cfg: DictConfig) -> float | None:
     from hx.core.console import get as get_log
 
     log = get_log("hx.cli")
-    job = Job.current()
+    job = Job.current()  # the one reading of Hydra's job; handed down from here
     if job.sweep_dir is None:
         try:
             _check_not_a_sweep(job)
-            return _validate_and_run(cfg)
+            return _validate_and_run(cfg, job)
         except ConfigError as err:
             log.error(f"hx-run: invalid configuration\n{err}")
             remove_unused(job.out_dir, job.launch_dir)  # a refusal leaves no outputs/<date>/<time>
@@ -40,7 +42,7 @@ def _run(cfg: DictConfig) -> float | None:
             log.error(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED")
             raise SystemExit(1) from None
     try:
-        return _validate_and_run(cfg)
+        return _validate_and_run(cfg, job)
     except Preempted as err:  # the whole process is being stopped: so is the sweep
         raise SystemExit(128 + err.signum) from None
     except (KeyboardInterrupt, GeneratorExit, SystemExit):  # SystemExit: e.g. submitit requeueing the job
@@ -53,40 +55,34 @@ def _run(cfg: DictConfig) -> float | None:
         return None
 
 
-def _check_not_a_sweep(job) -> None:
+def _check_not_a_sweep(job: Job) -> None:
     """A sweep preset (``experiment=chain``: ``hydra.sweeper.params``) run without ``-m`` would
     silently run one job of it: refuse, with the command that runs the sweep."""
     import shlex
 
-    from hydra.core.hydra_config import HydraConfig
-
     from hx.core.config import ConfigError
 
-    if not HydraConfig.initialized():
-        return
-    params = HydraConfig.get().sweeper.get("params") or {}
-    if params:
+    if job.sweep_params:
         command = " ".join(shlex.quote(w) for w in ("hx-run", "-m", *job.overrides))
-        raise ConfigError(f"this config is a sweep over {', '.join(params)} (hydra.sweeper.params), and hx-run "
+        raise ConfigError(f"this config is a sweep over {', '.join(job.sweep_params)} (hydra.sweeper.params), and hx-run "
                           f"without -m would run one job of it; run the sweep with: {command}")
 
 
-def _validate_and_run(cfg: DictConfig) -> float | None:
+def _validate_and_run(cfg: DictConfig, job: Job) -> float | None:
     # Imported here so that `hx-run --help` stays fast.
-    from hx.experiments import run_experiment
-    from hx.run.job import Job, remove_unused
     from hx.cli.validation import validate
+    from hx.run.job import remove_unused
+    from hx.run.lifecycle import run_tracked
 
-    validate(cfg)
+    validate(cfg, job.overrides)
     if cfg.get("dry_run"):
         from hx.run.dry_run import describe_job
 
-        describe_job(cfg)
-        job = Job.current()
+        describe_job(cfg, job)
         if job.sweep_dir is None:  # a sweep's job directories go at the sweep's end (hx.run.sweep_parent)
             remove_unused(job.out_dir, job.launch_dir)
         return None
-    return run_experiment(cfg)
+    return run_tracked(cfg, job)
 
 
 def main() -> None:

@@ -2,6 +2,7 @@
 compute starts, and fails with the key, the value and what is allowed."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 
 from hydra.utils import get_class
 from omegaconf import DictConfig
@@ -17,8 +18,14 @@ class TopLevel(Declared):
     PARAMS = {"seed": Int(0)}
 
 
-def validate(cfg: DictConfig) -> None:
-    """Raise ConfigError for values that cannot work; called by hx-run before any compute."""
+def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
+    """Raise ConfigError for values that cannot work; called by hx-run before any compute.
+
+    Args:
+        cfg: the composed config.
+        overrides: the job's command-line overrides: a refusal of a group none of them names (the
+            method or the env picked it) is said in terms of the method.
+    """
     from hx.core.checkpoint import Checkpoints
     from hx.run.store_checks import check_tracking
 
@@ -43,7 +50,7 @@ def validate(cfg: DictConfig) -> None:
         _check_policy(cfg)
         _check_model_and_reward(cfg)
     except ConfigError as err:
-        raise _as_method_error(cfg, err) from None
+        raise _as_method_error(cfg, err, overrides) from None
 
 
 def _check_cuda(device: str) -> None:
@@ -59,14 +66,12 @@ def _check_cuda(device: str) -> None:
         refuse("device", device, f"expected cuda or cuda:N with N < {torch.cuda.device_count()} (the GPUs visible)")
 
 
-def _as_method_error(cfg: DictConfig, err: ConfigError) -> ConfigError:
+def _as_method_error(cfg: DictConfig, err: ConfigError, overrides: Sequence[str]) -> ConfigError:
     """A group the user did not type (nor any key under it) was picked by the method or the env: say
     so in terms of the method (``env=chain method=rnd``: "method=rnd cannot run on env=chain ..."),
     not the option."""
-    from hx.run.job import Job
-
     group = (err.key or "").split(".", 1)[0]
-    typed = {word.split("=", 1)[0].lstrip("+~").split(".", 1)[0] for word in Job.current().overrides}
+    typed = {word.split("=", 1)[0].lstrip("+~").split(".", 1)[0] for word in overrides}
     if group not in ("policy", "model", "reward", "experiment", "task_agent") or group in typed:
         return err
     picked = cfg[group].get("name") if cfg.get(group) is not None else None

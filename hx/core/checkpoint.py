@@ -19,6 +19,7 @@ import re
 import signal
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ import torch
 
 from hx.core.console import get as _get_log
 from hx.core.params import Declared, Int
-from hx.core.rng_state import global_rng_state
+from hx.core.rng_state import global_rng_state, set_global_rng_state
 
 log = _get_log(__name__)
 
@@ -241,3 +242,25 @@ class Checkpoints(Declared):
         """Remove the checkpoints to resume from (after the run finished); failure states stay."""
         for path in self.files():
             path.unlink(missing_ok=True)
+
+
+@dataclass
+class Resume:
+    """What a job starts from: the MLflow run to reopen (or None: a new one), and the checkpoint
+    (read by :func:`hx.run.resume.prepare`; an experiment's loop continues from it)."""
+
+    run_id: str | None
+    checkpoints: Checkpoints
+    step: int | None = None
+    state: dict | None = None  # the experiment's part of the checkpoint
+    rng: dict | None = None  # the process-wide generators at the checkpoint
+    finished: str | None = None  # the id of the run that already finished in this directory: run nothing
+
+    @property
+    def resumed(self) -> bool:
+        return self.state is not None
+
+    def restore_rng(self) -> None:
+        """Set the process-wide generators as they were at the checkpoint: last, after every object
+        was rebuilt (building one draws from them)."""
+        set_global_rng_state(self.rng)

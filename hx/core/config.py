@@ -4,7 +4,6 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
@@ -57,10 +56,3 @@ def env_kwargs(env: DictConfig) -> dict[str, Any]:
     generator's SVGD variant on this env (keys of ``model=generator``).
     """
     return {k: v for k, v in OmegaConf.to_container(env, resolve=True).items() if k not in ENV_KEYS}
-
-
-def choices() -> dict[str, str]:
-    """The option picked in each config group (method, env, model, ...), when run under Hydra."""
-    if not HydraConfig.initialized():
-        return {}
-    return {k: v for k, v in HydraConfig.get().runtime.choices.items() if not k.startswith("hydra")}

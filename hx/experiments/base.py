@@ -17,7 +17,7 @@ from hx.core.config import values
 from hx.core.params import Declared, Int, refuse
 
 if TYPE_CHECKING:
-    from hx.run.resume import Resume
+    from hx.core.checkpoint import Resume
     from hx.store.tracking import Run
 
 

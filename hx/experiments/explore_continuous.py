@@ -29,10 +29,10 @@ from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
-from hx.run.resume import Resume, restore_rng
+from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
 from hx.core.utils import resolve_device, seed_everything
-from hx.run.job import hx_dir
+from hx.core.paths import hx_dir
 
 
 def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, start: int = 0,
@@ -106,7 +106,7 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
             def restore() -> None:
                 recorder.set_state(resumed["recorder"])
                 set_env_rng_state(tapped, resumed["env"])
-                restore_rng(resume)
+                resume.restore_rng()
 
             policy.run(tapped, steps=steps, warmup_steps=warmup_steps,
                        checkpoints=None if resume is None else resume.checkpoints,
@@ -119,7 +119,7 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
                 env.reset()  # a fresh env must be reset once (untapped: nothing is recorded); the
                 # generators set below make the next reset the one the stopped run would have made
                 set_env_rng_state(tapped, resume.state["env"])
-                restore_rng(resume)
+                resume.restore_rng()
                 start = recorder.step
 
             def at_episode_end(step: int) -> None:

@@ -26,12 +26,12 @@ from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, one_hot_a
 from hx.experiments.explore import Explore
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.experiments.recorder import Refits, learners_of
-from hx.run.job import hx_dir
+from hx.core.paths import hx_dir
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.core.params import refuse
 from hx.policies.finite import FinitePolicy
 from hx.policies.model_table import all_inputs
-from hx.run.resume import Resume, restore_rng
+from hx.core.checkpoint import Resume
 from hx.core.rng_state import env_rng_state, set_env_rng_state
 from hx.store.tracking import Run
 from hx.core.utils import resolve_device, seed_everything
@@ -75,7 +75,7 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
         result = ExploreResult(**saved["result"])
         env.reset()  # a fresh env must be reset once; the generators below make this the next reset
         set_env_rng_state(env, saved["env"])
-        restore_rng(resume)
+        resume.restore_rng()
     bar = tqdm(total=episodes * horizon, initial=step, unit="step", desc="explore", dynamic_ncols=True,
                mininterval=1.0)
     for episode in range(done + 1, episodes + 1):

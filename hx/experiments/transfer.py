@@ -34,10 +34,10 @@ from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_state import load_agent_state
 from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
 from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
-from hx.run.resume import Resume, restore_rng
+from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
 from hx.core.utils import resolve_device, seed_everything
-from hx.run.job import hx_dir
+from hx.core.paths import hx_dir
 from hx.experiments.base import Steps
 from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Text, refuse
 
@@ -166,7 +166,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
         evaluations.bar.update(agent.num_timesteps)
         set_env_rng_state(env, training["env"])
-        restore_rng(resume)
+        resume.restore_rng()
     callbacks = [evaluations, DumpWhenDue(task_log)] + ([checkpointing] if checkpointing is not None else [])
     try:
         agent.learn(total_timesteps=remaining - agent.num_timesteps, callback=callbacks,

@@ -31,7 +31,7 @@ from omegaconf import DictConfig
 from hx.core.config import env_kwargs
 from hx.core.params import Declared, Flag, Int, refuse
 from hx.store.tracking import Run
-from hx.run.job import hx_dir
+from hx.core.paths import hx_dir
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
 MOVIEPY_HINT = "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"

@@ -24,9 +24,8 @@ def env_steps(cfg: DictConfig) -> int:
     return get_class(cfg.experiment._target_).env_steps(cfg)
 
 
-def describe_job(cfg: DictConfig) -> dict:
+def describe_job(cfg: DictConfig, current: Job) -> dict:
     """Print one job's line and append it to the sweep's dry-run file."""
-    current = Job.current()
     job = {
         "job": current.number,
         "overrides": list(current.overrides),

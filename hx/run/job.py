@@ -1,10 +1,14 @@
 """The job being run, as Hydra launched it: where it was launched, its output directory, its
-overrides and sweep. Read from HydraConfig once, here; everything below takes a :class:`Job`."""
+overrides, sweep and config choices. Read from HydraConfig once, here (:meth:`Job.current`, called by
+hx-run once per job); everything below is handed the :class:`Job`."""
 from __future__ import annotations
 
 import shlex
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+
+from hx.core.paths import hx_dir
 
 
 def _only_hydras(path: Path) -> bool:
@@ -43,12 +47,6 @@ def remove_unused(directory: str | Path, launch_dir: str | Path, also: tuple[str
         parent.rmdir()
 
 
-def hx_dir(out_dir: str | Path) -> Path:
-    """Where hx keeps its files in a job's output directory: the MLflow run id, checkpoints, the
-    reproducibility files, figures and videos before they are logged."""
-    return Path(out_dir) / "hx"
-
-
 @dataclass(frozen=True)
 class Job:
     """One hx-run job.
@@ -59,6 +57,9 @@ class Job:
         overrides: the job's own command-line overrides (a sweep job: its combination).
         sweep_dir: the sweep's directory in a multirun, else None.
         number: the job's number in its sweep (0 for a single run).
+        choices: the option picked in each config group (method, env, model, ...).
+        sweep_params: the keys a sweep preset sweeps (``hydra.sweeper.params``; hx-run without ``-m``
+            refuses such a preset).
     """
 
     launch_dir: Path
@@ -66,6 +67,8 @@ class Job:
     overrides: tuple[str, ...] = ()
     sweep_dir: Path | None = None
     number: int = 0
+    choices: Mapping[str, str] = field(default_factory=dict, hash=False)
+    sweep_params: tuple[str, ...] = ()
 
     @classmethod
     def current(cls) -> Job:
@@ -83,6 +86,8 @@ class Job:
             overrides=tuple(hydra_cfg.overrides.task),
             sweep_dir=Path(hydra_cfg.sweep.dir) if multirun else None,
             number=int(hydra_cfg.job.num) if multirun else 0,
+            choices={k: v for k, v in hydra_cfg.runtime.choices.items() if not k.startswith("hydra")},
+            sweep_params=tuple(hydra_cfg.sweeper.get("params") or {}),
         )
 
     @property

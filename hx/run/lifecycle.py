@@ -6,27 +6,22 @@ from __future__ import annotations
 import signal
 import time
 import traceback
-from collections.abc import Callable
 from pathlib import Path
 
+from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from hx.run import provenance, sweep_parent
 from hx.store import tracking
-from hx.core.checkpoint import Preempted
-from hx.core.config import choices
+from hx.core.checkpoint import Preempted, Resume
 from hx.run.job import Job
 from hx.core.console import get as get_log
-from hx.run.resume import Resume, begin, prepare
+from hx.run.resume import begin, prepare
 from hx.run.store_checks import check_store_references
 
 log = get_log(__name__)
 RESULT_TAG = "hx.result"  # the experiment's return value (a sweeper's objective), reported by a rerun
 ERROR_FILE = "error.txt"  # in <output dir>/hx: the traceback of a run that failed (logged as an artifact)
-
-#: An experiment loop: (cfg, run, output directory, resume) -> its result (a number, or None).
-Experiment = Callable[[DictConfig, tracking.Run, Path, Resume], "float | None"]
-
 
 def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
     tags = {
@@ -43,7 +38,7 @@ def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
         "overrides": " ".join(job.overrides),
         "hx.output_dir": str(job.out_dir.resolve()),
     }
-    tags.update({f"choice.{k}": str(v) for k, v in choices().items()})
+    tags.update({f"choice.{k}": str(v) for k, v in job.choices.items()})
     tags.update(provenance.source_tags(commit))
     return tags
 
@@ -95,10 +90,12 @@ def report_finished(done, uri: str, job: Job) -> float | None:
     return float(result) if result not in (None, "None") else None
 
 
-def run_tracked(cfg: DictConfig, experiment: Experiment, job: Job | None = None) -> float | None:
-    """Run ``experiment`` inside the job's MLflow run and close the run with the outcome; a job whose
-    run finished already in its output directory is reported instead (:func:`report_finished`)."""
-    job = job or Job.current()
+def run_tracked(cfg: DictConfig, job: Job) -> float | None:
+    """Run the experiment ``experiment._target_`` names (its class's
+    :meth:`hx.experiments.base.Experiment.run`) inside the job's MLflow run and close the run with the
+    outcome; a job whose run finished already in its output directory is reported instead
+    (:func:`report_finished`)."""
+    experiment = get_class(cfg.experiment._target_).run
     uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
     check_store_references(cfg, uri)
     resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id))

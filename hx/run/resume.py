@@ -11,37 +11,19 @@ configuration differs from the finished run's (other overrides into the same dir
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.core.checkpoint import Checkpoints
-from hx.core.rng_state import set_global_rng_state
+from hx.core.checkpoint import Checkpoints, Resume
 from hx.core.config import ConfigError
-from hx.run.job import hx_dir
+from hx.core.paths import hx_dir
 
 RUN_ID_FILE = "mlflow_run_id"
 #: Keys that do not change what a run computes: a resume may change them (a longer retry window
 #: for a server being moved, checkpoints kept more or less often).
 RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "tracking.startup_wait_s", "checkpoint.every", "checkpoint.keep",
                      "rerun")
-
-
-@dataclass
-class Resume:
-    """What a job starts from: the MLflow run to reopen (or None: a new one), and the checkpoint."""
-
-    run_id: str | None
-    checkpoints: Checkpoints
-    step: int | None = None
-    state: dict | None = None  # the experiment's part of the checkpoint
-    rng: dict | None = None  # the process-wide generators at the checkpoint
-    finished: str | None = None  # the id of the run that already finished in this directory: run nothing
-
-    @property
-    def resumed(self) -> bool:
-        return self.state is not None
 
 
 def _diff(saved: dict, current: dict, prefix: str = "") -> list[str]:
@@ -108,9 +90,3 @@ def begin(resume: Resume, cfg: DictConfig, run_id: str, out_dir: Path) -> None:
     (files / RUN_ID_FILE).write_text(run_id)
     resume.checkpoints.header = {"run_id": run_id, "config": OmegaConf.to_container(cfg, resolve=True)}
     resume.checkpoints.install_signal_handlers()
-
-
-def restore_rng(resume: Resume) -> None:
-    """Set the process-wide generators as they were at the checkpoint: last, after every object
-    was rebuilt (building one draws from them)."""
-    set_global_rng_state(resume.rng)
