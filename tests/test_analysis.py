@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
-from hx.analysis import chain_table, paper, store, tables
+from hx.analysis import chain_coverage_table, paper, paper_tables, store
 from hx.analysis.robust import stratified_ci
 from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
 from hx.analysis.curves import coverage_curves, return_curves, save
@@ -196,7 +196,7 @@ def test_connect_refuses_a_missing_sqlite_file(tmp_path):
 # --- tables ----------------------------------------------------------------------------------------
 
 def test_table2_layout_published_values_and_z(filled, client):
-    table = tables.table2(store.find_runs(client, sweep="table2"))
+    table = paper_tables.table2(store.find_runs(client, sweep="table2"))
     assert table.header == ["task agent's SAC set", "ours", "ours (warm-up)", "SAC", "SAC (warm-up)"]
     assert [r[0] for r in table.rows] == ["SAC v1", "exp"] and all(len(r) == 5 for r in table.rows)
     cell = table.cell("SAC v1", "ours (warm-up)")
@@ -218,7 +218,7 @@ def test_table2_layout_published_values_and_z(filled, client):
 
 
 def test_chain_table_median_range_and_unfinished_seeds(filled, client):
-    table = chain_table.chain(store.find_runs(client, sweep="chain"))
+    table = chain_coverage_table.chain(store.find_runs(client, sweep="chain"))
     assert [r[0] for r in table.rows] == ["ours", "max", "random"]  # the paper's order
     assert table.cell("ours", "episodes to full coverage") == "6 [6-7] (3/3 full)"
     assert table.cell("max", "episodes to full coverage") == "7 [5-9] (2/3 full); others 0.90 at ep 30"
@@ -229,16 +229,16 @@ def test_chain_table_median_range_and_unfinished_seeds(filled, client):
 
 
 def test_table1_from_runs_params_marks_no_runs(filled, client):
-    table = tables.table1(runs=store.find_runs(client, sweep="table2"))
+    table = paper_tables.table1(runs=store.find_runs(client, sweep="table2"))
     assert table.cell("learning rate", "Ours") == "1e-3" and table.cell("reward scale", "SAC Baseline") == "5"
     assert table.cell("batch size", "ICM") == "no runs"
-    assert tables.MARK not in "".join(map("".join, table.rows))
+    assert paper_tables.MARK not in "".join(map("".join, table.rows))
 
 
 def test_table1_marks_a_value_that_differs():
     values = {m: dict(v) for m, v in paper.TABLE1.items()}
     values["max"]["learning_rate"] = 2e-3
-    table = tables.table1(values)
+    table = paper_tables.table1(values)
     assert table.cell("learning rate", "MAX") == "2e-3* (paper 1e-3)"
     assert table.cell("learning rate", "Ours") == "1e-3"
     assert "max.learning_rate" in table.text()
@@ -246,13 +246,13 @@ def test_table1_marks_a_value_that_differs():
 
 def test_method_presets_match_the_published_table1():
     """Fails when a method preset (conf/method/*.yaml -> conf/sac/*.yaml) drifts from the supplement."""
-    composed = tables.compose_sac()
+    composed = paper_tables.compose_sac()
     drift = [f"{method}.{key}: config {composed[method].get(key)!r}, paper {published!r}"
              for method, row in paper.TABLE1.items() for key, published in row.items()
-             if not tables._same(composed[method].get(key), published)]
+             if not paper_tables._same(composed[method].get(key), published)]
     assert not drift, "method presets differ from the supplement's Table 1:\n" + "\n".join(drift)
     assert set(composed) == {m for m, _ in paper.TABLE1_METHODS}
-    assert tables.MARK not in "".join(map("".join, tables.table1(composed).rows))
+    assert paper_tables.MARK not in "".join(map("".join, paper_tables.table1(composed).rows))
 
 
 def test_paper_data_is_complete():

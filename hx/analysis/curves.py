@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from hx.analysis import paper  # noqa: E402
 from hx.analysis.aggregate import Curve, as_bool, group, mean_curve  # noqa: E402
 from hx.analysis.store import metric_history  # noqa: E402
-from hx.analysis.table import METHOD_ORDER, method_sort_key  # noqa: E402
+from hx.analysis.table_format import METHOD_ORDER, method_sort_key  # noqa: E402
 
 COVERAGE_KEYS = ("coverage", "transitions_explored", "states_visited")
 EPISODE_KEYS = ("transitions_explored", "states_visited")  # the chain logs per episode

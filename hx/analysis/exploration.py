@@ -14,7 +14,7 @@ import numpy as np
 
 from hx.analysis.aggregate import summarize
 from hx.analysis.robust import Profile, performance_profile, profile_figure, stratified_ci
-from hx.analysis.table import Table, method_sort_key
+from hx.analysis.table_format import Table, method_sort_key
 
 
 def count_metric(run) -> str | None:

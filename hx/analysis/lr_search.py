@@ -34,8 +34,8 @@ def _format(value) -> str:
 
 
 def lr_table(url: str, names: list[str] | None = None):
-    """A :class:`hx.analysis.tables.Table` of the hx studies in the storage at ``url``."""
-    from hx.analysis.table import Table
+    """A :class:`hx.analysis.table_format.Table` of the hx studies in the storage at ``url``."""
+    from hx.analysis.table_format import Table
     from hx.tune import import_optuna
     from hx.tune.study import SETTINGS_ATTR, open_storage, trial_counts
 

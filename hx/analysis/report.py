@@ -129,7 +129,7 @@ def _out(args, name: str) -> Path:
 
 
 def cmd_table1(args) -> None:
-    from hx.analysis.tables import table1
+    from hx.analysis.paper_tables import table1
 
     client, selection = None, None
     if args.parent or args.sweep:
@@ -144,7 +144,7 @@ def cmd_table1(args) -> None:
 
 def cmd_table2(args) -> None:
     from hx.analysis.curves import return_curves
-    from hx.analysis.tables import table2
+    from hx.analysis.paper_tables import table2
 
     client = store.connect(args.uri)
     selection = _select(client, args, "table2", {"kind": "transfer", "env": "halfcheetah"})
@@ -160,7 +160,7 @@ def cmd_table2(args) -> None:
 
 def cmd_chain(args) -> None:
     from hx.analysis.curves import coverage_curves
-    from hx.analysis.chain_table import chain
+    from hx.analysis.chain_coverage_table import chain
 
     client = store.connect(args.uri)
     selection = _select(client, args, "chain", {"kind": "explore", "env": "chain"})

@@ -9,7 +9,7 @@ from typing import Sequence
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, summarize
 from hx.analysis.robust import Interval, stratified_ci
-from hx.analysis.table import Table, csv_float, method_sort_key, number_text
+from hx.analysis.table_format import Table, csv_float, method_sort_key, number_text
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from typing import Sequence
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize
 from hx.analysis.robust import Interval, stratified_ci
-from hx.analysis.table import Table, csv_float, number_text
+from hx.analysis.table_format import Table, csv_float, number_text
 
 MARK = "*"
 

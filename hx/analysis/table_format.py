@@ -1,4 +1,5 @@
-"""A table to print and save (terminal, Markdown, CSV), and the order methods are listed in."""
+"""How hx.analysis renders a table (terminal, Markdown, CSV; number and float formatting), and the order
+methods are listed in. The tables themselves: paper_tables.py (Tables 1 and 2), chain_coverage_table.py."""
 from __future__ import annotations
 
 import csv
