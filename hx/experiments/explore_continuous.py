@@ -109,7 +109,7 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
                 resume.restore_rng()
 
             policy.run(tapped, steps=steps, warmup_steps=warmup_steps,
-                       checkpoints=None if resume is None else resume.checkpoints,
+                       checkpoint=None if resume is None else resume.checkpoints.at_boundary,
                        snapshot=lambda: {"recorder": recorder.get_state()}, resumed=resumed, restore=restore)
         else:
             start = 0
@@ -139,7 +139,8 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     finally:
         recorder.close()
         env.close()
-    entries = learner_entries(cfg, model, reward, model_kwargs={"obs_dim": obs_dim, "act_dim": act_dim},
+    entries = learner_entries(model, cfg.model, reward, cfg.reward,
+                              model_kwargs={"obs_dim": obs_dim, "act_dim": act_dim},
                               reward_kwargs={"obs_dim": obs_dim})
     return Exploration(policy, buffer, metric, recorder.curves, recorder.step, entries)
 

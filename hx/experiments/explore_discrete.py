@@ -151,7 +151,8 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     for name, figure in figures.items():
         save_figure(figure, hx_dir(out_dir) / name)
         log.log_artifact(hx_dir(out_dir) / name)
-    entries = learner_entries(cfg, model, reward, model_kwargs={"obs_dim": obs_dim, "act_dim": n_actions},
+    entries = learner_entries(model, cfg.model, reward, cfg.reward,
+                              model_kwargs={"obs_dim": obs_dim, "act_dim": n_actions},
                               reward_kwargs={})
     model_file = save_learners(hx_dir(out_dir) / MODEL_FILE, entries, refits.buffer.tensors())
     if model_file is not None:

@@ -129,7 +129,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     evaluations: Evaluations | None = None
     checkpointing = None
     if resume is not None:
-        checkpointing = LearnCheckpoints(resume.checkpoints, snapshot=lambda: {"task": {
+        checkpointing = LearnCheckpoints(resume.checkpoints.at_boundary, snapshot=lambda: {"task": {
             "explored": explored, "warmed": warmed, "normalized_states": normalized,
             "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)},
             "task_agent": task.get_state()}},

@@ -98,14 +98,14 @@ def load_learners(path: str | Path, device: str = "cpu", check: bool = True) -> 
     return loaded
 
 
-def learner_entries(cfg: DictConfig, model: Any, reward: Any, *, model_kwargs: dict,
-                    reward_kwargs: dict) -> dict[str, tuple[Any, str, DictConfig, dict]]:
+def learner_entries(model: Any, model_node: DictConfig, reward: Any, reward_node: DictConfig, *,
+                    model_kwargs: dict, reward_kwargs: dict) -> dict[str, tuple[Any, str, DictConfig, dict]]:
     """:func:`save_learners`'s entries for a run's model (if any) and a reward that learns (under its
-    ``label``), the same learners as hx.experiments.recorder.learners_of, with the config nodes and
-    run-time arguments they were built from."""
+    ``label``), the same learners as hx.experiments.recorder.learners_of, with the config nodes
+    (``cfg.model``, ``cfg.reward``) and run-time arguments they were built from."""
     entries = {}
     if model is not None:
-        entries["model"] = (model, "model", cfg.model, model_kwargs)
+        entries["model"] = (model, "model", model_node, model_kwargs)
     if reward is not None and getattr(reward, "learns", False):
-        entries[reward.label] = (reward, "reward", cfg.reward, reward_kwargs)
+        entries[reward.label] = (reward, "reward", reward_node, reward_kwargs)
     return entries

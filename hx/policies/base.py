@@ -19,6 +19,12 @@ from hx.core.buffer import TransitionBuffer
 from hx.core.params import Declared, refuse
 from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
+#: What a policy that drives the env (:meth:`ExplorationPolicy.run`) is handed to checkpoint its loop:
+#: ``hook(step, state)`` at an episode boundary, with the job's env step and a function returning what
+#: to save; the hook saves when due and may then stop the run (the job passes its checkpoints'
+#: :meth:`hx.core.checkpoint.Checkpoints.at_boundary`). A policy knows nothing of runs or signals.
+CheckpointHook = Callable[[int, Callable[[], dict]], None]
+
 
 class Policy(Declared):
     """What every exploration policy declares (class attributes) for start-up validation.
@@ -78,7 +84,7 @@ class ExplorationPolicy(Policy):
     drives_env: ClassVar[bool] = False
     transferable = True
 
-    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoints: Any = None,
+    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoint: CheckpointHook | None = None,
             snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
             restore: Callable[[], None] | None = None) -> None:
         """Drive ``env`` for ``steps`` real steps itself (only when ``drives_env``)."""

@@ -18,8 +18,8 @@ from collections.abc import Callable
 import gymnasium as gym
 from stable_baselines3.common.callbacks import BaseCallback
 
-from hx.core.checkpoint import Checkpoints
 from hx.core.rng_state import env_rng_state
+from hx.policies.base import CheckpointHook
 from hx.policies.sac_state import agent_state
 
 
@@ -38,20 +38,21 @@ class EpisodeEnds(gym.Wrapper):
 
 
 class LearnCheckpoints(BaseCallback):
-    """Saves ``{**snapshot(), "env": <generators>, "agent": <agent state>}`` when due.
+    """Hands ``{**snapshot(), "env": <generators>, "agent": <agent state>}`` to the checkpoint hook.
 
     Give SB3 the env through :meth:`wrap`, which adds the episode-end hook.
 
     Args:
-        checkpoints: where and how often.
+        checkpoint: called at each such boundary with the run's env step and the state; it saves
+            when due (:data:`hx.policies.base.CheckpointHook`).
         snapshot: the caller's state at an episode end (e.g. the exploration recorder's), or None.
         step: env steps of the whole run at the moment (default: the agent's ``num_timesteps``).
     """
 
-    def __init__(self, checkpoints: Checkpoints, snapshot: Callable[[], dict] | None = None,
+    def __init__(self, checkpoint: CheckpointHook, snapshot: Callable[[], dict] | None = None,
                  step: Callable[[int], int] | None = None) -> None:
         super().__init__()
-        self.checkpoints, self.snapshot = checkpoints, snapshot
+        self.checkpoint, self.snapshot = checkpoint, snapshot
         self.to_run_step = step or (lambda n: n)
         self._env: gym.Env | None = None
         self._pending: tuple[int, dict] | None = None
@@ -72,7 +73,7 @@ class LearnCheckpoints(BaseCallback):
         if pending is None or pending[0] != self.model.num_timesteps:
             return  # no episode ended right before this rollout
         steps, state = pending
-        self.checkpoints.at_boundary(self.to_run_step(steps), lambda: {**state, "agent": agent_state(self.model)})
+        self.checkpoint(self.to_run_step(steps), lambda: {**state, "agent": agent_state(self.model)})
 
     def _on_step(self) -> bool:
         return True

@@ -9,10 +9,9 @@ import numpy as np
 import torch
 
 from hx.core.buffer import TransitionBuffer
-from hx.core.checkpoint import Checkpoints
 from hx.models.base import DynamicsModel
 from hx.core.params import Int, refuse
-from hx.policies.base import ExplorationPolicy
+from hx.policies.base import CheckpointHook, ExplorationPolicy
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
 from hx.policies.explore_sac import AgentTerms, set_state_normalization
@@ -93,12 +92,12 @@ class RewardSAC(ExplorationPolicy):
         self.log = None if train_log is None else train_log.writer("sac/explore")
         self.rewards: RewardMeans | None = None
 
-    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoints: Checkpoints | None = None,
+    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoint: CheckpointHook | None = None,
             snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
             restore: Callable[[], None] | None = None) -> None:
         """Explore for ``steps`` real steps (the first ``warmup_steps`` random).
 
-        With ``checkpoints``, SB3's loop checkpoints after episode ends (``snapshot()``: the
+        With ``checkpoint``, SB3's loop is checkpointed after episode ends (``snapshot()``: the
         caller's part); with ``resumed`` (such a checkpoint) the agent continues from it, once
         ``restore()`` has put back the caller's part and the generators."""
         wrapped = IntrinsicRewardWrapper(env, self.reward, self.model, self.settings.reward_scale)
@@ -106,8 +105,8 @@ class RewardSAC(ExplorationPolicy):
         if resumed is None:
             wrapped.action_space.seed(self.seed)
         callback = None
-        if checkpoints is not None:
-            callback = LearnCheckpoints(checkpoints, snapshot)
+        if checkpoint is not None:
+            callback = LearnCheckpoints(checkpoint, snapshot)
             wrapped = callback.wrap(wrapped)
         self.agent = make_sac(wrapped, self.settings, device=self.device, learning_starts=warmup_steps,
                               train_freq=self.train_freq, gradient_steps=self.gradient_steps, log=self.log,

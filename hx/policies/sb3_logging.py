@@ -1,4 +1,4 @@
-"""SB3's training diagnostics into the job's MLflow run, through SB3's own extension point.
+"""SB3's training diagnostics into the job's metric sink (its MLflow run), through SB3's own extension point.
 
 SB3's ``Logger`` writes whatever is recorded (``train/actor_loss``, ``train/critic_loss``,
 ``train/ent_coef``, ``train/ent_coef_loss``, ``train/learning_rate``, ``train/n_updates``, and
@@ -21,7 +21,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter, Logger
 
 from hx.core.params import Declared, Int
-from hx.store.tracking import Run
+from hx.core.sinks import MetricSink
 
 SB3_TRAIN = "train/"
 HX_NAMESPACES = ("psne/", "rnd_bonus/")  # what hx records into SB3's logger itself, kept as named
@@ -29,10 +29,10 @@ DEFAULT_EVERY = 1000  # env steps between logged values (experiment.train_log_ev
 
 
 class MLflowOutputFormat(KVWriter):
-    """An SB3 output format that logs to an :class:`hx.store.tracking.Run`, namespaced and throttled.
+    """An SB3 output format that logs to a :class:`hx.core.sinks.MetricSink`, namespaced and throttled.
 
     Args:
-        run: the job's MLflow run.
+        run: where the values go (the job's MLflow run).
         namespace: what ``train/`` becomes (``sac/explore`` for an exploration SAC, ``sac/task``
             for the transfer's task agent).
         every: write only when ``(offset + step) // every`` has moved on since the last write:
@@ -41,7 +41,7 @@ class MLflowOutputFormat(KVWriter):
             and warm-up), added to the step SB3 dumps with.
     """
 
-    def __init__(self, run: Run, namespace: str, every: int = DEFAULT_EVERY, offset: int = 0) -> None:
+    def __init__(self, run: MetricSink, namespace: str, every: int = DEFAULT_EVERY, offset: int = 0) -> None:
         TrainLog.check_params({"train_log_every": every})  # the rule is declared once, by TrainLog
         self.run, self.namespace, self.every, self.offset = run, namespace.rstrip("/"), every, int(offset)
         self.last: int | None = self._last_logged()  # env step of the last write
@@ -109,14 +109,15 @@ class TrainLog(Declared):
     """Where the training diagnostics of SB3 agents go: the job's run, every ``train_log_every`` env steps.
 
     Args:
-        run: the job's MLflow run; None logs nothing (unit tests, agents built outside a job).
+        run: where the values go (the job's MLflow run); None logs nothing (unit tests, agents
+            built outside a job).
         train_log_every: env steps between logged values of each key (``experiment.train_log_every``).
     """
 
     GROUP = "experiment"
     PARAMS = {"train_log_every": Int(1)}
 
-    def __init__(self, run: Run | None, train_log_every: int = DEFAULT_EVERY) -> None:
+    def __init__(self, run: MetricSink | None, train_log_every: int = DEFAULT_EVERY) -> None:
         self.check_params({"train_log_every": train_log_every})
         self.run, self.every = run, int(train_log_every)
 
