@@ -146,3 +146,18 @@ def test_relative_imports_are_resolved(layers):
 
 def test_hx_has_no_top_level_module_but_the_api():
     assert sorted(p.name for p in (ROOT / "hx").glob("*.py")) == ["__init__.py", "api.py"]
+
+
+def test_hydra_s_job_is_read_once_and_handed_down():
+    """HydraConfig is imported by hx.run.job alone, and Job.current() called by hx-run's main alone
+    (once per job); everything else is handed the Job."""
+    readers, callers = set(), set()
+    for path in sources():
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module == "hydra.core.hydra_config":
+                readers.add(module_name(path))
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "current"
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "Job"):
+                callers.add(module_name(path))
+    assert readers == {"hx.run.job"} and callers == {"hx.cli.main"}, (readers, callers)
