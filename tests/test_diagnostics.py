@@ -145,7 +145,8 @@ def test_a_video_has_the_frames_asked_for_and_draws_nothing_from_the_runs_genera
             self.logged.append((artifact_path, path))
 
     run = Artifacts()
-    videos = Videos(lambda **kw: gym.make("hx/HalfCheetah-v0", **kw), video_length=4, folder=tmp_path, log=run, seed=0)
+    videos = Videos(lambda **kw: gym.make("hx/HalfCheetah-v0", **kw), video_length=4, folder=tmp_path, mlflow_run=run,
+                    seed=0)
     space = gym.make("hx/HalfCheetah-v0").action_space
     torch.manual_seed(1), np.random.seed(1)
     expected = torch.randn(3), np.random.randn(3)

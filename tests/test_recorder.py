@@ -26,7 +26,7 @@ class Learner:
         pass
 
 
-class Log:
+class FakeRun:
     def log_metrics(self, metrics, step):
         pass
 
@@ -39,7 +39,7 @@ def drive(episode_length: int, steps: int, retrain_each_episode: bool, warmup: i
     buffer = TransitionBuffer(OBS, 1, capacity=steps)
     rec = Recorder(buffer, AntMazeCoverage(), {"model": Learner()},
                    on_refit=lambda buf, state: calls.append((rec.step, float(state[0]))) or {},
-                   warmup_steps=warmup, log_every=1000, total_steps=steps, log=Log(),
+                   warmup_steps=warmup, log_every=1000, total_steps=steps, mlflow_run=FakeRun(),
                    retrain_each_episode=retrain_each_episode)
     obs = np.full(OBS, -1000.0)
     rec.on_reset(obs)
@@ -82,7 +82,7 @@ def test_no_retraining_before_the_first_refit():
 @pytest.mark.parametrize("pending", [True, False])
 def test_a_pending_retraining_survives_a_checkpoint(pending):
     buffer = TransitionBuffer(OBS, 1, capacity=4)
-    args = dict(warmup_steps=1, log_every=1000, total_steps=4, log=Log())
+    args = dict(warmup_steps=1, log_every=1000, total_steps=4, mlflow_run=FakeRun())
     rec = Recorder(buffer, AntMazeCoverage(), {"model": Learner()}, on_refit=None, **args)
     rec.pending, rec.refitting.refits = pending, 2
     state = rec.get_state()

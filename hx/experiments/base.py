@@ -58,7 +58,7 @@ class Experiment(Declared):
         raise NotImplementedError
 
     @classmethod
-    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
         """Run the experiment inside the job's MLflow run; the final metric."""
         raise NotImplementedError
 

@@ -74,7 +74,7 @@ class Exploration:
     learners: dict = field(default_factory=dict)
 
 
-def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_every: int,
+def explore(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, log_every: int,
             resume: Resume | None = None) -> Exploration:
     """Build env, metric, model, reward and policy from the config and explore for ``steps``.
 
@@ -89,14 +89,14 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     reward = None
     if is_set(cfg.reward):
         reward = build_with(cfg.reward, obs_dim=obs_dim, device=device)
-    train_log = TrainLog(log, cfg.experiment.get("train_log_every", DEFAULT_EVERY))
+    train_log = TrainLog(mlflow_run, cfg.experiment.get("train_log_every", DEFAULT_EVERY))
     policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
                         model=model, reward=reward, device=device, train_log=train_log)
     learners = learners_of(model, reward)
 
     buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
     recorder = Recorder(buffer, metric, learners, on_refit=policy.update,
-                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, log=log,
+                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, mlflow_run=mlflow_run,
                         retrain_each_episode=policy.retrain_each_episode)
     tapped = RecordTransitions(env, recorder)
     try:
@@ -145,22 +145,22 @@ def explore(cfg: DictConfig, log: Run, *, steps: int, warmup_steps: int, log_eve
     return Exploration(policy, buffer, metric, recorder.curves, recorder.step, entries)
 
 
-def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Path,
+def save_exploration(found: Exploration, cfg: DictConfig, mlflow_run: Run, out_dir: Path,
                      videos: Videos | None = None) -> dict[str, float]:
     """Log the final metric values, the buffer, the policy, the trained model (``model.pt``) and the
     figures (and, with ``videos``, an episode of the final policy); returns the final values."""
     metric, buffer, policy = found.metric, found.buffer, found.policy
     final = metric.values()
-    log.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)
+    mlflow_run.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)
     files = hx_dir(out_dir)
     files.mkdir(parents=True, exist_ok=True)
-    log.log_artifact(save_buffer(buffer, files / "buffer.npz"))
+    mlflow_run.log_artifact(save_buffer(buffer, files / "buffer.npz"))
     saved = policy.save(files / "policy.zip")
     if saved is not None:
-        log.log_artifact(saved)
+        mlflow_run.log_artifact(saved)
     model_file = save_learners(files / MODEL_FILE, found.learners, buffer.tensors())
     if model_file is not None:
-        log.log_artifact(model_file)
+        mlflow_run.log_artifact(model_file)
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
     curves = {"coverage": [v["coverage"] for v in found.curves.values]}
     figures = {
@@ -172,7 +172,7 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
         figures["positions.png"] = positions_figure(positions, title, metric.layout())
     for name, figure in figures.items():
         save_figure(figure, files / name)
-        log.log_artifact(files / name)
+        mlflow_run.log_artifact(files / name)
     if videos is not None:
         videos.record(policy.act, "explore")
     shown = ", ".join(f"{k} {v:.3g}" for k, v in final.items())
@@ -183,14 +183,14 @@ def save_exploration(found: Exploration, cfg: DictConfig, log: Run, out_dir: Pat
     return final
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Pure exploration: explore for ``experiment.steps`` and log the results."""
-    videos = videos_for(cfg, log, out_dir)  # renders a frame now (before seeding): a machine that cannot fails here
+    videos = videos_for(cfg, mlflow_run, out_dir)  # renders a frame before seeding: a machine that cannot fails here
     seed_everything(cfg.seed)
     exp = cfg.experiment
-    found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
+    found = explore(cfg, mlflow_run, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
                     resume=resume)
-    return save_exploration(found, cfg, log, out_dir, videos)["coverage"]
+    return save_exploration(found, cfg, mlflow_run, out_dir, videos)["coverage"]
 
 
 class ExploreContinuous(Explore):
@@ -207,5 +207,5 @@ class ExploreContinuous(Explore):
         return int(cfg.experiment.steps)
 
     @classmethod
-    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
-        return run(cfg, log, out_dir, resume)
+    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        return run(cfg, mlflow_run, out_dir, resume)

@@ -47,7 +47,7 @@ class ExploreResult:
 
 
 def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage: FiniteCoverage, *,
-                   episodes: int, stop_when_complete: bool, seed: int, log: Run,
+                   episodes: int, stop_when_complete: bool, seed: int, mlflow_run: Run,
                    resume: Resume | None = None) -> ExploreResult:
     """Act, store, refit, log: the exploration loop of a finite env.
 
@@ -103,7 +103,7 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
         for name, value in values.items():
             result.curves.setdefault(name, []).append(value)
         losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
-        log.log_metrics({**values, **losses}, step=episode)
+        mlflow_run.log_metrics({**values, **losses}, step=episode)
         headline, value = next(iter(values.items()))
         bar.set_postfix(episode=episode, **{headline: f"{value:.3f}"})
         if coverage.complete and result.episodes_to_full is None:
@@ -117,7 +117,7 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
     return result
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Build env, model, reward and policy from the config, explore, log the results."""
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
@@ -135,7 +135,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     refits = Refits(TransitionBuffer(obs_dim, n_actions, device=device), learners_of(model, reward))
 
     result = explore_finite(env, policy, refits, finite.coverage(), episodes=cfg.experiment.episodes,
-                            stop_when_complete=cfg.experiment.stop_when_complete, seed=cfg.seed, log=log,
+                            stop_when_complete=cfg.experiment.stop_when_complete, seed=cfg.seed, mlflow_run=mlflow_run,
                             resume=resume)
     env.close()
     episodes = len(next(iter(result.curves.values())))
@@ -143,20 +143,20 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
     summary = {f"final_{name}": value for name, value in final.items()}
     if result.episodes_to_full is not None:
         summary["episodes_to_full"] = result.episodes_to_full
-    log.log_metrics(summary, step=episodes)
+    mlflow_run.log_metrics(summary, step=episodes)
 
     curves = {name.replace("_", " "): curve for name, curve in result.curves.items()}
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
     figures = {"coverage.png": coverage_figure(curves, title), "visits.png": visits_figure(result.visits, title)}
     for name, figure in figures.items():
         save_figure(figure, hx_dir(out_dir) / name)
-        log.log_artifact(hx_dir(out_dir) / name)
+        mlflow_run.log_artifact(hx_dir(out_dir) / name)
     entries = learner_entries(model, cfg.model, reward, cfg.reward,
                               model_kwargs={"obs_dim": obs_dim, "act_dim": n_actions},
                               reward_kwargs={})
     model_file = save_learners(hx_dir(out_dir) / MODEL_FILE, entries, refits.buffer.tensors())
     if model_file is not None:
-        log.log_artifact(model_file)
+        mlflow_run.log_artifact(model_file)
     full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
     shown = ", ".join(f"{name.replace('_', ' ')} {value:.3f}" for name, value in final.items())
     kept = f"; {MODEL_FILE} ({', '.join(entries)}) saved as a run artifact" if model_file else ""
@@ -191,5 +191,5 @@ class ExploreDiscrete(Explore):
         return int(cfg.experiment.episodes) * finite_horizon(cfg.env)
 
     @classmethod
-    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
-        return run(cfg, log, out_dir, resume)
+    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        return run(cfg, mlflow_run, out_dir, resume)

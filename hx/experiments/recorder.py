@@ -105,21 +105,21 @@ class Recorder:
         warmup_steps: random steps before the first refit (refits at warmup, warmup + k, ...).
         log_every: env steps between metric logs (and at the last step).
         total_steps: the run's length, for the progress bar and the last log.
-        log: the MLflow run.
+        mlflow_run: the MLflow run.
 
     A learner's loss that is NaN or inf stops the run with :class:`hx.core.nonfinite.Diverged` naming the step.
     """
 
     def __init__(self, buffer: TransitionBuffer, metric: BinCoverage, learners: Mapping, *,
                  on_refit: Callable[[TransitionBuffer, np.ndarray], dict | None] | None, warmup_steps: int,
-                 log_every: int, total_steps: int, log: Run, retrain_each_episode: bool = False) -> None:
+                 log_every: int, total_steps: int, mlflow_run: Run, retrain_each_episode: bool = False) -> None:
         self.buffer, self.metric = buffer, metric
         self.refitting = Refits(buffer, learners, warmup_steps)
         self.on_refit = on_refit
         self.retrain_each_episode = bool(retrain_each_episode)
         self.pending = False  # a retraining waits for the next reset's state
         self.log_every, self.total_steps = log_every, total_steps
-        self.log = log
+        self.mlflow_run = mlflow_run
         self.step = 0
         self.episode_return = 0.0
         self.curves = Curves()
@@ -143,7 +143,7 @@ class Recorder:
         self.episode_return += reward
         if episode_over:
             self.curves.episode_returns.append(self.episode_return)
-            self.log.log_metrics({"task_return": self.episode_return}, step=self.step)
+            self.mlflow_run.log_metrics({"task_return": self.episode_return}, step=self.step)
         self.refitting.after_step(self.step, lambda: self._after_model_refit(next_obs, episode_over))
         if self.step % self.log_every == 0 or self.step == self.total_steps:
             self._log()
@@ -164,7 +164,7 @@ class Recorder:
         values = self.metric.values()
         self.curves.steps.append(self.step)
         self.curves.values.append(values)
-        self.log.log_metrics({**values, **self.refitting.losses, **self.stats}, step=self.step)
+        self.mlflow_run.log_metrics({**values, **self.refitting.losses, **self.stats}, step=self.step)
         self.bar.set_postfix(coverage=f"{values['coverage']:.3f}")
 
     # ---- checkpoints ------------------------------------------------------------------------

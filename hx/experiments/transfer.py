@@ -48,10 +48,10 @@ class Evaluations(BaseCallback):
     """Evaluate every ``every`` env steps (counted from the run's start), log, keep the curve."""
 
     def __init__(self, env: gym.Env, *, every: int, episodes: int, offset: int, total: int, seed: int,
-                 log: Run) -> None:
+                 mlflow_run: Run) -> None:
         super().__init__()
         self.env, self.every, self.episodes = env, every, episodes
-        self.offset, self.total, self.seed, self.log = offset, total, seed, log
+        self.offset, self.total, self.seed, self.mlflow_run = offset, total, seed, mlflow_run
         self.steps: list[int] = []
         self.returns: list[float] = []
         self.bar = tqdm(total=total, initial=offset, unit="step", desc="transfer", dynamic_ncols=True,
@@ -61,7 +61,7 @@ class Evaluations(BaseCallback):
         mean = float(np.mean(evaluate(self.model, self.env, self.episodes, self.seed + EVAL_SEED_OFFSET)))
         self.steps.append(step)
         self.returns.append(mean)
-        self.log.log_metrics({"eval/return": mean}, step=step)
+        self.mlflow_run.log_metrics({"eval/return": mean}, step=step)
         self.bar.set_postfix(eval_return=f"{mean:.1f}")
 
     def _on_step(self) -> bool:
@@ -75,23 +75,23 @@ class Evaluations(BaseCallback):
         self.bar.close()
 
 
-def load_exploration(log: Run, run_id: str, device) -> tuple[SAC, int]:
+def load_exploration(mlflow_run: Run, run_id: str, device) -> tuple[SAC, int]:
     """The policy of an earlier exploration run (its ``policy.zip``) and its number of env steps;
     the run was checked at start-up (:func:`hx.cli.validation.check_store_references`)."""
     with tempfile.TemporaryDirectory() as tmp:
-        policy = Path(log.client.download_artifacts(run_id, "policy.zip", tmp))
-        buffer = Path(log.client.download_artifacts(run_id, "buffer.npz", tmp))
+        policy = Path(mlflow_run.client.download_artifacts(run_id, "policy.zip", tmp))
+        buffer = Path(mlflow_run.client.download_artifacts(run_id, "buffer.npz", tmp))
         agent = SAC.load(policy, device=device)
         steps = int(np.load(buffer)["obs"].shape[0])
     return agent, steps
 
 
-def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
+def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
     """Explore (unless the method has no exploration policy), transfer, train, evaluate.
 
     Both stages checkpoint (exploration as pure exploration does; the task training inside SB3's
     ``learn``, hx.policies.learn_checkpoint); a resumed run continues the stage it was stopped in."""
-    videos = videos_for(cfg, log, out_dir)  # renders a frame now (before seeding): a machine that cannot fails here
+    videos = videos_for(cfg, mlflow_run, out_dir)  # renders a frame before seeding: a machine that cannot fails here
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     exp, tr = cfg.experiment, cfg.transfer
@@ -104,12 +104,12 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         normalized = bool(training["task"].get("normalized_states", False))
     elif is_set(cfg.policy):
         if exp.explore_run_id:
-            source, explored = load_exploration(log, exp.explore_run_id, device)
-            log.set_tag("explore_run_id", exp.explore_run_id)
+            source, explored = load_exploration(mlflow_run, exp.explore_run_id, device)
+            mlflow_run.set_tag("explore_run_id", exp.explore_run_id)
         else:
-            found = explore(cfg, log, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
+            found = explore(cfg, mlflow_run, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
                             resume=resume)
-            save_exploration(found, cfg, log, out_dir, videos)
+            save_exploration(found, cfg, mlflow_run, out_dir, videos)
             source, explored = found.policy.agent, found.steps
         stats = state_normalization(source)
         normalized = stats is not None
@@ -146,7 +146,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
             warmed = tr.warmup_steps
     offset = explored + warmed
     remaining = tr.total_steps - offset
-    task_log = TrainLog(log, exp.get("train_log_every", DEFAULT_EVERY)).writer("sac/task", offset=offset)
+    task_log = TrainLog(mlflow_run, exp.get("train_log_every", DEFAULT_EVERY)).writer("sac/task", offset=offset)
     agent.set_logger(sb3_logger(task_log))  # SAC's losses (and psne/*) every experiment.train_log_every steps
     task.attach(agent)
     if remaining < 1:
@@ -154,7 +154,7 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
                           f"and warm-up ({warmed}) steps leave none to train")
 
     evaluations = Evaluations(make_env(), every=tr.eval_every, episodes=tr.eval_episodes, offset=offset,
-                              total=tr.total_steps, seed=cfg.seed, log=log)
+                              total=tr.total_steps, seed=cfg.seed, mlflow_run=mlflow_run)
     evaluations.init_callback(agent)
     if training is None:
         evaluations.evaluate_now(offset)  # the transferred policy before any task training
@@ -175,16 +175,16 @@ def run(cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) 
         evaluations.close()
 
     returns = evaluations.returns
-    log.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=tr.total_steps)
+    mlflow_run.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=tr.total_steps)
     files = hx_dir(out_dir)
     files.mkdir(parents=True, exist_ok=True)
     agent.save(files / "task_policy.zip")
-    log.log_artifact(files / "task_policy.zip")
+    mlflow_run.log_artifact(files / "task_policy.zip")
     title = f"{cfg.method.name} on {cfg.env.name}, warm-up {'on' if tr.warmup else 'off'} (seed {cfg.seed})"
     figure = coverage_figure({"eval return": returns}, title, xlabel="environment steps", x=evaluations.steps,
                              ylabel="return", ylim=None)
     save_figure(figure, files / "returns.png")
-    log.log_artifact(files / "returns.png")
+    mlflow_run.log_artifact(files / "returns.png")
     if videos is not None:
         videos.record(lambda obs: agent.predict(obs, deterministic=True)[0], "task")
     warm = f"{warmed} warm-up with the exploration policy" if warmed else f"{random_warmup} random warm-up"
@@ -243,5 +243,5 @@ class Transfer(Steps):
         return int(cfg.transfer.total_steps)
 
     @classmethod
-    def run(cls, cfg: DictConfig, log: Run, out_dir: Path, resume: Resume | None = None) -> float:
-        return run(cfg, log, out_dir, resume)
+    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        return run(cfg, mlflow_run, out_dir, resume)

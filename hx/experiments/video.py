@@ -53,7 +53,7 @@ class Videos(Declared):
         make_env: ``make_env(render_mode=...)``, a fresh env of the run's kind.
         video_length: frames per video at most (0: the whole episode).
         folder: where the files are written (``<output dir>/hx/video``).
-        log: the job's MLflow run.
+        mlflow_run: the job's MLflow run.
         seed: the run's seed (episodes reset with ``seed + 20000``).
     """
 
@@ -73,11 +73,11 @@ class Videos(Declared):
             refuse("experiment.video", True, f"recording needs the Python package moviepy, which is not installed: "
                                              f"{MOVIEPY_HINT}")
 
-    def __init__(self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, log: Run,
+    def __init__(self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, mlflow_run: Run,
                  seed: int) -> None:
         self.check_params({"video_length": video_length})
         self.make_env, self.video_length = make_env, int(video_length)
-        self.folder, self.log, self.seed = Path(folder), log, int(seed)
+        self.folder, self.mlflow_run, self.seed = Path(folder), mlflow_run, int(seed)
         offscreen()
 
     def _env(self) -> gym.Env:
@@ -125,7 +125,7 @@ class Videos(Declared):
         path = folder / f"{name}-episode-0.mp4"
         if not path.is_file():
             raise RuntimeError(f"RecordVideo wrote no {path}")
-        self.log.log_artifact(path, "video")
+        self.mlflow_run.log_artifact(path, "video")
         print(f"[hx] video of the {name} policy ({frames} frames) saved to {path}, logged as run artifact "
               f"video/{path.name}")
         return path
@@ -146,13 +146,13 @@ def _mujoco_models(env: gym.Env) -> list:
     return found
 
 
-def videos_for(cfg: DictConfig, log: Run, out_dir: Path) -> Videos | None:
+def videos_for(cfg: DictConfig, mlflow_run: Run, out_dir: Path) -> Videos | None:
     """The run's :class:`Videos` when ``experiment.video`` is on (checked to render now), else None."""
     if not cfg.experiment.get("video", False):
         return None
     kwargs = env_kwargs(cfg.env)
     videos = Videos(lambda **extra: gym.make(cfg.env.id, **kwargs, **extra),
                     video_length=int(cfg.experiment.get("video_length", 0)), folder=hx_dir(out_dir) / "video",
-                    log=log, seed=int(cfg.seed))
+                    mlflow_run=mlflow_run, seed=int(cfg.seed))
     videos.probe()
     return videos
