@@ -81,6 +81,18 @@ def test_scripts_targets_links_and_reports_named_exist():
     assert set(re.findall(r"hx-report ([a-z0-9]+)", README)) <= commands
 
 
+def test_the_first_ten_minutes_come_first_with_a_measured_time_per_step_and_no_checkout_paths():
+    assert README.index("## The first ten minutes") < README.index("## A short tour")
+    section = README.split("## The first ten minutes", 1)[1].split("\n## ", 1)[0]
+    rows = [line.split("|")[1:-1] for line in section.splitlines() if line.startswith("| ") and "---" not in line]
+    steps = {cells[0].strip(): cells[2] for cells in rows[1:]}  # the header row aside
+    assert set(steps) == {"install", "a run", "the UI", "a report"}
+    assert all(re.search(r"\d+(\.\d+)? (s|min)\b", took) for took in steps.values()), steps
+    # once the venv is active every command works from any directory: none names the checkout's .venv/bin
+    assert not [line for line in _code_lines() if line.startswith(".venv/")]
+    assert "source .venv/bin/activate" in section and "mlartifacts/" in section
+
+
 @pytest.mark.parametrize("overrides", _hx_run_overrides(), ids=" ".join)
 def test_every_hx_run_command_composes_and_validates(compose_cfg, overrides):
     import importlib.util
