@@ -180,6 +180,15 @@ def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, k
     assert allowed in str(err.value)
 
 
+def test_a_message_listing_options_reads_them_from_the_config_tree(compose_cfg):
+    cfg = compose_cfg(["env=acrobot", "method=random", "reward=variance"])  # the variance reward without a model
+    with pytest.raises(ConfigError) as err:
+        validate(cfg)
+    listed = str(err.value).split("pick model=", 1)[1].split(" ", 1)[0].split("|")
+    assert sorted(listed) == sorted(p.stem for p in (Path(config_dir()) / "model").glob("*.yaml") if p.stem != "none")
+    assert "generator_authors" in listed  # an option added after the message was first written
+
+
 def test_unknown_method_fails_before_compute_listing_the_options(hx_run):
     proc = hx_run("method=nope", check=False)
     assert proc.returncode != 0

@@ -23,8 +23,13 @@ def _keys(node: DictConfig, prefix: str = "") -> list[str]:
     return out
 
 
-def _options(name: str, confs: list[Path]) -> list[str]:
-    """The options of group ``name``: its yaml files in every config directory searched."""
+def group_options(name: str, confs: list[Path] | None = None) -> list[str]:
+    """The options of group ``name``: its yaml files in every config directory searched (by default
+    hx's own config tree), so that a message listing them cannot drift from the tree."""
+    if confs is None:
+        from hx import config_dir
+
+        confs = [Path(config_dir())]
     return sorted({p.stem for conf in confs for p in (conf / name).glob("*.yaml")})
 
 
@@ -47,7 +52,7 @@ def _search_dirs(parsed) -> tuple[list[Path], bool]:
 
 def _unknown_option(name: str, values: list[str], confs: list[Path]) -> str | None:
     """The message for the first of ``values`` that no ``<conf>/<name>/`` has a yaml for, else None."""
-    options = _options(name, confs)
+    options = group_options(name, confs)
     for value in values:
         if value in options or value in ("null", "None"):
             continue

@@ -8,6 +8,7 @@ from hydra.utils import get_class
 from omegaconf import DictConfig
 
 from hx.core.config import ConfigError, env_kwargs, is_set, values
+from hx.cli.overrides import group_options
 from hx.core.params import Declared, Int, refuse
 from hx.policies.sac_agent import SACSettings
 
@@ -119,8 +120,8 @@ def _check_task_agent(cfg: DictConfig) -> None:
     """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
     node = cfg.get("task_agent")
     if node is None or not is_set(node):
-        refuse("task_agent", None if node is None else node.get("name"), "expected one of conf/task_agent "
-                                                                        "(sac, psne, rnd_bonus)")
+        refuse("task_agent", None if node is None else node.get("name"),
+               f"expected one of {', '.join(group_options('task_agent'))}")
     cls = _declared(node, "task_agent")
     reward = cfg.get("reward")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
@@ -133,8 +134,9 @@ def _check_model_and_reward(cfg: DictConfig) -> None:
     model, reward = cfg.model, cfg.reward
     reward_cls = _declared(reward, "reward") if is_set(reward) else None
     if reward_cls is not None and reward_cls.needs_model and not is_set(model):
-        refuse("reward", reward.name, "this intrinsic reward reads a dynamics model's predictions; pick "
-                                     "model=ensemble|generator|max_ensemble (or reward=rnd, which needs none)")
+        models = "|".join(o for o in group_options("model") if o != "none")
+        refuse("reward", reward.name, f"this intrinsic reward reads a dynamics model's predictions; pick "
+                                     f"model={models} (or a reward that needs none, such as reward=rnd)")
     if is_set(model):
         model_cls = _declared(model, "model")
         model_params = values(model)
