@@ -45,11 +45,13 @@ def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
     _check_env(cfg)
     try:
         experiment = _declared(cfg.experiment, "experiment")
+        reward = cfg.get("reward")
+        reward_cls = _declared(reward, "reward") if reward is not None and is_set(reward) else None
         if experiment.uses_task_agent:  # first: what the task agent needs of the env is its own rule
-            _check_task_agent(cfg)
+            _check_task_agent(cfg, reward_cls)
         experiment.check(cfg)
-        _check_policy(cfg)
-        _check_model_and_reward(cfg)
+        _check_policy(cfg, reward_cls)
+        _check_model_and_reward(cfg, reward_cls)
     except ConfigError as err:
         raise _as_method_error(cfg, err, overrides) from None
 
@@ -102,21 +104,20 @@ def _declared(node: DictConfig, group: str) -> type:
     return cls
 
 
-def _check_policy(cfg: DictConfig) -> None:
+def _check_policy(cfg: DictConfig, reward_cls: type | None) -> None:
     """The policy's own declared contract: env family, model and reward it needs, its parameters."""
     env, policy = cfg.env, cfg.policy
     name = policy.get("name")
     if not is_set(policy):  # policy=none: no exploration stage (checked with the experiment)
         return
     cls = _declared(policy, "policy")
-    reward_cls = get_class(cfg.reward._target_) if is_set(cfg.reward) else None
     params = values(policy)
     cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
                       reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls, params=params)
     cls.check_params(params)  # the SAC settings too, where the policy declares them (NESTED)
 
 
-def _check_task_agent(cfg: DictConfig) -> None:
+def _check_task_agent(cfg: DictConfig, reward_cls: type | None) -> None:
     """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
     node = cfg.get("task_agent")
     if node is None or not is_set(node):
@@ -126,13 +127,13 @@ def _check_task_agent(cfg: DictConfig) -> None:
     reward = cfg.get("reward")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
                       reward=reward.get("name") if reward is not None else None,
-                      reward_cls=get_class(reward._target_) if reward is not None and is_set(reward) else None)
+                      reward_cls=reward_cls)
     cls.check_params(values(node))
 
 
-def _check_model_and_reward(cfg: DictConfig) -> None:
+def _check_model_and_reward(cfg: DictConfig, reward_cls: type | None) -> None:
+    """The model's parameters and env, and what the reward (its class resolved once, by validate) needs of it."""
     model, reward = cfg.model, cfg.reward
-    reward_cls = _declared(reward, "reward") if is_set(reward) else None
     if reward_cls is not None and reward_cls.needs_model and not is_set(model):
         models = "|".join(o for o in group_options("model") if o != "none")
         refuse("reward", reward.name, f"this intrinsic reward reads a dynamics model's predictions; pick "
