@@ -124,7 +124,7 @@ def continuous_probe(env_name: str, overrides: list[str], *, samples: int, seed:
         nxt, _, term, trunc, _ = env.step(act)
         rows.append((obs, act, nxt))
         obs = env.reset()[0] if term or trunc else nxt
-    o, a, n = (torch.as_tensor(np.array(col), dtype=torch.float32) for col in zip(*rows))
+    o, a, n = (torch.as_tensor(np.array(col), dtype=torch.float32) for col in zip(*rows, strict=True))
     torch.manual_seed(seed)
     model = build_model(cfg, o.shape[1], a.shape[1], torch.device("cpu"))
     every = n_train if model.schedule.from_scratch else 50  # from scratch: only the last refit counts
@@ -161,13 +161,16 @@ def main() -> None:
     if args.env != "chain":
         print(f"continuous probe on {args.env} (scale={args.scale} models), {args.samples} models drawn, "
               f"seed {args.seed}")
-        print("| variant | near (held-out, same policy) | far (2 ranges out) | far / near | held-out MSE | fit wall s |")
+        print("| variant | near (held-out, same policy) | far (2 ranges out) | far / near | held-out MSE "
+              "| fit wall s |")
         print("|---|---|---|---|---|---|")
         for name in args.only or CONTINUOUS:
-            r = continuous_probe(args.env, CONTINUOUS[name], samples=args.samples, seed=args.seed,
-                                 scale=args.scale)
-            print(f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['mse']:.4f} "
-                  f"| {r['wall_s']:.0f} |", flush=True)
+            r = continuous_probe(args.env, CONTINUOUS[name], samples=args.samples, seed=args.seed, scale=args.scale)
+            print(
+                f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['mse']:.4f} "
+                f"| {r['wall_s']:.0f} |",
+                flush=True,
+            )
         return
     print(f"chain probe: {args.steps} fit steps, {args.samples} models drawn, seed {args.seed}")
     print("| variant | visited | unvisited | unvisited / visited | fit on visited | fit wall s |")
@@ -175,8 +178,11 @@ def main() -> None:
     for name in args.only or VARIANTS:
         cls, kwargs = VARIANTS[name]
         r = probe(cls, kwargs, steps=args.steps, samples=args.samples, seed=args.seed)
-        print(f"| {name} | {r['visited']:.4f} | {r['unvisited']:.4f} | {r['ratio']:.1f} | {r['fit']:.3f} "
-              f"| {r['wall_s']:.0f} |", flush=True)
+        print(
+            f"| {name} | {r['visited']:.4f} | {r['unvisited']:.4f} | {r['ratio']:.1f} | {r['fit']:.3f} "
+            f"| {r['wall_s']:.0f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

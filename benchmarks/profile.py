@@ -49,7 +49,7 @@ def chain_generator(device):
 
 
 def imagination(device):
-    cfg, env, model, (obs, act, next_obs) = _fitted(device)
+    cfg, env, model, (obs, _act, _next_obs) = _fitted(device)
     n = int(cfg.scale.imagination.n_actors)
     venv = ImaginationVecEnv(env.observation_space, env.action_space, n_actors=n, horizon=10_000)
     venv.set_models(model.sample(), build(cfg.reward), obs)

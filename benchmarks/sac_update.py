@@ -50,7 +50,8 @@ def update_gemms(s: Sizes) -> list[Gemm]:
     gemms = train_gemms(1, s.batch, actor) + forward_gemms(1, s.batch, actor)  # actor loss; next actions
     gemms += forward_gemms(2, s.batch, critic)  # target critics
     gemms += train_gemms(2, s.batch, critic)  # critic loss
-    gemms += train_gemms(2, s.batch, critic) + [Gemm(2, s.batch, s.hidden, critic[0][0], transpose_b=True)]  # Q(s, pi(s))
+    gemms += [*train_gemms(2, s.batch, critic),
+              Gemm(2, s.batch, s.hidden, critic[0][0], transpose_b=True)]  # Q(s, pi(s))
     return gemms
 
 
@@ -81,8 +82,14 @@ def run(*, quick: bool, device: torch.device) -> dict:
     rounds = interleaved(fns, repeats=s.repeats, device=device)
     rate = {name: inverted(stats(samples, "s"), s.updates, "updates/s") for name, samples in rounds.items()}
     return {
-        "config": {"obs_dim": s.obs_dim, "act_dim": s.act_dim, "hidden": s.hidden, "batch_size": s.batch,
-                   "updates_per_round": s.updates, "gflop_per_update": floor.flops / 1e9},
+        "config": {
+            "obs_dim": s.obs_dim,
+            "act_dim": s.act_dim,
+            "hidden": s.hidden,
+            "batch_size": s.batch,
+            "updates_per_round": s.updates,
+            "gflop_per_update": floor.flops / 1e9,
+        },
         "loop_updates_per_s": rate["loop"],
         "foreach_updates_per_s": rate["foreach"],
         "fused_updates_per_s": rate["fused"],

@@ -83,4 +83,4 @@ def ratio(numerator: list[float], denominator: list[float]) -> dict:
     """Statistics of the per-round ratios ``numerator[i] / denominator[i]`` (unit ``x``)."""
     if len(numerator) != len(denominator):
         raise ValueError(f"ratio of {len(numerator)} and {len(denominator)} rounds")
-    return stats([a / b for a, b in zip(numerator, denominator)], "x")
+    return stats([a / b for a, b in zip(numerator, denominator, strict=True)], "x")

@@ -157,13 +157,17 @@ def _write(doc: Path, results: dict[str, Any], args: argparse.Namespace) -> None
     rows = ["| store | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
     rows += [f"| {name} | " + " | ".join(str(r.get(k)) for k in keys) + " |" for name, r in results.items()]
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    text = (f"{begin}\nLast run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores "
-            f"({platform.machine()}, load average {load} at the end), `python -m benchmarks.tracking_load --jobs {args.jobs} --n-jobs {args.n_jobs} "
-            f"--episodes {args.episodes}{fault}` (env=chain method=random scale=smoke, {args.n_jobs} at a time):\n\n"
-            + "\n".join(rows) + f"\n{end}")
+    text = (
+        f"{begin}\nLast run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores "
+        f"({platform.machine()}, load average {load} at the end), "
+        f"`python -m benchmarks.tracking_load --jobs {args.jobs} --n-jobs {args.n_jobs} "
+        f"--episodes {args.episodes}{fault}` (env=chain method=random scale=smoke, {args.n_jobs} at a time):\n\n"
+        + "\n".join(rows)
+        + f"\n{end}"
+    )
     old = doc.read_text()
     if begin in old:
-        doc.write_text(old[: old.index(begin)] + text + old[old.index(end) + len(end):])
+        doc.write_text(old[: old.index(begin)] + text + old[old.index(end) + len(end) :])
     else:
         doc.write_text(old + "\n" + text + "\n")
 
@@ -174,19 +178,31 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=100)
     parser.add_argument("--n-jobs", type=int, default=4)
     parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--restart-after", type=float, default=0,
-                        help="fault run: this many s after a job's first metric step, stop --fault and start it again")
-    parser.add_argument("--fault", choices=["server", "postgresql"], default="server",
-                        help="what the fault run restarts: hx-server (MLflow and its PostgreSQL) or only the "
-                             "PostgreSQL under a running MLflow server")
-    parser.add_argument("--away", type=float, default=5.0, help="fault run with --fault postgresql: seconds it stays down")
+    parser.add_argument(
+        "--restart-after",
+        type=float,
+        default=0,
+        help="fault run: this many s after a job's first metric step, stop --fault and start it again",
+    )
+    parser.add_argument(
+        "--fault",
+        choices=["server", "postgresql"],
+        default="server",
+        help="what the fault run restarts: hx-server (MLflow and its PostgreSQL) or only the "
+        "PostgreSQL under a running MLflow server",
+    )
+    parser.add_argument(
+        "--away", type=float, default=5.0, help="fault run with --fault postgresql: seconds it stays down"
+    )
     parser.add_argument("--write", default=None, help="the markdown file whose marked section gets the table")
     args = parser.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="hx-load-", dir="/tmp"))
     work.chmod(0o711)  # hx-server's PostgreSQL runs as an unprivileged user when we are root
     results: dict[str, Any] = {}
     port = free_port()
-    server = dict(zip(("proc", "pg_port"), _start_server(work / "server", port)))  # hx-server picks PostgreSQL's port
+    server = dict(
+        zip(("proc", "pg_port"), _start_server(work / "server", port), strict=True)
+    )  # hx-server picks PostgreSQL's port
 
     def restart() -> None:
         if args.fault == "postgresql":
@@ -194,8 +210,11 @@ def main(argv: list[str] | None = None) -> int:
 
             pg = Postgres(work / "server", server["pg_port"])
             pg.stop()
-            print(f"[tracking_load] PostgreSQL stopped under the running server mid-sweep; starting it in {args.away:g} s",
-                  flush=True)
+            print(
+                "[tracking_load] PostgreSQL stopped under the running server mid-sweep; "
+                f"starting it in {args.away:g} s",
+                flush=True,
+            )
             time.sleep(args.away)
             pg.start()
             return
@@ -204,8 +223,10 @@ def main(argv: list[str] | None = None) -> int:
         print("[tracking_load] hx-server stopped mid-sweep; starting it again", flush=True)
         server["proc"], server["pg_port"] = _start_server(work / "server", port)
 
-    stores = [("hx-server (PostgreSQL)", f"http://127.0.0.1:{port}"),
-              ("SQLite file", f"sqlite:///{work / 'mlflow.db'}")]
+    stores = [
+        ("hx-server (PostgreSQL)", f"http://127.0.0.1:{port}"),
+        ("SQLite file", f"sqlite:///{work / 'mlflow.db'}"),
+    ]
     if args.restart_after:
         what = "hx-server restarted" if args.fault == "server" else "its PostgreSQL restarted"
         stores = [(f"hx-server (PostgreSQL), {what} mid-sweep", stores[0][1])]

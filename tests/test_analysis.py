@@ -165,7 +165,7 @@ def test_mean_curve_on_a_common_grid_by_hand():
 # --- finding runs ----------------------------------------------------------------------------------
 
 def test_find_runs_filters(filled, client):
-    uri, ids = filled
+    _uri, ids = filled
     latest = store.latest_sweep(client, "table2")
     assert latest.info.run_id == ids["table2"]
     children = store.find_runs(client, parent=ids["table2"])

@@ -19,15 +19,25 @@ STEPS = list(range(250, 10001, 250))
 
 def run(method: str, seed: int, curve, env: str = "antmaze", overrides=(), scale: str = "small") -> ExportedRun:
     values = [float(curve(s)) for s in STEPS]
-    return ExportedRun(job=f"{env}-{method}-s{seed}", overrides=[f"env={env}", f"method={method}", f"seed={seed}",
-                                                                   *overrides],
-                       identity={"env": env, "method": method, "seed": str(seed), "scale": scale, "git_commit": "abc1234"},
-                       metrics={"coverage": list(zip(STEPS, values))})
+    return ExportedRun(
+        job=f"{env}-{method}-s{seed}",
+        overrides=[f"env={env}", f"method={method}", f"seed={seed}", *overrides],
+        identity={"env": env, "method": method, "seed": str(seed), "scale": scale, "git_commit": "abc1234"},
+        metrics={"coverage": list(zip(STEPS, values, strict=True))},
+    )
 
 
 def claim(**kw):
-    spec = dict(id="t", source="Supplement A.2", says="ours is faster", env="antmaze", metric="coverage",
-                statistic="auc", best="ours", over=["disagreement"])
+    spec = dict(
+        id="t",
+        source="Supplement A.2",
+        says="ours is faster",
+        env="antmaze",
+        metric="coverage",
+        statistic="auc",
+        best="ours",
+        over=["disagreement"],
+    )
     spec.update(kw)
     return _claim(spec)
 
@@ -57,9 +67,15 @@ def test_made_up_curves_get_the_verdict_they_should():
 
 
 def test_series_select_by_overrides_and_the_best_claim_needs_every_comparison():
-    c = claim(series={"ours (warm-up)": {"method": "ours", "where": ["transfer.warmup=true"]},
-                      "ours": {"method": "ours", "where": ["transfer.warmup=false"]}},
-              best="ours (warm-up)", over=["ours"], statistic="final")
+    c = claim(
+        series={
+            "ours (warm-up)": {"method": "ours", "where": ["transfer.warmup=true"]},
+            "ours": {"method": "ours", "where": ["transfer.warmup=false"]},
+        },
+        best="ours (warm-up)",
+        over=["ours"],
+        statistic="final",
+    )
     warm = [run("ours", s, lambda x: 0.9, overrides=["transfer.warmup=true"]) for s in range(3)]
     cold = [run("ours", s, lambda x, s=s: 0.5 + 0.01 * s, overrides=["transfer.warmup=false"]) for s in range(3)]
     verdict = check(c, warm + cold)
@@ -74,8 +90,17 @@ def test_series_select_by_overrides_and_the_best_claim_needs_every_comparison():
 def test_the_registry_loads_and_every_claim_names_its_source_and_a_known_statistic():
     claims = load_claims(REPO / "studies" / "claims.yaml")
     ids = {c.id for c in claims}
-    for expected in ("a2-acrobot", "a2-antmaze", "a2-hand", "fig2a-halfcheetah", "fig2b-antmaze-rnd",
-                     "table2-warmup-ours", "table2-warmup-sac", "table2-ours-vs-sac", "chain"):
+    for expected in (
+        "a2-acrobot",
+        "a2-antmaze",
+        "a2-hand",
+        "fig2a-halfcheetah",
+        "fig2b-antmaze-rnd",
+        "table2-warmup-ours",
+        "table2-warmup-sac",
+        "table2-ours-vs-sac",
+        "chain",
+    ):
         assert expected in ids
     assert all(c.source.startswith("Supplement") for c in claims)
     study = load_study(REPO / "studies" / "claims.yaml")
@@ -102,8 +127,11 @@ def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):
 
     client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
     exp = client.create_experiment("hx")
-    r = client.create_run(exp, tags={"method": "ours", "env": "antmaze", "seed": "1", "scale": "small",
-                                     "git_commit": "f00"}, run_name="ours-antmaze-s1")
+    r = client.create_run(
+        exp,
+        tags={"method": "ours", "env": "antmaze", "seed": "1", "scale": "small", "git_commit": "f00"},
+        run_name="ours-antmaze-s1",
+    )
     for step, value in ((250, 0.2), (500, 0.5), (750, 1.0)):
         client.log_metric(r.info.run_id, "coverage", value, step=step)
         client.log_metric(r.info.run_id, "sac/explore/actor_loss", -value, step=step)
@@ -114,7 +142,7 @@ def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):
     assert back.curve("coverage") == ([250, 500, 750], [0.2, 0.5, 1.0])
     assert "sac/explore/actor_loss" not in back.metrics  # SB3's losses are not results
     assert (back.method, back.seed, back.identity["git_commit"]) == ("ours", 1, "f00")
-    twice = load_exports(tmp_path / "out") + [read_export(path)]
+    twice = [*load_exports(tmp_path / "out"), read_export(path)]
     kept, dropped = dedupe(twice)
     assert len(kept) == 1 and len(dropped) == 1
 
@@ -124,7 +152,8 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
     (root / "studies").mkdir(parents=True)
     (root / "studies" / "tiny.yaml").write_text(
         "name: tiny\nexport: results/tiny\ncommon: [scale=smoke, experiment.episodes=2]\n"
-        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [random]}\n")
+        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [random]}\n"
+    )
     study = load_study(root / "studies" / "tiny.yaml")
     assert [j.name for j in study.jobs] == ["g/chain-random-s0", "g/chain-random-s1"]
     study.exported(study.jobs[1]).parent.mkdir(parents=True)
@@ -139,8 +168,20 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
     assert run_study(study, tmp_path / "work", jobs=1) == 0
     assert read_export(first).run_id == done.run_id  # exported again from the finished run, not rerun
     assert (tmp_path / "work" / "g" / "chain-random-s0.log").read_text() == log
-    out = subprocess.run([sys.executable, "-m", "hx.analysis.study", "run", str(root / "studies" / "tiny.yaml"),
-                          "--work", str(tmp_path / "work2")], capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hx.analysis.study",
+            "run",
+            str(root / "studies" / "tiny.yaml"),
+            "--work",
+            str(tmp_path / "work2"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0 and "2 of 2 jobs exported" in out.stdout and "running 0" in out.stdout
 
 
@@ -155,14 +196,24 @@ def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(t
     assert "transfer.warmup=true,false" in table2 and "scale=paper" in table2 and "scale=small" not in table2
     root = tmp_path / "repo"
     (root / "studies").mkdir(parents=True)
-    (root / "studies" / "s.yaml").write_text("name: s\nexport: results/s\ncommon: [scale=paper]\n"
-                                             "groups:\n  - name: g\n    grid: {env: [acrobot], seed: [0, 1], method: [max]}\n")
+    (root / "studies" / "s.yaml").write_text(
+        "name: s\nexport: results/s\ncommon: [scale=paper]\n"
+        "groups:\n  - name: g\n    grid: {env: [acrobot], seed: [0, 1], method: [max]}\n"
+    )
     study = load_study(root / "studies" / "s.yaml")
     uri = f"sqlite:///{tmp_path / 'cluster.db'}"
     client = MlflowClient(tracking_uri=uri)
     exp = client.create_experiment("hx")
-    r = client.create_run(exp, tags={"method": "max", "env": "acrobot", "seed": "1", "scale": "paper",
-                                     "overrides": "hydra/launcher=slurm env=acrobot seed=1 method=max scale=paper"})
+    r = client.create_run(
+        exp,
+        tags={
+            "method": "max",
+            "env": "acrobot",
+            "seed": "1",
+            "scale": "paper",
+            "overrides": "hydra/launcher=slurm env=acrobot seed=1 method=max scale=paper",
+        },
+    )
     client.log_metric(r.info.run_id, "coverage", 0.5, step=100)
     client.set_terminated(r.info.run_id)
     export_from_store(study, uri)
@@ -175,15 +226,19 @@ def test_the_committed_claims_page_is_what_the_committed_exports_give():
 
     _, text, _ = report(REPO / "studies" / "claims.yaml", [REPO / "results"], page_path=Path("docs/claims.md"))
     text = text.replace(f"`{REPO / 'results'}`", "`results`")
-    assert (REPO / "docs" / "claims.md").read_text() == text, \
+    assert (REPO / "docs" / "claims.md").read_text() == text, (
         "docs/claims.md is stale: rebuild it with `hx-report claims --page docs/claims.md`"
+    )
 
 
 def test_the_per_seed_table_gives_each_runs_final_value_and_when_it_got_there():
     from hx.analysis.runs_table import markdown
 
-    runs = [run("ours", 0, lambda s: min(1.0, s / 5000)), run("ours", 1, lambda s: 0.5),
-            run("max", 0, lambda s: min(1.0, s / 2000))]
+    runs = [
+        run("ours", 0, lambda s: min(1.0, s / 5000)),
+        run("ours", 1, lambda s: 0.5),
+        run("max", 0, lambda s: min(1.0, s / 2000)),
+    ]
     for r in runs:
         r.job = f"antmaze/{r.job}"
     text = markdown(runs, "coverage")
@@ -195,8 +250,9 @@ def test_the_per_seed_table_gives_each_runs_final_value_and_when_it_got_there():
 def test_an_ablation_run_is_not_counted_as_the_method_it_ablates():
     fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
     ablated = [run("ours", s, lambda x: 0.1, overrides=["policy.agent.normalize_states=false"]) for s in range(3)]
-    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s)), overrides=["hydra.run.dir=/x"])
-            for s in range(3)]
+    slow = [
+        run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s)), overrides=["hydra.run.dir=/x"]) for s in range(3)
+    ]
     verdict = check(claim(), fast + ablated + slow)
     assert len(verdict.runs["ours"]) == 3 and verdict.scores["ours"].min() > 0.5
     assert len(verdict.runs["disagreement"]) == 3  # where a run's files went does not make it another experiment

@@ -51,11 +51,17 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
     assert picks["ours"].model.prior_points == "none"  # the domain prior is for finite input sets
     assert (picks["ours"].model.svgd, picks["ours"].model.likelihood) == ("amortized", "minibatch")
-    expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
-                "disagreement": ("ensemble", "variance", "sac_imagination"), "icm": ("ensemble", "icm", "sac_imagination"),
-                "rnd": ("none", "rnd", "sac_reward"), "random": ("none", "none", "random"),
-                "sac": ("none", "none", "none"), "psne": ("none", "none", "none"),
-                "disagreement_diff": ("ensemble", "variance", "disagreement_diff")}
+    expected = {
+        "ours": ("generator", "variance", "sac_imagination"),
+        "max": ("max_ensemble", "jrd", "sac_imagination"),
+        "disagreement": ("ensemble", "variance", "sac_imagination"),
+        "icm": ("ensemble", "icm", "sac_imagination"),
+        "rnd": ("none", "rnd", "sac_reward"),
+        "random": ("none", "none", "random"),
+        "sac": ("none", "none", "none"),
+        "psne": ("none", "none", "none"),
+        "disagreement_diff": ("ensemble", "variance", "disagreement_diff"),
+    }
     for method, names in expected.items():
         cfg = picks[method]
         assert (cfg.model.name, cfg.reward.name, cfg.policy.name) == names, method
@@ -72,8 +78,15 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
         assert (sac.learning_rate, sac.batch_size, sac.alpha, list(sac.hidden_sizes)) == (1e-3, 4096, 0.02, [256, 256])
         assert (sac.gamma, sac.tau, sac.reward_scale) == (0.99, 5e-3, 1.0)
         p = picks[method].policy  # MAX's imagination schedule
-        assert (p.n_actors, p.horizon, p.episodes, p.random_episodes, p.updates_per_episode, p.real_updates,
-                p.fresh_agent) == (128, 50, 50, 3, 50, 100, True)
+        assert (
+            p.n_actors,
+            p.horizon,
+            p.episodes,
+            p.random_episodes,
+            p.updates_per_episode,
+            p.real_updates,
+            p.fresh_agent,
+        ) == (128, 50, 50, 3, 50, 100, True)
     g = picks["ours"].model
     assert (g.z_dim, list(g.generator_hidden)) == (32, [64, 64])
     assert (picks["ours"].experiment.steps, picks["ours"].experiment.warmup_steps) == (10000, 256)
@@ -82,14 +95,23 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
 def test_defaults_are_the_quickstart_run(compose_cfg):
     cfg = compose_cfg([])
     validate(cfg)
-    assert (cfg.env.name, cfg.method.name, cfg.policy.name, cfg.experiment.name) == ("chain", "disagreement", "mcts", "explore")
+    assert (cfg.env.name, cfg.method.name, cfg.policy.name, cfg.experiment.name) == (
+        "chain",
+        "disagreement",
+        "mcts",
+        "explore",
+    )
     assert (cfg.scale.name, cfg.model.ensemble_size, cfg.experiment.stop_when_complete) == ("paper", 5, True)
     assert cfg.tracking.uri is None  # -> sqlite:///<launch dir>/mlflow.db, or $MLFLOW_TRACKING_URI
 
 
 def test_method_presets_pick_model_reward_policy_on_the_chain(compose_cfg):
     picks = {m: compose_cfg([f"method={m}"]) for m in METHODS}
-    assert (picks["ours"].model.name, picks["ours"].reward.name, picks["ours"].policy.name) == ("generator", "variance", "mcts")
+    assert (picks["ours"].model.name, picks["ours"].reward.name, picks["ours"].policy.name) == (
+        "generator",
+        "variance",
+        "mcts",
+    )
     # The supplement runs MAX on the chain with a deterministic ensemble and JSD.
     assert (picks["max"].model.name, picks["max"].reward.name, picks["max"].policy.name) == ("ensemble", "jsd", "mcts")
     assert (picks["disagreement"].model.name, picks["disagreement"].reward.name) == ("ensemble", "variance")
@@ -106,8 +128,13 @@ def test_chain_paper_settings(compose_cfg):
     assert (cfg.policy.iterations, cfg.policy.rollouts) == (25, 10)
     assert cfg.experiment.episodes == 30
     # the function-space SVGD with the exact likelihood on the 80 inputs (docs/chain.md)
-    assert (m.svgd, m.measurement, m.kernel, m.likelihood, m.repulsion) == ("functional", "domain", "pointwise",
-                                                                             "domain", 1.0)
+    assert (m.svgd, m.measurement, m.kernel, m.likelihood, m.repulsion) == (
+        "functional",
+        "domain",
+        "pointwise",
+        "domain",
+        1.0,
+    )
     assert m.prior_points == "none"
     validate(cfg)
 
@@ -116,9 +143,20 @@ def test_chain_supplement_is_the_literal_recipe(compose_cfg):
     cfg = compose_cfg(["env=chain_supplement", "method=ours"])
     validate(cfg)
     m = cfg.model
-    assert (cfg.env.name, m.name, m.ensemble_size, list(m.hidden_sizes), m.activation) == ("chain", "generator", 5, [256] * 4, "tanh")
+    assert (cfg.env.name, m.name, m.ensemble_size, list(m.hidden_sizes), m.activation) == (
+        "chain",
+        "generator",
+        5,
+        [256] * 4,
+        "tanh",
+    )
     assert (m.lr, m.weight_decay, m.fit.epochs, m.fit.steps) == (1e-4, 1e-6, 10, None)
-    assert (cfg.policy.name, cfg.policy.leaf, cfg.policy.backup, cfg.policy.depth) == ("mcts_supplement", "rollouts", "mean", 10)
+    assert (cfg.policy.name, cfg.policy.leaf, cfg.policy.backup, cfg.policy.depth) == (
+        "mcts_supplement",
+        "rollouts",
+        "mean",
+        10,
+    )
     assert (m.svgd, m.prior_points, m.repulsion) == ("amortized", "none", 1e-3)  # on the minibatch alone
 
 
@@ -160,16 +198,32 @@ def test_a_command_line_group_replaces_the_presets_pick_whole_under_the_env_and_
         (["checkpoint.every=-5"], "checkpoint.every=-5", "an integer >= 0"),
         (["checkpoint.keep=0"], "checkpoint.keep=0", "an integer >= 1"),
         (["method=ours", "model.prior_points=all"], "model.prior_points='all'", "none or domain"),
-        (["env=acrobot", "method=ours", "model.prior_points=domain"], "model.prior_points='domain'",
-         "finite set of inputs"),
+        (
+            ["env=acrobot", "method=ours", "model.prior_points=domain"],
+            "model.prior_points='domain'",
+            "finite set of inputs",
+        ),
         (["method=ours", "model.prior_scale=0"], "model.prior_scale=0", "> 0"),
-        (["env=acrobot", "method=max", "policy.agent.grad_clip=-1"], "policy.agent.grad_clip=-1", "null or a number > 0"),
-        (["env=acrobot", "method=max", "policy.real_transitions=some"], "policy.real_transitions='some'",
-         "all or whole_rows"),
-        (["env=acrobot", "method=rnd", "policy.agent.normalize_states=true"], "policy.agent.normalize_states=True",
-         "model=none has none"),
-        (["env=acrobot", "method=disagreement_diff", "policy.normalize_states=1"], "policy.normalize_states=1",
-         "true or false"),
+        (
+            ["env=acrobot", "method=max", "policy.agent.grad_clip=-1"],
+            "policy.agent.grad_clip=-1",
+            "null or a number > 0",
+        ),
+        (
+            ["env=acrobot", "method=max", "policy.real_transitions=some"],
+            "policy.real_transitions='some'",
+            "all or whole_rows",
+        ),
+        (
+            ["env=acrobot", "method=rnd", "policy.agent.normalize_states=true"],
+            "policy.agent.normalize_states=True",
+            "model=none has none",
+        ),
+        (
+            ["env=acrobot", "method=disagreement_diff", "policy.normalize_states=1"],
+            "policy.normalize_states=1",
+            "true or false",
+        ),
     ],
 )
 def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):
@@ -262,7 +316,7 @@ def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg, monk
     port, asked = _free_port(), []
 
     class Health(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):  # noqa: N802 - the http.server API
+        def do_GET(self):  # the http.server API
             asked.append(self.path)
             self.send_response(200)
             self.end_headers()
@@ -297,20 +351,47 @@ def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
     validate(cfg)
     p = cfg.policy
     assert (p.start, p.reset_replay, p.deterministic, p.retrain_each_episode, p.next_state, p.resample) == (
-        "current", True, True, True, "sample", "step")
+        "current",
+        True,
+        True,
+        True,
+        "sample",
+        "step",
+    )
     assert (cfg.reward.name, cfg.reward.decay, cfg.reward.max_log_var) == ("jrd", 0.1, -1.0)
     e = cfg.env
-    assert (e.cell_size, e.wall_height, e.obs_noise, e.reset_noise_scale, e.position_noise) == (2.0, 6.0, 0.02, 0.1, 0.0)
+    assert (e.cell_size, e.wall_height, e.obs_noise, e.reset_noise_scale, e.position_noise) == (
+        2.0,
+        6.0,
+        0.02,
+        0.1,
+        0.0,
+    )
     assert e.metric.cell_size == 2.0
     assert (p.agent.normalize_states, p.agent.policy_penalty, p.agent.grad_clip, p.real_transitions) == (
-        True, 1e-3, 5.0, "all")  # MAX's agent: normalized states, actor penalty, clipping, every transition
+        True,
+        1e-3,
+        5.0,
+        "all",
+    )  # MAX's agent: normalized states, actor penalty, clipping, every transition
     if scale == "paper":
         assert (p.n_actors, p.horizon, p.episodes, p.random_episodes, p.real_updates, p.fresh_agent) == (
-            128, 50, 50, 3, 100, True)
+            128,
+            50,
+            50,
+            3,
+            100,
+            True,
+        )
     ours = compose_cfg(["env=antmaze", "method=ours", f"scale={scale}"])
     assert ours.reward.space == "next_state"  # the authors' variance, in env units
     wide = compose_cfg(["env=antmaze_wide", "method=max", f"scale={scale}"])
-    assert (wide.env.cell_size, wide.env.wall_height, wide.env.obs_noise, wide.env.metric.cell_size) == (4.0, 2.0, 0.0, 4.0)
+    assert (wide.env.cell_size, wide.env.wall_height, wide.env.obs_noise, wide.env.metric.cell_size) == (
+        4.0,
+        2.0,
+        0.0,
+        4.0,
+    )
 
 
 @pytest.mark.parametrize("method", ["max", "ours", "icm", "rnd"])

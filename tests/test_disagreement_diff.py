@@ -68,7 +68,7 @@ def test_updates_raise_the_variance_of_the_actors_actions_and_leave_the_model_fr
     assert set(stats) == {"diff_reward"} and np.isfinite(stats["diff_reward"]) and stats["diff_reward"] > 0
     for key, value in model.state_dict().items():  # frozen: no step, no gradient reached the model
         torch.testing.assert_close(value, model_before[key], rtol=0, atol=0)
-    for p, g in zip(model.parameters(), grads_before):
+    for p, g in zip(model.parameters(), grads_before, strict=True):
         assert (p.grad is None) == (g is None) and (g is None or torch.equal(p.grad, g))
     changed = [k for k, v in policy.agent.actor.state_dict().items() if not torch.equal(v, actor_before[k])]
     assert changed  # the actor did move

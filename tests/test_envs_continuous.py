@@ -151,7 +151,7 @@ def test_antmaze_cell_count_equals_maxs_get_state_block_count():
     assert m.grid_shape == (7,) and len(antmaze.open_cells(antmaze.U_MAZE_7)) == 7
     centres = np.array([(0, 0), (2, 0), (4, 0), (4, 2), (0, 4), (2, 4), (4, 4)], dtype=float)
     rng = np.random.default_rng(0)
-    for trial in range(40):
+    for _trial in range(40):
         picked = centres[rng.choice(7, size=rng.integers(1, 12))]
         xy = picked + rng.uniform(-0.99, 0.99, size=picked.shape)  # inside the picked cells
         obs = np.zeros((len(xy), 29))
@@ -200,7 +200,7 @@ def test_antmaze_wide_keeps_gymnasium_robotics_geometry():
     cfg = OmegaConf.load(CONF / "antmaze_wide.yaml").env
     kwargs = {k: cfg[k] for k in ("cell_size", "wall_height", "position_noise", "reset_noise_scale", "obs_noise")}
     env = gymnasium.make("hx/AntMaze-v0", **kwargs)
-    for pos, size in block_geoms(env):
+    for _pos, size in block_geoms(env):
         np.testing.assert_allclose(size, [2.0, 2.0, 1.0])  # 4-unit cells, walls 2 high
     m = antmaze.AntMazeCoverage(cell_size=4.0)
     for seed in range(3):

@@ -132,7 +132,7 @@ def test_every_real_transition_reaches_the_reactive_updates():
 
 def test_with_no_penalty_and_no_clipping_the_update_is_sb3s_and_each_term_changes_it():
     env = ImaginationVecEnv(box(OBS, 50.0), box(ACT), n_actors=4, horizon=2)
-    model, obs, act, next_obs = shifted_model()
+    _model, obs, act, next_obs = shifted_model()
     settings = SACSettings(batch_size=32, hidden_sizes=[16], buffer_size=512, learning_rate=3e-3)
 
     def trained(cls, **kw):
@@ -153,7 +153,7 @@ def test_with_no_penalty_and_no_clipping_the_update_is_sb3s_and_each_term_change
 
 def test_gradient_values_are_clipped_before_each_step():
     env = ImaginationVecEnv(box(OBS, 50.0), box(ACT), n_actors=4, horizon=2)
-    model, obs, act, next_obs = shifted_model()
+    _model, obs, act, next_obs = shifted_model()
     agent = make_sac(env, SACSettings(batch_size=32, hidden_sizes=[16], buffer_size=512), device="cpu",
                      cls=ExploreSAC, grad_clip=0.01)
     agent.replay_buffer = real_replay(agent, obs.numpy(), act.numpy(), 100 * np.ones(130, np.float32), next_obs.numpy())

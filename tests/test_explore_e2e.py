@@ -20,13 +20,21 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert f"#/experiments/{run.info.experiment_id}/runs/{run.info.run_id}" in proc.stdout
     out_dir = hx_run.uri.removeprefix("sqlite:///").replace("mlflow.db", "run")
     resume = next(line for line in proc.stdout.splitlines() if "resume with: hx-run " in line)
-    assert resume.endswith(f"env=chain method=ours seed=3 scale=smoke model=ensemble reward=jsd hydra.run.dir={out_dir}")
+    assert resume.endswith(
+        f"env=chain method=ours seed=3 scale=smoke model=ensemble reward=jsd hydra.run.dir={out_dir}"
+    )
     # Hydra's job log holds hx's lines (they go through logging), with time stamps.
     job_log = (Path(out_dir) / "cli.log").read_text()
     assert "[hx.run.lifecycle][INFO] [hx] done in" in job_log
     assert run.info.status == "FINISHED"
     tags = run.data.tags
-    assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == ("ours", "chain", "ensemble", "jsd", "mcts")
+    assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == (
+        "ours",
+        "chain",
+        "ensemble",
+        "jsd",
+        "mcts",
+    )
     assert (tags["seed"], tags["scale"]) == ("3", "smoke")
     assert tags["mlflow.runName"] == "ours-chain-s3-explore"
     assert "git_commit" in tags
@@ -89,9 +97,9 @@ def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_r
     client = MlflowClient(hx_run.uri)
     runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
     children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
-    parent = [r for r in runs if r.data.tags.get("hx.sweep") == "true"][0]
+    parent = next(r for r in runs if r.data.tags.get("hx.sweep") == "true")
     assert sorted(r.info.status for r in children) == ["FAILED", "FINISHED", "FINISHED"]
-    failed = [r for r in children if r.info.status == "FAILED"][0]
+    failed = next(r for r in children if r.info.status == "FAILED")
     assert failed.data.params["env.render_mode"] == "nope"
     assert failed.data.tags["error"].startswith("ValueError")
     assert parent.info.status == "FAILED" and parent.data.tags["hx.failed_jobs"] == "#1"

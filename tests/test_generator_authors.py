@@ -53,7 +53,7 @@ def test_orthogonal_init_makes_every_generator_matrix_orthogonal():
     eye = torch.eye(16)
     for w in gen.hidden_weights[0]:  # (z, 16) square, one per layer generator
         torch.testing.assert_close(w.T @ w, eye, atol=1e-5, rtol=0)
-    for w, bw in zip(gen.head_weights, gen.bias_head_weights):  # (16, in*out + out): orthonormal rows
+    for w, bw in zip(gen.head_weights, gen.bias_head_weights, strict=True):  # (16, in*out + out): orthonormal rows
         whole = torch.cat([w, bw], dim=1)
         torch.testing.assert_close(whole @ whole.T, eye, atol=1e-5, rtol=0)
     assert all(float(b.detach().abs().max()) == 0.0 for b in [*gen.head_biases, *gen.bias_head_biases])
@@ -95,7 +95,7 @@ def test_leaky_relu_target_nets_run_in_place_with_the_same_values_and_gradients(
     torch.testing.assert_close(out, ref)
     g = torch.autograd.grad(out.sum(), [w1, b1])
     g_ref = torch.autograd.grad(ref.sum(), [w1, b1])
-    for a, b in zip(g, g_ref):
+    for a, b in zip(g, g_ref, strict=True):
         torch.testing.assert_close(a, b)
     gen = make(activation="leaky_relu")
     assert gen.sample(2).activation == "leaky_relu"
@@ -139,8 +139,8 @@ def authors_svgd_batch_values(fa, fb, y, alpha, log_bandwidth):
     trained draw's predictions move in."""
     m, n, d = fb.shape
     move = torch.zeros_like(fb)
-    for l in range(n):
-        dist = [[float((fa[i, l] - fb[j, l]).pow(2).sum()) for j in range(m)] for i in range(m)]
+    for x in range(n):
+        dist = [[float((fa[i, x] - fb[j, x]).pow(2).sum()) for j in range(m)] for i in range(m)]
         values = sorted((v for row in dist for v in row), reverse=True)
         h = values[m * m // 2]  # topk(k = m^2 // 2 + 1)'s last value
         if log_bandwidth:
@@ -150,10 +150,10 @@ def authors_svgd_batch_values(fa, fb, y, alpha, log_bandwidth):
             svgd = torch.zeros(d)
             for i in range(m):
                 kappa = math.exp(-dist[i][j] / h)
-                logp_grad = 2.0 * (fb[i, l] - y[i, l])  # d/dB_i of mse_loss(reduction="none").sum()
-                kappa_grad = -2.0 * (fa[i, l] - fb[j, l]) / h * kappa  # d kappa / d A_i
+                logp_grad = 2.0 * (fb[i, x] - y[i, x])  # d/dB_i of mse_loss(reduction="none").sum()
+                kappa_grad = -2.0 * (fa[i, x] - fb[j, x]) / h * kappa  # d kappa / d A_i
                 svgd += kappa * logp_grad + alpha * kappa_grad
-            move[j, l] = -svgd / m  # grad_tensors=svgd, then the optimizer descends
+            move[j, x] = -svgd / m  # grad_tensors=svgd, then the optimizer descends
     return move
 
 

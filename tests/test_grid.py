@@ -59,8 +59,15 @@ def test_it_is_a_finite_env_with_one_hot_states_a_horizon_and_a_coverage_metric(
     check_env(GridEnv())
 
 
-@pytest.mark.parametrize("kwargs, name", [({"width": 1}, "width"), ({"height": 0}, "height"),
-                                          ({"episode_length": 0}, "episode_length"), ({"layout_seed": -1}, "layout_seed")])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"width": 1}, "width"),
+        ({"height": 0}, "height"),
+        ({"episode_length": 0}, "episode_length"),
+        ({"layout_seed": -1}, "layout_seed"),
+    ],
+)
 def test_invalid_arguments_raise(kwargs, name):
     with pytest.raises(ValueError, match=name):
         GridEnv(**kwargs)
@@ -81,7 +88,7 @@ def test_every_method_composes_and_validates_on_the_grid_or_says_why_not(compose
 
 def test_a_discrete_env_whose_class_is_not_a_finite_env_is_refused(compose_cfg):
     cfg = compose_cfg(["env=acrobot", "family=discrete", "method=random", "scale=smoke"])
-    with pytest.raises(ConfigError, match="env.id='hx/Acrobot-v0' .*hx.envs.finite.FiniteEnv"):
+    with pytest.raises(ConfigError, match=r"env.id='hx/Acrobot-v0' .*hx.envs.finite.FiniteEnv"):
         validate(cfg)
 
 

@@ -77,7 +77,9 @@ def imports_of(source: str, module: str, is_package: bool) -> list[tuple[str, in
                 base = ".".join([*anchor, base] if base else anchor)
             for alias in node.names:
                 sub = f"{base}.{alias.name}"
-                is_module = (ROOT / Path(*sub.split("."))).is_dir() or (ROOT / Path(*sub.split("."))).with_suffix(".py").is_file()
+                is_module = (ROOT / Path(*sub.split("."))).is_dir() or (ROOT / Path(*sub.split("."))).with_suffix(
+                    ".py"
+                ).is_file()
                 found.append((sub if is_module else base, node.lineno))
     hx = [(name, line) for name, line in found if name == "hx" or name.startswith(("hx.", "hydra_plugins."))]
     return list(dict.fromkeys(hx))  # ``from m import a, b``: m once
@@ -127,16 +129,19 @@ def test_every_import_of_every_module_follows_the_table(layers):
 def test_the_check_reports_a_forbidden_import_at_any_depth(layers):
     """A made-up policy importing the store (inside a function) and the CLI (under TYPE_CHECKING),
     a model importing the run: each is reported."""
-    policy = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from hx.cli.main import main\n"
-              "def f():\n    from hx.store.tracking import Run\n    return Run\n")
+    policy = (
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from hx.cli.main import main\n"
+        "def f():\n    from hx.store.tracking import Run\n    return Run\n"
+    )
     found = violations("hx.policies.made_up", policy, layers)
     assert any("hx.store.tracking" in v and ":5 " in v for v in found), found
     assert any("hx.cli.main" in v and ":3 " in v for v in found), found
     assert violations("hx.models.made_up", "import hx.run.job\n", layers)
     assert violations("hx.core.made_up", "from hx import experiments\n", layers)  # the core imports nothing
     assert violations("hx.made_up", "", layers) == ["hx.made_up is in no layer of architecture.md's table"]
-    assert not violations("hx.cli.made_up", "from hx.run.lifecycle import run_tracked\nfrom hx import config_dir\n",
-                          layers)
+    assert not violations(
+        "hx.cli.made_up", "from hx.run.lifecycle import run_tracked\nfrom hx import config_dir\n", layers
+    )
 
 
 def test_relative_imports_are_resolved(layers):
@@ -157,7 +162,12 @@ def test_hydra_s_job_is_read_once_and_handed_down():
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.module == "hydra.core.hydra_config":
                 readers.add(module_name(path))
-            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "current"
-                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "Job"):
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "current"
+                and isinstance(node.func.value, ast.Name)
+                and node.func.value.id == "Job"
+            ):
                 callers.add(module_name(path))
     assert readers == {"hx.run.job"} and callers == {"hx.cli.main"}, (readers, callers)

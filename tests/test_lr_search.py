@@ -123,7 +123,7 @@ def test_scores_are_normalised_against_the_reference_job():
     assert objective({"a": 0.5, "b": 0.9}, {"a": 0.0, "b": 0.8}, "gap")[0] == pytest.approx((0.5 + 0.5) / 2)
     assert objective({"a": 0.5}, {"a": 0.25}, "ratio")[0] == pytest.approx(2.0)
     assert objective({"a": 0.5}, {}, "none")[0] == 0.5
-    with pytest.raises(ConfigError, match="hydra.sweeper.search.model.lr.low"):
+    with pytest.raises(ConfigError, match=r"hydra.sweeper.search.model.lr.low"):
         parse_space({"model.lr": {"low": 0, "high": 1e-2}})
 
 

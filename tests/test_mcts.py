@@ -108,7 +108,8 @@ class FakeModels:
 def test_tabulate_against_fake_model():
     env = ChainEnv(n_states=12, layout_seed=4)
     models = FakeModels(env, disagree_at=(5, 1))
-    table = tabulate(models, torch.as_tensor(env.observations()), torch.eye(2), Variance(space="output"))  # the fake disagrees in its output
+    # the fake disagrees in its output
+    table = tabulate(models, torch.as_tensor(env.observations()), torch.eye(2), Variance(space="output"))
     assert models.calls == 1
     assert table.next_state.dtype == torch.long and table.next_state.shape == (12, 2)
     np.testing.assert_array_equal(table.next_state.numpy(), env.transition_table())

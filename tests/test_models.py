@@ -365,7 +365,7 @@ def test_domain_prior_keeps_the_generator_apart_off_the_data():
     """prior_points=domain: the spread on unvisited inputs survives the fit, on visited ones it
     collapses; plain SVGD on the minibatch collapses both (docs/chain.md)."""
     visited, unvisited = _fit_onehot_toy("domain")
-    visited_0, unvisited_0 = _fit_onehot_toy("none")
+    _visited_0, unvisited_0 = _fit_onehot_toy("none")
     assert unvisited > 10 * visited, (visited, unvisited)
     assert unvisited > 3 * unvisited_0, (unvisited, unvisited_0)
 
@@ -473,7 +473,7 @@ def test_domain_likelihood_counts_every_transition_on_its_domain_point():
     with pytest.raises(ValueError, match="not one of the env's domain points"):
         model._counts = None
         model._domain_counts(x + 0.5, y)
-    with pytest.raises(ConfigError, match="model.likelihood='domain' is not allowed"):
+    with pytest.raises(ConfigError, match=r"model.likelihood='domain' is not allowed"):
         Generator.check_params({"svgd": "functional", "measurement": "box", "likelihood": "domain"})
 
 
@@ -485,13 +485,13 @@ def test_paired_repel_direction_is_the_svgd_sum_over_the_reference_draw():
     fa, fb, y = (torch.randn(4, 3, 2, generator=g) for _ in range(3))
     phi, _ = paired_direction(fa, fb, y, 0.5, 1.0, form="repel")
     expected = torch.zeros_like(fb)
-    for l in range(3):
-        dist = torch.tensor([[float((fb[j, l] - fa[i, l]).pow(2).sum()) for j in range(4)] for i in range(4)])
+    for x in range(3):
+        dist = torch.tensor([[float((fb[j, x] - fa[i, x]).pow(2).sum()) for j in range(4)] for i in range(4)])
         h = dist.flatten().median()
         for j in range(4):
             for i in range(4):
                 k = torch.exp(-dist[i, j] / h)
-                expected[j, l] += k * (-2.0) * (fb[i, l] - y[i, l]) + 0.5 * k * (2.0 / h) * (fb[j, l] - fa[i, l])
+                expected[j, x] += k * (-2.0) * (fb[i, x] - y[i, x]) + 0.5 * k * (2.0 / h) * (fb[j, x] - fa[i, x])
     assert torch.allclose(phi, expected / 4, atol=1e-5)
     only_repulsion, _ = paired_direction(fa, fb, fb, 1.0, 1.0, form="repel")  # zero residuals: the repulsion alone
     centre = fa.mean(0, keepdim=True)
@@ -519,7 +519,7 @@ def test_functional_svgd_measures_in_a_box_around_the_data_on_continuous_inputs(
 
 
 def test_functional_svgd_needs_a_finite_domain_only_when_asked():
-    with pytest.raises(ConfigError, match="model.measurement='domain' is not allowed"):
+    with pytest.raises(ConfigError, match=r"model.measurement='domain' is not allowed"):
         Generator.check_env({"svgd": "functional", "measurement": "domain"}, family="continuous", env="acrobot")
     Generator.check_env({"svgd": "functional", "measurement": "box"}, family="continuous", env="acrobot")
 
@@ -555,7 +555,8 @@ def test_validation_messages():
         make(Ensemble, ensemble_size=0)
     with pytest.raises(ValueError, match=r"model.lr=-1 is not allowed: expected a number > 0"):
         make(Ensemble, lr=-1)
-    with pytest.raises(ValueError, match=r"model.activation='gelu' is not allowed: expected tanh, relu, swish or leaky_relu"):
+    with pytest.raises(ValueError,
+                       match=r"model.activation='gelu' is not allowed: expected tanh, relu, swish or leaky_relu"):
         make(Ensemble, activation="gelu")
     with pytest.raises(ValueError, match="repulsion"):
         make(Generator, repulsion=-1.0)

@@ -161,7 +161,7 @@ def test_table1_notebook_from_the_presets(run_notebook):
 
 def test_table1_notebook_from_a_sweeps_params(run_notebook, sweeps):
     _, parents = sweeps
-    nb, out = run_notebook("table1", HX_SWEEP_PARENT=parents["table2"])
+    _nb, out = run_notebook("table1", HX_SWEEP_PARENT=parents["table2"])
     rows = {r[0]: r[1:] for r in markdown_rows((out / "table1_runs.md").read_text())}
     assert rows[""] == [label for _, label in paper.TABLE1_METHODS]
     assert rows["learning rate"] == ["1e-3", "no runs", "no runs", "no runs", "3e-4"]  # ours and sac ran

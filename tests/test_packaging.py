@@ -89,7 +89,7 @@ def test_optional_packages_are_extras_not_core_dependencies():
     project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
     core = " ".join(project["dependencies"])
     extras = project["optional-dependencies"]
-    for package, (dist, extra) in OPTIONAL.items():
+    for _package, (dist, extra) in OPTIONAL.items():
         assert dist not in core, f"{dist} is a core dependency; the base install must run the chain without it"
         assert any(req.startswith(dist) for req in extras[extra]), (extra, dist)
     assert any(req.startswith("mujoco") for req in extras["robotics"])  # hx[robotics] alone is enough

@@ -45,5 +45,5 @@ def test_sigma_tracks_the_target_action_distance(target, moves):
 
 
 def test_bad_noise_settings_name_the_key():
-    with pytest.raises(ValueError, match="task_agent.adaptation"):
+    with pytest.raises(ValueError, match=r"task_agent.adaptation"):
         agent(adaptation=1.0)

@@ -25,12 +25,18 @@ def _hx_run(tmp, *args: str, run_dir: str = "run") -> subprocess.CompletedProces
 
 def _report(tmp, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
-    return subprocess.run([sys.executable, "-m", "hx.analysis.report", *args, "--uri", f"sqlite:///{tmp / 'mlflow.db'}"],
-                          cwd=tmp, env=env, capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "hx.analysis.report", *args, "--uri", f"sqlite:///{tmp / 'mlflow.db'}"],
+        cwd=tmp,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def _hx_lines(text: str) -> list[str]:
-    return [line[line.index("[hx]"):] for line in text.splitlines() if "[hx]" in line]
+    return [line[line.index("[hx]") :] for line in text.splitlines() if "[hx]" in line]
 
 
 def _saved_model_matches(path) -> None:
@@ -54,16 +60,25 @@ def test_a_saved_model_loads_back_with_equal_parameters_and_predictions(tmp_path
 
     from hx.core.config import build
 
-    node = OmegaConf.create({"_target_": "hx.models.ensemble.Ensemble", "ensemble_size": 3, "hidden_sizes": [8],
-                             "fit": {"steps": 5, "batch_size": 4}})
+    node = OmegaConf.create(
+        {
+            "_target_": "hx.models.ensemble.Ensemble",
+            "ensemble_size": 3,
+            "hidden_sizes": [8],
+            "fit": {"steps": 5, "batch_size": 4},
+        }
+    )
     model = build(node, obs_dim=2, act_dim=1, device="cpu")
     obs, act = torch.randn(20, 2), torch.randn(20, 1)
     model.fit(obs, act, obs + act)
-    path = save_learners(tmp_path / MODEL_FILE, {"model": (model, "model", node, {"obs_dim": 2, "act_dim": 1})},
-                         (obs, act, obs + act))
+    path = save_learners(
+        tmp_path / MODEL_FILE, {"model": (model, "model", node, {"obs_dim": 2, "act_dim": 1})}, (obs, act, obs + act)
+    )
     loaded = load_learners(path)["model"]
     assert type(loaded) is type(model)
-    assert all(torch.equal(a, b) for a, b in zip(model.state_dict().values(), loaded.state_dict().values()))
+    assert all(
+        torch.equal(a, b) for a, b in zip(model.state_dict().values(), loaded.state_dict().values(), strict=True)
+    )
     x, a = torch.randn(7, 2), torch.randn(7, 1)
     assert torch.equal(model.sample().predict(x, a).next_obs, loaded.sample().predict(x, a).next_obs)
     assert save_learners(tmp_path / "none.pt", {}, (obs, act, obs)) is None and not (tmp_path / "none.pt").exists()
@@ -118,9 +133,25 @@ def test_hx_watch_with_a_video_prints_no_xdg_message(acrobot):
     tmp, _, run = acrobot
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
     env.pop("SDL_VIDEODRIVER", None)
-    proc = subprocess.run([sys.executable, "-m", "hx.cli.watch", run.info.run_id, "--episodes", "1", "--video",
-                           str(tmp / "w.mp4"), "--uri", f"sqlite:///{tmp / 'mlflow.db'}"], cwd=tmp, env=env,
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hx.cli.watch",
+            run.info.run_id,
+            "--episodes",
+            "1",
+            "--video",
+            str(tmp / "w.mp4"),
+            "--uri",
+            f"sqlite:///{tmp / 'mlflow.db'}",
+        ],
+        cwd=tmp,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "XDG_RUNTIME_DIR" not in proc.stdout + proc.stderr and (tmp / "w.mp4").is_file()
 
@@ -128,16 +159,25 @@ def test_hx_watch_with_a_video_prints_no_xdg_message(acrobot):
 # ---- item 2: the Python API ----------------------------------------------------------------
 def test_the_api_runs_loads_and_reads_a_run(acrobot, tmp_path, capsys):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    run_id = api.run(["env=chain", "method=ours", "scale=smoke"], tracking_uri=uri, run_dir=tmp_path / "run",
-                     cwd=tmp_path)
+    run_id = api.run(
+        ["env=chain", "method=ours", "scale=smoke"], tracking_uri=uri, run_dir=tmp_path / "run", cwd=tmp_path
+    )
     out = capsys.readouterr().out
     assert "[hx] done in" in out  # hx-run's own lines, printed as they come
     client = MlflowClient(uri)
     (run,) = client.search_runs(["1"])
     assert run.info.run_id == run_id and run.info.status == "FINISHED"
     # the same directory again: hx-run reports the finished run and runs nothing
-    assert api.run(["env=chain", "method=ours", "scale=smoke"], tracking_uri=uri, run_dir=tmp_path / "run",
-                   cwd=tmp_path, quiet=True) == run_id
+    assert (
+        api.run(
+            ["env=chain", "method=ours", "scale=smoke"],
+            tracking_uri=uri,
+            run_dir=tmp_path / "run",
+            cwd=tmp_path,
+            quiet=True,
+        )
+        == run_id
+    )
     assert len(client.search_runs(["1"])) == 1 and not capsys.readouterr().out
     with pytest.raises(api.RunFailed) as failed:
         api.run(["method=ours_"], tracking_uri=uri, cwd=tmp_path, quiet=True)
@@ -146,7 +186,7 @@ def test_the_api_runs_loads_and_reads_a_run(acrobot, tmp_path, capsys):
 
     model = api.load_model(run_id, uri)
     assert type(model).__name__ == "Generator"
-    with pytest.raises(FileNotFoundError, match="logged no task_policy.zip or policy.zip"):
+    with pytest.raises(FileNotFoundError, match=r"logged no task_policy.zip or policy.zip"):
         api.load_policy(run_id, uri)  # MCTS has no weights
     steps, values = api.curves(run_id, "transitions_explored", uri)
     assert steps.tolist() == [1, 2] and values.shape == (2,) and 0 < values[0] <= values[1] <= 1
@@ -178,8 +218,9 @@ def test_hx_report_drops_a_duplicate_run_says_so_and_filters_by_scale(tmp_path):
     row = [line for line in proc.stdout.splitlines() if line.startswith("random")]
     assert len(row) == 1 and row[0].split()[1] == "1", proc.stdout  # seeds: 1, not 3
     dropped = [line.strip() for line in proc.stdout.splitlines() if "duplicate run(s) dropped" in line]
-    assert len(dropped) == 1 and dropped[0].startswith("One run counted per (method, env, seed, scale and every "
-                                                       "other override): 2 duplicate run(s) dropped")
+    assert len(dropped) == 1 and dropped[0].startswith(
+        "One run counted per (method, env, seed, scale and every other override): 2 duplicate run(s) dropped"
+    )
     assert "Runs at scale=smoke." in proc.stdout
     assert "2 duplicate run(s) dropped" in (tmp_path / "rep" / "chain.md").read_text()
 
@@ -188,7 +229,8 @@ def test_hx_report_drops_a_duplicate_run_says_so_and_filters_by_scale(tmp_path):
     assert other.returncode == 1 and not (tmp_path / "r3").exists()
     assert other.stderr.strip().splitlines() == [
         "hx-report: none of every run with kind=explore, env=chain (no chain sweep in the store) (3 runs) is at "
-        "scale=paper; their scales: smoke"]
+        "scale=paper; their scales: smoke"
+    ]
 
 
 # ---- item 4: a sweep ends with its summary --------------------------------------------------
@@ -202,10 +244,15 @@ def test_a_sweep_ends_with_the_table_hx_report_prints_for_it_logged_on_its_paren
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     (parent,) = client.search_runs(["1"], "tags.`hx.sweep` = 'true'")
     said = [line for line in _hx_lines(proc.stdout) if "summary" in line]
-    assert said == [f"[hx] the sweep's summary above is `hx-report chain --parent {parent.info.run_id} --uri "
-                    f"sqlite:///{tmp_path / 'mlflow.db'}`"]
+    assert said == [
+        f"[hx] the sweep's summary above is `hx-report chain --parent {parent.info.run_id} --uri "
+        f"sqlite:///{tmp_path / 'mlflow.db'}`"
+    ]
     logged = {a.path for a in client.list_artifacts(parent.info.run_id, "report/chain")}
     assert logged == {"report/chain/chain.md", "report/chain/chain.csv", "report/chain/chain.png"}
     assert parent.info.status == "FINISHED"
     assert sorted(p.name for p in (tmp_path / "sweep" / "report" / "chain").iterdir()) == [
-        "chain.csv", "chain.md", "chain.png"]
+        "chain.csv",
+        "chain.md",
+        "chain.png",
+    ]

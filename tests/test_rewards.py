@@ -9,6 +9,7 @@ import torch
 
 from hx.models.prediction import Prediction
 from hx.rewards import JRD, JSD, Variance
+import itertools
 
 E, B, D = 5, 4, 3
 
@@ -29,7 +30,7 @@ def test_zero_on_agreement_and_monotone_in_spread(reward):
     for v in values:
         assert v.shape == (B,)
     assert values[0].abs().max() < 1e-6
-    for smaller, larger in zip(values[:-1], values[1:]):
+    for smaller, larger in itertools.pairwise(values):
         assert (larger > smaller).all()
 
 

@@ -144,7 +144,7 @@ def test_rnd_fit_lowers_reward_on_visited_states_not_on_far_ones_target_fixed():
     for k, v in rnd.target.state_dict().items():
         assert torch.equal(v, target_before[k]), k
     assert all(not p.requires_grad for p in rnd.target.parameters())
-    assert any(not torch.equal(p, q) for p, q in zip(rnd.predictor.parameters(), predictor_before))
+    assert any(not torch.equal(p, q) for p, q in zip(rnd.predictor.parameters(), predictor_before, strict=True))
     # the standardizer was refit on the visited next states
     torch.testing.assert_close(rnd.obs_norm.mean, visited.mean(0))
 
@@ -168,7 +168,7 @@ def test_rnd_from_scratch_resets_the_predictor_only():
     data = torch.randn(40, 4)
     rnd.fit(None, None, data)
     rnd.fit(None, None, data)
-    assert all(torch.equal(p, q) for p, q in zip(rnd.target.parameters(), target))
+    assert all(torch.equal(p, q) for p, q in zip(rnd.target.parameters(), target, strict=True))
 
 
 def test_rnd_rejects_bad_arguments():

@@ -121,7 +121,7 @@ def test_real_transitions_enter_the_agents_buffer_in_rows_of_n_envs():
 def test_imagination_policy_update_trains_an_agent_that_acts_in_the_real_action_space():
     model, obs, act, next_obs = fitted()
     buffer = TransitionBuffer(OBS, ACT, capacity=256)
-    for row in zip(obs, act, next_obs):
+    for row in zip(obs, act, next_obs, strict=True):
         buffer.add(*row)
     policy = ImaginationSAC(observation_space=box(OBS), action_space=box(ACT), model=model, reward=Variance(),
                             sac={"batch_size": 16, "hidden_sizes": [16], "buffer_size": 2000},
@@ -282,5 +282,5 @@ def test_follow_mean_steps_every_actor_to_the_models_mean():
     torch.testing.assert_close(next_state, pred.next_obs.mean(0))
     torch.testing.assert_close(reward, Variance()(pred, next_state))
     assert (reward > 0).all()  # hx's variance is across the models, not of the repeated mean
-    with pytest.raises(ValueError, match="policy.follow"):
+    with pytest.raises(ValueError, match=r"policy.follow"):
         ImaginationVecEnv(box(OBS), box(ACT), n_actors=3, horizon=2, follow="best")

@@ -299,7 +299,8 @@ def test_each_job_takes_its_retry_timeout_from_the_config(monkeypatch):
     from omegaconf import OmegaConf
 
     monkeypatch.setattr(tracking, "RETRY_TIMEOUT_S", tracking.RETRY_TIMEOUT_S)
-    sweep_parent.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": 12}}), task_function=None)
+    cfg = OmegaConf.create({"tracking": {"retry_timeout_s": 12}})
+    sweep_parent.SweepParentRun().on_job_start(cfg, task_function=None)
     assert tracking.RETRY_TIMEOUT_S == 12.0
     with pytest.raises(ValueError, match=r"tracking.retry_timeout_s=-1: expected a number of seconds >= 0"):
         sweep_parent.SweepParentRun().on_job_start(OmegaConf.create({"tracking": {"retry_timeout_s": -1}}))

@@ -22,7 +22,7 @@ def sweep_params(name: str) -> dict[str, list[str]]:
 @pytest.mark.parametrize("name,jobs", SWEEPS.items())
 def test_every_job_of_a_sweep_composes_and_validates(compose_cfg, name, jobs):
     params = sweep_params(name)
-    grid = [dict(zip(params, values)) for values in itertools.product(*params.values())]
+    grid = [dict(zip(params, values, strict=True)) for values in itertools.product(*params.values())]
     assert len(grid) == jobs
     seen = set()
     for job in grid:

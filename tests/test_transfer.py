@@ -114,27 +114,39 @@ def test_an_earlier_exploration_run_is_reused(transfer):
 
 
 def test_a_missing_or_unfit_exploration_run_fails_before_any_run_opens(transfer, tmp_path):
-    with pytest.raises(ConfigError, match="explore_run_id='nope' is not allowed: expected the id of an exploration run"):
+    with pytest.raises(
+        ConfigError, match="explore_run_id='nope' is not allowed: expected the id of an exploration run"
+    ):
         transfer("method=disagreement", "experiment.explore_run_id=nope")
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("hx")
     assert experiment is None or client.search_runs([experiment.experiment_id]) == []
     client, other = transfer("env=acrobot", "experiment=explore", "method=random")
-    with pytest.raises(ConfigError, match="expected an exploration run of env=halfcheetah; that run explored env=acrobot"):
+    with pytest.raises(
+        ConfigError, match="expected an exploration run of env=halfcheetah; that run explored env=acrobot"
+    ):
         transfer("method=disagreement", f"experiment.explore_run_id={other.info.run_id}")
     assert [r.info.run_id for r in client.search_runs([other.info.experiment_id])] == [other.info.run_id]
 
 
-@pytest.mark.parametrize("overrides,text", [
-    (["env=chain", "experiment=transfer"], "env=chain"),
-    (["env=halfcheetah", "method=random"], "experiment=explore"),
-    (["env=acrobot", "method=sac", "experiment=explore"], "policy='none' is not allowed: experiment=explore needs"),
-    (["env=halfcheetah", "method=psne", "task_agent.adaptation=1"], "task_agent.adaptation=1 is not allowed"),
-    (["env=halfcheetah", "method=ours", "task_agent=rnd_bonus"], "task_agent=rnd_bonus adds the bonus of hx.rewards.rnd.RND"),
-    (["env=halfcheetah", "transfer.eval_every=0"], "transfer.eval_every=0"),
-    (["env=halfcheetah", "scale=smoke", "method=ours", "transfer.total_steps=300"],
-     "transfer.total_steps=300 is not allowed: expected more than the exploration (200) and warm-up (100)"),
-])
+@pytest.mark.parametrize(
+    "overrides,text",
+    [
+        (["env=chain", "experiment=transfer"], "env=chain"),
+        (["env=halfcheetah", "method=random"], "experiment=explore"),
+        (["env=acrobot", "method=sac", "experiment=explore"], "policy='none' is not allowed: experiment=explore needs"),
+        (["env=halfcheetah", "method=psne", "task_agent.adaptation=1"], "task_agent.adaptation=1 is not allowed"),
+        (
+            ["env=halfcheetah", "method=ours", "task_agent=rnd_bonus"],
+            "task_agent=rnd_bonus adds the bonus of hx.rewards.rnd.RND",
+        ),
+        (["env=halfcheetah", "transfer.eval_every=0"], "transfer.eval_every=0"),
+        (
+            ["env=halfcheetah", "scale=smoke", "method=ours", "transfer.total_steps=300"],
+            "transfer.total_steps=300 is not allowed: expected more than the exploration (200) and warm-up (100)",
+        ),
+    ],
+)
 def test_transfer_mismatches_fail_at_start_up(compose_cfg, overrides, text):
     with pytest.raises(ConfigError, match=re.escape(text)):
         validate(compose_cfg(overrides))
@@ -151,8 +163,10 @@ def test_the_task_agents_buffer_before_training_holds_exactly_the_warm_up(transf
     def learn(self, *args, **kwargs):
         if "actor" in seen_source and "buffer" not in seen:  # the task agent (after the transfer)
             seen["buffer"] = self.replay_buffer.size()
-            seen["actor_matches"] = all(torch.equal(a, b) for a, b in zip(self.actor.state_dict().values(),
-                                                                           seen_source["actor"].values()))
+            seen["actor_matches"] = all(
+                torch.equal(a, b)
+                for a, b in zip(self.actor.state_dict().values(), seen_source["actor"].values(), strict=True)
+            )
         return original(self, *args, **kwargs)
 
     seen_source = {}

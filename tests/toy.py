@@ -25,6 +25,6 @@ def fitted(cls=Ensemble, members: int = 4, seed: int = 0):
 
 def buffer_of(obs, act, next_obs) -> TransitionBuffer:
     buffer = TransitionBuffer(obs.shape[1], act.shape[1], capacity=256)
-    for row in zip(obs, act, next_obs):
+    for row in zip(obs, act, next_obs, strict=True):
         buffer.add(*row)
     return buffer

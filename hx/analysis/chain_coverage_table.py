@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from statistics import median
-from typing import Sequence
+from collections.abc import Sequence
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, summarize

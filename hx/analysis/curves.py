@@ -11,18 +11,18 @@ import csv
 import io
 import zlib
 from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from hx.analysis import paper  # noqa: E402
-from hx.analysis.aggregate import Curve, as_bool, group, mean_curve  # noqa: E402
-from hx.analysis.store import metric_history  # noqa: E402
-from hx.analysis.table_format import METHOD_ORDER, method_sort_key  # noqa: E402
+from hx.analysis import paper
+from hx.analysis.aggregate import Curve, as_bool, group, mean_curve
+from hx.analysis.store import metric_history
+from hx.analysis.table_format import METHOD_ORDER, method_sort_key
 
 COVERAGE_KEYS = ("coverage", "transitions_explored", "states_visited")
 EPISODE_KEYS = ("transitions_explored", "states_visited")  # the chain logs per episode
@@ -42,7 +42,7 @@ def color(method: str | None):
 def label(by: Sequence[str], values: tuple) -> str:
     """``ours``, ``ours (warm-up)``, ...: the values of ``by``; a warm-up flag reads as "(warm-up)"."""
     parts = []
-    for key, value in zip(by, values):
+    for key, value in zip(by, values, strict=True):
         if key.endswith("warmup"):
             if as_bool(value):
                 parts.append("(warm-up)")
@@ -89,7 +89,7 @@ def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = 
     ``by`` (the method), line style by the second (e.g. warm-up: solid, none: dashed)."""
     n = max(1, len(curves))
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 3.6), squeeze=False)
-    for ax, (panel_value, series) in zip(axes[0], curves.items()):
+    for ax, (panel_value, series) in zip(axes[0], curves.items(), strict=False):  # no curves: one empty panel
         styles: dict[str, str] = {}
         for values, curve in series.items():
             if len(values) > 1 and by[1].endswith("warmup"):
@@ -144,7 +144,7 @@ def to_csv(curves: dict[str | None, dict[tuple, Curve]], by: Sequence[str] = ("m
     writer.writerow(["panel", "label", "step", "mean", "std", "n"])
     for panel_value, series in curves.items():
         for values, c in series.items():
-            for s, m, sd, k in zip(c.steps, c.mean, c.std, c.n):
+            for s, m, sd, k in zip(c.steps, c.mean, c.std, c.n, strict=True):
                 writer.writerow([panel_value, label(by, values), f"{s:g}", f"{m:.6g}",
                                  "" if np.isnan(sd) else f"{sd:.6g}", int(k)])
     return buf.getvalue()

@@ -8,7 +8,7 @@ the fraction of runs whose final coverage exceeds each threshold, pooled over en
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -50,7 +50,7 @@ def coverage_profiles(runs: Sequence, taus: np.ndarray | None = None) -> dict[st
     groups, _ = _groups(runs)
     taus = np.linspace(0.0, 1.0, 101) if taus is None else taus
     by_method: dict[str, list[list[float]]] = {}
-    for (env, method), rs in groups.items():
+    for (_env, method), rs in groups.items():
         by_method.setdefault(method, []).append([r.data.metrics["final_coverage"] for r in rs])
     return {m: performance_profile(by_method[m], taus) for m in sorted(by_method, key=method_sort_key)}
 
@@ -76,7 +76,7 @@ def exploration(runs: Sequence, source: str = "") -> Table:
         counts = [r.data.metrics[key] for r in rs]
         stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
         robust = stratified_ci([counts])
-        seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts))
+        seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts, strict=True))
         scales = ",".join(sorted({r.data.tags.get("scale", "?") for r in rs}))
         rows.append([env, method, key[len("final_"):], seeds, stats.format(2), robust.format(2), coverage.format(3),
                      scales])

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize

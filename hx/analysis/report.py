@@ -25,7 +25,7 @@ import argparse
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
 
 from hx.analysis import store
 from hx.analysis.store import NoRuns
@@ -167,7 +167,8 @@ def cmd_chain(args) -> None:
     table = _noted(chain(selection.runs, source=selection.source), selection)
     if not table.rows:
         raise NoRuns(f"none of {selection.source} logged final_transitions_explored (a chain explore run)")
-    fig = coverage_curves(selection.runs, "transitions_explored", client=client, title="The chain: transitions explored")
+    fig = coverage_curves(selection.runs, "transitions_explored", client=client,
+                          title="The chain: transitions explored")
     md = table.markdown() + "\n![transitions explored vs episodes](chain.png)\n"
     paths = _write("chain", _out(args, "chain"), {"chain.md": md, "chain.csv": table.csv()}, {"chain.png": fig})
     _finish(client, args, "chain", table.text(), paths, selection.parent_id)
@@ -189,12 +190,14 @@ def cmd_explore(args) -> None:
     table = _noted(exploration(runs, source=selection.source), selection)
     if not table.rows:
         hint = "; the chain's table is `hx-report chain`" if args.env == "chain" else ""
-        raise NoRuns(f"no finished exploration run of a continuous env among {selection.source} "
-                     f"({len(runs)} runs){hint}")
+        raise NoRuns(
+            f"no finished exploration run of a continuous env among {selection.source} ({len(runs)} runs){hint}"
+        )
     fig = profile_plot(runs)
     md = table.markdown() + "\n![performance profile of final coverage](explore.png)\n"
-    paths = _write("explore", _out(args, "explore"), {"explore.md": md, "explore.csv": table.csv()},
-                   {"explore.png": fig})
+    paths = _write(
+        "explore", _out(args, "explore"), {"explore.md": md, "explore.csv": table.csv()}, {"explore.png": fig}
+    )
     _finish(client, args, "explore", table.text(), paths, selection.parent_id)
 
 
@@ -230,8 +233,9 @@ def cmd_curves(args) -> None:
         raise NoRuns(f"none of {selection.source} logged coverage, transitions_explored or eval/return")
     lines += [f"- {note}" for note in selection.notes] + [""]
     text = "\n".join(lines) + "\n"
-    paths = _write("curves", _out(args, "curves"), {"curves.md": text, "curves.csv": "\n".join(csv_parts) + "\n"},
-                   figures)
+    paths = _write(
+        "curves", _out(args, "curves"), {"curves.md": text, "curves.csv": "\n".join(csv_parts) + "\n"}, figures
+    )
     _finish(client, args, "curves", text, paths, selection.parent_id)
 
 
@@ -239,19 +243,33 @@ SWEEP_TABLES = {"chain": "chain", "table1": "table1", "table2": "table2"}  # swe
 FALLBACK_TABLES = ("chain", "explore", "table2", "curves")  # else the first that finds runs it reads
 
 
-def sweep_summary(uri: str, parent_id: str, sweep_name: str | None, out: Path, experiment: str = "hx",
-                  log: bool = True) -> str | None:
+def sweep_summary(
+    uri: str, parent_id: str, sweep_name: str | None, out: Path, experiment: str = "hx", log: bool = True
+) -> str | None:
     """The table ``hx-report`` prints for the sweep whose parent run is ``parent_id``: the sweep's own
     (``experiment=chain`` -> ``hx-report chain``, table1, table2), else the first of chain, explore,
     table2, curves that finds runs it reads. Printed, written under ``out/<name>`` and (``log``) logged
     on the parent run under ``report/<name>``, as ``hx-report <name> --parent ID`` does; the command's
     name, or None when no table reads the sweep's runs."""
-    commands = {"table1": cmd_table1, "table2": cmd_table2, "chain": cmd_chain, "explore": cmd_explore,
-                "curves": cmd_curves}
+    commands = {
+        "table1": cmd_table1,
+        "table2": cmd_table2,
+        "chain": cmd_chain,
+        "explore": cmd_explore,
+        "curves": cmd_curves,
+    }
     names = [SWEEP_TABLES[sweep_name]] if sweep_name in SWEEP_TABLES else list(FALLBACK_TABLES)
     for name in names:
-        args = argparse.Namespace(uri=uri, experiment=experiment, parent=parent_id, sweep=None, scale=None,
-                                  env=None, out=str(Path(out) / name), no_log=not log)
+        args = argparse.Namespace(
+            uri=uri,
+            experiment=experiment,
+            parent=parent_id,
+            sweep=None,
+            scale=None,
+            env=None,
+            out=str(Path(out) / name),
+            no_log=not log,
+        )
         try:
             commands[name](args)
         except NoRuns:
@@ -262,23 +280,35 @@ def sweep_summary(uri: str, parent_id: str, sweep_name: str | None, out: Path, e
 
 def parser() -> argparse.ArgumentParser:
     doc = __doc__.replace("``", "")
-    top = argparse.ArgumentParser(prog="hx-report", description=doc.split("\n\n")[0][len("hx-report: "):],
-                                  formatter_class=argparse.RawDescriptionHelpFormatter,
-                                  epilog="\n\n".join(doc.split("\n\n")[1:]))
+    top = argparse.ArgumentParser(
+        prog="hx-report",
+        description=doc.split("\n\n")[0][len("hx-report: ") :],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n\n".join(doc.split("\n\n")[1:]),
+    )
     sub = top.add_subparsers(dest="command", required=True)
-    helps = {"table1": "Table 1: SAC hyper-parameters per method (from configs; from runs with --parent/--sweep)",
-             "table2": "Table 2: HalfCheetah return after transfer, beside the published values",
-             "chain": "episodes to full coverage of the chain per method",
-             "curves": "coverage and return curves (mean +- std over seeds) of one sweep",
-             "explore": "final count per env and method of pure-exploration runs (mean +- std, IQM [95% CI] "
-                        "over seeds) and a performance profile"}
-    for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain),
-                          ("curves", cmd_curves), ("explore", cmd_explore)):
+    helps = {
+        "table1": "Table 1: SAC hyper-parameters per method (from configs; from runs with --parent/--sweep)",
+        "table2": "Table 2: HalfCheetah return after transfer, beside the published values",
+        "chain": "episodes to full coverage of the chain per method",
+        "curves": "coverage and return curves (mean +- std over seeds) of one sweep",
+        "explore": "final count per env and method of pure-exploration runs (mean +- std, IQM [95% CI] "
+        "over seeds) and a performance profile",
+    }
+    for name, command in (
+        ("table1", cmd_table1),
+        ("table2", cmd_table2),
+        ("chain", cmd_chain),
+        ("curves", cmd_curves),
+        ("explore", cmd_explore),
+    ):
         p = sub.add_parser(name, help=helps[name].replace("%", "%%"), description=helps[name])  # help is %-formatted
         p.add_argument("--uri", help="MLflow tracking URI (default: $MLFLOW_TRACKING_URI, else ./mlflow.db)")
         p.add_argument("--experiment", default="hx", help="MLflow experiment (tracking.experiment; default hx)")
         p.add_argument("--parent", metavar="RUN_ID", help="a sweep's parent run: read its children")
-        p.add_argument("--sweep", metavar="NAME", help="read the newest sweep of this name (chain, table1, table2, sweep)")
+        p.add_argument(
+            "--sweep", metavar="NAME", help="read the newest sweep of this name (chain, table1, table2, sweep)"
+        )
         p.add_argument("--out", metavar="DIR", help=f"where to write the files (default reports/{name})")
         p.add_argument("--no-log", action="store_true", help="do not log the files on the sweep's parent run")
         p.add_argument("--scale", help="only the runs of this scale (smoke, small, paper; the tag scale)")

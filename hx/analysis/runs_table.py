@@ -21,7 +21,7 @@ from hx.analysis.export import ExportedRun, load_exports
 
 def first_step(run: ExportedRun, metric: str, level: float) -> int | None:
     """The first logged step at which ``metric`` is at least ``level``; None if never."""
-    for step, value in zip(*run.curve(metric)):
+    for step, value in zip(*run.curve(metric), strict=True):
         if value >= level - 1e-9:
             return step
     return None

@@ -126,7 +126,7 @@ def unique_runs(runs: list) -> tuple[list, list]:
     preferred = sorted(known, key=lambda r: (r.info.status != "FINISHED", -(r.info.start_time or 0)))
     kept_ids = {e.run_id for e in dedupe([read_run(None, r, metrics=False) for r in preferred])[0]}
     keep = ["overrides" not in r.data.tags or r.info.run_id in kept_ids for r in runs]
-    return [r for r, k in zip(runs, keep) if k], [r for r, k in zip(runs, keep) if not k]
+    return [r for r, k in zip(runs, keep, strict=True) if k], [r for r, k in zip(runs, keep, strict=True) if not k]
 
 
 def metric_history(client, run_id: str, key: str) -> tuple[np.ndarray, np.ndarray]:

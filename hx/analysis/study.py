@@ -84,8 +84,10 @@ def load_study(path: Path, root: Path | None = None) -> Study:
         grid = group.get("grid") or {}
         keys = list(grid)
         for combo in itertools.product(*(grid[k] for k in keys)):
-            values = dict(zip(keys, combo))
-            overrides = [f"{k}={_value(v)}" for k, v in values.items()] + common + [str(o) for o in group.get("overrides", [])]
+            values = dict(zip(keys, combo, strict=True))
+            overrides = (
+                [f"{k}={_value(v)}" for k, v in values.items()] + common + [str(o) for o in group.get("overrides", [])]
+            )
             jobs.append(Job(_job_name(group["name"], values), tuple(overrides)))
     names = [j.name for j in jobs]
     doubled = sorted({n for n in names if names.count(n) > 1})
@@ -105,7 +107,7 @@ def _start(job: Job, work: Path) -> subprocess.Popen:
     run_dir.mkdir(parents=True, exist_ok=True)
     command = [*_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    log = open(work / f"{job.name}.log", "a")  # noqa: SIM115 - closed with the process
+    log = open(work / f"{job.name}.log", "a")  # closed with the process
     proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
     (work / f"{job.name}.pid").write_text(str(proc.pid))
     return proc
@@ -167,9 +169,11 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) 
         else:
             pending.append(job)
     total, failed = len(pending), 0
-    print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
-          f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
-          flush=True)
+    print(
+        f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
+        f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
+        flush=True,
+    )
     running: dict[Job, tuple[subprocess.Popen, float]] = {}
     done = 0
     while pending or running:
@@ -186,13 +190,20 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) 
             minutes = (time.time() - began) / 60
             if proc.returncode == 0:
                 path = _export(study, job, work)
-                print(f"[study] {done}/{total} {job.name} finished in {minutes:.1f} min; exported to {path}", flush=True)
+                print(
+                    f"[study] {done}/{total} {job.name} finished in {minutes:.1f} min; exported to {path}", flush=True
+                )
             else:
                 failed += 1
-                print(f"[study] {done}/{total} {job.name} FAILED (exit {proc.returncode}) after {minutes:.1f} min; "
-                      f"its log: {work / job.name}.log", flush=True)
-    print(f"[study] {study.name}: {total - failed} of {total} jobs finished, {failed} failed; exports in {study.export}",
-          flush=True)
+                print(
+                    f"[study] {done}/{total} {job.name} FAILED (exit {proc.returncode}) after {minutes:.1f} min; "
+                    f"its log: {work / job.name}.log",
+                    flush=True,
+                )
+    print(
+        f"[study] {study.name}: {total - failed} of {total} jobs finished, {failed} failed; exports in {study.export}",
+        flush=True,
+    )
     return failed
 
 
@@ -206,8 +217,14 @@ def group_commands(path: Path, scale: str | None = None, launcher: str | None = 
     commands = []
     for group in spec["groups"]:
         grid = " ".join(f"{k}={','.join(_value(v) for v in values)}" for k, values in (group.get("grid") or {}).items())
-        words = ["hx-run -m", *(f"hydra/launcher={launcher}",) * (launcher is not None), grid, *common,
-                 *[str(o) for o in group.get("overrides", [])], f"++experiment.sweep={spec['name']}_{group['name']}"]
+        words = [
+            "hx-run -m",
+            *(f"hydra/launcher={launcher}",) * (launcher is not None),
+            grid,
+            *common,
+            *[str(o) for o in group.get("overrides", [])],
+            f"++experiment.sweep={spec['name']}_{group['name']}",
+        ]
         commands.append(" ".join(w for w in words if w))
     return commands
 
@@ -233,13 +250,20 @@ def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Pa
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hx.analysis.study", description=__doc__.split("\n")[0])
-    parser.add_argument("command", choices=["run", "status", "commands", "export", "reexport"],
-                        help="run the missing jobs here; status; commands: one hx-run -m per group (for a "
-                             "cluster); export: the missing jobs from the runs of --uri; reexport: rewrite "
-                             "the exports of the jobs whose run directories are under --work")
+    parser.add_argument(
+        "command",
+        choices=["run", "status", "commands", "export", "reexport"],
+        help="run the missing jobs here; status; commands: one hx-run -m per group (for a "
+        "cluster); export: the missing jobs from the runs of --uri; reexport: rewrite "
+        "the exports of the jobs whose run directories are under --work",
+    )
     parser.add_argument("study", type=Path, help="the study file, e.g. studies/fidelity2.yaml")
-    parser.add_argument("--work", type=Path, default=Path.home() / "hx-studies",
-                        help="where the jobs' output directories and MLflow store go (outside the checkout)")
+    parser.add_argument(
+        "--work",
+        type=Path,
+        default=Path.home() / "hx-studies",
+        help="where the jobs' output directories and MLflow store go (outside the checkout)",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="jobs at a time (default 2)")
     parser.add_argument("--only", default=None, help="run only the jobs whose name starts with this")
     parser.add_argument("--scale", default=None, help="commands: the scale to sweep at (default: the study's)")
@@ -264,7 +288,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     work = args.work / study.name
     if args.command == "reexport":
-        done = [j for j in study.jobs if study.exported(j).is_file() and (work / j.name / "hx" / "mlflow_run_id").is_file()]
+        done = [
+            j for j in study.jobs if study.exported(j).is_file() and (work / j.name / "hx" / "mlflow_run_id").is_file()
+        ]
         for job in done:
             _export(study, job, work)
         print(f"[study] re-exported {len(done)} jobs from {work}")

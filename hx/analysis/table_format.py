@@ -36,7 +36,7 @@ class Table:
 
     def text(self) -> str:
         widths = [max(len(str(r[j])) for r in [self.header, *self.rows]) for j in range(len(self.header))]
-        line = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
+        line = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip()  # noqa: E731
         out = [self.title, "", line(self.header), "  ".join("-" * w for w in widths)]
         out += [line(r) for r in self.rows]
         if self.notes:

@@ -64,8 +64,10 @@ def _check_not_a_sweep(job: Job) -> None:
 
     if job.sweep_params:
         command = " ".join(shlex.quote(w) for w in ("hx-run", "-m", *job.overrides))
-        raise ConfigError(f"this config is a sweep over {', '.join(job.sweep_params)} (hydra.sweeper.params), and hx-run "
-                          f"without -m would run one job of it; run the sweep with: {command}")
+        raise ConfigError(
+            f"this config is a sweep over {', '.join(job.sweep_params)} (hydra.sweeper.params), and hx-run "
+            f"without -m would run one job of it; run the sweep with: {command}"
+        )
 
 
 def _validate_and_run(cfg: DictConfig, job: Job) -> float | None:
@@ -100,8 +102,7 @@ def main() -> None:
         raise SystemExit(2)
     hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
     if ("--cfg" in args or "-c" in args) and "--resolve" not in args:
-        print("[hx] ${...} interpolations are shown as written; add --resolve for their values",
-              file=sys.stderr)
+        print("[hx] ${...} interpolations are shown as written; add --resolve for their values", file=sys.stderr)
 
 
 if __name__ == "__main__":

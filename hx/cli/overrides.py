@@ -80,7 +80,7 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
         return None
     try:
         parsed = OverridesParser.create().parse_overrides(words)
-    except Exception:  # noqa: BLE001 - a syntax error: Hydra's own message says it best
+    except Exception:  # a syntax error: Hydra's own message says it best
         return None
     conf = Path(conf_dir)
     extra, opaque = _search_dirs(parsed)
@@ -106,8 +106,13 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     try:
         with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
             cfg = compose(config_name="config", overrides=choices)
-    except Exception:  # noqa: BLE001 - an unknown option: Hydra names it and lists the options
+    except Exception:  # an unknown option: Hydra names it and lists the options
         return None
+    return _missing_key_message(cfg, keys, groups)
+
+
+def _missing_key_message(cfg: DictConfig, keys: list, groups: set[str]) -> str | None:
+    """The message for the first of ``keys`` (overrides) that the composed ``cfg`` lacks, else None."""
     for override in keys:
         name = override.key_or_group
         if OmegaConf.select(cfg, name, default=_ABSENT, throw_on_missing=False) is not _ABSENT:

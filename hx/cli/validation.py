@@ -2,21 +2,22 @@
 compute starts, and fails with the key, the value and what is allowed."""
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import ClassVar
 
 from hydra.utils import get_class
 from omegaconf import DictConfig
 
 from hx.core.config import ConfigError, env_kwargs, is_set, values
 from hx.cli.overrides import group_options
-from hx.core.params import Declared, Int, refuse
+from hx.core.params import Declared, Int, Rule, refuse
 from hx.policies.sac_agent import SACSettings
 
 
 class TopLevel(Declared):
     """The top-level keys of a job's config."""
 
-    PARAMS = {"seed": Int(0)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"seed": Int(0)}
 
 
 def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:

@@ -57,7 +57,7 @@ def watch(run_id: str, uri: str, episodes: int = 3, video: Path | None = None, s
     client = MlflowClient(tracking_uri=uri)
     try:
         client.get_run(run_id)
-    except Exception:  # noqa: BLE001 - any lookup failure: no such run here
+    except Exception:  # any lookup failure: no such run here
         raise Refused(f"no run {run_id!r} in the store at {uri}") from None
     with tempfile.TemporaryDirectory() as tmp:
         config, policy_zip = _artifacts(client, run_id, Path(tmp))

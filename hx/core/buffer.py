@@ -25,7 +25,9 @@ class TransitionBuffer:
 
     def add(self, obs, act, next_obs) -> None:
         if self.size == self._obs.shape[0]:
-            self._obs, self._act, self._next = (torch.cat([t, torch.zeros_like(t)]) for t in (self._obs, self._act, self._next))
+            self._obs, self._act, self._next = (
+                torch.cat([t, torch.zeros_like(t)]) for t in (self._obs, self._act, self._next)
+            )
         i = self.size
         self._obs[i] = torch.as_tensor(obs, dtype=torch.float32)
         self._act[i] = torch.as_tensor(act, dtype=torch.float32)
@@ -47,7 +49,7 @@ class TransitionBuffer:
         n = state["obs"].shape[0]
         capacity = max(n, self._obs.shape[0])
         self._obs, self._act, self._next = (
-            torch.zeros(capacity, t.shape[1], device=self.device) for t in (self._obs, self._act, self._next))
-        self._obs[:n], self._act[:n], self._next[:n] = (
-            state[k].to(self.device) for k in ("obs", "act", "next_obs"))
+            torch.zeros(capacity, t.shape[1], device=self.device) for t in (self._obs, self._act, self._next)
+        )
+        self._obs[:n], self._act[:n], self._next[:n] = (state[k].to(self.device) for k in ("obs", "act", "next_obs"))
         self.size = n

@@ -14,6 +14,7 @@ command resumes. A second Ctrl-C before that boundary interrupts at once (Keyboa
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 import os
 import re
 import signal
@@ -21,13 +22,13 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 
 from hx.core.console import get as _get_log
-from hx.core.params import Declared, Int
+from hx.core.params import Declared, Int, Rule
 from hx.core.rng_state import global_rng_state, set_global_rng_state
 
 log = _get_log(__name__)
@@ -95,7 +96,7 @@ class Checkpoints(Declared):
     """
 
     GROUP = "checkpoint"
-    PARAMS = {"every": Int(0), "keep": Int(1)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"every": Int(0), "keep": Int(1)}
 
     def __init__(self, directory: str | os.PathLike, every: int, keep: int = 2) -> None:
         self.check_params({"every": every, "keep": keep})
@@ -229,7 +230,7 @@ class Checkpoints(Declared):
             try:
                 payload = torch.load(path, map_location="cpu", weights_only=True)
                 step, state = int(payload["step"]), from_safe(payload["state"])
-            except Exception as err:  # noqa: BLE001 - any failure to read means "not usable"
+            except Exception as err:  # any failure to read means "not usable"
                 reason = f"{type(err).__name__}: {str(err).splitlines()[0][:200] if str(err) else ''}"
                 self.rejected.append((path, reason))
                 log.warning(f"[hx] checkpoint {path} is unusable ({reason}); trying the one before it")

@@ -26,7 +26,7 @@ class _Console(logging.Handler):
         try:
             stream.write(self.format(record) + "\n")
             stream.flush()
-        except Exception:  # noqa: BLE001 - logging must never stop a run
+        except Exception:  # logging must never stop a run
             self.handleError(record)
 
 

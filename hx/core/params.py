@@ -89,7 +89,7 @@ class Num(Rule):
         return f"null or {words}" if self.optional else words
 
 
-def Int(low: int = 1, **kwargs: Any) -> Num:  # noqa: N802 - reads as a type in PARAMS
+def Int(low: int = 1, **kwargs: Any) -> Num:  # reads as a type in PARAMS
     """An integer >= ``low``."""
     return Num(low=low, integer=True, closed=True, **kwargs)
 

@@ -65,7 +65,7 @@ def set_env_rng_state(env, state: dict) -> None:
     envs = _envs_within(env)
     if len(envs) != len(state["envs"]):
         raise ValueError(f"checkpoint holds the generators of {len(state['envs'])} envs, this env has {len(envs)}")
-    for e, s in zip(envs, state["envs"]):
+    for e, s in zip(envs, state["envs"], strict=True):
         if s is not None:
             set_generator_state(e.np_random, s)
     set_generator_state(env.action_space.np_random, state["action_space"])

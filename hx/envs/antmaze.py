@@ -66,7 +66,7 @@ def _build_maze(*, maze_map, cell_size: float, wall_height: float, position_nois
     from gymnasium_robotics.utils.mujoco_utils import MujocoModelNames
 
     class SizedAntMaze(AntMazeEnv):
-        def __init__(self) -> None:  # noqa: D401 - AntMazeEnv's constructor with the sizes as arguments
+        def __init__(self) -> None:  # AntMazeEnv's constructor with the sizes as arguments
             ant_xml = path.join(path.dirname(sys.modules[AntEnv.__module__].__file__), "assets/ant.xml")
             MazeEnv.__init__(self, agent_xml_path=ant_xml, maze_map=maze_map, maze_size_scaling=cell_size,
                              maze_height=wall_height / cell_size, reward_type="sparse",
@@ -114,7 +114,8 @@ class AntMazeExploreEnv(gymnasium.Env):
         render_mode: passed to the ant.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 20}  # 1 / dt
+    metadata: dict[str, Any] = {  # noqa: RUF012 - gym.Env: an instance attribute
+        "render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 20}  # 1 / dt
 
     def __init__(self, maze_map: list[list[int | str]] | None = None, cell_size: float = CELL_SIZE,
                  wall_height: float = WALL_HEIGHT, position_noise: float = 0.0, reset_noise_scale: float = 0.1,
@@ -152,7 +153,7 @@ class AntMazeExploreEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        obs, info = self.maze_env.reset(seed=seed, options=options)
+        obs, _info = self.maze_env.reset(seed=seed, options=options)
         return self._flat(obs), {}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:

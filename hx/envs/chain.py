@@ -5,13 +5,14 @@ flip per state of which action moves right [supp, "Toy Chain Environment"]; docs
 """
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
 
 from hx.envs.finite import FiniteEnv
-from hx.core.params import Int
+from hx.core.params import Int, Rule
 
 #: Reward for arriving in state 0 (the near, small reward of NChain).
 SMALL_REWARD = 0.001
@@ -41,8 +42,9 @@ class ChainEnv(FiniteEnv):
         ValueError: on an argument out of range, naming it, its value and what is allowed.
     """
 
-    metadata = {"render_modes": ["ansi"], "render_fps": 4}
-    PARAMS = {"n_states": Int(2), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
+    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 - gym.Env: an instance attribute
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "n_states": Int(2), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
 
     def __init__(
         self,

@@ -6,13 +6,14 @@ loop, MCTS in the tabulated models and the coverage metric read it only through
 """
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
 
 from hx.envs.finite import FiniteEnv
-from hx.core.params import Int
+from hx.core.params import Int, Rule
 
 #: The four moves as (dx, dy): up, down, left, right.
 MOVES = np.array([[0, 1], [0, -1], [-1, 0], [1, 0]], dtype=np.int64)  # (4, 2)
@@ -42,8 +43,9 @@ class GridEnv(FiniteEnv):
         ValueError: on an argument out of range, naming it, its value and what is allowed.
     """
 
-    metadata = {"render_modes": ["ansi"], "render_fps": 4}
-    PARAMS = {"width": Int(2), "height": Int(1), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
+    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 - gym.Env: an instance attribute
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "width": Int(2), "height": Int(1), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
 
     def __init__(self, width: int = 5, height: int = 5, layout_seed: int = 0, episode_length: int | None = None,
                  render_mode: str | None = None) -> None:

@@ -39,7 +39,7 @@ class HandBlockExploreEnv(gymnasium.Env):
         render_mode: passed to the gymnasium-robotics env.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 25}  # noqa: RUF012 - gym.Env: an instance attribute
 
     def __init__(self, randomize_initial_rotation: bool = True, render_mode: str | None = None) -> None:
         import_robotics("hand_block")
@@ -97,7 +97,7 @@ def _observation_index(hand: Any) -> np.ndarray:
 
     model, nq = hand.model, hand.model.nq
     robot = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in hand._model_names.joint_names]
-    robot = [j for j, n in zip(robot, hand._model_names.joint_names) if n.startswith("robot")]
+    robot = [j for j, n in zip(robot, hand._model_names.joint_names, strict=True) if n.startswith("robot")]
     assert (model.jnt_type[robot] == mujoco.mjtJoint.mjJNT_HINGE).all(), "expected hinge joints only"
     block = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "object:joint")
     q0, v0 = model.jnt_qposadr[block], model.jnt_dofadr[block]

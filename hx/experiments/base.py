@@ -7,6 +7,7 @@ A new experiment subclasses :class:`Experiment` and overrides what differs; ``ru
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
@@ -14,7 +15,7 @@ from omegaconf import DictConfig
 
 from hx.core.config import values
 
-from hx.core.params import Declared, Int, refuse
+from hx.core.params import Declared, Int, Rule, refuse
 
 if TYPE_CHECKING:
     from hx.core.checkpoint import Resume
@@ -66,7 +67,7 @@ class Experiment(Declared):
 class Steps(Experiment):
     """An experiment with an exploration stage counted in env steps, a random warm-up first."""
 
-    PARAMS = {"steps": Int(1), "warmup_steps": Int(0), "log_every": Int(1)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"steps": Int(1), "warmup_steps": Int(0), "log_every": Int(1)}
 
     @classmethod
     def check_steps(cls, cfg: DictConfig) -> None:

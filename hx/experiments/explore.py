@@ -8,11 +8,14 @@ what they share: the keys of ``conf/experiment/explore.yaml`` and the need for a
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 from omegaconf import DictConfig
 
 from hx.core.config import is_set
 from hx.experiments.base import Steps
-from hx.core.params import Flag, Int, refuse
+from hx.core.params import Flag, Int, Rule, refuse
 
 
 class Explore(Steps):
@@ -23,7 +26,7 @@ class Explore(Steps):
     both, as the one yaml holds them all.
     """
 
-    PARAMS = {"episodes": Int(1), "stop_when_complete": Flag()}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"episodes": Int(1), "stop_when_complete": Flag()}
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:

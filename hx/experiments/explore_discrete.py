@@ -9,6 +9,7 @@ The env is read only through :class:`hx.envs.finite.FiniteEnv`, the policy only 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,6 +47,43 @@ class ExploreResult:
     visits: np.ndarray | None = None  # (S, A) times each (state, action) pair was tried
 
 
+def _restore(resume: Resume, env: gym.Env, policy: FinitePolicy, refits: Refits,
+             coverage: FiniteCoverage) -> tuple[int, int, ExploreResult]:
+    """Set the loop's parts to the checkpoint's state; its last episode, its step and the result so far."""
+    saved = resume.state
+    coverage.set_state(saved["coverage"])
+    refits.buffer.set_state(saved["buffer"])
+    refits.set_state(saved["refits"])
+    policy.set_state(saved["policy"])
+    result = ExploreResult(**saved["result"])
+    env.reset()  # a fresh env must be reset once; the generators below make this the next reset
+    set_env_rng_state(env, saved["env"])
+    resume.restore_rng()
+    return saved["episode"], saved["step"], result
+
+
+def _log_episode(episode: int, result: ExploreResult, coverage: FiniteCoverage, refits: Refits, mlflow_run: Run,
+                 bar: tqdm) -> None:
+    """An episode's coverage values into the result's curves, with the learners' losses into MLflow."""
+    values = coverage.values()
+    for name, value in values.items():
+        result.curves.setdefault(name, []).append(value)
+    losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
+    mlflow_run.log_metrics({**values, **losses}, step=episode)
+    headline, value = next(iter(values.items()))
+    bar.set_postfix(episode=episode, **{headline: f"{value:.3f}"})
+
+
+def _after_step(refits: Refits, step: int, resume: Resume | None, state: Callable[[], dict]) -> None:
+    """Refit when due; a diverged fit's message names the state saved for it (with ``resume``)."""
+    try:
+        refits.after_step(step)
+    except Diverged as err:
+        if resume is not None:
+            err.args = (f"{err} (its state: {resume.checkpoints.save_failed(step, state())})",)
+        raise
+
+
 def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage: FiniteCoverage, *,
                    episodes: int, stop_when_complete: bool, seed: int, mlflow_run: Run,
                    resume: Resume | None = None) -> ExploreResult:
@@ -66,16 +104,7 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
                 "result": {"curves": result.curves, "episodes_to_full": result.episodes_to_full}}
 
     if resume is not None and resume.resumed:
-        saved = resume.state
-        done, step = saved["episode"], saved["step"]
-        coverage.set_state(saved["coverage"])
-        buffer.set_state(saved["buffer"])
-        refits.set_state(saved["refits"])
-        policy.set_state(saved["policy"])
-        result = ExploreResult(**saved["result"])
-        env.reset()  # a fresh env must be reset once; the generators below make this the next reset
-        set_env_rng_state(env, saved["env"])
-        resume.restore_rng()
+        done, step, result = _restore(resume, env, policy, refits, coverage)
     bar = tqdm(total=episodes * horizon, initial=step, unit="step", desc="explore", dynamic_ncols=True,
                mininterval=1.0)
     for episode in range(done + 1, episodes + 1):
@@ -89,23 +118,12 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
             buffer.add(obs, actions[action], next_obs)
             coverage.update(now, action, after)
             step += 1
-            try:
-                refits.after_step(step)
-            except Diverged as err:
-                if resume is not None:
-                    err.args = (f"{err} (its state: {resume.checkpoints.save_failed(step, state())})",)
-                raise
+            _after_step(refits, step, resume, state)
             obs, now = next_obs, after
             bar.update(1)
             if terminated or truncated:
                 break
-        values = coverage.values()
-        for name, value in values.items():
-            result.curves.setdefault(name, []).append(value)
-        losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
-        mlflow_run.log_metrics({**values, **losses}, step=episode)
-        headline, value = next(iter(values.items()))
-        bar.set_postfix(episode=episode, **{headline: f"{value:.3f}"})
+        _log_episode(episode, result, coverage, refits, mlflow_run, bar)
         if coverage.complete and result.episodes_to_full is None:
             result.episodes_to_full = episode
             if stop_when_complete:
@@ -157,7 +175,8 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     model_file = save_learners(hx_dir(out_dir) / MODEL_FILE, entries, refits.buffer.tensors())
     if model_file is not None:
         mlflow_run.log_artifact(model_file)
-    full = f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full else "not every transition tried"
+    full = (f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full
+            else "not every transition tried")
     shown = ", ".join(f"{name.replace('_', ' ')} {value:.3f}" for name, value in final.items())
     kept = f"; {MODEL_FILE} ({', '.join(entries)}) saved as a run artifact" if model_file else ""
     print(f"[hx] {cfg.method.name} on {cfg.env.name}: {shown} after {episodes} episodes ({full}){kept}")
@@ -183,8 +202,12 @@ class ExploreDiscrete(Explore):
         super().check(cfg)
         env_cls = env_class(cfg.env.id)
         if not (isinstance(env_cls, type) and issubclass(env_cls, FiniteEnv)):
-            refuse("env.id", cfg.env.id, f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
-                                         "be a finite env (a subclass of hx.envs.finite.FiniteEnv)")
+            refuse(
+                "env.id",
+                cfg.env.id,
+                f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
+                "be a finite env (a subclass of hx.envs.finite.FiniteEnv)",
+            )
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

@@ -12,11 +12,14 @@ steps; docs/diagnostics.md); with ``experiment.video``, an episode of each polic
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 import tempfile
 from pathlib import Path
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
+import torch
 from omegaconf import DictConfig
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
@@ -27,7 +30,7 @@ from hx.core.rng_state import set_env_rng_state
 from hx.core.config import ConfigError, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
-from hx.experiments.video import videos_for
+from hx.experiments.video import Videos, videos_for
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.explore_sac import set_state_normalization, state_normalization
 from hx.policies.sac_agent import SACSettings, make_sac
@@ -39,7 +42,7 @@ from hx.store.tracking import Run
 from hx.core.utils import resolve_device, seed_everything
 from hx.core.paths import hx_dir
 from hx.experiments.base import Steps
-from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Text, refuse
+from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
 
@@ -96,33 +99,14 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     device = resolve_device(cfg.device)
     exp, tr = cfg.experiment, cfg.transfer
     training = resume.state if resume is not None and resume.resumed and "task" in resume.state else None
-    source, explored, warmed = None, 0, 0
-    stats = None  # the exploration agent's state normalization (mean, std), which the task agent keeps, frozen
-    normalized = False
-    if training is not None:
-        explored, warmed = training["task"]["explored"], training["task"]["warmed"]
-        normalized = bool(training["task"].get("normalized_states", False))
-    elif is_set(cfg.policy):
-        if exp.explore_run_id:
-            source, explored = load_exploration(mlflow_run, exp.explore_run_id, device)
-            mlflow_run.set_tag("explore_run_id", exp.explore_run_id)
-        else:
-            found = explore(cfg, mlflow_run, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
-                            resume=resume)
-            save_exploration(found, cfg, mlflow_run, out_dir, videos)
-            source, explored = found.policy.agent, found.steps
-        stats = state_normalization(source)
-        normalized = stats is not None
-
+    # stats: the exploration agent's state normalization (mean, std), which the task agent keeps, frozen
+    source, explored, warmed, stats, normalized = _exploration(cfg, mlflow_run, out_dir, resume, training, videos,
+                                                               device)
     settings = SACSettings.create(tr.agent)
     make_env = lambda: gym.make(cfg.env.id, **env_kwargs(cfg.env))  # noqa: E731
     env = make_env()
     task = build_with(cfg.task_agent)  # how the task agent learns: plain SAC, PSNE, SAC + RND bonus
-    reward = None if task.needs_reward is None else \
-        build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
-    env = task.wrap_env(env, reward)
-    if settings.reward_scale != 1.0:
-        env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
+    env = _task_env(env, cfg, task, settings, device)
     if training is None:
         env.action_space.seed(cfg.seed)
     random_warmup = tr.warmup_steps if (tr.warmup and not is_set(cfg.policy)) else 0
@@ -160,13 +144,7 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
         evaluations.evaluate_now(offset)  # the transferred policy before any task training
         agent.env.seed(cfg.seed)
     else:
-        load_agent_state(agent, training["agent"])
-        task.set_state(training["task"]["task_agent"])
-        done = training["task"]["evaluations"]
-        evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
-        evaluations.bar.update(agent.num_timesteps)
-        set_env_rng_state(env, training["env"])
-        resume.restore_rng()
+        _restore_training(training, agent, task, evaluations, env, resume)
     callbacks = [evaluations, DumpWhenDue(task_log)] + ([checkpointing] if checkpointing is not None else [])
     try:
         agent.learn(total_timesteps=remaining - agent.num_timesteps, callback=callbacks,
@@ -174,6 +152,60 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     finally:
         evaluations.close()
 
+    return _report(cfg, mlflow_run, out_dir, agent, evaluations, videos,
+                   explored=explored, warmed=warmed, random_warmup=random_warmup)
+
+
+def _exploration(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None, training: dict | None,
+                 videos: Videos | None, device: torch.device) -> tuple[Any, int, int, Any, bool]:
+    """The exploration stage's outcome: the exploration agent (None when resumed in the task stage or
+    the method has none), its env steps, the warm-up steps already taken, its state normalization
+    (None without one) and whether the task agent normalizes states."""
+    exp = cfg.experiment
+    if training is not None:
+        task = training["task"]
+        return None, task["explored"], task["warmed"], None, bool(task.get("normalized_states", False))
+    if not is_set(cfg.policy):
+        return None, 0, 0, None, False
+    if exp.explore_run_id:
+        source, explored = load_exploration(mlflow_run, exp.explore_run_id, device)
+        mlflow_run.set_tag("explore_run_id", exp.explore_run_id)
+    else:
+        found = explore(cfg, mlflow_run, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
+                        resume=resume)
+        save_exploration(found, cfg, mlflow_run, out_dir, videos)
+        source, explored = found.policy.agent, found.steps
+    stats = state_normalization(source)
+    return source, explored, 0, stats, stats is not None
+
+
+def _task_env(env: gym.Env, cfg: DictConfig, task: Any, settings: SACSettings, device: torch.device) -> gym.Env:
+    """The task stage's env: the task agent's wrapper (with its intrinsic reward, if it needs one),
+    then the SAC settings' reward scale."""
+    reward = None if task.needs_reward is None else \
+        build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
+    env = task.wrap_env(env, reward)
+    if settings.reward_scale != 1.0:
+        env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
+    return env
+
+
+def _restore_training(training: dict, agent: Any, task: Any, evaluations: Evaluations, env: gym.Env,
+                      resume: Resume) -> None:
+    """A resumed task stage: the agent, the task agent, the evaluations so far and the RNG states."""
+    load_agent_state(agent, training["agent"])
+    task.set_state(training["task"]["task_agent"])
+    done = training["task"]["evaluations"]
+    evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
+    evaluations.bar.update(agent.num_timesteps)
+    set_env_rng_state(env, training["env"])
+    resume.restore_rng()
+
+
+def _report(cfg: DictConfig, mlflow_run: Run, out_dir: Path, agent: Any, evaluations: Evaluations,
+            videos: Videos | None, *, explored: int, warmed: int, random_warmup: int) -> float:
+    """Log the final and best returns, save the task policy and its returns' figure (and video); the final return."""
+    tr = cfg.transfer
     returns = evaluations.returns
     mlflow_run.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=tr.total_steps)
     files = hx_dir(out_dir)
@@ -197,16 +229,17 @@ class TransferStage(Declared):
     """The keys of ``transfer.*``, the task stage; ``transfer.agent`` is a SAC set (SACSettings)."""
 
     GROUP = "transfer"
-    PARAMS = {"total_steps": Int(1), "eval_every": Int(1), "eval_episodes": Int(1), "warmup_steps": Int(0),
-              "warmup": Flag()}
-    NESTED = {"agent": SACSettings}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "total_steps": Int(1), "eval_every": Int(1), "eval_episodes": Int(1), "warmup_steps": Int(0),
+        "warmup": Flag()}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": SACSettings}
 
 
 class Transfer(Steps):
     """``experiment=transfer`` [supp A.4]: explore (or reuse ``experiment.explore_run_id``), then
     train the task agent (``task_agent``) on the env's reward from the exploration policy's actor."""
 
-    PARAMS = {"explore_run_id": AnyOf(OneOf(None), Text())}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"explore_run_id": AnyOf(OneOf(None), Text())}
     reused_run_key = "experiment.explore_run_id"
     reused_run_artifacts = ("policy.zip", "buffer.npz")
     uses_task_agent = True
@@ -235,8 +268,9 @@ class Transfer(Steps):
         explored = 0 if cfg.experiment.explore_run_id else int(cfg.experiment.steps)
         warmed = int(tr.warmup_steps) if tr.warmup else 0
         if int(tr.total_steps) - explored - warmed < 1:
-            refuse("transfer.total_steps", tr.total_steps, f"expected more than the exploration ({explored}) and "
-                                                           f"warm-up ({warmed}) steps it counts: none would be left to train")
+            refuse("transfer.total_steps", tr.total_steps,
+                   f"expected more than the exploration ({explored}) and warm-up ({warmed}) steps it counts: "
+                   "none would be left to train")
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

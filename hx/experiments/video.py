@@ -20,8 +20,9 @@ from __future__ import annotations
 import importlib.util
 import os
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -29,12 +30,14 @@ import torch
 from omegaconf import DictConfig
 
 from hx.core.config import env_kwargs
-from hx.core.params import Declared, Flag, Int, refuse
+from hx.core.params import Declared, Flag, Int, Rule, refuse
 from hx.store.tracking import Run
 from hx.core.paths import hx_dir
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
-MOVIEPY_HINT = "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"
+MOVIEPY_HINT = (
+    "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"
+)
 
 
 def offscreen() -> None:
@@ -58,23 +61,31 @@ class Videos(Declared):
     """
 
     GROUP = "experiment"
-    PARAMS = {"video": Flag(), "video_length": Int(0)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"video": Flag(), "video_length": Int(0)}
 
     @classmethod
     def check_env(cls, env: str, env_cls: type | None) -> None:
         """Refuse ``experiment.video=true`` on an env that cannot render images, or without moviepy."""
         modes = list(getattr(env_cls, "metadata", {}).get("render_modes", []))
         if "rgb_array" not in modes:
-            refuse("experiment.video", True, f"env={env} cannot render images (its render modes: {modes or 'none'}); "
-                                             "videos need an env that renders rgb_array: acrobot (the base install "
-                                             "renders it), or halfcheetah, antmaze, hand_block (with their "
-                                             "extras); or experiment.video=false")
+            refuse(
+                "experiment.video",
+                True,
+                f"env={env} cannot render images (its render modes: {modes or 'none'}); "
+                "videos need an env that renders rgb_array: acrobot (the base install "
+                "renders it), or halfcheetah, antmaze, hand_block (with their "
+                "extras); or experiment.video=false",
+            )
         if importlib.util.find_spec("moviepy") is None:
-            refuse("experiment.video", True, f"recording needs the Python package moviepy, which is not installed: "
-                                             f"{MOVIEPY_HINT}")
+            refuse(
+                "experiment.video",
+                True,
+                f"recording needs the Python package moviepy, which is not installed: {MOVIEPY_HINT}",
+            )
 
-    def __init__(self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, mlflow_run: Run,
-                 seed: int) -> None:
+    def __init__(
+        self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, mlflow_run: Run, seed: int
+    ) -> None:
         self.check_params({"video_length": video_length})
         self.make_env, self.video_length = make_env, int(video_length)
         self.folder, self.mlflow_run, self.seed = Path(folder), mlflow_run, int(seed)
@@ -97,19 +108,23 @@ class Videos(Declared):
             env.reset(seed=self.seed + VIDEO_SEED_OFFSET)
             frame = env.render()
         except Exception as err:
-            raise RuntimeError(f"experiment.video=true, but this env cannot render here ({type(err).__name__}: "
-                               f"{err}); MuJoCo renders offscreen with MUJOCO_GL=egl (or osmesa)") from err
+            raise RuntimeError(
+                f"experiment.video=true, but this env cannot render here ({type(err).__name__}: "
+                f"{err}); MuJoCo renders offscreen with MUJOCO_GL=egl (or osmesa)"
+            ) from err
         finally:
             env.close()
         if not isinstance(frame, np.ndarray) or frame.ndim != 3:
-            raise RuntimeError(f"experiment.video=true, but the env's render() gave {type(frame).__name__}, "
-                               "not an (H, W, 3) image")
+            raise RuntimeError(
+                f"experiment.video=true, but the env's render() gave {type(frame).__name__}, not an (H, W, 3) image"
+            )
 
     def record(self, act: Callable[[np.ndarray], np.ndarray], name: str) -> Path:
         """One episode of ``act(obs) -> action`` as ``video/<name>-episode-0.mp4``; the file written."""
         folder = self.folder / name
-        env = gym.wrappers.RecordVideo(self._env(), str(folder), episode_trigger=lambda episode: episode == 0,
-                                       name_prefix=name)
+        env = gym.wrappers.RecordVideo(
+            self._env(), str(folder), episode_trigger=lambda episode: episode == 0, name_prefix=name
+        )
         state = torch.random.get_rng_state(), np.random.get_state(), random.getstate()
         try:
             obs, _ = env.reset(seed=self.seed + VIDEO_SEED_OFFSET)
@@ -126,8 +141,10 @@ class Videos(Declared):
         if not path.is_file():
             raise RuntimeError(f"RecordVideo wrote no {path}")
         self.mlflow_run.log_artifact(path, "video")
-        print(f"[hx] video of the {name} policy ({frames} frames) saved to {path}, logged as run artifact "
-              f"video/{path.name}")
+        print(
+            f"[hx] video of the {name} policy ({frames} frames) saved to {path}, logged as run artifact "
+            f"video/{path.name}"
+        )
         return path
 
 
@@ -151,8 +168,12 @@ def videos_for(cfg: DictConfig, mlflow_run: Run, out_dir: Path) -> Videos | None
     if not cfg.experiment.get("video", False):
         return None
     kwargs = env_kwargs(cfg.env)
-    videos = Videos(lambda **extra: gym.make(cfg.env.id, **kwargs, **extra),
-                    video_length=int(cfg.experiment.get("video_length", 0)), folder=hx_dir(out_dir) / "video",
-                    mlflow_run=mlflow_run, seed=int(cfg.seed))
+    videos = Videos(
+        lambda **extra: gym.make(cfg.env.id, **kwargs, **extra),
+        video_length=int(cfg.experiment.get("video_length", 0)),
+        folder=hx_dir(out_dir) / "video",
+        mlflow_run=mlflow_run,
+        seed=int(cfg.seed),
+    )
     videos.probe()
     return videos

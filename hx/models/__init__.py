@@ -11,6 +11,15 @@ from hx.models.prediction import Prediction
 from hx.models.sampled_models import SampledModels
 
 __all__ = [
-    "DynamicsModel", "Ensemble", "FitSchedule", "Generator", "IndexSampler", "MaxEnsemble",
-    "Prediction", "SampledModels", "StaticEnsemble", "Standardizer", "ensemble_forward",
+    "DynamicsModel",
+    "Ensemble",
+    "FitSchedule",
+    "Generator",
+    "IndexSampler",
+    "MaxEnsemble",
+    "Prediction",
+    "SampledModels",
+    "Standardizer",
+    "StaticEnsemble",
+    "ensemble_forward",
 ]

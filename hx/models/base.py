@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from typing import Sequence
+from collections.abc import Sequence
+from typing import ClassVar
 
 import torch
 from torch import nn
@@ -14,7 +15,7 @@ from hx.models.minibatch_indices import IndexSampler
 from hx.models.normalizer import Standardizer
 from hx.models.sampled_models import SampledModels
 from hx.models.schedule import FitSchedule, Refitted
-from hx.core.params import Declared, Flag, Int, Num, OneOf, Sizes
+from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, Sizes
 from hx.core.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
@@ -51,11 +52,12 @@ class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
 
     probabilistic: bool = False
     GROUP = "model"
-    PARAMS = {"obs_dim": Int(1), "act_dim": Int(0), "ensemble_size": Int(1), "hidden_sizes": Sizes(),
-              "activation": OneOf(*ACTIVATIONS), "target": OneOf(*TARGETS), "normalize": Flag(),
-              "lr": Num(low=0), "weight_decay": Num(low=0, closed=True), "decoupled_weight_decay": Flag(),
-              "grad_clip": Num(low=0, optional=True), "init": OneOf(*INITS)}
-    NESTED = {"fit": FitSchedule}  # model.fit.*: the refit schedule's own rules
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "obs_dim": Int(1), "act_dim": Int(0), "ensemble_size": Int(1), "hidden_sizes": Sizes(),
+        "activation": OneOf(*ACTIVATIONS), "target": OneOf(*TARGETS), "normalize": Flag(),
+        "lr": Num(low=0), "weight_decay": Num(low=0, closed=True), "decoupled_weight_decay": Flag(),
+        "grad_clip": Num(low=0, optional=True), "init": OneOf(*INITS)}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"fit": FitSchedule}  # model.fit.*: the refit schedule's own rules
 
     @classmethod
     def check_env(cls, params: Mapping, *, family: str, env: str) -> None:

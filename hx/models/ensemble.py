@@ -24,7 +24,7 @@ class StaticEnsemble(DynamicsModel):
 
     def layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """Per layer ``(W: (E, in, out), b: (E, 1, out))``, the live parameters."""
-        return list(zip(self.weights, self.biases))
+        return list(zip(self.weights, self.biases, strict=True))
 
     def reset_parameters(self) -> None:
         init_layers_(self.layers(), self.init, self.activation)

@@ -8,7 +8,8 @@ options (docs/generator_authors.md) composed by ``model=generator_authors``.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Mapping, Sequence
+from typing import ClassVar
 
 import torch
 from torch import nn
@@ -19,7 +20,7 @@ from hx.models.layers import (ensemble_forward, get_activation, init_linear_, in
 from hx.models.sampled_models import SampledModels
 from hx.models.generator_steps import SVGDSteps
 from hx.models.svgd import BANDWIDTHS, KERNELS
-from hx.core.params import Flag, Int, Num, OneOf, Sizes, refuse
+from hx.core.params import Flag, Int, Num, OneOf, Rule, Sizes, refuse
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
 # (x in [-2,-1] U [1,2], y = sin x, target net 1-64-64-1 ReLU, m=16, batch 64, lr 3e-3, 500 steps,
@@ -108,15 +109,16 @@ class Generator(SVGDSteps, DynamicsModel):
     """
 
     probabilistic = False
-    PARAMS = {"z_dim": Int(1), "generator_hidden": Sizes(), "repulsion": Num(low=0, closed=True),
-              "likelihood_scale": Num(low=0), "prior_points": OneOf(*PRIOR_POINTS),
-              "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0),
-              "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
-              "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
-              "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS),
-              "likelihood": OneOf(*LIKELIHOODS), "z_sharing": OneOf(*Z_SHARING),
-              "generator_activation": OneOf(*GENERATOR_ACTIVATIONS), "generator_bias": Flag(),
-              "generator_init": OneOf(*GENERATOR_INITS), "bandwidth": OneOf(*BANDWIDTHS)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "z_dim": Int(1), "generator_hidden": Sizes(), "repulsion": Num(low=0, closed=True),
+        "likelihood_scale": Num(low=0), "prior_points": OneOf(*PRIOR_POINTS),
+        "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0),
+        "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
+        "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
+        "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS),
+        "likelihood": OneOf(*LIKELIHOODS), "z_sharing": OneOf(*Z_SHARING),
+        "generator_activation": OneOf(*GENERATOR_ACTIVATIONS), "generator_bias": Flag(),
+        "generator_init": OneOf(*GENERATOR_INITS), "bandwidth": OneOf(*BANDWIDTHS)}
 
     @classmethod
     def check_params(cls, params, group: str | None = None) -> None:
@@ -205,13 +207,22 @@ class Generator(SVGDSteps, DynamicsModel):
         the spread of an ``nn.Linear`` init of the target layer (std 1/sqrt(3 in_l)), zero mean.
         ``generator_init="orthogonal"``: then every weight matrix orthogonal (the heads' weights
         and bias-generating parts as one matrix), the heads' biases zero."""
-        hidden = list(zip(self.hidden_weights, self._or_none(self.hidden_biases, len(self.hidden_weights))))
+        hidden_biases = self._or_none(self.hidden_biases, len(self.hidden_weights))
+        hidden = list(zip(self.hidden_weights, hidden_biases, strict=True))
         for w, b in hidden:
             init_linear_(w, b)
             if self.generator_init == "orthogonal":
                 init_orthogonal_(w)  # (L, in, out): each layer generator's matrix
-        heads = list(zip(self.shapes, self.head_weights, self._or_none(self.head_biases, len(self.shapes)),
-                         self.bias_head_weights, self._or_none(self.bias_head_biases, len(self.shapes))))
+        heads = list(
+            zip(
+                self.shapes,
+                self.head_weights,
+                self._or_none(self.head_biases, len(self.shapes)),
+                self.bias_head_weights,
+                self._or_none(self.bias_head_biases, len(self.shapes)),
+                strict=True,
+            )
+        )
         if self.generator_init == "orthogonal":
             for (_, out), w, b, bw, bb in heads:
                 whole = torch.empty(w.shape[0], w.shape[1] + out, device=self.device)  # (64, in*out + out)
@@ -224,7 +235,7 @@ class Generator(SVGDSteps, DynamicsModel):
             return
         h = self._hidden(torch.randn(len(self.shapes), 256, self.z_dim, device=self.device))
         h_sq = h.pow(2).sum(-1).mean(-1).clamp_min(1e-12)  # (L,) E||h||^2 per layer generator
-        for ((fan_in, out), w, b, bw, bb), hsq in zip(heads, h_sq):
+        for ((fan_in, out), w, b, bw, bb), hsq in zip(heads, h_sq, strict=True):
             bound = 1.0 / math.sqrt(fan_in * float(hsq))  # Var(generated) = E||h||^2 bound^2 / 3
             whole = torch.empty(w.shape[0], w.shape[1] + out, device=self.device).uniform_(-bound, bound)
             w.copy_(whole[:, :-out])  # the same draws as one (64, in*out + out) head
@@ -235,7 +246,9 @@ class Generator(SVGDSteps, DynamicsModel):
 
     def _hidden(self, z: torch.Tensor) -> torch.Tensor:
         """(L, m, z_dim) noise -> (L, m, 64) last hidden features of every layer generator."""
-        layers = list(zip(self.hidden_weights, self._or_none(self.hidden_biases, len(self.hidden_weights))))
+        layers = list(
+            zip(self.hidden_weights, self._or_none(self.hidden_biases, len(self.hidden_weights)), strict=True)
+        )
         act = self.generator_activation
         return get_activation(act)(ensemble_forward(z, layers, act))
 
@@ -256,8 +269,15 @@ class Generator(SVGDSteps, DynamicsModel):
         feats = self._hidden(self.codes(m)).unbind(0)  # L x (m, 64)
         layers = []
         n_layers = len(self.shapes)
-        heads = zip(self.shapes, feats, self.head_weights, self._or_none(self.head_biases, n_layers),
-                    self.bias_head_weights, self._or_none(self.bias_head_biases, n_layers))
+        heads = zip(
+            self.shapes,
+            feats,
+            self.head_weights,
+            self._or_none(self.head_biases, n_layers),
+            self.bias_head_weights,
+            self._or_none(self.bias_head_biases, n_layers),
+            strict=True,
+        )
         for (i, o), h, w, b, bw, bb in heads:
             wf = h @ w if b is None else torch.addmm(b, h, w)  # (m, i*o)
             bf = h @ bw if bb is None else torch.addmm(bb, h, bw)  # (m, o)
@@ -271,8 +291,9 @@ class Generator(SVGDSteps, DynamicsModel):
             raise ValueError(f"m must be an int >= 1, got {m!r}")
         with torch.no_grad():
             layers = self.generate(m)
-        return SampledModels(layers, self.activation, self.input_norm, self.output_norm,
-                             self.target, probabilistic=False)
+        return SampledModels(
+            layers, self.activation, self.input_norm, self.output_norm, self.target, probabilistic=False
+        )
 
     def fit(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> dict[str, float]:
         self._counts = None  # the per-point counts of likelihood="domain" are of this fit's data

@@ -7,11 +7,12 @@ weights that the generator produces.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import torch
 import torch.nn.functional as F
 from torch import nn
+import itertools
 
 Weights = Sequence[tuple[torch.Tensor, torch.Tensor | None]]
 
@@ -77,7 +78,7 @@ def ensemble_forward(x: torch.Tensor, weights: Weights, activation: str) -> torc
 def layer_dims(in_dim: int, hidden_sizes: Sequence[int], out_dim: int) -> list[tuple[int, int]]:
     """``[(in, h1), (h1, h2), ..., (hk, out)]``: the (in, out) shape of every layer."""
     dims = [in_dim, *hidden_sizes, out_dim]
-    return list(zip(dims[:-1], dims[1:]))
+    return list(itertools.pairwise(dims))
 
 
 def init_linear_(w: torch.Tensor, b: torch.Tensor | None) -> None:

@@ -44,7 +44,8 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
 
     ``log p_i = -beta * mean_{l, k} (f_i(x_l)_k - y_lk)^2``;
     ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2``; ``K_ij = exp(-d_ij / h)`` with h the median
-    off-diagonal d (over log m with ``bandwidth="median_log"``; detached, >= 1e-8); ``phi_i = (1/m) sum_j [K_ij grad_{f_j} log p_j +
+    off-diagonal d (over log m with ``bandwidth="median_log"``; detached, >= 1e-8);
+    ``phi_i = (1/m) sum_j [K_ij grad_{f_j} log p_j +
     alpha grad_{f_j} K_ij]``, where ``sum_j grad_{f_j} K_ij = (2/(n h)) sum_j K_ij (f_i - f_j)``
     points from the others towards f_i: it pushes the models apart.
 
@@ -59,7 +60,7 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
         ``(phi: (m, n, d), info)``: the ascent direction, and detached scalars ``loss`` (mean MSE of
         the models), ``bandwidth`` (h) and ``repulsion_ratio`` (|repulsive| / |driving| term).
     """
-    m, n, d = f.shape
+    _m, n, d = f.shape
     resid = f - y  # (m, n, d)
     grad_logp = (-2.0 * likelihood_scale / (n * d)) * resid  # (m, n, d) grad_{f_j} log p_j
     phi, info = svgd_from_score(f, grad_logp, repulsion, bandwidth=bandwidth)
@@ -70,12 +71,14 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
 KERNELS = ("joint", "pointwise")
 
 
-def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kernel: str = "joint",
-                    bandwidth: str = "median") -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+def svgd_from_score(
+    f: torch.Tensor, score: torch.Tensor, repulsion: float, kernel: str = "joint", bandwidth: str = "median"
+) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """The SVGD direction of m particles f given the score ``grad_f log p`` at each of them.
 
     ``phi_i = (1/m) sum_j [K_ij score_j + alpha grad_{f_j} K_ij]`` with an RBF kernel on the
-    particles' predictions and the median bandwidth (``bandwidth``: one of :data:`BANDWIDTHS`). ``kernel="joint"``: one kernel on the whole
+    particles' predictions and the median bandwidth (``bandwidth``: one of :data:`BANDWIDTHS`).
+    ``kernel="joint"``: one kernel on the whole
     function, ``d_ij = (1/n) sum_l ||f_i(x_l) - f_j(x_l)||^2`` (as :func:`svgd_direction`).
     ``kernel="pointwise"``: one kernel per point l on ``||f_i(x_l) - f_j(x_l)||^2`` with its own
     median bandwidth, so each point's d outputs are moved by SVGD in d dimensions instead of n*d,
@@ -112,10 +115,11 @@ def svgd_from_score(f: torch.Tensor, score: torch.Tensor, repulsion: float, kern
     return phi.reshape(m, n, d), info
 
 
-def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float, bandwidth: str
-               ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+def _pointwise(
+    f: torch.Tensor, score: torch.Tensor, repulsion: float, bandwidth: str
+) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """:func:`svgd_from_score` with one kernel per point: (n, m, m) kernels, batched over points."""
-    m, n, d = f.shape
+    m, n, _d = f.shape
     fp, sp = f.transpose(0, 1), score.transpose(0, 1)  # (n, m, d)
     gram = fp @ fp.transpose(1, 2)  # (n, m, m)
     sq = gram.diagonal(dim1=1, dim2=2)  # (n, m)
@@ -140,9 +144,16 @@ def _pointwise(f: torch.Tensor, score: torch.Tensor, repulsion: float, bandwidth
 PAIRED_FORMS = ("authors", "repel")
 
 
-def paired_direction(fa: torch.Tensor, fb: torch.Tensor, y: torch.Tensor, repulsion: float,
-                     likelihood_scale: float, *, form: str = "authors", bandwidth: str = "median"
-                     ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+def paired_direction(
+    fa: torch.Tensor,
+    fb: torch.Tensor,
+    y: torch.Tensor,
+    repulsion: float,
+    likelihood_scale: float,
+    *,
+    form: str = "authors",
+    bandwidth: str = "median",
+) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """The direction of the authors' ``svgd_batch_values`` for the trained draw B.
 
     Per batch position l, a kernel between the reference draw A and B, ``K_l(i, j) = exp(-||A_i(l)

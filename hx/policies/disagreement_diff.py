@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -31,7 +32,7 @@ from gymnasium import spaces
 from hx.core.buffer import TransitionBuffer
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.core.params import Flag, Int, Num, refuse
+from hx.core.params import Declared, Flag, Int, Num, Rule, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.explore_sac import set_state_normalization
@@ -70,9 +71,10 @@ class DifferentiableDisagreement(ExplorationPolicy):
 
     needs_model = needs_reward = True
     needs_reason = "differentiates an intrinsic reward through a learned model"
-    PARAMS = {"updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
-              "normalize_states": Flag(), "seed": Int(0)}
-    NESTED = {"sac": SACSettings}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
+        "normalize_states": Flag(), "seed": Int(0)}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"sac": SACSettings}
 
     @classmethod
     def check_choices(cls, name: str, *, reward_cls: type | None, **picked) -> None:

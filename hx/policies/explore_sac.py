@@ -21,8 +21,9 @@ clipping it computes what ``SAC.train`` computes), and SB3's replay, logger and 
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -33,7 +34,7 @@ from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.utils import polyak_update
 
-from hx.core.params import Flag, Num, Settings
+from hx.core.params import Flag, Num, Rule, Settings
 
 
 @dataclass
@@ -55,7 +56,7 @@ class AgentTerms(Settings):
     grad_clip: float | None = 5.0
 
     GROUP = "policy.agent"
-    PARAMS = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
               "grad_clip": Num(low=0, optional=True)}
 
     @classmethod

@@ -7,13 +7,14 @@ taken, and the tree is discarded.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from hx.core.rng_state import generator_state, set_generator_state
-from hx.core.params import Declared, Flag, Int, Num, OneOf
+from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule
 from hx.policies.model_table import ModelTable, TablePlanner
 from hx.policies.table_values import horizon_values
 
@@ -67,7 +68,7 @@ class _Node:
     returns backed up here include ``edge_reward``.
     """
 
-    __slots__ = ("state", "depth", "edge_reward", "children", "untried", "visits", "total", "count", "best")
+    __slots__ = ("best", "children", "count", "depth", "edge_reward", "state", "total", "untried", "visits")
 
     def __init__(self, state: int, depth: int, edge_reward: float, n_actions: int) -> None:
         self.state = state
@@ -134,8 +135,9 @@ class MCTS(Declared):
     """
 
     GROUP = "policy"
-    PARAMS = {"iterations": Int(1), "rollouts": Int(1), "depth": Int(0, optional=True), "c": Num(low=0, closed=True),
-              "backup": OneOf(*BACKUPS), "normalize_q": Flag(), "gamma": Num(low=0, high=1), "leaf": OneOf(*LEAVES)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "iterations": Int(1), "rollouts": Int(1), "depth": Int(0, optional=True), "c": Num(low=0, closed=True),
+        "backup": OneOf(*BACKUPS), "normalize_q": Flag(), "gamma": Num(low=0, high=1), "leaf": OneOf(*LEAVES)}
 
     def __init__(
         self,
@@ -253,7 +255,7 @@ class MCTSPolicy(TablePlanner):
     """
 
     imagined_only = True  # the tree's transitions are the models' predictions (hx.policies.model_table)
-    PARAMS = {**MCTS.PARAMS, "seed": Int(0)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {**MCTS.PARAMS, "seed": Int(0)}
 
     def __init__(self, seed: int = 0, *, model: Any = None, reward: Any = None, observations: Any = None,
                  action_space: Any = None, **search: Any) -> None:

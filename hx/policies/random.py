@@ -1,13 +1,14 @@
 """Uniformly random actions: the exploration baseline (``method=random``)."""
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
 
 from hx.core.rng_state import generator_state, set_generator_state
-from hx.core.params import Int
+from hx.core.params import Int, Rule
 from hx.policies.base import ExplorationPolicy
 from hx.policies.finite import FinitePolicy
 
@@ -27,7 +28,7 @@ class RandomPolicy(ExplorationPolicy, FinitePolicy):
 
     families = ("discrete", "continuous")
     transferable = False
-    PARAMS = {"seed": Int(0)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"seed": Int(0)}
 
     def __init__(self, action_space: int | spaces.Space, seed: int = 0) -> None:
         if isinstance(action_space, (int, np.integer)) and not isinstance(action_space, bool):

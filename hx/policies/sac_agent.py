@@ -9,15 +9,17 @@ reward it hands to SB3 by ``reward_scale`` and SB3's ``ent_coef`` is ``alpha``.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
-from hx.core.params import AnyOf, Int, Num, OneOf, Settings, Sizes
+from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
@@ -51,9 +53,10 @@ class SACSettings(Settings):
     buffer_size: int = 1_000_000
 
     GROUP = "sac"
-    PARAMS = {"learning_rate": Num(low=0), "batch_size": Int(1), "alpha": AnyOf(Num(low=0), OneOf("auto")),
-              "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1), "tau": Num(low=0, high=1),
-              "reward_scale": Num(low=0), "buffer_size": Int(1)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "learning_rate": Num(low=0), "batch_size": Int(1), "alpha": AnyOf(Num(low=0), OneOf("auto")),
+        "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1), "tau": Num(low=0, high=1),
+        "reward_scale": Num(low=0), "buffer_size": Int(1)}
 
     @classmethod
     def prepare(cls, kwargs: dict) -> dict:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -27,7 +28,7 @@ from gymnasium import spaces
 from hx.core.buffer import TransitionBuffer
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.core.params import Flag, Int, OneOf
+from hx.core.params import Declared, Flag, Int, OneOf, Rule
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
 from hx.policies.explore_sac import AgentTerms, set_state_normalization
@@ -84,28 +85,62 @@ class ImaginationSAC(ExplorationPolicy):
     needs_model = needs_reward = True
     needs_reason = ("trains SAC in a learned model on an intrinsic reward; use policy=sac_reward for a "
                     "reward without a model (rnd)")
-    PARAMS = {"n_actors": Int(1), "horizon": Int(1), "episodes": Int(1), "random_episodes": Int(0),
-              "updates_per_episode": Int(1), "real_updates": Int(0), "fresh_agent": Flag(),
-              "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
-              "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "follow": OneOf(*FOLLOW),
-              "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
-    NESTED = {"agent": AgentTerms, "sac": SACSettings}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "n_actors": Int(1), "horizon": Int(1), "episodes": Int(1), "random_episodes": Int(0),
+        "updates_per_episode": Int(1), "real_updates": Int(0), "fresh_agent": Flag(),
+        "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
+        "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "follow": OneOf(*FOLLOW),
+        "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings}
 
-    def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
-                 model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
-                 n_actors: int = 128, horizon: int = 50, episodes: int = 50, random_episodes: int = 3,
-                 updates_per_episode: int = 50, real_updates: int = 100, fresh_agent: bool = True,
-                 start: str = "current", reset_replay: bool = True, deterministic: bool = True,
-                 resample: str = "step", retrain_each_episode: bool = True, next_state: str = "sample",
-                 follow: str = "member",
-                 agent: AgentTerms | Mapping | None = None, real_transitions: str = "all", seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        model: DynamicsModel,
+        reward: IntrinsicReward,
+        sac: SACSettings | Mapping | None = None,
+        n_actors: int = 128,
+        horizon: int = 50,
+        episodes: int = 50,
+        random_episodes: int = 3,
+        updates_per_episode: int = 50,
+        real_updates: int = 100,
+        fresh_agent: bool = True,
+        start: str = "current",
+        reset_replay: bool = True,
+        deterministic: bool = True,
+        resample: str = "step",
+        retrain_each_episode: bool = True,
+        next_state: str = "sample",
+        follow: str = "member",
+        agent: AgentTerms | Mapping | None = None,
+        real_transitions: str = "all",
+        seed: int = 0,
+        device: torch.device | str = "cpu",
+        train_log: TrainLog | None = None,
+    ) -> None:
         if model is None or reward is None:
-            raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
-                             "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
-        self.check_params(dict(n_actors=n_actors, horizon=horizon, episodes=episodes, random_episodes=random_episodes,
-                               updates_per_episode=updates_per_episode, real_updates=real_updates, start=start,
-                               resample=resample, next_state=next_state, follow=follow,
-                               real_transitions=real_transitions))
+            raise ValueError(
+                "sac_imagination needs a dynamics model and an intrinsic reward "
+                "(pick method=ours|max|disagreement|icm, or policy=sac_reward)"
+            )
+        self.check_params(
+            dict(
+                n_actors=n_actors,
+                horizon=horizon,
+                episodes=episodes,
+                random_episodes=random_episodes,
+                updates_per_episode=updates_per_episode,
+                real_updates=real_updates,
+                start=start,
+                resample=resample,
+                next_state=next_state,
+                follow=follow,
+                real_transitions=real_transitions,
+            )
+        )
         self.terms = AgentTerms.create(agent)
         self.real_transitions = real_transitions
         self.start, self.resample = start, resample
@@ -117,9 +152,16 @@ class ImaginationSAC(ExplorationPolicy):
         self.random_episodes, self.updates_per_episode = random_episodes, updates_per_episode
         self.real_updates, self.fresh_agent = real_updates, bool(fresh_agent)
         self.device = torch.device(device)
-        self.venv = ImaginationVecEnv(observation_space, action_space, n_actors=n_actors,
-                                      horizon=horizon, reward_scale=self.settings.reward_scale,
-                                      next_state=next_state, follow=follow, seed=seed)
+        self.venv = ImaginationVecEnv(
+            observation_space,
+            action_space,
+            n_actors=n_actors,
+            horizon=horizon,
+            reward_scale=self.settings.reward_scale,
+            next_state=next_state,
+            follow=follow,
+            seed=seed,
+        )
         self.action_space = action_space
         self.agent = None
         self.updates = 0
@@ -127,10 +169,16 @@ class ImaginationSAC(ExplorationPolicy):
 
     def _new_agent(self):
         per_episode = self.horizon * self.n_actors
-        return make_sac(self.venv, self.settings, device=self.device,
-                        learning_starts=self.random_episodes * per_episode,
-                        train_freq=(self.horizon, "step"), gradient_steps=self.updates_per_episode,
-                        log=self.log, **self.terms.sac_kwargs())
+        return make_sac(
+            self.venv,
+            self.settings,
+            device=self.device,
+            learning_starts=self.random_episodes * per_episode,
+            train_freq=(self.horizon, "step"),
+            gradient_steps=self.updates_per_episode,
+            log=self.log,
+            **self.terms.sac_kwargs(),
+        )
 
     @torch.no_grad()
     def relabel(self, obs: torch.Tensor, act: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
@@ -138,7 +186,7 @@ class ImaginationSAC(ExplorationPolicy):
         models = self.model.sample()
         parts = []
         for i in range(0, obs.shape[0], RELABEL_CHUNK):
-            s, a, s2 = obs[i:i + RELABEL_CHUNK], act[i:i + RELABEL_CHUNK], next_obs[i:i + RELABEL_CHUNK]
+            s, a, s2 = obs[i : i + RELABEL_CHUNK], act[i : i + RELABEL_CHUNK], next_obs[i : i + RELABEL_CHUNK]
             parts.append(self.reward(models.predict(s, a), s2))
         return torch.cat(parts)
 
@@ -159,12 +207,17 @@ class ImaginationSAC(ExplorationPolicy):
             stats["real_reward"] = float(rewards.mean()) / self.settings.reward_scale
         if self.reset_replay:
             self.agent.replay_buffer.reset()
-        starts = obs if self.start == "buffer" else torch.as_tensor(np.asarray(state), dtype=torch.float32,
-                                                                   device=obs.device).reshape(1, -1)
-        self.venv.set_models(self.model.sample(), self.reward, starts,
-                             resample=self.model.sample if self.resample == "step" else None)
-        self.agent.learn(total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True,
-                         log_interval=None)  # SB3 would dump at imagined steps; hx dumps at real ones:
+        starts = (
+            obs
+            if self.start == "buffer"
+            else torch.as_tensor(np.asarray(state), dtype=torch.float32, device=obs.device).reshape(1, -1)
+        )
+        self.venv.set_models(
+            self.model.sample(), self.reward, starts, resample=self.model.sample if self.resample == "step" else None
+        )
+        self.agent.learn(
+            total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True, log_interval=None
+        )  # SB3 would dump at imagined steps; hx dumps at real ones:
         self.agent.logger.dump(step=len(buffer))  # this retraining's last losses, step = real env steps
         stats["imagined_reward"] = self.venv.mean_reward()
         stats["imagined_nonfinite"] = self.venv.nonfinite_fraction()
@@ -176,7 +229,10 @@ class ImaginationSAC(ExplorationPolicy):
         ``real_transitions="all"`` they sample a replay of all N (:func:`real_replay`), swapped in
         for these steps; the agent's own replay then gets them too when it is not reset."""
         if self.real_transitions == "all":
-            own, self.agent.replay_buffer = self.agent.replay_buffer, real_replay(self.agent, obs, act, rewards, next_obs)
+            own, self.agent.replay_buffer = (
+                self.agent.replay_buffer,
+                real_replay(self.agent, obs, act, rewards, next_obs),
+            )
             try:  # SB3 samples with replacement: any batch size works
                 self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
             finally:
@@ -195,9 +251,12 @@ class ImaginationSAC(ExplorationPolicy):
 
     def get_state(self) -> dict:
         """The agent (networks, optimizers, replay buffer), the schedule's counter, the draws."""
-        return {"agent": None if self.agent is None else agent_state(self.agent), "updates": self.updates,
-                "imagination": generator_state(self.venv.generator),
-                "action_space": generator_state(self.action_space.np_random)}
+        return {
+            "agent": None if self.agent is None else agent_state(self.agent),
+            "updates": self.updates,
+            "imagination": generator_state(self.venv.generator),
+            "action_space": generator_state(self.action_space.np_random),
+        }
 
     def set_state(self, state: dict) -> None:
         self.updates = int(state["updates"])

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -10,7 +11,7 @@ import torch
 
 from hx.core.buffer import TransitionBuffer
 from hx.models.base import DynamicsModel
-from hx.core.params import Int, refuse
+from hx.core.params import Declared, Int, Rule, refuse
 from hx.policies.base import CheckpointHook, ExplorationPolicy
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.reward_wrapper import IntrinsicRewardWrapper
@@ -63,8 +64,8 @@ class RewardSAC(ExplorationPolicy):
     drives_env = True
     needs_reward = True
     needs_reason = "replaces the env's reward by an intrinsic reward; pick one (reward=variance|jrd|icm|rnd)"
-    PARAMS = {"train_freq": Int(1), "gradient_steps": Int(1), "seed": Int(0)}
-    NESTED = {"agent": AgentTerms, "sac": SACSettings}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"train_freq": Int(1), "gradient_steps": Int(1), "seed": Int(0)}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings}
 
     @classmethod
     def check_choices(cls, name: str, *, params: Mapping | None = None, **picked) -> None:
@@ -74,9 +75,19 @@ class RewardSAC(ExplorationPolicy):
             refuse("policy.agent.normalize_states", True, f"policy={name} normalizes the agent's states with the "
                    "dynamics model's normalizer, and model=none has none (set policy.agent.normalize_states=false)")
 
-    def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
-                 sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,
-                 agent: AgentTerms | Mapping | None = None, seed: int = 0, device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        model: DynamicsModel | None,
+        reward: IntrinsicReward,
+        sac: SACSettings | Mapping | None = None,
+        train_freq: int = 1,
+        gradient_steps: int = 1,
+        agent: AgentTerms | Mapping | None = None,
+        seed: int = 0,
+        device: torch.device | str = "cpu",
+        train_log: TrainLog | None = None,
+    ) -> None:
         if reward is None:
             raise ValueError("sac_reward needs an intrinsic reward (reward=variance|jrd|icm|rnd)")
         self.check_params(dict(train_freq=train_freq, gradient_steps=gradient_steps, seed=seed))
@@ -84,17 +95,26 @@ class RewardSAC(ExplorationPolicy):
         self.settings = SACSettings.create(sac)
         self.terms = AgentTerms.create(agent)
         if self.terms.normalize_states and model is None:
-            raise ValueError("policy.agent.normalize_states=true needs a dynamics model (its normalizer); "
-                             "model=none has none")
+            raise ValueError(
+                "policy.agent.normalize_states=true needs a dynamics model (its normalizer); model=none has none"
+            )
         self.train_freq, self.gradient_steps = int(train_freq), int(gradient_steps)
         self.seed, self.device = int(seed), torch.device(device)
         self.agent = None
         self.log = None if train_log is None else train_log.writer("sac/explore")
         self.rewards: RewardMeans | None = None
 
-    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoint: CheckpointHook | None = None,
-            snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
-            restore: Callable[[], None] | None = None) -> None:
+    def run(
+        self,
+        env: gym.Env,
+        steps: int,
+        warmup_steps: int,
+        *,
+        checkpoint: CheckpointHook | None = None,
+        snapshot: Callable[[], dict] | None = None,
+        resumed: dict | None = None,
+        restore: Callable[[], None] | None = None,
+    ) -> None:
         """Explore for ``steps`` real steps (the first ``warmup_steps`` random).
 
         With ``checkpoint``, SB3's loop is checkpointed after episode ends (``snapshot()``: the
@@ -108,9 +128,16 @@ class RewardSAC(ExplorationPolicy):
         if checkpoint is not None:
             callback = LearnCheckpoints(checkpoint, snapshot)
             wrapped = callback.wrap(wrapped)
-        self.agent = make_sac(wrapped, self.settings, device=self.device, learning_starts=warmup_steps,
-                              train_freq=self.train_freq, gradient_steps=self.gradient_steps, log=self.log,
-                              **self.terms.sac_kwargs())
+        self.agent = make_sac(
+            wrapped,
+            self.settings,
+            device=self.device,
+            learning_starts=warmup_steps,
+            train_freq=self.train_freq,
+            gradient_steps=self.gradient_steps,
+            log=self.log,
+            **self.terms.sac_kwargs(),
+        )
         if resumed is not None:
             load_agent_state(self.agent, resumed["agent"])
             if restore is not None:
@@ -121,8 +148,9 @@ class RewardSAC(ExplorationPolicy):
         callbacks = [] if callback is None else [callback]
         if self.log is not None:  # dumps SB3's losses every experiment.train_log_every env steps
             callbacks.append(DumpWhenDue(self.log))
-        self.agent.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resumed is None,
-                         log_interval=None)
+        self.agent.learn(
+            total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resumed is None, log_interval=None
+        )
 
     def update(self, buffer: TransitionBuffer, state: np.ndarray) -> dict[str, float] | None:
         """No retraining here (SB3 trains as it steps): after each refit the agent's state

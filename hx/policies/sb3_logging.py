@@ -13,14 +13,15 @@ writer whether a value is due); hx's own loops call ``agent.logger.dump(step)`` 
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 import numbers
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter, Logger
 
-from hx.core.params import Declared, Int
+from hx.core.params import Declared, Int, Rule
 from hx.core.sinks import MetricSink
 
 SB3_TRAIN = "train/"
@@ -115,7 +116,7 @@ class TrainLog(Declared):
     """
 
     GROUP = "experiment"
-    PARAMS = {"train_log_every": Int(1)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"train_log_every": Int(1)}
 
     def __init__(self, run: MetricSink | None, train_log_every: int = DEFAULT_EVERY) -> None:
         self.check_params({"train_log_every": train_log_every})

@@ -14,4 +14,4 @@ from hx.rewards.jsd import JSD
 from hx.rewards.rnd import RND
 from hx.rewards.variance import Variance
 
-__all__ = ["ICM", "IntrinsicReward", "JRD", "JSD", "RND", "Variance"]
+__all__ = ["ICM", "JRD", "JSD", "RND", "IntrinsicReward", "Variance"]

@@ -1,13 +1,15 @@
 """Jensen-Renyi divergence (order 2) of a uniform mixture of diagonal Gaussians (MAX) [max]."""
 from __future__ import annotations
 
+from collections.abc import Mapping
 import math
+from typing import ClassVar
 
 import torch
 
 from hx.models.prediction import Prediction
 from hx.models.sampled_models import LOGVAR_MAX
-from hx.core.params import Num
+from hx.core.params import Num, Rule
 from hx.rewards.base import IntrinsicReward
 
 
@@ -86,7 +88,7 @@ class JRD(IntrinsicReward):
     needs_next_obs = False
     min_members = 2
 
-    PARAMS = {"decay": Num(low=0, high=1), "max_log_var": Num()}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"decay": Num(low=0, high=1), "max_log_var": Num()}
 
     def __init__(self, decay: float = 0.1, max_log_var: float = LOGVAR_MAX) -> None:
         self.check_params({"decay": decay, "max_log_var": max_log_var})

@@ -1,12 +1,14 @@
 """Jensen-Shannon divergence of categorical next-state predictions (MAX on the chain) [supp]."""
 from __future__ import annotations
 
+from collections.abc import Mapping
 import math
+from typing import ClassVar
 
 import torch
 
 from hx.models.prediction import Prediction
-from hx.core.params import Num
+from hx.core.params import Num, Rule
 from hx.rewards.base import IntrinsicReward
 
 
@@ -28,7 +30,7 @@ class JSD(IntrinsicReward):
     families = ("discrete",)
     family_reason = "reads each member's outputs as logits over the finite next states"
 
-    PARAMS = {"temperature": Num(low=0)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"temperature": Num(low=0)}
 
     def __init__(self, temperature: float = 1.0) -> None:
         self.check_params({"temperature": temperature})

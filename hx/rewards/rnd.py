@@ -4,7 +4,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
 from torch import nn
@@ -15,9 +15,11 @@ from hx.models.layers import get_activation
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
 from hx.models.minibatch_indices import IndexSampler
-from hx.core.params import Int, Num, OneOf, Sizes
+from hx.core.params import Declared, Int, Num, OneOf, Rule, Sizes
 from hx.rewards.base import IntrinsicReward
 from hx.core.utils import make_adam, resolve_device
+import itertools
+from typing import ClassVar
 
 # the fit schedule when none is given: one minibatch step per env step, as Burda et al. update the
 # predictor along with the policy (conf/reward/rnd.yaml says the same)
@@ -37,7 +39,7 @@ class MLP(nn.Module):
     def __init__(self, in_dim: int, hidden_sizes: Sequence[int], out_dim: int, activation: str):
         super().__init__()
         dims = [in_dim, *hidden_sizes, out_dim]
-        self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in zip(dims[:-1], dims[1:]))
+        self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in itertools.pairwise(dims))
         self.activation = activation
         self.reset_parameters()
 
@@ -100,9 +102,11 @@ class RND(FittedState, Refitted, nn.Module, IntrinsicReward):
     min_members = 1
     learns = True
     label = "rnd"
-    PARAMS = {"obs_dim": Int(1), "hidden_sizes": Sizes(), "out_dim": Int(1), "activation": OneOf(*sorted(_GAINS)),
-              "lr": Num(low=0), "obs_clip": Num(low=0, optional=True)}
-    NESTED = {"fit": FitSchedule}  # reward.fit.*: the refit schedule's own rules
+    PARAMS: ClassVar[Mapping[str, Rule]] = {
+        "obs_dim": Int(1), "hidden_sizes": Sizes(), "out_dim": Int(1), "activation": OneOf(*sorted(_GAINS)),
+        "lr": Num(low=0), "obs_clip": Num(low=0, optional=True)}
+    # reward.fit.*: the refit schedule's own rules
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"fit": FitSchedule}
 
     def __init__(self, *, obs_dim: int, device: str | torch.device = "cpu",
                  hidden_sizes: Sequence[int] = (256, 256), out_dim: int = 64,

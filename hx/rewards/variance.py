@@ -1,10 +1,13 @@
 """Ensemble disagreement: variance across members, summed over state dims [authors]."""
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 import torch
 
 from hx.models.prediction import Prediction
-from hx.core.params import OneOf
+from hx.core.params import OneOf, Rule
 from hx.rewards.base import IntrinsicReward
 
 #: Where the variance is taken: ``next_state`` = the predicted next states in environment units
@@ -32,7 +35,7 @@ class Variance(IntrinsicReward):
     needs_variance = False
     needs_next_obs = False
     min_members = 2
-    PARAMS = {"space": OneOf(*SPACES)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"space": OneOf(*SPACES)}
 
     def __init__(self, space: str = "next_state") -> None:
         self.check_params({"space": space})

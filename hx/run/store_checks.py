@@ -126,7 +126,7 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     client = MlflowClient(tracking_uri=uri)
     try:
         source = retry_locked(client.get_run, run_id)
-    except Exception as err:  # noqa: BLE001 - any lookup failure means the id is unusable here
+    except Exception as err:  # any lookup failure means the id is unusable here
         refuse(key, run_id, f"expected the id of an exploration run in the store at {uri}; there is no "
                            f"such run ({type(err).__name__})")
     if source.data.tags.get("env") != cfg.env.name:

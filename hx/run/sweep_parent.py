@@ -123,7 +123,7 @@ def print_summary(uri: str, parent: str, config: DictConfig, log: bool = True) -
     try:
         name = sweep_summary(uri, parent, config.experiment.get("sweep"), Path(config.hydra.sweep.dir) / "report",
                              config.tracking.experiment, log=log)
-    except Exception as err:  # noqa: BLE001 - a summary never fails the sweep
+    except Exception as err:  # a summary never fails the sweep
         print(f"[hx] no sweep summary: {type(err).__name__}: {err}", file=sys.stderr)
         return
     if name is None:

@@ -99,31 +99,37 @@ def migrate(source: str, target: str, experiments: list[str] | None = None) -> d
         wanted = [e for e in wanted if e.name in experiments]
     counts = {"experiments": 0, "runs": 0, "skipped": 0, "metric_values": 0, "artifacts": 0, "parents": 0}
     for exp in wanted:
-        found = retry_locked(dst.get_experiment_by_name, exp.name)
-        exp_id = found.experiment_id if found else retry_locked(dst.create_experiment, exp.name, tags=exp.tags)
-        counts["experiments"] += 1
-        copied = {r.data.tags[MIGRATED].rsplit("#", 1)[1]: r.info.run_id
-                  for r in _all_runs(dst, exp_id) if r.data.tags.get(MIGRATED, "").startswith(f"{source}#")}
-        runs = _all_runs(src, exp.experiment_id)
-        fresh = set()
-        for run in runs:
-            if run.info.run_id in copied:
-                counts["skipped"] += 1
-                continue
-            new_id, values, files = _copy_run(src, dst, run, exp_id, source)
-            copied[run.info.run_id], fresh = new_id, fresh | {run.info.run_id}
-            counts["runs"] += 1
-            counts["metric_values"] += values
-            counts["artifacts"] += files
-        for run in runs:  # every copy exists now: link children to their parents' new ids
-            parent = run.data.tags.get(PARENT)
-            if run.info.run_id in fresh and parent:
-                if parent not in copied:
-                    raise RuntimeError(f"run {run.info.run_id}: its parent {parent} ({PARENT}) is not in "
-                                       f"experiment {exp.name!r} of {source}")
-                retry_locked(dst.set_tag, copied[run.info.run_id], PARENT, copied[parent])
-                counts["parents"] += 1
+        _migrate_experiment(src, dst, exp, source, counts)
     return counts
+
+
+def _migrate_experiment(src, dst, exp, source: str, counts: dict[str, int]) -> None:
+    """Copy one experiment's runs not copied before (adding to ``counts``), then link the copied
+    children to their parents' new ids."""
+    found = retry_locked(dst.get_experiment_by_name, exp.name)
+    exp_id = found.experiment_id if found else retry_locked(dst.create_experiment, exp.name, tags=exp.tags)
+    counts["experiments"] += 1
+    copied = {r.data.tags[MIGRATED].rsplit("#", 1)[1]: r.info.run_id
+              for r in _all_runs(dst, exp_id) if r.data.tags.get(MIGRATED, "").startswith(f"{source}#")}
+    runs = _all_runs(src, exp.experiment_id)
+    fresh = set()
+    for run in runs:
+        if run.info.run_id in copied:
+            counts["skipped"] += 1
+            continue
+        new_id, values, files = _copy_run(src, dst, run, exp_id, source)
+        copied[run.info.run_id], fresh = new_id, fresh | {run.info.run_id}
+        counts["runs"] += 1
+        counts["metric_values"] += values
+        counts["artifacts"] += files
+    for run in runs:  # every copy exists now: link children to their parents' new ids
+        parent = run.data.tags.get(PARENT)
+        if run.info.run_id in fresh and parent:
+            if parent not in copied:
+                raise RuntimeError(f"run {run.info.run_id}: its parent {parent} ({PARENT}) is not in "
+                                   f"experiment {exp.name!r} of {source}")
+            retry_locked(dst.set_tag, copied[run.info.run_id], PARENT, copied[parent])
+            counts["parents"] += 1
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -192,7 +192,7 @@ def run_status(uri: str, run_id: str) -> str | None:
         client = MlflowClient(tracking_uri=uri)
     try:
         return retry_locked(client.get_run, run_id).info.status
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         if "database is locked" in str(err):
             raise
         return None

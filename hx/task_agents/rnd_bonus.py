@@ -6,6 +6,9 @@ exploration stage), which is how the supplement runs RND on HalfCheetah with ext
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 import gymnasium as gym
 import numpy as np
 import torch
@@ -13,7 +16,7 @@ from stable_baselines3.common.logger import Logger
 
 from hx.core.buffer import TransitionBuffer
 from hx.core.nonfinite import check_loss
-from hx.core.params import Num
+from hx.core.params import Num, Rule
 from hx.rewards.rnd import RND
 from hx.task_agents.base import TaskAgent
 
@@ -68,7 +71,7 @@ class RNDBonus(gym.Wrapper):
 class RNDBonusAgent(TaskAgent):
     """The task agent trained on the task reward plus RND's bonus (:class:`RNDBonus`)."""
 
-    PARAMS = {"bonus_scale": Num(low=0, closed=True)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"bonus_scale": Num(low=0, closed=True)}
     needs_reward = RND
 
     def __init__(self, bonus_scale: float = 1.0) -> None:

@@ -95,12 +95,12 @@ def make_plan(overrides: list, study_by: list[str], config: DictConfig) -> Plan:
             study_values.append([(value, None)])
         study_keys.append(key)
     studies = tuple(
-        StudySpec(dict(zip(study_keys, (v for v, _ in pick))), tuple(o for _, o in pick if o is not None))
+        StudySpec(dict(zip(study_keys, (v for v, _ in pick), strict=True)), tuple(o for _, o in pick if o is not None))
         for pick in itertools.product(*study_values))
     across = {k: v for k, v in table.items() if k not in study_by and len(v) > 1}
     fixed = tuple(f"{k}={v[0]}" for k, v in table.items() if k not in study_by and len(v) == 1)
     combos = tuple(
-        Combo("/".join(values) if across else "all", tuple(f"{k}={v}" for k, v in zip(across, values)))
+        Combo("/".join(values) if across else "all", tuple(f"{k}={v}" for k, v in zip(across, values, strict=True)))
         for values in itertools.product(*across.values()))
     return Plan(fixed, studies, combos, across)
 

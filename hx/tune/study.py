@@ -78,13 +78,18 @@ def open_study(storage, name: str, direction: str, sampler: str, seed: int, n_st
                           f"{storage.url} was created to {study.direction.name.lower()}.")
     check_settings(study, settings, storage.url)
     n = len(study.get_trials(deepcopy=False))
-    study = optuna.load_study(study_name=name, storage=storage, sampler=make_sampler(sampler, seed + n, n_startup_trials))
+    study = optuna.load_study(
+        study_name=name, storage=storage, sampler=make_sampler(sampler, seed + n, n_startup_trials)
+    )
     return study
 
 
 def _differences(saved: dict, now: dict) -> list[str]:
-    return [f"{key}: the study has {saved.get(key)!r}, now {now.get(key)!r}"
-            for key in sorted(set(saved) | set(now)) if saved.get(key) != now.get(key)]
+    return [
+        f"{key}: the study has {saved.get(key)!r}, now {now.get(key)!r}"
+        for key in sorted(set(saved) | set(now))
+        if saved.get(key) != now.get(key)
+    ]
 
 
 def check_settings(study, settings: dict, where: str) -> None:
@@ -97,9 +102,11 @@ def check_settings(study, settings: dict, where: str) -> None:
     if differences:
         raise ConfigError(
             f"study {study.study_name!r} in {where} was made with other settings, so its trials are not "
-            "comparable with this sweep's:\n  " + "\n  ".join(differences)
+            "comparable with this sweep's:\n  "
+            + "\n  ".join(differences)
             + "\nRerun with the study's settings to resume it, or start another study with "
-            "hydra.sweeper.study_name=<name>.")
+            "hydra.sweeper.study_name=<name>."
+        )
 
 
 def trial_counts(study) -> Counter:
@@ -151,7 +158,7 @@ class Heartbeats:
             for trial_id in ids:
                 try:
                     self.storage.record_heartbeat(trial_id)
-                except Exception:  # noqa: BLE001 - a missed beat only makes the trial look stale later
+                except Exception:  # a missed beat only makes the trial look stale later
                     pass
 
     def close(self) -> None:

@@ -87,11 +87,15 @@ class StudySweeper(Sweeper):
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides([f"{k}={v}" for k, v in self.params.items()] + list(arguments))
         plan = make_plan(overrides, self.study_by, cfg)
-        given = {key_of(o) for o in [*plan.fixed, *plan.across]} | {key_of(o) for s in plan.studies for o in s.overrides}
+        given = {key_of(o) for o in [*plan.fixed, *plan.across]} | {
+            key_of(o) for s in plan.studies for o in s.overrides
+        }
         for bound in bounds:
             if bound.key in given:
-                raise ConfigError(f"{bound.key} is searched (hydra.sweeper.search.{bound.name or bound.key}), so it "
-                                  "cannot be given as well: drop the override, or the search entry.")
+                raise ConfigError(
+                    f"{bound.key} is searched (hydra.sweeper.search.{bound.name or bound.key}), so it "
+                    "cannot be given as well: drop the override, or the search entry."
+                )
         studies = [self._prepare(spec, plan, bounds) for spec in plan.studies]
         if cfg.get("dry_run"):
             return self._dry_run(plan, studies)
@@ -102,16 +106,32 @@ class StudySweeper(Sweeper):
         self.storage_url = resolve_storage(self.storage, self.uri, cfg.hydra.runtime.cwd)
         storage = open_storage(self.storage_url, self.heartbeat_interval, self.grace_period)
         for study in studies:
-            settings = {**plan.settings(), "labels": study.spec.labels, "search": [b.describe() for b in study.bounds],
-                        "normalize": self.normalize, "baseline": self.baseline if self.normalize != "none" else []}
-            study.optuna = open_study(storage, study.name, self.direction, self.sampler, self.sampler_seed,
-                                      self.n_startup_trials, settings)
-        print(f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
-              f"{self.n_trials} trial(s) each, {len(plan.combos)} job(s) per trial")
+            settings = {
+                **plan.settings(),
+                "labels": study.spec.labels,
+                "search": [b.describe() for b in study.bounds],
+                "normalize": self.normalize,
+                "baseline": self.baseline if self.normalize != "none" else [],
+            }
+            study.optuna = open_study(
+                storage, study.name, self.direction, self.sampler, self.sampler_seed, self.n_startup_trials, settings
+            )
+        print(
+            f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
+            f"{self.n_trials} trial(s) each, {len(plan.combos)} job(s) per trial"
+        )
         self._references(studies, plan)
         heartbeats = Heartbeats(storage, self.heartbeat_interval)
-        trials = Trials(self.uri, cfg.tracking.experiment, tracking.artifact_root(self.uri, cfg.tracking.artifact_root),
-                        self.storage_url, self.sweep_dir, self._parent_id(), self.normalize, heartbeats)
+        trials = Trials(
+            self.uri,
+            cfg.tracking.experiment,
+            tracking.artifact_root(self.uri, cfg.tracking.artifact_root),
+            self.storage_url,
+            self.sweep_dir,
+            self._parent_id(),
+            self.normalize,
+            heartbeats,
+        )
         try:
             while self._round(studies, plan, trials):
                 pass
@@ -123,25 +143,33 @@ class StudySweeper(Sweeper):
         """Compose and validate every job of the study (before any compute); find what it searches."""
         from hx.cli.validation import validate
 
-        fields = {"sweep": self.config.experiment.get("sweep") or "sweep", "study": "-".join(spec.labels.values()),
-                  **spec.labels}
+        fields = {
+            "sweep": self.config.experiment.get("sweep") or "sweep",
+            "study": "-".join(spec.labels.values()),
+            **spec.labels,
+        }
         try:
             name = self.study_name.format_map(fields)
         except (KeyError, IndexError, ValueError) as err:
-            raise ConfigError(f"hydra.sweeper.study_name={self.study_name!r} is not allowed: {err!r}; its fields "
-                              f"are {', '.join('{' + k + '}' for k in fields)}.") from None
+            raise ConfigError(
+                f"hydra.sweeper.study_name={self.study_name!r} is not allowed: {err!r}; its fields "
+                f"are {', '.join('{' + k + '}' for k in fields)}."
+            ) from None
         present, used = {}, set()
         for combo in plan.combos:
             job_cfg = self.hydra_context.config_loader.load_sweep_config(
-                self.config, [*plan.fixed, *spec.overrides, *combo.overrides])
+                self.config, [*plan.fixed, *spec.overrides, *combo.overrides]
+            )
             validate(job_cfg)
             present[combo.label] = [b for b in bounds if b.present_in(job_cfg)]
             used |= {b.key for b in bounds if b.matters_for(job_cfg)}
         searched = [b for b in bounds if b.key in used]
         if not searched:
-            raise ConfigError(f"study {name!r} ({' '.join(spec.overrides) or 'the defaults'}) has nothing to search: "
-                              f"none of hydra.sweeper.search's keys ({', '.join(b.key for b in bounds)}) is used by "
-                              "its jobs.")
+            raise ConfigError(
+                f"study {name!r} ({' '.join(spec.overrides) or 'the defaults'}) has nothing to search: "
+                f"none of hydra.sweeper.search's keys ({', '.join(b.key for b in bounds)}) is used by "
+                "its jobs."
+            )
         return Study(spec, name, searched, present)
 
     def _launch(self, jobs: list[list[str]]):
@@ -151,8 +179,10 @@ class StudySweeper(Sweeper):
 
     def _dry_run(self, plan: Plan, studies: list[Study]) -> None:
         for study in studies:
-            print(f"[hx-tune] dry run: study {study.name!r}: {self.n_trials} trials x {len(plan.combos)} job(s), "
-                  f"searching {'; '.join(b.describe() for b in study.bounds)}; its jobs at the range's middle:")
+            print(
+                f"[hx-tune] dry run: study {study.name!r}: {self.n_trials} trials x {len(plan.combos)} job(s), "
+                f"searching {'; '.join(b.describe() for b in study.bounds)}; its jobs at the range's middle:"
+            )
         if self.normalize != "none":
             print(f"[hx-tune] dry run: and {len(plan.combos)} reference job(s) ({' '.join(self.baseline)}) per study")
         self._launch([job for s in studies for job in s.jobs(plan, {b.key: b.midpoint() for b in s.bounds}, None)])
@@ -176,11 +206,13 @@ class StudySweeper(Sweeper):
         print(f"[hx-tune] {len(wanted)} reference job(s) ({' '.join(self.baseline)}) for normalize={self.normalize}")
         where = f"hydra.sweep.dir={path_value(str(directory))}"
         results = self._launch([[*job, where] for job in wanted])
-        for (job, users), result in zip(wanted.items(), results):
+        for (job, users), result in zip(wanted.items(), results, strict=True):
             value = job_value(result)
             if value is None or (self.normalize == "ratio" and value <= 0):
-                raise RuntimeError(f"the reference job `{' '.join(job)}` {'failed' if value is None else 'covered nothing'} "
-                                   f"(its output: {directory}); normalize={self.normalize} needs its value")
+                raise RuntimeError(
+                    f"the reference job `{' '.join(job)}` {'failed' if value is None else 'covered nothing'} "
+                    f"(its output: {directory}); normalize={self.normalize} needs its value"
+                )
             for study, label in users:
                 study.references[label] = value
         for study in studies:
@@ -207,7 +239,7 @@ class StudySweeper(Sweeper):
             raise
         start = 0
         for pending in batch:
-            trials.finish(pending, plan, results[start:start + len(pending.jobs)])
+            trials.finish(pending, plan, results[start : start + len(pending.jobs)])
             start += len(pending.jobs)
         return True
 
@@ -225,7 +257,7 @@ class StudySweeper(Sweeper):
 
                 uri = tracking.resolve_uri(self.config.tracking.uri, self.config.hydra.runtime.cwd)
                 tracking.retry_locked(MlflowClient(tracking_uri=uri).set_terminated, parent, status=status)
-        except Exception as err:  # noqa: BLE001 - the original error matters more
+        except Exception as err:  # the original error matters more
             print(f"[hx-tune] could not end the sweep's parent run: {err}", file=sys.stderr)
 
     def _summary(self, studies: list[Study]) -> None:
@@ -233,15 +265,19 @@ class StudySweeper(Sweeper):
 
         for study in studies:
             counts = trial_counts(study.optuna)
-            line = (f"[hx-tune] study {study.name}: {counts['COMPLETE']}/{self.n_trials} trials complete"
-                    + "".join(f", {counts[s]} {word}" for s, word in (("FAIL", "failed"), ("RUNNING", "running"),
-                                                                      ("WAITING", "queued")) if counts[s]))
+            line = f"[hx-tune] study {study.name}: {counts['COMPLETE']}/{self.n_trials} trials complete" + "".join(
+                f", {counts[s]} {word}"
+                for s, word in (("FAIL", "failed"), ("RUNNING", "running"), ("WAITING", "queued"))
+                if counts[s]
+            )
             if counts["COMPLETE"]:
                 best = study.optuna.best_trial
                 shown = ", ".join(f"{k}={format_value(v)}" for k, v in best.params.items())
                 line += f"; best objective {best.value:.4g} at {shown} (trial {best.number})"
             print(line)
             if counts["RUNNING"]:
-                print(f"[hx-tune]   {counts['RUNNING']} trial(s) RUNNING elsewhere: another sweep on this study, or "
-                      f"one killed less than grace_period={self.grace_period} s ago (rerun after that to retry it)")
+                print(
+                    f"[hx-tune]   {counts['RUNNING']} trial(s) RUNNING elsewhere: another sweep on this study, or "
+                    f"one killed less than grace_period={self.grace_period} s ago (rerun after that to retry it)"
+                )
         print(f"[hx-tune] best values per study: hx-report lr --storage {self.storage_url}")

@@ -114,7 +114,7 @@ class Trials:
 
         study, trial, run = pending.study, pending.trial, pending.run
         self.heartbeats.discard(trial)
-        values = {c.label: job_value(r) for c, r in zip(plan.combos, results)}
+        values = {c.label: job_value(r) for c, r in zip(plan.combos, results, strict=True)}
         failed = [label for label, v in values.items() if v is None]
         if failed:
             trial.set_user_attr("hx.failed_jobs", failed)
