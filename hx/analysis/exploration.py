@@ -73,6 +73,7 @@ def exploration(runs: Sequence, source: str = "") -> Table:
     for env, method in sorted(groups, key=lambda k: (k[0], method_sort_key(k[1]))):
         rs = sorted(groups[env, method], key=_seed)
         key = count_metric(rs[0])
+        assert key is not None  # _groups keeps only runs with one
         counts = [r.data.metrics[key] for r in rs]
         stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
         robust = stratified_ci([counts])

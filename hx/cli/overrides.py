@@ -15,7 +15,7 @@ _ABSENT = object()
 def _keys(node: DictConfig, prefix: str = "") -> list[str]:
     out = []
     for key in node.keys():
-        name = f"{prefix}{key}"
+        name = prefix + str(key)
         out.append(name)
         child = node._get_node(key)
         if isinstance(child, DictConfig):

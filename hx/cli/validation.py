@@ -3,7 +3,7 @@ compute starts, and fails with the key, the value and what is allowed."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import ClassVar
+from typing import ClassVar, TypeVar
 
 from hydra.utils import get_class
 from omegaconf import DictConfig
@@ -11,7 +11,14 @@ from omegaconf import DictConfig
 from hx.core.config import ConfigError, env_kwargs, is_set, values
 from hx.cli.overrides import group_options
 from hx.core.params import Declared, Int, Rule, refuse
+from hx.experiments.base import Experiment
+from hx.models.base import DynamicsModel
+from hx.policies.base import Policy
 from hx.policies.sac_agent import SACSettings
+from hx.rewards.base import IntrinsicReward
+from hx.task_agents.base import TaskAgent
+
+D = TypeVar("D", bound=Declared)
 
 
 class TopLevel(Declared):
@@ -45,9 +52,9 @@ def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
         SACSettings.check_params(values(cfg.sac))
     _check_env(cfg)
     try:
-        experiment = _declared(cfg.experiment, "experiment")
+        experiment = _declared(cfg.experiment, "experiment", Experiment)
         reward = cfg.get("reward")
-        reward_cls = _declared(reward, "reward") if reward is not None and is_set(reward) else None
+        reward_cls = _declared(reward, "reward", IntrinsicReward) if reward is not None and is_set(reward) else None
         if experiment.uses_task_agent:  # first: what the task agent needs of the env is its own rule
             _check_task_agent(cfg, reward_cls)
         experiment.check(cfg)
@@ -96,35 +103,36 @@ def _check_env(cfg: DictConfig) -> None:
         refuse("env.metric", env.get("metric"), f"env={env.name} needs a coverage metric (_target_)")
 
 
-def _declared(node: DictConfig, group: str) -> type:
-    """The class a group's ``_target_`` names; it must declare its contract (hx.core.params.Declared)."""
+def _declared(node: DictConfig, group: str, base: type[D]) -> type[D]:
+    """The class a group's ``_target_`` names; it must subclass the group's base class, which
+    declares the group's contract (hx.core.params.Declared)."""
     cls = get_class(node._target_)
-    if not (isinstance(cls, type) and issubclass(cls, Declared)):
+    if not (isinstance(cls, type) and issubclass(cls, base)):
         refuse(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "
                                                     f"hx's {group} base class)")
     return cls
 
 
-def _check_policy(cfg: DictConfig, reward_cls: type | None) -> None:
+def _check_policy(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
     """The policy's own declared contract: env family, model and reward it needs, its parameters."""
     env, policy = cfg.env, cfg.policy
     name = policy.get("name")
     if not is_set(policy):  # policy=none: no exploration stage (checked with the experiment)
         return
-    cls = _declared(policy, "policy")
+    cls = _declared(policy, "policy", Policy)
     params = values(policy)
     cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
                       reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls, params=params)
     cls.check_params(params)  # the SAC settings too, where the policy declares them (NESTED)
 
 
-def _check_task_agent(cfg: DictConfig, reward_cls: type | None) -> None:
+def _check_task_agent(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
     """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
     node = cfg.get("task_agent")
     if node is None or not is_set(node):
         refuse("task_agent", None if node is None else node.get("name"),
                f"expected one of {', '.join(group_options('task_agent'))}")
-    cls = _declared(node, "task_agent")
+    cls = _declared(node, "task_agent", TaskAgent)
     reward = cfg.get("reward")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
                       reward=reward.get("name") if reward is not None else None,
@@ -132,7 +140,7 @@ def _check_task_agent(cfg: DictConfig, reward_cls: type | None) -> None:
     cls.check_params(values(node))
 
 
-def _check_model_and_reward(cfg: DictConfig, reward_cls: type | None) -> None:
+def _check_model_and_reward(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
     """The model's parameters and env, and what the reward (its class resolved once, by validate) needs of it."""
     model, reward = cfg.model, cfg.reward
     if reward_cls is not None and reward_cls.needs_model and not is_set(model):
@@ -140,7 +148,7 @@ def _check_model_and_reward(cfg: DictConfig, reward_cls: type | None) -> None:
         refuse("reward", reward.name, f"this intrinsic reward reads a dynamics model's predictions; pick "
                                      f"model={models} (or a reward that needs none, such as reward=rnd)")
     if is_set(model):
-        model_cls = _declared(model, "model")
+        model_cls = _declared(model, "model", DynamicsModel)  # type: ignore[type-abstract]  # an ABC, checked with issubclass
         model_params = values(model)
         model_cls.check_params(model_params)
         model_cls.check_env(model_params, family=cfg.env.family, env=cfg.env.name)

@@ -155,7 +155,8 @@ class Checkpoints(Declared):
     def _hand_off(self) -> None:
         signal.alarm(0)
         handler, self._handoff = self._handoff, None
-        handler(self.stop_signal, None)
+        if handler is not None:
+            handler(self.stop_signal, None)
 
     def _on_signal(self, signum, frame) -> None:
         if signum == signal.SIGINT and self.stop_signal == signal.SIGINT:  # Ctrl-C twice: stop now
@@ -261,7 +262,16 @@ class Resume:
     def resumed(self) -> bool:
         return self.state is not None
 
+    @property
+    def saved(self) -> dict:
+        """The experiment's part of the checkpoint, of a resumed job (:attr:`resumed`)."""
+        if self.state is None:
+            raise RuntimeError("not a resumed job: there is no checkpoint state")
+        return self.state
+
     def restore_rng(self) -> None:
         """Set the process-wide generators as they were at the checkpoint: last, after every object
         was rebuilt (building one draws from them)."""
+        if self.rng is None:
+            raise RuntimeError("not a resumed job: there are no generator states")
         set_global_rng_state(self.rng)

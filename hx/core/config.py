@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import inspect
-from typing import Any
+from typing import Any, cast
 
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
@@ -15,9 +15,12 @@ def is_set(node: DictConfig | None) -> bool:
     return node is not None and node.get("_target_") is not None
 
 
-def values(node: DictConfig) -> dict:
+def values(node: DictConfig) -> dict[str, Any]:
     """A config node's resolved values, as the declared checks (``check_params``) read them."""
-    return OmegaConf.to_container(node, resolve=True)
+    container = OmegaConf.to_container(node, resolve=True)
+    if not isinstance(container, dict):
+        raise TypeError(f"expected a mapping node, got {type(container).__name__}")
+    return cast(dict[str, Any], container)  # a DictConfig's keys are strings here
 
 
 def build(node: DictConfig, **kwargs: Any) -> Any:
@@ -26,7 +29,7 @@ def build(node: DictConfig, **kwargs: Any) -> Any:
     `name` is the option's label, not a constructor argument; `_partial_` marks nodes that need
     such run-time arguments and is honoured by passing them now.
     """
-    spec = OmegaConf.to_container(node, resolve=True)
+    spec = values(node)
     spec.pop("name", None)
     spec.pop("_partial_", None)
     return instantiate(spec, **kwargs)
@@ -55,4 +58,4 @@ def env_kwargs(env: DictConfig) -> dict[str, Any]:
     optional Python packages the env needs (checked at start-up), and ``generator`` the
     generator's SVGD variant on this env (keys of ``model=generator``).
     """
-    return {k: v for k, v in OmegaConf.to_container(env, resolve=True).items() if k not in ENV_KEYS}
+    return {k: v for k, v in values(env).items() if k not in ENV_KEYS}

@@ -17,7 +17,7 @@ import dataclasses
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NoReturn
 
 
 
@@ -30,12 +30,12 @@ class ConfigError(ValueError):
         self.key = key
 
 
-def refuse(key: str, value: Any, reason: str) -> None:
+def refuse(key: str, value: Any, reason: str) -> NoReturn:
     """Raise the one error format of hx's config checks: the key, the value, why not."""
     raise ConfigError(f"{key}={value!r} is not allowed: {reason}.", key=key)
 
 
-def fail(key: str, value: Any, expected: str) -> None:
+def fail(key: str, value: Any, expected: str) -> NoReturn:
     """:func:`refuse` with what is expected."""
     refuse(key, value, f"expected {expected}")
 

@@ -44,7 +44,8 @@ def _envs_within(env) -> list:
     """``env.unwrapped`` and every gymnasium env it holds (an inner maze or hand env), depth first."""
     import gymnasium as gym
 
-    found, todo = [], [env.unwrapped]
+    found: list[gym.Env] = []
+    todo = [env.unwrapped]
     while todo:
         e = todo.pop(0)
         if any(e is f for f in found):

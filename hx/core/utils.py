@@ -2,9 +2,20 @@
 from __future__ import annotations
 
 import random
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
+
+if TYPE_CHECKING:
+    import gymnasium
+
+
+def flat_dim(space: gymnasium.Space) -> int:
+    """The length of a flat space's vectors (a Box of shape ``(d,)``): its shape's first entry."""
+    if not space.shape:
+        raise ValueError(f"expected a space of vectors, got {space}")
+    return int(space.shape[0])
 
 
 def seed_everything(seed: int) -> None:

@@ -77,13 +77,29 @@ class FiniteEnv(Declared, gymnasium.Env):
     def coverage(self) -> FiniteCoverage:
         """A fresh coverage metric: by default the fractions of (state, action) pairs tried and of
         states visited (:class:`hx.envs.coverage.TabularCoverage`)."""
-        return TabularCoverage(self.n_states, int(self.action_space.n))
+        return TabularCoverage(self.n_states, n_actions(self))
+
+
+def finite_env(env: gymnasium.Env) -> FiniteEnv:
+    """The finite env under a made env's wrappers."""
+    finite = env.unwrapped
+    if not isinstance(finite, FiniteEnv):
+        raise TypeError(f"{type(finite).__name__} is not a finite env (hx.envs.finite.FiniteEnv)")
+    return finite
+
+
+def n_actions(env: gymnasium.Env) -> int:
+    """A: the number of actions of an env with ``Discrete(A)`` actions."""
+    space = env.action_space
+    if not isinstance(space, gymnasium.spaces.Discrete):
+        raise TypeError(f"expected Discrete actions, got {space}")
+    return int(space.n)
 
 
 def episode_horizon(env: gymnasium.Env) -> int:
     """Steps per episode of a made finite env: a TimeLimit's where one is registered, else the env's."""
     limit = env.spec.max_episode_steps if env.spec is not None else None
-    return int(limit or env.unwrapped.horizon)
+    return int(limit or finite_env(env).horizon)
 
 
 def one_hot_actions(n_actions: int, device: torch.device | str | None = None) -> torch.Tensor:

@@ -71,7 +71,9 @@ class HandBlockExploreEnv(gymnasium.Env):
         action = np.asarray(action)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        action = np.clip(action, self.action_space.low, self.action_space.high)
+        box = self.action_space
+        assert isinstance(box, gymnasium.spaces.Box)  # the hand's joint targets
+        action = np.clip(action, box.low, box.high)
         hand._set_action(action)
         hand._mujoco_step(action)
         hand._step_callback()

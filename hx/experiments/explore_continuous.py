@@ -31,7 +31,7 @@ from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
 from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
-from hx.core.utils import resolve_device, seed_everything
+from hx.core.utils import flat_dim, resolve_device, seed_everything
 from hx.core.paths import hx_dir
 
 
@@ -83,7 +83,7 @@ def explore(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, 
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
     metric = build(cfg.env.metric)
-    obs_dim, act_dim = int(env.observation_space.shape[0]), int(env.action_space.shape[0])
+    obs_dim, act_dim = flat_dim(env.observation_space), flat_dim(env.action_space)
 
     model = build(cfg.model, obs_dim=obs_dim, act_dim=act_dim, device=device) if is_set(cfg.model) else None
     reward = None
@@ -101,9 +101,10 @@ def explore(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, 
     tapped = RecordTransitions(env, recorder)
     try:
         if policy.drives_env:  # the policy's own loop (SB3's learn) drives the env
-            resumed = resume.state if resume is not None and resume.resumed else None
+            resumed = resume.saved if resume is not None and resume.resumed else None
 
-            def restore() -> None:
+            def restore() -> None:  # the policy's loop calls it when resumed
+                assert resume is not None and resumed is not None
                 recorder.set_state(resumed["recorder"])
                 set_env_rng_state(tapped, resumed["env"])
                 resume.restore_rng()
@@ -114,11 +115,11 @@ def explore(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, 
         else:
             start = 0
             if resume is not None and resume.resumed:
-                recorder.set_state(resume.state["recorder"])
-                policy.set_state(resume.state["policy"])
+                recorder.set_state(resume.saved["recorder"])
+                policy.set_state(resume.saved["policy"])
                 env.reset()  # a fresh env must be reset once (untapped: nothing is recorded); the
                 # generators set below make the next reset the one the stopped run would have made
-                set_env_rng_state(tapped, resume.state["env"])
+                set_env_rng_state(tapped, resume.saved["env"])
                 resume.restore_rng()
                 start = recorder.step
 

@@ -23,7 +23,8 @@ from hx.core.buffer import TransitionBuffer
 from hx.core.config import build, build_with, env_kwargs, is_set
 from hx.core.nonfinite import Diverged
 from hx.envs import env_class  # importing hx.envs registers the hx/ envs
-from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, one_hot_actions
+from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, finite_env, one_hot_actions
+from hx.envs.finite import n_actions as n_actions_of
 from hx.experiments.explore import Explore
 from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.experiments.recorder import Refits, learners_of
@@ -35,7 +36,7 @@ from hx.policies.model_table import all_inputs
 from hx.core.checkpoint import Resume
 from hx.core.rng_state import env_rng_state, set_env_rng_state
 from hx.store.tracking import Run
-from hx.core.utils import resolve_device, seed_everything
+from hx.core.utils import flat_dim, resolve_device, seed_everything
 
 
 @dataclass
@@ -50,7 +51,7 @@ class ExploreResult:
 def _restore(resume: Resume, env: gym.Env, policy: FinitePolicy, refits: Refits,
              coverage: FiniteCoverage) -> tuple[int, int, ExploreResult]:
     """Set the loop's parts to the checkpoint's state; its last episode, its step and the result so far."""
-    saved = resume.state
+    saved = resume.saved
     coverage.set_state(saved["coverage"])
     refits.buffer.set_state(saved["buffer"])
     refits.set_state(saved["refits"])
@@ -71,7 +72,7 @@ def _log_episode(episode: int, result: ExploreResult, coverage: FiniteCoverage, 
     losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
     mlflow_run.log_metrics({**values, **losses}, step=episode)
     headline, value = next(iter(values.items()))
-    bar.set_postfix(episode=episode, **{headline: f"{value:.3f}"})
+    bar.set_postfix(dict(sorted({"episode": episode, headline: f"{value:.3f}"}.items())))  # as keywords would
 
 
 def _after_step(refits: Refits, step: int, resume: Resume | None, state: Callable[[], dict]) -> None:
@@ -91,10 +92,10 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
 
     With ``resume``, a checkpoint is saved at the end of an episode when due (and then the loop
     stops if a stop signal came); a resumed loop continues after the checkpoint's episode."""
-    finite: FiniteEnv = env.unwrapped
+    finite = finite_env(env)
     horizon = episode_horizon(env)
     buffer = refits.buffer
-    actions = one_hot_actions(int(env.action_space.n), device=buffer.device)  # (A, A)
+    actions = one_hot_actions(n_actions_of(env), device=buffer.device)  # (A, A)
     result = ExploreResult()
     step, done = 0, 0
 
@@ -140,8 +141,8 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
-    finite: FiniteEnv = env.unwrapped
-    obs_dim, n_actions = int(env.observation_space.shape[0]), int(env.action_space.n)
+    finite = finite_env(env)
+    obs_dim, n_actions = flat_dim(env.observation_space), n_actions_of(env)
 
     model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
     reward = build(cfg.reward) if is_set(cfg.reward) else None

@@ -39,7 +39,7 @@ from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_lo
 from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
 from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
-from hx.core.utils import resolve_device, seed_everything
+from hx.core.utils import flat_dim, resolve_device, seed_everything
 from hx.core.paths import hx_dir
 from hx.experiments.base import Steps
 from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
@@ -98,7 +98,7 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     exp, tr = cfg.experiment, cfg.transfer
-    training = resume.state if resume is not None and resume.resumed and "task" in resume.state else None
+    training = resume.saved if resume is not None and resume.resumed and "task" in resume.saved else None
     # stats: the exploration agent's state normalization (mean, std), which the task agent keeps, frozen
     source, explored, warmed, stats, normalized = _exploration(cfg, mlflow_run, out_dir, resume, training, videos,
                                                                device)
@@ -113,11 +113,15 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     evaluations: Evaluations | None = None
     checkpointing = None
     if resume is not None:
-        checkpointing = LearnCheckpoints(resume.checkpoints.at_boundary, snapshot=lambda: {"task": {
-            "explored": explored, "warmed": warmed, "normalized_states": normalized,
-            "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)},
-            "task_agent": task.get_state()}},
-            step=lambda n: explored + warmed + n)
+        def snapshot() -> dict:  # called inside learn, once the evaluations exist
+            assert evaluations is not None
+            return {"task": {
+                "explored": explored, "warmed": warmed, "normalized_states": normalized,
+                "evaluations": {"steps": list(evaluations.steps), "returns": list(evaluations.returns)},
+                "task_agent": task.get_state()}}
+
+        checkpointing = LearnCheckpoints(resume.checkpoints.at_boundary, snapshot=snapshot,
+                                         step=lambda n: explored + warmed + n)
         env = checkpointing.wrap(env)
     agent = make_sac(env, settings, device=device, learning_starts=random_warmup, cls=task.sac_class,
                      normalized_states=normalized, **task.sac_kwargs())
@@ -142,13 +146,17 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     evaluations.init_callback(agent)
     if training is None:
         evaluations.evaluate_now(offset)  # the transferred policy before any task training
-        agent.env.seed(cfg.seed)
+        vec_env = agent.get_env()
+        assert vec_env is not None  # make_sac built the agent on env
+        vec_env.seed(cfg.seed)
     else:
+        assert resume is not None  # training is the resumed checkpoint's
         _restore_training(training, agent, task, evaluations, env, resume)
     callbacks = [evaluations, DumpWhenDue(task_log)] + ([checkpointing] if checkpointing is not None else [])
     try:
         agent.learn(total_timesteps=remaining - agent.num_timesteps, callback=callbacks,
-                    reset_num_timesteps=training is None, log_interval=None)
+                    reset_num_timesteps=training is None,
+                    log_interval=None)  # type: ignore[arg-type]  # None: no episode-count dumps (DumpWhenDue's)
     finally:
         evaluations.close()
 
@@ -183,10 +191,10 @@ def _task_env(env: gym.Env, cfg: DictConfig, task: Any, settings: SACSettings, d
     """The task stage's env: the task agent's wrapper (with its intrinsic reward, if it needs one),
     then the SAC settings' reward scale."""
     reward = None if task.needs_reward is None else \
-        build_with(cfg.reward, obs_dim=int(env.observation_space.shape[0]), device=device)
+        build_with(cfg.reward, obs_dim=flat_dim(env.observation_space), device=device)
     env = task.wrap_env(env, reward)
     if settings.reward_scale != 1.0:
-        env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * r)
+        env = gym.wrappers.TransformReward(env, lambda r: settings.reward_scale * float(r))
     return env
 
 

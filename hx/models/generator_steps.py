@@ -6,15 +6,48 @@ lives in ``generator.py``.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import torch
 
 from hx.models.layers import ensemble_forward
 from hx.models.svgd import paired_direction, svgd_direction, svgd_from_score
 
+if TYPE_CHECKING:
+    from hx.models.normalizer import Standardizer
+
 
 class SVGDSteps:
     """``train_step`` of the generator: amortized (with the domain prior when asked), paired
     (the authors' sign or SVGD's) or functional."""
+
+    if TYPE_CHECKING:  # what the mixin reads of the Generator (hx.models.generator) and its DynamicsModel base
+        svgd: str
+        ensemble_size: int
+        activation: str
+        bandwidth: str
+        kernel: str
+        likelihood: str
+        measurement: str
+        prior_points: str
+        repulsion: float
+        likelihood_scale: float
+        prior_repulsion: float
+        prior_scale: float
+        noise_std: float
+        prior_std: float
+        measurement_points: int
+        box_margin: float
+        domain: torch.Tensor | None
+        input_norm: Standardizer
+        _counts: tuple[int, torch.Tensor, torch.Tensor] | None
+
+        @property
+        def optimizer(self) -> torch.optim.Optimizer: ...
+
+        def generate(self, m: int) -> list[tuple[torch.Tensor, torch.Tensor]]: ...
+
+        def clip_gradients(self) -> None: ...
 
     def train_step(self, x: torch.Tensor, y: torch.Tensor, idx: torch.Tensor) -> dict[str, torch.Tensor]:
         """One SVGD step of m = ensemble_size fresh models on ONE shared minibatch: amortized (with

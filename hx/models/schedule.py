@@ -11,7 +11,7 @@ from typing import ClassVar
 import torch
 
 from hx.models.minibatch_indices import IndexSampler
-from hx.core.params import ConfigError, Declared, Flag, Int, Num, fail
+from hx.core.params import ConfigError, Declared, Flag, Int, Num, Rule, fail
 
 
 @dataclass
@@ -38,7 +38,7 @@ class FitSchedule(Declared):
     bootstrap: bool = False
 
     GROUP: ClassVar[str] = "model.fit"
-    PARAMS: ClassVar[dict] = {"every": Int(1), "epochs": Num(low=0, optional=True),
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"every": Int(1), "epochs": Num(low=0, optional=True),
                               "steps": Int(1, optional=True), "batch_size": Int(1),
                               "from_scratch": Flag(), "bootstrap": Flag()}
 
@@ -82,9 +82,13 @@ class FitSchedule(Declared):
         Returns:
             The mean of each value ``step`` returned over the refit's steps, and ``"steps"``.
         """
-        epoch_mode = self.epochs is not None
-        sampler.set_size(n, restart=epoch_mode)
-        steps = math.ceil(self.epochs * sampler.steps_per_pass()) if epoch_mode else self.steps
+        sampler.set_size(n, restart=self.epochs is not None)
+        if self.epochs is not None:
+            steps = math.ceil(self.epochs * sampler.steps_per_pass())
+        elif self.steps is not None:
+            steps = self.steps
+        else:
+            raise ValueError("a fit schedule sets steps or epochs")
         sums: dict[str, torch.Tensor] = {}
         for _ in range(steps):
             for k, v in step(sampler.next()).items():

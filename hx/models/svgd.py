@@ -103,12 +103,12 @@ def svgd_from_score(
     flat = f.reshape(m, n * d)  # (m, n*d)
     dist = pairwise_sq_dists(flat) / n  # (m, m) d_ij
     h = bandwidth_from_median(median_offdiag(dist), m, bandwidth)  # ()
-    kernel = torch.exp(-dist / h)  # (m, m)
-    drive = (kernel @ score.reshape(m, n * d)) / m  # (m, n*d)
+    gram = torch.exp(-dist / h)  # (m, m) the kernel's values
+    drive = (gram @ score.reshape(m, n * d)) / m  # (m, n*d)
     phi = drive
     info = {"bandwidth": h}
     if repulsion > 0:
-        rep = (2.0 / (n * h)) * (kernel.sum(1, keepdim=True) * flat - kernel @ flat)  # (m, n*d)
+        rep = (2.0 / (n * h)) * (gram.sum(1, keepdim=True) * flat - gram @ flat)  # (m, n*d)
         rep = (repulsion / m) * rep
         phi = drive + rep
         info["repulsion_ratio"] = rep.norm() / drive.norm().clamp_min(1e-30)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -18,6 +18,9 @@ import numpy as np
 from hx.core.buffer import TransitionBuffer
 from hx.core.params import Declared, refuse
 from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
+
+if TYPE_CHECKING:
+    from hx.rewards.base import IntrinsicReward
 
 #: What a policy that drives the env (:meth:`ExplorationPolicy.run`) is handed to checkpoint its loop:
 #: ``hook(step, state)`` at an episode boundary, with the job's env step and a function returning what
@@ -53,7 +56,7 @@ class Policy(Declared):
 
     @classmethod
     def check_choices(cls, name: str, *, family: str, env: str, model: str | None, reward: str | None,
-                      reward_cls: type | None, params: Mapping[str, Any] | None = None) -> None:
+                      reward_cls: type[IntrinsicReward] | None, params: Mapping[str, Any] | None = None) -> None:
         """Raise :class:`hx.core.params.ConfigError` when the env, model or reward picked cannot work
         with this policy (``name`` is its config option; model / reward None when not set;
         ``params`` its resolved parameters)."""
@@ -80,7 +83,7 @@ class ExplorationPolicy(Policy):
             instead of answering :meth:`act` in hx's loop.
     """
 
-    retrain_each_episode: ClassVar[bool] = False
+    retrain_each_episode: bool = False  # an instance may set it (policy.retrain_each_episode)
     drives_env: ClassVar[bool] = False
     transferable = True
 

@@ -77,7 +77,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
     NESTED: ClassVar[Mapping[str, type[Declared]]] = {"sac": SACSettings}
 
     @classmethod
-    def check_choices(cls, name: str, *, reward_cls: type | None, **picked) -> None:
+    def check_choices(cls, name: str, *, reward_cls: type[IntrinsicReward] | None, **picked) -> None:
         super().check_choices(name, reward_cls=reward_cls, **picked)
         if reward_cls is not None and reward_cls.needs_next_obs:
             refuse("reward", picked["reward"], f"policy={name} ascends a reward of the predictions at (s, pi(s)); "

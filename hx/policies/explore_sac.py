@@ -23,18 +23,20 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 from stable_baselines3 import SAC
+from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.utils import polyak_update
 
 from hx.core.params import Flag, Num, Rule, Settings
+from hx.policies.sac_state import replay_of
 
 
 @dataclass
@@ -132,7 +134,7 @@ class ExploreSAC(SAC):
         self.grad_clip = None if grad_clip is None else float(grad_clip)
         super().__init__(*args, **kwargs)
 
-    def _optimize(self, module: torch.nn.Module, loss: torch.Tensor) -> None:
+    def _optimize(self, module: BaseModel, loss: torch.Tensor) -> None:
         """One step of ``module``'s optimizer on ``loss``, its gradients clipped first when asked."""
         module.optimizer.zero_grad()
         loss.backward()
@@ -145,7 +147,7 @@ class ExploreSAC(SAC):
         if self.ent_coef_optimizer is None or self.log_ent_coef is None:
             return self.ent_coef_tensor
         coef = torch.exp(self.log_ent_coef.detach())
-        loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+        loss = -(self.log_ent_coef * (log_prob + float(self.target_entropy)).detach()).mean()
         losses.append(loss.item())
         self.ent_coef_optimizer.zero_grad()
         loss.backward()
@@ -165,7 +167,7 @@ class ExploreSAC(SAC):
         critic_losses: list[float] = []
         penalties: list[float] = []
         for step in range(gradient_steps):
-            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            batch = replay_of(self).sample(batch_size, env=self._vec_normalize_env)
             discounts = batch.discounts if batch.discounts is not None else self.gamma
             if self.use_sde:
                 self.actor.reset_noise()
@@ -180,7 +182,8 @@ class ExploreSAC(SAC):
                 next_q = torch.cat(self.critic_target(batch.next_observations, next_actions), dim=1)
                 next_q = next_q.min(dim=1, keepdim=True).values - coef * next_log_prob.reshape(-1, 1)
                 target_q = batch.rewards + (1 - batch.dones) * discounts * next_q  # (B, 1)
-            critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in self.critic(batch.observations, batch.actions))
+            q_losses = [F.mse_loss(q, target_q) for q in self.critic(batch.observations, batch.actions)]
+            critic_loss = cast(torch.Tensor, 0.5 * sum(q_losses))  # a sum of tensors
             critic_losses.append(critic_loss.item())
             self._optimize(self.critic, critic_loss)
 

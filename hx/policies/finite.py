@@ -15,13 +15,15 @@ and then calls ``act(state, steps_left)`` at every real step. Planners in the mo
 """
 from __future__ import annotations
 
+from typing import ClassVar
+
 from hx.policies.base import Policy
 
 
 class FinitePolicy(Policy):
     """Base of the exploration policies of finite envs, and what their loop may call."""
 
-    families = ("discrete",)
+    families: ClassVar[tuple[str, ...]] = ("discrete",)
     family_reason = "plans over a finite state set with discrete actions"
 
     def act(self, state: int, steps_left: int) -> int:

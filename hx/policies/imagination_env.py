@@ -91,9 +91,15 @@ class ImaginationVecEnv(VecEnv):
         reward was not finite (replaced by finite values and kept in SB3's replay; MAX drops them)."""
         return self._nonfinite / max(1, self._reward_count)
 
+    def _parts(self) -> tuple[SampledModels, IntrinsicReward]:
+        """The models and the reward of :meth:`set_models`."""
+        if self.models is None or self.reward is None:
+            raise RuntimeError("ImaginationVecEnv: call set_models(models, reward, starts) first")
+        return self.models, self.reward
+
     @property
     def _device(self) -> torch.device:
-        return self.models.input_norm.mean.device
+        return self._parts()[0].input_norm.mean.device
 
     def reset(self) -> np.ndarray:
         if self.models is None or self.starts is None:
@@ -120,24 +126,25 @@ class ImaginationVecEnv(VecEnv):
             from its Gaussian for a probabilistic model, ``next_state="sample"``) and the unscaled
             intrinsic reward of all m predictions at (s, a).
         """
-        pred = self.models.predict(state, action)  # next_obs: (m, n, d)
+        models, intrinsic = self._parts()
+        pred = models.predict(state, action)  # next_obs: (m, n, d)
         if self.follow_mean:  # every actor to the models' mean prediction (the authors' variant)
             next_state = pred.next_obs.mean(dim=0)  # (n, d)
-            return next_state, self.reward(pred, next_state)
+            return next_state, intrinsic(pred, next_state)
         arange = torch.arange(state.shape[0], device=state.device)
         next_state = pred.next_obs[followed, arange]  # (n, d)
         if self.sample_next and pred.var is not None:  # var: (m, n, d) in the normalized output space
             std = pred.var[followed, arange].sqrt() * (1.0 if pred.scale is None else pred.scale)  # (n, d) env units
             noise = torch.randn(next_state.shape, generator=self.generator).to(next_state.device)
             next_state = next_state + std * noise
-        reward = self.reward(pred, next_state)  # (n,)
+        reward = intrinsic(pred, next_state)  # (n,)
         return next_state, reward
 
     def step_wait(self):
         if self.resample is not None:
             self.models = self.resample()
         action = torch.as_tensor(self._actions, dtype=torch.float32, device=self._device)  # (n, a)
-        followed = torch.randint(self.models.size, (self.num_envs,), generator=self.generator).to(self._device)
+        followed = torch.randint(self._parts()[0].size, (self.num_envs,), generator=self.generator).to(self._device)
         next_state, reward = self.imagine(self.state, action, followed)
         finite = torch.isfinite(next_state).all(dim=1) & torch.isfinite(reward)  # (n,)
         self._nonfinite += int((~finite).sum())

@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import gymnasium as gym
+from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
 from hx.core.rng_state import env_rng_state
@@ -73,7 +74,9 @@ class LearnCheckpoints(BaseCallback):
         if pending is None or pending[0] != self.model.num_timesteps:
             return  # no episode ended right before this rollout
         steps, state = pending
-        self.checkpoint(self.to_run_step(steps), lambda: {**state, "agent": agent_state(self.model)})
+        agent = self.model
+        assert isinstance(agent, SAC)  # the SAC-based policies' learn (hx.policies.sac_reward)
+        self.checkpoint(self.to_run_step(steps), lambda: {**state, "agent": agent_state(agent)})
 
     def _on_step(self) -> bool:
         return True

@@ -169,7 +169,7 @@ class MCTS(Declared):
         )
 
     def _select(self, node: _Node, rng: np.random.Generator) -> _Node:
-        children = node.children  # all expanded here
+        children = [ch for ch in node.children if ch is not None]  # all of them: every action is expanded here
         q = np.array([ch.value(self.backup) for ch in children])  # (A,)
         if self.normalize_q:
             span = q.max() - q.min()

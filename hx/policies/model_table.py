@@ -156,7 +156,7 @@ class TablePlanner(FinitePolicy):
 
     def table(self) -> ModelTable:
         """The table of a freshly sampled ensemble."""
-        if self.model is None or self.observations is None or self.action_vectors is None:
+        if self.model is None or self.reward is None or self.observations is None or self.action_vectors is None:
             raise ValueError(f"{type(self).__name__} plans in a model's table: build it with model, reward, "
                              "observations and action_space (hx.policies.finite)")
         with torch.no_grad():

@@ -45,7 +45,7 @@ class RandomPolicy(ExplorationPolicy, FinitePolicy):
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
 
-    def act(self, *args: Any, **kwargs: Any) -> int | np.ndarray:
+    def act(self, *args: Any, **kwargs: Any) -> int | np.ndarray:  # type: ignore[override]  # both families' act
         """A uniformly random action."""
         space = self.action_space
         if isinstance(space, spaces.Discrete):

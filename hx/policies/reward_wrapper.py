@@ -41,8 +41,11 @@ class IntrinsicRewardWrapper(gym.Wrapper):
         device = self.model.device if self.model is not None else getattr(self.reward, "device", "cpu")
         s, a, s2 = (torch.as_tensor(np.asarray(x), dtype=torch.float32, device=device).reshape(1, -1)
                     for x in (obs, action, next_obs))
-        pred = self.model.sample().predict(s, a) if self.reward.needs_model else None
-        return float(self.reward(pred, s2)[0])
+        if not self.reward.needs_model:  # it reads no prediction (hx.rewards.base.IntrinsicReward.needs_model)
+            return float(self.reward(None, s2)[0])  # type: ignore[arg-type]
+        if self.model is None:
+            raise ValueError(f"{type(self.reward).__name__} reads a dynamics model's predictions; there is none")
+        return float(self.reward(self.model.sample().predict(s, a), s2)[0])
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -20,6 +20,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
 from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
+from hx.policies.sac_state import replay_of
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
 
@@ -143,14 +144,14 @@ def add_transitions(agent: SAC, obs: np.ndarray, actions: np.ndarray, rewards: n
     behaviour; :func:`real_replay` keeps them all). Stored as :func:`real_replay` stores them.
     Returns the number of transitions added.
     """
-    n_envs = agent.replay_buffer.n_envs
+    n_envs = replay_of(agent).n_envs
     rows = obs.shape[0] // n_envs
     if rows == 0:
         return 0
     scaled = agent.policy.scale_action(actions)
     no_done = np.zeros(n_envs, dtype=bool)
-    infos = [{} for _ in range(n_envs)]
+    infos: list[dict[str, Any]] = [{} for _ in range(n_envs)]
     for r in range(rows):
         part = slice(r * n_envs, (r + 1) * n_envs)
-        agent.replay_buffer.add(obs[part], next_obs[part], scaled[part], rewards[part], no_done, infos)
+        replay_of(agent).add(obs[part], next_obs[part], scaled[part], rewards[part], no_done, infos)
     return rows * n_envs

@@ -24,6 +24,7 @@ from typing import ClassVar
 import numpy as np
 import torch
 from gymnasium import spaces
+from stable_baselines3 import SAC
 
 from hx.core.buffer import TransitionBuffer
 from hx.core.rng_state import generator_state, set_generator_state
@@ -33,7 +34,7 @@ from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
 from hx.policies.explore_sac import AgentTerms, set_state_normalization
 from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, real_replay, save_agent
-from hx.policies.sac_state import agent_state, load_agent_state
+from hx.policies.sac_state import agent_state, load_agent_state, replay_of
 from hx.policies.sb3_logging import TrainLog
 from hx.rewards.base import IntrinsicReward
 
@@ -163,7 +164,7 @@ class ImaginationSAC(ExplorationPolicy):
             seed=seed,
         )
         self.action_space = action_space
-        self.agent = None
+        self.agent: SAC | None = None
         self.updates = 0
         self.log = None if train_log is None else train_log.writer("sac/explore")  # one throttle for every agent
 
@@ -206,7 +207,7 @@ class ImaginationSAC(ExplorationPolicy):
             self._train_on_real(*(t.cpu().numpy() for t in (obs, act, rewards, next_obs)))
             stats["real_reward"] = float(rewards.mean()) / self.settings.reward_scale
         if self.reset_replay:
-            self.agent.replay_buffer.reset()
+            replay_of(self.agent).reset()
         starts = (
             obs
             if self.start == "buffer"
@@ -216,7 +217,8 @@ class ImaginationSAC(ExplorationPolicy):
             self.model.sample(), self.reward, starts, resample=self.model.sample if self.resample == "step" else None
         )
         self.agent.learn(
-            total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True, log_interval=None
+            total_timesteps=self.episodes * self.horizon * self.n_actors, reset_num_timesteps=True,
+            log_interval=None,  # type: ignore[arg-type]  # None: no episode-count dumps
         )  # SB3 would dump at imagined steps; hx dumps at real ones:
         self.agent.logger.dump(step=len(buffer))  # this retraining's last losses, step = real env steps
         stats["imagined_reward"] = self.venv.mean_reward()
@@ -228,19 +230,21 @@ class ImaginationSAC(ExplorationPolicy):
         """``real_updates`` gradient steps on the relabelled real transitions (N, ...). With
         ``real_transitions="all"`` they sample a replay of all N (:func:`real_replay`), swapped in
         for these steps; the agent's own replay then gets them too when it is not reset."""
+        agent = self.agent
+        assert agent is not None  # update built it
         if self.real_transitions == "all":
-            own, self.agent.replay_buffer = (
-                self.agent.replay_buffer,
-                real_replay(self.agent, obs, act, rewards, next_obs),
+            own, agent.replay_buffer = (
+                agent.replay_buffer,
+                real_replay(agent, obs, act, rewards, next_obs),
             )
             try:  # SB3 samples with replacement: any batch size works
-                self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
+                agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
             finally:
-                self.agent.replay_buffer = own
+                agent.replay_buffer = own
             if not self.reset_replay:
-                add_transitions(self.agent, obs, act, rewards, next_obs)
-        elif add_transitions(self.agent, obs, act, rewards, next_obs) > 0:
-            self.agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
+                add_transitions(agent, obs, act, rewards, next_obs)
+        elif add_transitions(agent, obs, act, rewards, next_obs) > 0:
+            agent.train(gradient_steps=self.real_updates, batch_size=self.settings.batch_size)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The agent's action (deterministic or sampled); uniformly random before the first update."""
@@ -262,8 +266,9 @@ class ImaginationSAC(ExplorationPolicy):
         self.updates = int(state["updates"])
         self.agent = None
         if state["agent"] is not None:
-            self.agent = self._new_agent()
-            load_agent_state(self.agent, state["agent"])
+            agent = self._new_agent()
+            load_agent_state(agent, state["agent"])
+            self.agent = agent
         set_generator_state(self.venv.generator, state["imagination"])
         set_generator_state(self.action_space.np_random, state["action_space"])
 

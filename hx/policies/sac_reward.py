@@ -8,6 +8,8 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
 
 from hx.core.buffer import TransitionBuffer
 from hx.models.base import DynamicsModel
@@ -100,7 +102,7 @@ class RewardSAC(ExplorationPolicy):
             )
         self.train_freq, self.gradient_steps = int(train_freq), int(gradient_steps)
         self.seed, self.device = int(seed), torch.device(device)
-        self.agent = None
+        self.agent: SAC | None = None
         self.log = None if train_log is None else train_log.writer("sac/explore")
         self.rewards: RewardMeans | None = None
 
@@ -120,15 +122,17 @@ class RewardSAC(ExplorationPolicy):
         With ``checkpoint``, SB3's loop is checkpointed after episode ends (``snapshot()``: the
         caller's part); with ``resumed`` (such a checkpoint) the agent continues from it, once
         ``restore()`` has put back the caller's part and the generators."""
-        wrapped = IntrinsicRewardWrapper(env, self.reward, self.model, self.settings.reward_scale)
-        wrapped = self.rewards = RewardMeans(wrapped, self.settings.reward_scale)
+        means = self.rewards = RewardMeans(IntrinsicRewardWrapper(env, self.reward, self.model,
+                                                                  self.settings.reward_scale),
+                                           self.settings.reward_scale)
+        wrapped: gym.Env = means
         if resumed is None:
             wrapped.action_space.seed(self.seed)
         callback = None
         if checkpoint is not None:
             callback = LearnCheckpoints(checkpoint, snapshot)
             wrapped = callback.wrap(wrapped)
-        self.agent = make_sac(
+        agent = self.agent = make_sac(
             wrapped,
             self.settings,
             device=self.device,
@@ -139,24 +143,27 @@ class RewardSAC(ExplorationPolicy):
             **self.terms.sac_kwargs(),
         )
         if resumed is not None:
-            load_agent_state(self.agent, resumed["agent"])
+            load_agent_state(agent, resumed["agent"])
             if restore is not None:
                 restore()
         else:
-            self.agent.env.seed(self.seed)
-        done = self.agent.num_timesteps
-        callbacks = [] if callback is None else [callback]
+            vec_env = agent.get_env()
+            assert vec_env is not None  # make_sac built the agent on the env
+            vec_env.seed(self.seed)
+        done = agent.num_timesteps
+        callbacks: list[BaseCallback] = [] if callback is None else [callback]
         if self.log is not None:  # dumps SB3's losses every experiment.train_log_every env steps
             callbacks.append(DumpWhenDue(self.log))
-        self.agent.learn(
-            total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resumed is None, log_interval=None
-        )
+        agent.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resumed is None,
+                    log_interval=None)  # type: ignore[arg-type]  # None: no episode-count dumps (DumpWhenDue's)
 
     def update(self, buffer: TransitionBuffer, state: np.ndarray) -> dict[str, float] | None:
         """No retraining here (SB3 trains as it steps): after each refit the agent's state
         normalization takes the model's new statistics; returns the mean intrinsic reward of the
         real steps since the last refit (``intrinsic_reward``, unscaled)."""
         if self.terms.normalize_states and self.agent is not None:
+            if self.model is None:
+                raise ValueError("agent.normalize_states reads a dynamics model's state statistics: pick a model")
             set_state_normalization(self.agent, *self.model.state_statistics())
         mean = None if self.rewards is None else self.rewards.take_mean()
         return None if mean is None else {"intrinsic_reward": mean}

@@ -96,12 +96,12 @@ class DumpWhenDue(BaseCallback):
     """Dumps the agent's logger inside SB3's ``learn`` whenever ``writer`` has a value due, so that
     the throttle counts env steps whatever the episodes' length (give ``learn`` ``log_interval=None``)."""
 
-    def __init__(self, writer: MLflowOutputFormat) -> None:
+    def __init__(self, writer: MLflowOutputFormat | None) -> None:
         super().__init__()
         self.writer = writer
 
     def _on_step(self) -> bool:
-        if self.writer.due(self.model.num_timesteps):
+        if self.writer is not None and self.writer.due(self.model.num_timesteps):
             self.model.logger.dump(step=self.model.num_timesteps)
         return True
 

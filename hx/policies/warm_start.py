@@ -5,6 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from hx.policies.sac_state import replay_of
 
 
 def init_actor_from(task: SAC, source: SAC) -> None:
@@ -32,7 +35,7 @@ def roll_into_buffer(source: SAC, env: gym.Env, agent: SAC, steps: int, seed: in
     what the agent's own rollouts would store. Time-limit truncations are marked as such, so SB3
     still bootstraps through them.
     """
-    buffer = agent.replay_buffer
+    buffer = replay_of(agent)
     obs, _ = env.reset(seed=seed)
     returns, total = [], 0.0
     for _ in range(steps):
@@ -51,7 +54,7 @@ def roll_into_buffer(source: SAC, env: gym.Env, agent: SAC, steps: int, seed: in
     return returns
 
 
-def evaluate(agent: SAC, env: gym.Env, episodes: int, seed: int) -> list[float]:
+def evaluate(agent: BaseAlgorithm, env: gym.Env, episodes: int, seed: int) -> list[float]:
     """Returns of ``episodes`` episodes of ``agent``'s deterministic policy, reset with seeds
     ``seed, seed + 1, ...`` (the same episodes at every evaluation)."""
     returns = []

@@ -46,6 +46,7 @@ class MLP(nn.Module):
     def reset_parameters(self) -> None:
         last = len(self.layers) - 1
         for i, layer in enumerate(self.layers):
+            assert isinstance(layer, nn.Linear)
             nn.init.orthogonal_(layer.weight, gain=1.0 if i == last else _GAINS[self.activation])
             nn.init.zeros_(layer.bias)
 

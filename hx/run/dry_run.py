@@ -1,6 +1,8 @@
 """``dry_run=true``: list a sweep's jobs, their env steps and where they would log; run nothing."""
 from __future__ import annotations
 
+from typing import Any
+
 import json
 import os
 from pathlib import Path
@@ -21,7 +23,8 @@ def env_steps(cfg: DictConfig) -> int:
     bound, every episode to its end)."""
     from hydra.utils import get_class
 
-    return get_class(cfg.experiment._target_).env_steps(cfg)
+    experiment: Any = get_class(cfg.experiment._target_)  # an hx.experiments.base.Experiment, loaded at run time
+    return experiment.env_steps(cfg)
 
 
 def describe_job(cfg: DictConfig, current: Job) -> dict:

@@ -3,6 +3,8 @@ output directory, :mod:`hx.run.resume`), record what reproduces it, run the expe
 it FINISHED, FAILED or KILLED, and tell the user where everything is."""
 from __future__ import annotations
 
+from typing import Any
+
 import signal
 import time
 import traceback
@@ -95,7 +97,8 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
     :meth:`hx.experiments.base.Experiment.run`) inside the job's MLflow run and close the run with the
     outcome; a job whose run finished already in its output directory is reported instead
     (:func:`report_finished`)."""
-    experiment = get_class(cfg.experiment._target_).run
+    experiment_cls: Any = get_class(cfg.experiment._target_)  # an hx.experiments.base.Experiment, loaded at run time
+    experiment = experiment_cls.run
     uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
     check_store_references(cfg, uri)
     resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id))

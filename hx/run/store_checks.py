@@ -3,6 +3,8 @@ writable, and an earlier run a job reuses exists with what it needs. Called by h
 the run lifecycle before any run is opened or any compute starts."""
 from __future__ import annotations
 
+from typing import Any
+
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
@@ -51,7 +53,7 @@ def check_tracking(cfg: DictConfig) -> None:
                 response.read()
             return
         except ValueError as err:  # not a URL at all: no point waiting
-            problem = err
+            problem: Exception = err
             break
         except (urllib.error.URLError, OSError) as err:
             problem = err
@@ -114,7 +116,8 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     """What the config names in the tracking store exists: the earlier run the experiment reuses
     (its declared ``reused_run_key``, e.g. a transfer's ``experiment.explore_run_id``) is a run of
     the same env with the artifacts it declares. Called before the job's own run is opened."""
-    experiment = get_class(cfg.experiment._target_)
+    # the class _target_ names, loaded at run time: hx.experiments.base.Experiment's contract
+    experiment: Any = get_class(cfg.experiment._target_)
     key = experiment.reused_run_key
     run_id = OmegaConf.select(cfg, key) if key else None
     if not run_id:

@@ -91,7 +91,7 @@ def migrate(source: str, target: str, experiments: list[str] | None = None) -> d
     if source.startswith("sqlite:///") and not Path(source[len("sqlite:///"):]).is_file():
         raise ValueError(f"--from {source!r}: no such SQLite file")
     src, dst = MlflowClient(source), MlflowClient(target)
-    wanted = src.search_experiments()
+    wanted = list(src.search_experiments())
     if experiments:
         missing = set(experiments) - {e.name for e in wanted}
         if missing:
@@ -112,7 +112,7 @@ def _migrate_experiment(src, dst, exp, source: str, counts: dict[str, int]) -> N
     copied = {r.data.tags[MIGRATED].rsplit("#", 1)[1]: r.info.run_id
               for r in _all_runs(dst, exp_id) if r.data.tags.get(MIGRATED, "").startswith(f"{source}#")}
     runs = _all_runs(src, exp.experiment_id)
-    fresh = set()
+    fresh: set[str] = set()
     for run in runs:
         if run.info.run_id in copied:
             counts["skipped"] += 1

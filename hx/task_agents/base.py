@@ -1,13 +1,17 @@
 """The contract of a task agent: what the transfer asks of it, declared by the class."""
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium as gym
 from stable_baselines3 import SAC
 
-from hx.core.params import Declared, refuse
+from hx.core.params import Declared, Rule, refuse
 from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
+
+if TYPE_CHECKING:
+    from hx.rewards.base import IntrinsicReward
 
 
 class TaskAgent(Declared):
@@ -20,13 +24,13 @@ class TaskAgent(Declared):
     """
 
     GROUP: ClassVar[str] = "task_agent"
-    PARAMS: ClassVar[dict] = {}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {}
     sac_class: ClassVar[type[SAC]] = SAC
     needs_reward: ClassVar[type | None] = None
 
     @classmethod
     def check_choices(cls, name: str, *, family: str, env: str, reward: str | None,
-                      reward_cls: type | None = None) -> None:
+                      reward_cls: type[IntrinsicReward] | None = None) -> None:
         """Refuse an env or reward this task agent cannot use (called before any compute)."""
         if family not in SAC_FAMILIES:
             refuse("task_agent", name, f"task_agent={name} is an SB3 SAC and {SAC_NEEDS}; env={env} has "

@@ -14,8 +14,10 @@ import copy
 import numpy as np
 import torch
 from stable_baselines3 import SAC
+from stable_baselines3.sac.policies import Actor
 
 from hx.core.params import Int, Num
+from hx.policies.sac_state import replay_of
 from hx.task_agents.base import TaskAgent
 
 #: PSNE's parameters, one rule each (checked by PSNE from the config and by PSNESAC when built).
@@ -43,7 +45,7 @@ class PSNESAC(SAC):
         super().__init__(*args, **kwargs)
         self.noise_std, self.target_distance, self.adaptation = float(initial_std), float(target_distance), adaptation
         self.adapt_every, self.resample_every, self.distance_batch = adapt_every, resample_every, distance_batch
-        self.perturbed = None
+        self.perturbed: Actor | None = None
         self.last_distance = float("nan")
 
     def extra_state(self) -> dict:
@@ -55,29 +57,34 @@ class PSNESAC(SAC):
         self.noise_std, self.last_distance = float(state["noise_std"]), float(state["last_distance"])
         self.perturbed = None
         if state["perturbed"] is not None:
-            self.perturbed = copy.deepcopy(self.actor)
-            self.perturbed.load_state_dict(state["perturbed"])
+            perturbed = copy.deepcopy(self.actor)
+            perturbed.load_state_dict(state["perturbed"])
+            self.perturbed = perturbed
 
     @torch.no_grad()
     def perturb(self) -> None:
         """Redraw the perturbed actor: a copy of the actor with N(0, sigma^2) added to every weight."""
-        self.perturbed = copy.deepcopy(self.actor)
-        for p in self.perturbed.parameters():
+        perturbed = copy.deepcopy(self.actor)
+        for p in perturbed.parameters():
             p.add_(torch.randn_like(p) * self.noise_std)
+        self.perturbed = perturbed
 
     @torch.no_grad()
     def action_distance(self, obs: torch.Tensor) -> float:
         """RMS distance between the actor's and the perturbed actor's deterministic actions at ``obs``."""
+        if self.perturbed is None:
+            raise RuntimeError("no perturbed actor drawn yet (perturb)")
         mean = self.actor(obs, deterministic=True)  # (B, a), in [-1, 1]
         noisy = self.perturbed(obs, deterministic=True)
         return float((mean - noisy).pow(2).mean().sqrt())
 
     def adapt(self) -> None:
         """Move sigma towards the target distance, measured on recent replay states."""
-        size = self.replay_buffer.size()
+        replay = replay_of(self)
+        size = replay.size()
         if size == 0 or self.perturbed is None:
             return
-        data = self.replay_buffer.sample(min(self.distance_batch, size))
+        data = replay.sample(min(self.distance_batch, size))
         self.last_distance = self.action_distance(data.observations)
         if self.last_distance > self.target_distance:
             self.noise_std /= self.adaptation
@@ -93,9 +100,11 @@ class PSNESAC(SAC):
             self.perturb()
         if self.num_timesteps % self.adapt_every == 0:
             self.adapt()
-        obs, _ = self.policy.obs_to_tensor(self._last_obs)
+        perturbed, last_obs = self.perturbed, self._last_obs
+        assert perturbed is not None and last_obs is not None  # drawn above; SB3 resets the env before sampling
+        obs, _ = self.policy.obs_to_tensor(last_obs)
         with torch.no_grad():
-            scaled = self.perturbed(obs, deterministic=True).cpu().numpy()  # (n_envs, a) in [-1, 1]
+            scaled = perturbed(obs, deterministic=True).cpu().numpy()  # (n_envs, a) in [-1, 1]
         scaled = np.clip(scaled, -1, 1)
         return self.policy.unscale_action(scaled), scaled
 

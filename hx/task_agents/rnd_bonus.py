@@ -17,6 +17,7 @@ from stable_baselines3.common.logger import Logger
 from hx.core.buffer import TransitionBuffer
 from hx.core.nonfinite import check_loss
 from hx.core.params import Num, Rule
+from hx.core.utils import flat_dim
 from hx.rewards.rnd import RND
 from hx.task_agents.base import TaskAgent
 
@@ -38,7 +39,7 @@ class RNDBonus(gym.Wrapper):
         super().__init__(env)
         RNDBonusAgent.check_params({"bonus_scale": bonus_scale})
         self.rnd, self.bonus_scale = rnd, float(bonus_scale)
-        dim = int(env.observation_space.shape[0])
+        dim = flat_dim(env.observation_space)
         self.visited = TransitionBuffer(dim, 0, device=rnd.device)  # next states only (act: 0 wide)
         self.steps = 0
         self.logger: Logger | None = None  # the task agent's, set once the agent exists
@@ -81,14 +82,23 @@ class RNDBonusAgent(TaskAgent):
 
     def wrap_env(self, env: gym.Env, reward: RND | None = None) -> gym.Env:
         """The env with RND's bonus added; ``reward`` is the RND that start-up validation checked."""
+        if reward is None:
+            raise ValueError("the RND bonus needs reward=rnd (hx.rewards.rnd.RND)")
         self.bonus = RNDBonus(env, reward, self.bonus_scale)
         return self.bonus
 
+    def _wrapped(self) -> RNDBonus:
+        if self.bonus is None:
+            raise RuntimeError("wrap_env has not been called")
+        return self.bonus
+
     def attach(self, agent) -> None:
-        self.bonus.logger = agent.logger  # rnd_bonus/bonus and rnd_bonus/rnd_loss into SAC's dumps
+        self._wrapped().logger = agent.logger  # rnd_bonus/bonus and rnd_bonus/rnd_loss into SAC's dumps
 
     def get_state(self) -> dict | None:
-        return self.bonus.get_state()
+        return self._wrapped().get_state()
 
     def set_state(self, state: dict | None) -> None:
-        self.bonus.set_state(state)
+        if state is None:
+            raise ValueError("a checkpoint of the RND bonus agent holds the bonus's state")
+        self._wrapped().set_state(state)

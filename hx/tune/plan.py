@@ -83,7 +83,8 @@ def make_plan(overrides: list, study_by: list[str], config: DictConfig) -> Plan:
             table[key] = list(override.sweep_string_iterator())
         else:
             table[key] = [override.get_value_element_as_str()]
-    study_values, study_keys = [], []
+    study_values: list[list[tuple[str, str | None]]] = []
+    study_keys: list[str] = []
     for key in study_by:
         if key in table:
             study_values.append([(v, f"{key}={v}") for v in table[key]])

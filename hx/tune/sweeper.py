@@ -14,7 +14,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hydra.plugins.launcher import Launcher
 from hydra.plugins.sweeper import Sweeper
+from hydra.types import HydraContext
 from omegaconf import DictConfig, OmegaConf
 
 from hx.run import sweep_parent
@@ -30,6 +32,11 @@ CHECKS = {"n_trials": Int(0), "trials_per_batch": Int(1), "max_failures": Int(1)
           "heartbeat_interval": Num(low=0, integer=True, optional=True), "grace_period": Int(1)}
 
 
+
+def _plain(value: Any) -> Any:
+    """A config node as plain containers (resolved); any other value as it is."""
+    return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
+
 class StudySweeper(Sweeper):
     """Optuna studies over hx jobs; Hydra instantiates it from ``conf/hydra/sweeper/hx_optuna.yaml``
     through ``hydra_plugins.hx_tune`` (Hydra builds plugins from that namespace only)."""
@@ -39,17 +46,25 @@ class StudySweeper(Sweeper):
                  sampler: str = "tpe", sampler_seed: int = 0, n_startup_trials: int = 5, normalize: str = "gap",
                  baseline: Any = ("method=random",), trials_per_batch: int = 1, max_failures: int = 3,
                  heartbeat_interval: int | None = 60, grace_period: int = 600) -> None:
-        plain = lambda v: OmegaConf.to_container(v, resolve=True) if OmegaConf.is_config(v) else v  # noqa: E731
+        plain = _plain
         self.n_trials, self.search, self.params = n_trials, plain(search) or {}, plain(params) or {}
         self.study_by, self.study_name, self.storage = list(plain(study_by)), study_name, storage
         self.direction, self.sampler, self.sampler_seed = direction, sampler, sampler_seed
         self.n_startup_trials, self.normalize, self.baseline = n_startup_trials, normalize, list(plain(baseline) or [])
         self.trials_per_batch, self.max_failures = trials_per_batch, max_failures
         self.heartbeat_interval, self.grace_period = heartbeat_interval, grace_period
-        self.hydra_context = self.config = self.launcher = None
+        self.hydra_context: HydraContext | None = None
+        self.config: DictConfig | None = None
+        self.launcher: Launcher | None = None
         self.job_idx = 0
 
-    def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
+    def _setup(self) -> tuple[HydraContext, DictConfig, Launcher]:
+        """What :meth:`setup` was handed (Hydra calls it before :meth:`sweep`)."""
+        if self.hydra_context is None or self.config is None or self.launcher is None:
+            raise RuntimeError("the sweeper's setup() was not called")
+        return self.hydra_context, self.config, self.launcher
+
+    def setup(self, *, hydra_context: HydraContext, task_function: Any, config: DictConfig) -> None:
         from hydra.core.plugins import Plugins
 
         self.hydra_context, self.config = hydra_context, config
@@ -80,11 +95,11 @@ class StudySweeper(Sweeper):
                 fail(f"hydra.sweeper.{key}", getattr(self, key), rule.expected)
         bounds = parse_space(self.search)
         check_normalize(self.normalize, self.baseline)
-        cfg = self.config
+        context, cfg, _ = self._setup()
         self.sweep_dir = Path(cfg.hydra.sweep.dir)
         self.sweep_dir.mkdir(parents=True, exist_ok=True)
         OmegaConf.save(cfg, self.sweep_dir / "multirun.yaml")
-        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        parser = OverridesParser.create(config_loader=context.config_loader)
         overrides = parser.parse_overrides([f"{k}={v}" for k, v in self.params.items()] + list(arguments))
         plan = make_plan(overrides, self.study_by, cfg)
         given = {key_of(o) for o in [*plan.fixed, *plan.across]} | {
@@ -143,8 +158,9 @@ class StudySweeper(Sweeper):
         """Compose and validate every job of the study (before any compute); find what it searches."""
         from hx.cli.validation import validate
 
+        context, config, _ = self._setup()
         fields = {
-            "sweep": self.config.experiment.get("sweep") or "sweep",
+            "sweep": config.experiment.get("sweep") or "sweep",
             "study": "-".join(spec.labels.values()),
             **spec.labels,
         }
@@ -157,8 +173,8 @@ class StudySweeper(Sweeper):
             ) from None
         present, used = {}, set()
         for combo in plan.combos:
-            job_cfg = self.hydra_context.config_loader.load_sweep_config(
-                self.config, [*plan.fixed, *spec.overrides, *combo.overrides]
+            job_cfg = context.config_loader.load_sweep_config(
+                config, [*plan.fixed, *spec.overrides, *combo.overrides]
             )
             validate(job_cfg)
             present[combo.label] = [b for b in bounds if b.present_in(job_cfg)]
@@ -173,7 +189,7 @@ class StudySweeper(Sweeper):
         return Study(spec, name, searched, present)
 
     def _launch(self, jobs: list[list[str]]):
-        results = self.launcher.launch(jobs, initial_job_idx=self.job_idx)
+        results = self._setup()[2].launch(jobs, initial_job_idx=self.job_idx)
         self.job_idx += len(jobs)
         return results
 
@@ -252,10 +268,11 @@ class StudySweeper(Sweeper):
         """End the sweep's parent run when the sweep stops early (Hydra then skips on_multirun_end)."""
         try:
             parent = self._parent_id() if getattr(self, "sweep_dir", None) else None
-            if parent and not self.config.get("dry_run"):
+            config = self._setup()[1] if parent else None
+            if config is not None and not config.get("dry_run"):
                 from mlflow.tracking import MlflowClient
 
-                uri = tracking.resolve_uri(self.config.tracking.uri, self.config.hydra.runtime.cwd)
+                uri = tracking.resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
                 tracking.retry_locked(MlflowClient(tracking_uri=uri).set_terminated, parent, status=status)
         except Exception as err:  # the original error matters more
             print(f"[hx-tune] could not end the sweep's parent run: {err}", file=sys.stderr)
