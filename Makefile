@@ -37,9 +37,11 @@ test-fast: install
 bench: install
 	$(BIN)/python -m benchmarks.run $(ARGS)
 
-# pyflakes' checks over the code (ruff, from the dev extra): unused imports and names, undefined names.
+# ruff over the code (pycodestyle, pyflakes, bugbear, pyupgrade, ruff's rules, a complexity bound:
+# [tool.ruff.lint]) and mypy over hx/ ([tool.mypy]); both from the dev extra. CI runs it first.
 lint: install
 	$(BIN)/ruff check hx benchmarks hydra_plugins tests
+	$(BIN)/mypy
 
 # The MLflow UI over the default store (sqlite:///<this directory>/mlflow.db), on loopback only.
 ui: install
