@@ -79,7 +79,7 @@ def run(overrides: Sequence[str], tracking_uri: str | None = None, *, run_dir: s
     with subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           text=True, bufsize=1) as proc:
         try:
-            for line in proc.stdout:
+            for line in proc.stdout or ():
                 tail.append(line)
                 if not quiet:
                     print(line, end="", flush=True)

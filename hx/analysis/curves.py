@@ -29,7 +29,7 @@ EPISODE_KEYS = ("transitions_explored", "states_visited")  # the chain logs per 
 PANEL_NAMES = {"env": "env", "transfer.agent.name": "task agent", "method": "method"}
 PANEL_ORDER = {"transfer.agent.name": tuple(agent for agent, _ in paper.TABLE2_ROWS)}  # Table 2's row order
 MAX_POINTS = 500
-_COLORS = plt.get_cmap("tab10").colors
+_COLORS = plt.get_cmap("tab10").colors  # type: ignore[attr-defined]  # tab10 is a ListedColormap
 LINESTYLES = ("-", "--", ":", "-.")
 
 
@@ -60,7 +60,7 @@ def collect(runs: Sequence, key: str, *, client, by: Sequence[str] = ("method",)
     hold = key in COVERAGE_KEYS if hold_last is None else hold_last
     out: dict[str | None, dict[tuple, Curve]] = {}
     panels = group(runs, (panel,)) if panel else {(None,): list(runs)}
-    order = PANEL_ORDER.get(panel, ())
+    order = PANEL_ORDER.get(panel, ()) if panel is not None else ()
     for (panel_value,), panel_runs in sorted(panels.items(), key=lambda kv: (
             order.index(kv[0][0]) if kv[0][0] in order else len(order), str(kv[0][0]))):
         histories = {r.info.run_id: metric_history(client, r.info.run_id, key) for r in panel_runs}

@@ -44,20 +44,23 @@ def _sac_row(values: dict) -> dict:
     return out
 
 
-def compose_sac(methods: Sequence[str] = tuple(m for m, _ in paper.TABLE1_METHODS),
+TABLE1_NAMES = tuple(m for m, _ in paper.TABLE1_METHODS)  # Table 1's methods, in its order
+
+
+def compose_sac(methods: Sequence[str] = TABLE1_NAMES,
                 env: str = "halfcheetah", overrides: Sequence[str] = ()) -> dict[str, dict]:
     """Each method preset's resolved ``sac.*`` as Table 1's rows, composed as ``hx-run --cfg job
     env=<env> method=<m>`` would (Hydra's compose API; nothing is instantiated)."""
     from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
 
     from hx import config_dir
+    from hx.core.config import values
 
     out = {}
     with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
         for method in methods:
             cfg = compose(config_name="config", overrides=[f"env={env}", f"method={method}", *overrides])
-            out[method] = _sac_row(OmegaConf.to_container(cfg.sac, resolve=True))
+            out[method] = _sac_row(values(cfg.sac))
     return out
 
 
@@ -158,7 +161,7 @@ def table2_cells(runs: Sequence, metric: str = "final_return") -> tuple[dict[tup
             unfinished.append(run.info.run_name or run.info.run_id)
         else:
             values[key].append((run.data.tags.get("seed", "?"), run.data.metrics[metric]))
-    cells = {k: Cell(*k, summarize(v for _, v in vs), paper.TABLE2[k], tuple(s for s, _ in vs),
+    cells = {k: Cell(k[0], k[1], k[2], summarize(v for _, v in vs), paper.TABLE2[k], tuple(s for s, _ in vs),
                      tuple(v for _, v in vs)) for k, vs in values.items()}
     notes = []
     if unfinished:
@@ -169,11 +172,10 @@ def table2_cells(runs: Sequence, metric: str = "final_return") -> tuple[dict[tup
     return cells, notes
 
 
-def _scale_note(runs: Sequence) -> str | None:
+def _scale_note(runs: Sequence) -> str:
+    """The scales and transfer budgets of ``runs`` (at least one), against the paper's."""
     scales = sorted({r.data.tags.get("scale", "?") for r in runs})
     steps = sorted({r.data.params.get("transfer.total_steps", "?") for r in runs})
-    if not runs:
-        return None
     text = f"Runs at scale={', '.join(scales)}, transfer.total_steps={', '.join(steps)}"
     if steps != [str(paper.TABLE2_STEPS)]:
         text += f" (the paper: {paper.TABLE2_STEPS}); the z-scores mean little until the sizes match"

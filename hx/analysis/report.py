@@ -97,7 +97,7 @@ def _select(client, args, default_sweep: str | None, fallback: dict | None) -> S
     return _counted(selection, args.scale)
 
 
-def _write(name: str, out: Path, files: dict[str, str | bytes], figures: dict[str, object]) -> list[Path]:
+def _write(name: str, out: Path, files: dict[str, str], figures: dict[str, object]) -> list[Path]:
     from hx.analysis.curves import save
 
     out.mkdir(parents=True, exist_ok=True)
@@ -213,11 +213,14 @@ def cmd_curves(args) -> None:
 
     client = store.connect(args.uri)
     selection = _select(client, args, None, None)
-    figures, csv_parts, lines = {}, [], [f"### Curves of {selection.source}", ""]
+    figures: dict[str, object] = {}
+    csv_parts: list[str] = []
+    lines = [f"### Curves of {selection.source}", ""]
     for key, stem, what in CURVES:
         runs = cv.runs_with(selection.runs, key)
         if not runs:
             continue
+        by: tuple[str, ...]
         if key == "eval/return":
             by, panel = ("method", "transfer.warmup"), "transfer.agent.name"
             fig = cv.return_curves(runs, client=client)

@@ -40,14 +40,14 @@ def markdown(runs: list[ExportedRun], metric: str, reach: float | None = None) -
         by_seed = {r.seed: r for r in found}
         cells, finals = [], []
         for s in seeds:
-            run = by_seed.get(s)
-            if run is None:
+            seed_run = by_seed.get(s)
+            if seed_run is None:
                 cells.append("not run")
                 continue
-            final = run.final(metric)
+            final = seed_run.final(metric)
             finals.append(final)
             target = final if reach is None else reach
-            at = first_step(run, metric, target)
+            at = first_step(seed_run, metric, target)
             where = f"{target:g} at {at}" if at is not None else f"{target:g} never"
             cells.append(f"{final:g} ({where})")
         x = np.asarray(finals, dtype=np.float64)

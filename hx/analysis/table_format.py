@@ -59,9 +59,9 @@ class Table:
             writer.writeheader()
             writer.writerows(self.records)
         else:
-            writer = csv.writer(buf, lineterminator="\n")
-            writer.writerow(self.header)
-            writer.writerows(self.rows)
+            rows = csv.writer(buf, lineterminator="\n")
+            rows.writerow(self.header)
+            rows.writerows(self.rows)
         return buf.getvalue()
 
 

@@ -15,6 +15,7 @@ import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 POLICIES = ("task_policy.zip", "policy.zip")  # a transfer's task agent first, else the exploration policy
 
@@ -63,7 +64,8 @@ def watch(run_id: str, uri: str, episodes: int = 3, video: Path | None = None, s
         config, policy_zip = _artifacts(client, run_id, Path(tmp))
         cfg = OmegaConf.load(config)
         agent = SAC.load(policy_zip, device="cpu")
-        env = gym.make(cfg.env.id, **env_kwargs(cfg.env), **({"render_mode": "rgb_array"} if video else {}))
+        render: dict[str, Any] = {"render_mode": "rgb_array"} if video else {}
+        env = gym.make(cfg.env.id, **env_kwargs(cfg.env), **render)
         if video is not None:
             env = gym.wrappers.RecordVideo(env, str(Path(tmp) / "video"), episode_trigger=lambda _: True,
                                            name_prefix="watch", disable_logger=True)

@@ -5,7 +5,7 @@ import inspect
 from typing import Any, cast
 
 from hydra.utils import get_class, instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from hx.core.params import ConfigError  # noqa: F401  (re-exported: validation's error type)
 
@@ -15,9 +15,10 @@ def is_set(node: DictConfig | None) -> bool:
     return node is not None and node.get("_target_") is not None
 
 
-def values(node: DictConfig) -> dict[str, Any]:
-    """A config node's resolved values, as the declared checks (``check_params``) read them."""
-    container = OmegaConf.to_container(node, resolve=True)
+def values(node: DictConfig | ListConfig, resolve: bool = True) -> dict[str, Any]:
+    """A config node's values (resolved unless ``resolve=False``), as the declared checks
+    (``check_params``) read them; the node must be a mapping."""
+    container = OmegaConf.to_container(node, resolve=resolve)
     if not isinstance(container, dict):
         raise TypeError(f"expected a mapping node, got {type(container).__name__}")
     return cast(dict[str, Any], container)  # a DictConfig's keys are strings here

@@ -18,8 +18,8 @@ x, y = -1, 1, 3, 5: exactly MAX's ``get_state_block`` blocks.
 from __future__ import annotations
 
 import contextlib
+import inspect
 import os
-import sys
 from os import path
 from typing import Any
 
@@ -68,7 +68,7 @@ def _build_maze(*, maze_map, cell_size: float, wall_height: float, position_nois
 
     class SizedAntMaze(AntMazeEnv):
         def __init__(self) -> None:  # AntMazeEnv's constructor with the sizes as arguments
-            ant_xml = path.join(path.dirname(sys.modules[AntEnv.__module__].__file__), "assets/ant.xml")
+            ant_xml = path.join(path.dirname(inspect.getfile(AntEnv)), "assets/ant.xml")
             MazeEnv.__init__(self, agent_xml_path=ant_xml, maze_map=maze_map, maze_size_scaling=cell_size,
                              maze_height=wall_height / cell_size, reward_type="sparse",
                              continuing_task=True, reset_target=False, position_noise_range=position_noise)
@@ -83,7 +83,7 @@ def _build_maze(*, maze_map, cell_size: float, wall_height: float, position_nois
             self.target_site_id = self._model_names.site_name2id["target"]
             self.action_space = self.ant_env.action_space
             dim = flat_dim(self.ant_env.observation_space)
-            box = lambda n: spaces.Box(-np.inf, np.inf, shape=(n,), dtype="float64")  # noqa: E731
+            box = lambda n: spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float64)  # noqa: E731
             self.observation_space = spaces.Dict(dict(observation=box(dim - 2), achieved_goal=box(2),
                                                       desired_goal=box(2)))
             self.render_mode = render_mode

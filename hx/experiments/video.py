@@ -151,7 +151,8 @@ class Videos(Declared):
 def _mujoco_models(env: gym.Env) -> list:
     """The MuJoCo models of ``env`` and of the envs it holds (an inner maze or hand env)."""
     found: list = []
-    todo, seen = [env.unwrapped], []
+    todo: list[gym.Env] = [env.unwrapped]
+    seen: list[gym.Env] = []
     while todo:
         e = todo.pop(0)
         if any(e is s for s in seen):

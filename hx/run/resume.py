@@ -16,7 +16,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from hx.core.checkpoint import Checkpoints, Resume
-from hx.core.config import ConfigError
+from hx.core.config import ConfigError, values
 from hx.core.paths import hx_dir
 
 RUN_ID_FILE = "mlflow_run_id"
@@ -46,8 +46,8 @@ def _same_config(files: Path, cfg: DictConfig) -> bool:
     saved = files / "config.yaml"
     if not saved.is_file():
         return True
-    before = OmegaConf.to_container(OmegaConf.load(saved), resolve=False)
-    return not _diff(before, OmegaConf.to_container(cfg, resolve=True))
+    before = values(OmegaConf.load(saved), resolve=False)
+    return not _diff(before, values(cfg))
 
 
 def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
@@ -72,7 +72,7 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
     if found is None:
         return Resume(run_id, checkpoints)
     step, payload = found
-    current = OmegaConf.to_container(cfg, resolve=True)
+    current = values(cfg)
     differences = _diff(payload["config"], current)
     if differences:
         raise ConfigError(

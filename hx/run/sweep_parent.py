@@ -51,7 +51,7 @@ class SweepParentRun(Callback):
         name = config.experiment.get("sweep") or "sweep"  # experiment=chain|table1|table2 name theirs
         previous = parent_run_id(sweep_dir)
         status = run_status(uri, previous) if previous and not config.get("rerun") else None
-        if status is not None:
+        if previous is not None and status is not None:
             self._reopen(uri, config, previous, status, overrides)
             return
         run = Run(

@@ -276,9 +276,12 @@ def main(argv: list[str] | None = None) -> int:
         server.start(pg.uri)
         print(f"[hx-server] MLflow on {server.url} (artifacts {server.data_dir / 'artifacts'}, log {server.log})\n"
               f"[hx-server] pass to hx-run:  tracking.uri={server.url}\n[hx-server] Ctrl-C stops", flush=True)
-        while server.proc.poll() is None:
+        proc = server.proc
+        if proc is None:
+            raise RuntimeError("MlflowServer.start did not start mlflow server")
+        while proc.poll() is None:
             time.sleep(1)
-        print(f"[hx-server] mlflow server exited with code {server.proc.returncode}; see {server.log}", file=sys.stderr)
+        print(f"[hx-server] mlflow server exited with code {proc.returncode}; see {server.log}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("[hx-server] stopping", flush=True)

@@ -126,11 +126,12 @@ class Trials:
             print(f"[hx-tune] {study.name} trial {trial.number} ({pending.shown()}) FAILED: job(s) "
                   f"{', '.join(failed)} (see {pending.directory})", file=sys.stderr)
             return
-        value, scores = objective(values, study.references, self.normalize)
+        finished = {label: v for label, v in values.items() if v is not None}  # all of them, by now
+        value, scores = objective(finished, study.references, self.normalize)
         metrics = {"objective": value}
-        for label in values:
+        for label in finished:
             name = metric_name(label)
-            metrics[f"score/{name}"], metrics[f"value/{name}"] = scores[label], values[label]
+            metrics[f"score/{name}"], metrics[f"value/{name}"] = scores[label], finished[label]
             if label in study.references:
                 metrics[f"reference/{name}"] = study.references[label]
         run.log_metrics(metrics, step=0)
