@@ -166,11 +166,8 @@ def main() -> None:
         print("|---|---|---|---|---|---|")
         for name in args.only or CONTINUOUS:
             r = continuous_probe(args.env, CONTINUOUS[name], samples=args.samples, seed=args.seed, scale=args.scale)
-            print(
-                f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['mse']:.4f} "
-                f"| {r['wall_s']:.0f} |",
-                flush=True,
-            )
+            print(f"| {name} | {r['near']:.4f} | {r['far']:.4f} | {r['ratio']:.1f} | {r['mse']:.4f} "
+                  f"| {r['wall_s']:.0f} |", flush=True)
         return
     print(f"chain probe: {args.steps} fit steps, {args.samples} models drawn, seed {args.seed}")
     print("| variant | visited | unvisited | unvisited / visited | fit on visited | fit wall s |")

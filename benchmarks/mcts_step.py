@@ -65,13 +65,8 @@ def run(*, quick: bool, device: torch.device) -> dict:
     model.fit(*data)
     observations = torch.as_tensor(env.unwrapped.observations(), dtype=torch.float32, device=device)
     planners = {
-        name: build_with(
-            compose_config([*sizes.overrides, choice]).policy,
-            model=model,
-            reward=reward,
-            observations=observations,
-            action_space=env.action_space,
-        )
+        name: build_with(compose_config([*sizes.overrides, choice]).policy, model=model, reward=reward,
+                         observations=observations, action_space=env.action_space)
         for name, choice in POLICIES.items()
     }
     actions = one_hot_actions(n_actions, device=device)
@@ -83,17 +78,10 @@ def run(*, quick: bool, device: torch.device) -> dict:
     policy = planners["supplement"].mcts
     env.close()
     return {
-        "config": {
-            "n_states": int(observations.shape[0]),
-            "horizon": int(horizon),
-            "ensemble_size": model.ensemble_size,
-            "hidden_sizes": list(model.hidden_sizes),
-            "iterations": policy.iterations,
-            "rollouts": policy.rollouts,
-            "depth": policy.depth,
-            "refit_steps": model.schedule.steps,
-            "refit_batch": model.schedule.batch_size,
-        },
+        "config": {"n_states": int(observations.shape[0]), "horizon": int(horizon),
+                   "ensemble_size": model.ensemble_size, "hidden_sizes": list(model.hidden_sizes),
+                   "iterations": policy.iterations, "rollouts": policy.rollouts, "depth": policy.depth,
+                   "refit_steps": model.schedule.steps, "refit_batch": model.schedule.batch_size},
         "action_ms": ms["supplement_action"],
         "default_action_ms": ms["default_action"],
         "tabulate_ms": ms["tabulate"],

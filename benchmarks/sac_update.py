@@ -82,14 +82,8 @@ def run(*, quick: bool, device: torch.device) -> dict:
     rounds = interleaved(fns, repeats=s.repeats, device=device)
     rate = {name: inverted(stats(samples, "s"), s.updates, "updates/s") for name, samples in rounds.items()}
     return {
-        "config": {
-            "obs_dim": s.obs_dim,
-            "act_dim": s.act_dim,
-            "hidden": s.hidden,
-            "batch_size": s.batch,
-            "updates_per_round": s.updates,
-            "gflop_per_update": floor.flops / 1e9,
-        },
+        "config": {"obs_dim": s.obs_dim, "act_dim": s.act_dim, "hidden": s.hidden, "batch_size": s.batch,
+                   "updates_per_round": s.updates, "gflop_per_update": floor.flops / 1e9},
         "loop_updates_per_s": rate["loop"],
         "foreach_updates_per_s": rate["foreach"],
         "fused_updates_per_s": rate["fused"],

@@ -157,14 +157,12 @@ def _write(doc: Path, results: dict[str, Any], args: argparse.Namespace) -> None
     rows = ["| store | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
     rows += [f"| {name} | " + " | ".join(str(r.get(k)) for k in keys) + " |" for name, r in results.items()]
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    text = (
-        f"{begin}\nLast run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores "
-        f"({platform.machine()}, load average {load} at the end), "
-        f"`python -m benchmarks.tracking_load --jobs {args.jobs} --n-jobs {args.n_jobs} "
-        f"--episodes {args.episodes}{fault}` (env=chain method=random scale=smoke, {args.n_jobs} at a time):\n\n"
-        + "\n".join(rows)
-        + f"\n{end}"
-    )
+    text = (f"{begin}\nLast run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores "
+            f"({platform.machine()}, load average {load} at the end), "
+            f"`python -m benchmarks.tracking_load --jobs {args.jobs} --n-jobs {args.n_jobs} "
+            f"--episodes {args.episodes}{fault}` (env=chain method=random scale=smoke, {args.n_jobs} at a time):\n\n"
+            + "\n".join(rows)
+            + f"\n{end}")
     old = doc.read_text()
     if begin in old:
         doc.write_text(old[: old.index(begin)] + text + old[old.index(end) + len(end) :])
@@ -178,12 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=100)
     parser.add_argument("--n-jobs", type=int, default=4)
     parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument(
-        "--restart-after",
-        type=float,
-        default=0,
-        help="fault run: this many s after a job's first metric step, stop --fault and start it again",
-    )
+    parser.add_argument("--restart-after", type=float, default=0,
+                        help="fault run: this many s after a job's first metric step, stop --fault and start it again")
     parser.add_argument(
         "--fault",
         choices=["server", "postgresql"],

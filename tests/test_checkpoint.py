@@ -17,13 +17,9 @@ from hx.core.checkpoint import Checkpoints, Preempted
 
 
 def _state(x: float) -> dict:
-    return {
-        "w": torch.full((3,), x),
-        "counts": np.arange(4, dtype=np.int64),
-        "rng": np.random.default_rng(1).bit_generator.state,
-        "legacy": np.random.get_state(),
-        "nested": [1, (2.5, "a")],
-    }
+    return {"w": torch.full((3,), x), "counts": np.arange(4, dtype=np.int64),
+            "rng": np.random.default_rng(1).bit_generator.state, "legacy": np.random.get_state(),
+            "nested": [1, (2.5, "a")]}
 
 
 def test_save_is_weights_only_and_keeps_the_newest(tmp_path):

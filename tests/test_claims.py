@@ -20,24 +20,14 @@ STEPS = list(range(250, 10001, 250))
 def run(method: str, seed: int, curve, env: str = "antmaze", overrides=(), scale: str = "small") -> ExportedRun:
     values = [float(curve(s)) for s in STEPS]
     return ExportedRun(
-        job=f"{env}-{method}-s{seed}",
-        overrides=[f"env={env}", f"method={method}", f"seed={seed}", *overrides],
+        job=f"{env}-{method}-s{seed}", overrides=[f"env={env}", f"method={method}", f"seed={seed}", *overrides],
         identity={"env": env, "method": method, "seed": str(seed), "scale": scale, "git_commit": "abc1234"},
-        metrics={"coverage": list(zip(STEPS, values, strict=True))},
-    )
+        metrics={"coverage": list(zip(STEPS, values, strict=True))})
 
 
 def claim(**kw):
-    spec = dict(
-        id="t",
-        source="Supplement A.2",
-        says="ours is faster",
-        env="antmaze",
-        metric="coverage",
-        statistic="auc",
-        best="ours",
-        over=["disagreement"],
-    )
+    spec = dict(id="t", source="Supplement A.2", says="ours is faster", env="antmaze", metric="coverage",
+                statistic="auc", best="ours", over=["disagreement"])
     spec.update(kw)
     return _claim(spec)
 
@@ -206,13 +196,8 @@ def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(t
     exp = client.create_experiment("hx")
     r = client.create_run(
         exp,
-        tags={
-            "method": "max",
-            "env": "acrobot",
-            "seed": "1",
-            "scale": "paper",
-            "overrides": "hydra/launcher=slurm env=acrobot seed=1 method=max scale=paper",
-        },
+        tags={"method": "max", "env": "acrobot", "seed": "1", "scale": "paper",
+              "overrides": "hydra/launcher=slurm env=acrobot seed=1 method=max scale=paper"},
     )
     client.log_metric(r.info.run_id, "coverage", 0.5, step=100)
     client.set_terminated(r.info.run_id)

@@ -51,17 +51,11 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
     assert picks["ours"].model.prior_points == "none"  # the domain prior is for finite input sets
     assert (picks["ours"].model.svgd, picks["ours"].model.likelihood) == ("amortized", "minibatch")
-    expected = {
-        "ours": ("generator", "variance", "sac_imagination"),
-        "max": ("max_ensemble", "jrd", "sac_imagination"),
-        "disagreement": ("ensemble", "variance", "sac_imagination"),
-        "icm": ("ensemble", "icm", "sac_imagination"),
-        "rnd": ("none", "rnd", "sac_reward"),
-        "random": ("none", "none", "random"),
-        "sac": ("none", "none", "none"),
-        "psne": ("none", "none", "none"),
-        "disagreement_diff": ("ensemble", "variance", "disagreement_diff"),
-    }
+    expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
+                "disagreement": ("ensemble", "variance", "sac_imagination"),
+                "icm": ("ensemble", "icm", "sac_imagination"), "rnd": ("none", "rnd", "sac_reward"),
+                "random": ("none", "none", "random"), "sac": ("none", "none", "none"), "psne": ("none", "none", "none"),
+                "disagreement_diff": ("ensemble", "variance", "disagreement_diff")}
     for method, names in expected.items():
         cfg = picks[method]
         assert (cfg.model.name, cfg.reward.name, cfg.policy.name) == names, method
@@ -78,15 +72,8 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
         assert (sac.learning_rate, sac.batch_size, sac.alpha, list(sac.hidden_sizes)) == (1e-3, 4096, 0.02, [256, 256])
         assert (sac.gamma, sac.tau, sac.reward_scale) == (0.99, 5e-3, 1.0)
         p = picks[method].policy  # MAX's imagination schedule
-        assert (
-            p.n_actors,
-            p.horizon,
-            p.episodes,
-            p.random_episodes,
-            p.updates_per_episode,
-            p.real_updates,
-            p.fresh_agent,
-        ) == (128, 50, 50, 3, 50, 100, True)
+        assert (p.n_actors, p.horizon, p.episodes, p.random_episodes, p.updates_per_episode, p.real_updates,
+                p.fresh_agent) == (128, 50, 50, 3, 50, 100, True)
     g = picks["ours"].model
     assert (g.z_dim, list(g.generator_hidden)) == (32, [64, 64])
     assert (picks["ours"].experiment.steps, picks["ours"].experiment.warmup_steps) == (10000, 256)
@@ -204,26 +191,17 @@ def test_a_command_line_group_replaces_the_presets_pick_whole_under_the_env_and_
             "finite set of inputs",
         ),
         (["method=ours", "model.prior_scale=0"], "model.prior_scale=0", "> 0"),
-        (
-            ["env=acrobot", "method=max", "policy.agent.grad_clip=-1"],
-            "policy.agent.grad_clip=-1",
-            "null or a number > 0",
-        ),
+        (["env=acrobot", "method=max", "policy.agent.grad_clip=-1"], "policy.agent.grad_clip=-1",
+         "null or a number > 0"),
         (
             ["env=acrobot", "method=max", "policy.real_transitions=some"],
             "policy.real_transitions='some'",
             "all or whole_rows",
         ),
-        (
-            ["env=acrobot", "method=rnd", "policy.agent.normalize_states=true"],
-            "policy.agent.normalize_states=True",
-            "model=none has none",
-        ),
-        (
-            ["env=acrobot", "method=disagreement_diff", "policy.normalize_states=1"],
-            "policy.normalize_states=1",
-            "true or false",
-        ),
+        (["env=acrobot", "method=rnd", "policy.agent.normalize_states=true"], "policy.agent.normalize_states=True",
+         "model=none has none"),
+        (["env=acrobot", "method=disagreement_diff", "policy.normalize_states=1"], "policy.normalize_states=1",
+         "true or false"),
     ],
 )
 def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):

@@ -29,12 +29,7 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert run.info.status == "FINISHED"
     tags = run.data.tags
     assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == (
-        "ours",
-        "chain",
-        "ensemble",
-        "jsd",
-        "mcts",
-    )
+        "ours", "chain", "ensemble", "jsd", "mcts")
     assert (tags["seed"], tags["scale"]) == ("3", "smoke")
     assert tags["mlflow.runName"] == "ours-chain-s3-explore"
     assert "git_commit" in tags

@@ -124,10 +124,7 @@ def test_a_new_policy_reward_and_model_run_end_to_end(hx_run, user_options):
     assert len(runs) == 1 and runs[0].info.status == "FINISHED", proc.stderr[-2000:]
     run = runs[0]
     assert (run.data.tags["policy"], run.data.tags["reward"], run.data.tags["model"]) == (
-        "swing",
-        "spread",
-        "huber_ensemble",
-    )
+        "swing", "spread", "huber_ensemble")
     assert run.data.params["model.delta"] == "0.5" and run.data.params["policy.gain"] == "0.5"
     assert run.data.metrics["swing_refits"] >= 1  # the policy's update ran after the model's refits
     assert run.data.metrics["model_loss"] >= 0 and 0 < run.data.metrics["final_coverage"] <= 1
@@ -135,11 +132,8 @@ def test_a_new_policy_reward_and_model_run_end_to_end(hx_run, user_options):
 
 @pytest.mark.parametrize(
     "override, named",
-    [
-        ("policy.gain=2.0", "policy.gain=2.0"),
-        ("reward.power=-1", "reward.power=-1"),
-        ("model.delta=0", "model.delta=0"),
-    ],
+    [("policy.gain=2.0", "policy.gain=2.0"), ("reward.power=-1", "reward.power=-1"),
+     ("model.delta=0", "model.delta=0")],
 )
 def test_a_new_options_bad_value_is_refused_before_any_run(hx_run, user_options, override, named, tmp_path):
     proc = hx_run(*user_options, override, check=False)

@@ -61,12 +61,8 @@ def test_it_is_a_finite_env_with_one_hot_states_a_horizon_and_a_coverage_metric(
 
 @pytest.mark.parametrize(
     "kwargs, name",
-    [
-        ({"width": 1}, "width"),
-        ({"height": 0}, "height"),
-        ({"episode_length": 0}, "episode_length"),
-        ({"layout_seed": -1}, "layout_seed"),
-    ],
+    [({"width": 1}, "width"), ({"height": 0}, "height"), ({"episode_length": 0}, "episode_length"),
+     ({"layout_seed": -1}, "layout_seed")],
 )
 def test_invalid_arguments_raise(kwargs, name):
     with pytest.raises(ValueError, match=name):

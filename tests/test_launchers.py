@@ -17,10 +17,8 @@ def test_parallel_launchers_nest_every_job_under_the_sweep(hx_run, launcher):
     parent = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
     children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
     assert len(parent) == 1 and parent[0].info.status == "FINISHED"
-    assert sorted(r.info.run_name for r in children) == [
-        "disagreement-chain-s0-explore",
-        "disagreement-chain-s1-explore",
-    ]
+    assert sorted(r.info.run_name for r in children) == ["disagreement-chain-s0-explore",
+                                                         "disagreement-chain-s1-explore"]
     assert all(r.data.tags["mlflow.parentRunId"] == parent[0].info.run_id for r in children)
     assert all(r.info.status == "FINISHED" and "transitions_explored" in r.data.metrics for r in children)
 
@@ -36,15 +34,8 @@ def test_the_slurm_preset_is_submitits_slurm_launcher():
 @pytest.mark.parametrize("launcher", ["submitit_local", "ray"])
 def test_a_two_job_slice_of_table2_runs_under_submitit_and_ray(hx_run, launcher):
     # Table 2's sweep with everything pinned but the task agent's SAC set: 2 transfer jobs.
-    hx_run(
-        "experiment=table2",
-        f"hydra/launcher={launcher}",
-        "scale=smoke",
-        "method=ours",
-        "transfer.warmup=true",
-        "seed=0",
-        multirun=True,
-    )
+    hx_run("experiment=table2", f"hydra/launcher={launcher}", "scale=smoke", "method=ours", "transfer.warmup=true",
+           "seed=0", multirun=True)
     client = MlflowClient(hx_run.uri)
     runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
     (parent,) = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]

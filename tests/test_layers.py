@@ -129,10 +129,8 @@ def test_every_import_of_every_module_follows_the_table(layers):
 def test_the_check_reports_a_forbidden_import_at_any_depth(layers):
     """A made-up policy importing the store (inside a function) and the CLI (under TYPE_CHECKING),
     a model importing the run: each is reported."""
-    policy = (
-        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from hx.cli.main import main\n"
-        "def f():\n    from hx.store.tracking import Run\n    return Run\n"
-    )
+    policy = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from hx.cli.main import main\n"
+              "def f():\n    from hx.store.tracking import Run\n    return Run\n")
     found = violations("hx.policies.made_up", policy, layers)
     assert any("hx.store.tracking" in v and ":5 " in v for v in found), found
     assert any("hx.cli.main" in v and ":3 " in v for v in found), found

@@ -26,13 +26,8 @@ def _hx_run(tmp, *args: str, run_dir: str = "run") -> subprocess.CompletedProces
 def _report(tmp, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
     return subprocess.run(
-        [sys.executable, "-m", "hx.analysis.report", *args, "--uri", f"sqlite:///{tmp / 'mlflow.db'}"],
-        cwd=tmp,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+        [sys.executable, "-m", "hx.analysis.report", *args, "--uri", f"sqlite:///{tmp / 'mlflow.db'}"], cwd=tmp,
+        env=env, capture_output=True, text=True, timeout=300)
 
 
 def _hx_lines(text: str) -> list[str]:
@@ -61,12 +56,8 @@ def test_a_saved_model_loads_back_with_equal_parameters_and_predictions(tmp_path
     from hx.core.config import build
 
     node = OmegaConf.create(
-        {
-            "_target_": "hx.models.ensemble.Ensemble",
-            "ensemble_size": 3,
-            "hidden_sizes": [8],
-            "fit": {"steps": 5, "batch_size": 4},
-        }
+        {"_target_": "hx.models.ensemble.Ensemble", "ensemble_size": 3, "hidden_sizes": [8],
+         "fit": {"steps": 5, "batch_size": 4}}
     )
     model = build(node, obs_dim=2, act_dim=1, device="cpu")
     obs, act = torch.randn(20, 2), torch.randn(20, 1)

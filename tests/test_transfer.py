@@ -136,15 +136,11 @@ def test_a_missing_or_unfit_exploration_run_fails_before_any_run_opens(transfer,
         (["env=halfcheetah", "method=random"], "experiment=explore"),
         (["env=acrobot", "method=sac", "experiment=explore"], "policy='none' is not allowed: experiment=explore needs"),
         (["env=halfcheetah", "method=psne", "task_agent.adaptation=1"], "task_agent.adaptation=1 is not allowed"),
-        (
-            ["env=halfcheetah", "method=ours", "task_agent=rnd_bonus"],
-            "task_agent=rnd_bonus adds the bonus of hx.rewards.rnd.RND",
-        ),
+        (["env=halfcheetah", "method=ours", "task_agent=rnd_bonus"],
+         "task_agent=rnd_bonus adds the bonus of hx.rewards.rnd.RND"),
         (["env=halfcheetah", "transfer.eval_every=0"], "transfer.eval_every=0"),
-        (
-            ["env=halfcheetah", "scale=smoke", "method=ours", "transfer.total_steps=300"],
-            "transfer.total_steps=300 is not allowed: expected more than the exploration (200) and warm-up (100)",
-        ),
+        (["env=halfcheetah", "scale=smoke", "method=ours", "transfer.total_steps=300"],
+         "transfer.total_steps=300 is not allowed: expected more than the exploration (200) and warm-up (100)"),
     ],
 )
 def test_transfer_mismatches_fail_at_start_up(compose_cfg, overrides, text):

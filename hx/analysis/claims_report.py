@@ -52,27 +52,21 @@ def _commits(verdict: Verdict) -> str:
 
 def table(verdicts: list[Verdict]) -> str:
     """The claims table in Markdown: claim, source, each series' statistic, published, verdict."""
-    lines = [
-        "| claim | source | statistic | hx, mean +- std over seeds | published | verdict |",
-        "|---|---|---|---|---|---|",
-    ]
+    lines = ["| claim | source | statistic | hx, mean +- std over seeds | published | verdict |",
+             "|---|---|---|---|---|---|"]
     for v in verdicts:
         c = v.claim
         shown = "; ".join(f"{s.label} {_score(v, s.label)}" for s in c.series)
         published = "; ".join(f"{k} {val}" for k, val in c.published.items()) or "-"
         pairs = "; ".join(
             f"{p.better} vs {p.than}: {p.verdict}"
-            + (
-                f" ({p.difference:+.3g} [{p.low:+.3g}, {p.high:+.3g}])"
-                if np.isfinite(p.difference)
-                else f" ({p.reason})"
-            )
+            + (f" ({p.difference:+.3g} [{p.low:+.3g}, {p.high:+.3g}])"
+               if np.isfinite(p.difference)
+               else f" ({p.reason})")
             for p in v.comparisons
         )
-        lines.append(
-            f"| {c.id}: {c.says} | {c.source} | {_stat_words(c)} of {c.metric} | {shown} | {published} | "
-            f"**{v.verdict}**: {pairs} |"
-        )
+        lines.append(f"| {c.id}: {c.says} | {c.source} | {_stat_words(c)} of {c.metric} | {shown} | {published} | "
+                     f"**{v.verdict}**: {pairs} |")
     return "\n".join(lines) + "\n"
 
 
@@ -130,11 +124,9 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
         "",
         f"Verdicts: {counts.get('holds', 0)} hold, {counts.get('contradicted', 0)} contradicted, "
         f"{counts.get('inconclusive', 0)} inconclusive, {counts.get('not measured', 0)} not measured yet."
-        + (
-            f" {dropped} duplicate run(s) were dropped (one run per env, method, seed, scale and overrides)."
-            if dropped
-            else ""
-        ),
+        + (f" {dropped} duplicate run(s) were dropped (one run per env, method, seed, scale and overrides)."
+           if dropped
+           else ""),
         "",
         table(verdicts),
     ]
@@ -175,13 +167,8 @@ def gather(exports: list[Path], uri: str | None, experiment: str) -> tuple[list[
     return kept, len(dropped), " and ".join(words) or "no runs"
 
 
-def report(
-    registry: Path,
-    exports: list[Path],
-    uri: str | None = None,
-    experiment: str = "hx",
-    page_path: Path = Path("docs/claims.md"),
-) -> tuple[list[Verdict], str, int]:
+def report(registry: Path, exports: list[Path], uri: str | None = None, experiment: str = "hx",
+           page_path: Path = Path("docs/claims.md")) -> tuple[list[Verdict], str, int]:
     """Every claim checked on the runs found: (verdicts, the page's text for ``page_path``, duplicates dropped)."""
     runs, dropped, sources = gather(exports, uri, experiment)
     verdicts = [check(c, runs) for c in load_claims(registry)]

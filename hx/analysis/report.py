@@ -254,25 +254,12 @@ def sweep_summary(
     table2, curves that finds runs it reads. Printed, written under ``out/<name>`` and (``log``) logged
     on the parent run under ``report/<name>``, as ``hx-report <name> --parent ID`` does; the command's
     name, or None when no table reads the sweep's runs."""
-    commands = {
-        "table1": cmd_table1,
-        "table2": cmd_table2,
-        "chain": cmd_chain,
-        "explore": cmd_explore,
-        "curves": cmd_curves,
-    }
+    commands = {"table1": cmd_table1, "table2": cmd_table2, "chain": cmd_chain, "explore": cmd_explore,
+                "curves": cmd_curves}
     names = [SWEEP_TABLES[sweep_name]] if sweep_name in SWEEP_TABLES else list(FALLBACK_TABLES)
     for name in names:
-        args = argparse.Namespace(
-            uri=uri,
-            experiment=experiment,
-            parent=parent_id,
-            sweep=None,
-            scale=None,
-            env=None,
-            out=str(Path(out) / name),
-            no_log=not log,
-        )
+        args = argparse.Namespace(uri=uri, experiment=experiment, parent=parent_id, sweep=None, scale=None, env=None,
+                                  out=str(Path(out) / name), no_log=not log)
         try:
             commands[name](args)
         except NoRuns:
@@ -298,13 +285,8 @@ def parser() -> argparse.ArgumentParser:
         "explore": "final count per env and method of pure-exploration runs (mean +- std, IQM [95% CI] "
         "over seeds) and a performance profile",
     }
-    for name, command in (
-        ("table1", cmd_table1),
-        ("table2", cmd_table2),
-        ("chain", cmd_chain),
-        ("curves", cmd_curves),
-        ("explore", cmd_explore),
-    ):
+    for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain), ("curves", cmd_curves),
+                          ("explore", cmd_explore)):
         p = sub.add_parser(name, help=helps[name].replace("%", "%%"), description=helps[name])  # help is %-formatted
         p.add_argument("--uri", help="MLflow tracking URI (default: $MLFLOW_TRACKING_URI, else ./mlflow.db)")
         p.add_argument("--experiment", default="hx", help="MLflow experiment (tracking.experiment; default hx)")

@@ -169,11 +169,9 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) 
         else:
             pending.append(job)
     total, failed = len(pending), 0
-    print(
-        f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
-        f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
-        flush=True,
-    )
+    print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
+          f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
+          flush=True)
     running: dict[Job, tuple[subprocess.Popen, float]] = {}
     done = 0
     while pending or running:
@@ -217,14 +215,8 @@ def group_commands(path: Path, scale: str | None = None, launcher: str | None = 
     commands = []
     for group in spec["groups"]:
         grid = " ".join(f"{k}={','.join(_value(v) for v in values)}" for k, values in (group.get("grid") or {}).items())
-        words = [
-            "hx-run -m",
-            *(f"hydra/launcher={launcher}",) * (launcher is not None),
-            grid,
-            *common,
-            *[str(o) for o in group.get("overrides", [])],
-            f"++experiment.sweep={spec['name']}_{group['name']}",
-        ]
+        words = ["hx-run -m", *(f"hydra/launcher={launcher}",) * (launcher is not None), grid, *common,
+                 *[str(o) for o in group.get("overrides", [])], f"++experiment.sweep={spec['name']}_{group['name']}"]
         commands.append(" ".join(w for w in words if w))
     return commands
 

@@ -203,12 +203,8 @@ class ExploreDiscrete(Explore):
         super().check(cfg)
         env_cls = env_class(cfg.env.id)
         if not (isinstance(env_cls, type) and issubclass(env_cls, FiniteEnv)):
-            refuse(
-                "env.id",
-                cfg.env.id,
-                f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
-                "be a finite env (a subclass of hx.envs.finite.FiniteEnv)",
-            )
+            refuse("env.id", cfg.env.id, f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
+                   "be a finite env (a subclass of hx.envs.finite.FiniteEnv)")
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

@@ -68,20 +68,13 @@ class Videos(Declared):
         """Refuse ``experiment.video=true`` on an env that cannot render images, or without moviepy."""
         modes = list(getattr(env_cls, "metadata", {}).get("render_modes", []))
         if "rgb_array" not in modes:
-            refuse(
-                "experiment.video",
-                True,
-                f"env={env} cannot render images (its render modes: {modes or 'none'}); "
-                "videos need an env that renders rgb_array: acrobot (the base install "
-                "renders it), or halfcheetah, antmaze, hand_block (with their "
-                "extras); or experiment.video=false",
-            )
+            refuse("experiment.video", True, f"env={env} cannot render images (its render modes: {modes or 'none'}); "
+                   "videos need an env that renders rgb_array: acrobot (the base install "
+                   "renders it), or halfcheetah, antmaze, hand_block (with their "
+                   "extras); or experiment.video=false")
         if importlib.util.find_spec("moviepy") is None:
-            refuse(
-                "experiment.video",
-                True,
-                f"recording needs the Python package moviepy, which is not installed: {MOVIEPY_HINT}",
-            )
+            refuse("experiment.video", True,
+                   f"recording needs the Python package moviepy, which is not installed: {MOVIEPY_HINT}")
 
     def __init__(
         self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, mlflow_run: Run, seed: int

@@ -214,14 +214,8 @@ class Generator(SVGDSteps, DynamicsModel):
             if self.generator_init == "orthogonal":
                 init_orthogonal_(w)  # (L, in, out): each layer generator's matrix
         heads = list(
-            zip(
-                self.shapes,
-                self.head_weights,
-                self._or_none(self.head_biases, len(self.shapes)),
-                self.bias_head_weights,
-                self._or_none(self.bias_head_biases, len(self.shapes)),
-                strict=True,
-            )
+            zip(self.shapes, self.head_weights, self._or_none(self.head_biases, len(self.shapes)),
+                self.bias_head_weights, self._or_none(self.bias_head_biases, len(self.shapes)), strict=True)
         )
         if self.generator_init == "orthogonal":
             for (_, out), w, b, bw, bb in heads:
@@ -269,15 +263,8 @@ class Generator(SVGDSteps, DynamicsModel):
         feats = self._hidden(self.codes(m)).unbind(0)  # L x (m, 64)
         layers = []
         n_layers = len(self.shapes)
-        heads = zip(
-            self.shapes,
-            feats,
-            self.head_weights,
-            self._or_none(self.head_biases, n_layers),
-            self.bias_head_weights,
-            self._or_none(self.bias_head_biases, n_layers),
-            strict=True,
-        )
+        heads = zip(self.shapes, feats, self.head_weights, self._or_none(self.head_biases, n_layers),
+                    self.bias_head_weights, self._or_none(self.bias_head_biases, n_layers), strict=True)
         for (i, o), h, w, b, bw, bb in heads:
             wf = h @ w if b is None else torch.addmm(b, h, w)  # (m, i*o)
             bf = h @ bw if bb is None else torch.addmm(bb, h, bw)  # (m, o)

@@ -144,16 +144,8 @@ def _pointwise(
 PAIRED_FORMS = ("authors", "repel")
 
 
-def paired_direction(
-    fa: torch.Tensor,
-    fb: torch.Tensor,
-    y: torch.Tensor,
-    repulsion: float,
-    likelihood_scale: float,
-    *,
-    form: str = "authors",
-    bandwidth: str = "median",
-) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+def paired_direction(fa: torch.Tensor, fb: torch.Tensor, y: torch.Tensor, repulsion: float, likelihood_scale: float, *,
+                     form: str = "authors", bandwidth: str = "median") -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
     """The direction of the authors' ``svgd_batch_values`` for the trained draw B.
 
     Per batch position l, a kernel between the reference draw A and B, ``K_l(i, j) = exp(-||A_i(l)

@@ -94,53 +94,21 @@ class ImaginationSAC(ExplorationPolicy):
         "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
     NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings}
 
-    def __init__(
-        self,
-        *,
-        observation_space: spaces.Box,
-        action_space: spaces.Box,
-        model: DynamicsModel,
-        reward: IntrinsicReward,
-        sac: SACSettings | Mapping | None = None,
-        n_actors: int = 128,
-        horizon: int = 50,
-        episodes: int = 50,
-        random_episodes: int = 3,
-        updates_per_episode: int = 50,
-        real_updates: int = 100,
-        fresh_agent: bool = True,
-        start: str = "current",
-        reset_replay: bool = True,
-        deterministic: bool = True,
-        resample: str = "step",
-        retrain_each_episode: bool = True,
-        next_state: str = "sample",
-        follow: str = "member",
-        agent: AgentTerms | Mapping | None = None,
-        real_transitions: str = "all",
-        seed: int = 0,
-        device: torch.device | str = "cpu",
-        train_log: TrainLog | None = None,
-    ) -> None:
+    def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box, model: DynamicsModel,
+                 reward: IntrinsicReward, sac: SACSettings | Mapping | None = None, n_actors: int = 128,
+                 horizon: int = 50, episodes: int = 50, random_episodes: int = 3, updates_per_episode: int = 50,
+                 real_updates: int = 100, fresh_agent: bool = True, start: str = "current", reset_replay: bool = True,
+                 deterministic: bool = True, resample: str = "step", retrain_each_episode: bool = True,
+                 next_state: str = "sample", follow: str = "member", agent: AgentTerms | Mapping | None = None,
+                 real_transitions: str = "all", seed: int = 0, device: torch.device | str = "cpu",
+                 train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
-            raise ValueError(
-                "sac_imagination needs a dynamics model and an intrinsic reward "
-                "(pick method=ours|max|disagreement|icm, or policy=sac_reward)"
-            )
+            raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
+                             "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
         self.check_params(
-            dict(
-                n_actors=n_actors,
-                horizon=horizon,
-                episodes=episodes,
-                random_episodes=random_episodes,
-                updates_per_episode=updates_per_episode,
-                real_updates=real_updates,
-                start=start,
-                resample=resample,
-                next_state=next_state,
-                follow=follow,
-                real_transitions=real_transitions,
-            )
+            dict(n_actors=n_actors, horizon=horizon, episodes=episodes, random_episodes=random_episodes,
+                 updates_per_episode=updates_per_episode, real_updates=real_updates, start=start, resample=resample,
+                 next_state=next_state, follow=follow, real_transitions=real_transitions)
         )
         self.terms = AgentTerms.create(agent)
         self.real_transitions = real_transitions
@@ -153,16 +121,9 @@ class ImaginationSAC(ExplorationPolicy):
         self.random_episodes, self.updates_per_episode = random_episodes, updates_per_episode
         self.real_updates, self.fresh_agent = real_updates, bool(fresh_agent)
         self.device = torch.device(device)
-        self.venv = ImaginationVecEnv(
-            observation_space,
-            action_space,
-            n_actors=n_actors,
-            horizon=horizon,
-            reward_scale=self.settings.reward_scale,
-            next_state=next_state,
-            follow=follow,
-            seed=seed,
-        )
+        self.venv = ImaginationVecEnv(observation_space, action_space, n_actors=n_actors, horizon=horizon,
+                                      reward_scale=self.settings.reward_scale, next_state=next_state, follow=follow,
+                                      seed=seed)
         self.action_space = action_space
         self.agent: SAC | None = None
         self.updates = 0

@@ -77,19 +77,10 @@ class RewardSAC(ExplorationPolicy):
             refuse("policy.agent.normalize_states", True, f"policy={name} normalizes the agent's states with the "
                    "dynamics model's normalizer, and model=none has none (set policy.agent.normalize_states=false)")
 
-    def __init__(
-        self,
-        *,
-        model: DynamicsModel | None,
-        reward: IntrinsicReward,
-        sac: SACSettings | Mapping | None = None,
-        train_freq: int = 1,
-        gradient_steps: int = 1,
-        agent: AgentTerms | Mapping | None = None,
-        seed: int = 0,
-        device: torch.device | str = "cpu",
-        train_log: TrainLog | None = None,
-    ) -> None:
+    def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
+                 sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,
+                 agent: AgentTerms | Mapping | None = None, seed: int = 0, device: torch.device | str = "cpu",
+                 train_log: TrainLog | None = None) -> None:
         if reward is None:
             raise ValueError("sac_reward needs an intrinsic reward (reward=variance|jrd|icm|rnd)")
         self.check_params(dict(train_freq=train_freq, gradient_steps=gradient_steps, seed=seed))
@@ -106,17 +97,9 @@ class RewardSAC(ExplorationPolicy):
         self.log = None if train_log is None else train_log.writer("sac/explore")
         self.rewards: RewardMeans | None = None
 
-    def run(
-        self,
-        env: gym.Env,
-        steps: int,
-        warmup_steps: int,
-        *,
-        checkpoint: CheckpointHook | None = None,
-        snapshot: Callable[[], dict] | None = None,
-        resumed: dict | None = None,
-        restore: Callable[[], None] | None = None,
-    ) -> None:
+    def run(self, env: gym.Env, steps: int, warmup_steps: int, *, checkpoint: CheckpointHook | None = None,
+            snapshot: Callable[[], dict] | None = None, resumed: dict | None = None,
+            restore: Callable[[], None] | None = None) -> None:
         """Explore for ``steps`` real steps (the first ``warmup_steps`` random).
 
         With ``checkpoint``, SB3's loop is checkpointed after episode ends (``snapshot()``: the

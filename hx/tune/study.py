@@ -85,11 +85,9 @@ def open_study(storage, name: str, direction: str, sampler: str, seed: int, n_st
 
 
 def _differences(saved: dict, now: dict) -> list[str]:
-    return [
-        f"{key}: the study has {saved.get(key)!r}, now {now.get(key)!r}"
-        for key in sorted(set(saved) | set(now))
-        if saved.get(key) != now.get(key)
-    ]
+    return [f"{key}: the study has {saved.get(key)!r}, now {now.get(key)!r}"
+            for key in sorted(set(saved) | set(now))
+            if saved.get(key) != now.get(key)]
 
 
 def check_settings(study, settings: dict, where: str) -> None:

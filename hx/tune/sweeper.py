@@ -107,10 +107,8 @@ class StudySweeper(Sweeper):
         }
         for bound in bounds:
             if bound.key in given:
-                raise ConfigError(
-                    f"{bound.key} is searched (hydra.sweeper.search.{bound.name or bound.key}), so it "
-                    "cannot be given as well: drop the override, or the search entry."
-                )
+                raise ConfigError(f"{bound.key} is searched (hydra.sweeper.search.{bound.name or bound.key}), so it "
+                                  "cannot be given as well: drop the override, or the search entry.")
         studies = [self._prepare(spec, plan, bounds) for spec in plan.studies]
         if cfg.get("dry_run"):
             return self._dry_run(plan, studies)
@@ -121,20 +119,13 @@ class StudySweeper(Sweeper):
         self.storage_url = resolve_storage(self.storage, self.uri, cfg.hydra.runtime.cwd)
         storage = open_storage(self.storage_url, self.heartbeat_interval, self.grace_period)
         for study in studies:
-            settings = {
-                **plan.settings(),
-                "labels": study.spec.labels,
-                "search": [b.describe() for b in study.bounds],
-                "normalize": self.normalize,
-                "baseline": self.baseline if self.normalize != "none" else [],
-            }
+            settings = {**plan.settings(), "labels": study.spec.labels, "search": [b.describe() for b in study.bounds],
+                        "normalize": self.normalize, "baseline": self.baseline if self.normalize != "none" else []}
             study.optuna = open_study(
                 storage, study.name, self.direction, self.sampler, self.sampler_seed, self.n_startup_trials, settings
             )
-        print(
-            f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
-            f"{self.n_trials} trial(s) each, {len(plan.combos)} job(s) per trial"
-        )
+        print(f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
+              f"{self.n_trials} trial(s) each, {len(plan.combos)} job(s) per trial")
         self._references(studies, plan)
         heartbeats = Heartbeats(storage, self.heartbeat_interval)
         trials = Trials(
