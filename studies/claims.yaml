@@ -68,7 +68,7 @@ claims:
       at steps 8000-10000) and max the fastest; with MAX's agent terms it is level with
       disagreement. Switching one term off at a time on seed 0 gives these areas (ours / max,
       every default on: 0.916 / 0.802): raw states 0.877 / 0.820, no penalty 0.859 / 0.848, no
-      clipping 0.905 / not yet run; each move is within the spread of the default's own seeds
+      clipping 0.905 / 0.721; each move is within the spread of the default's own seeds
       (ours 0.759-0.916), so one seed cannot attribute it. `disagreement_diff` (the claim's
       third method) is in the study's `a2_diff` group and not yet run.
   - id: a2-antmaze-diff
