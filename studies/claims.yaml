@@ -54,23 +54,28 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max, random]
+    ablations:   # studies/fidelity2.yaml: each new default of the exploration agent switched off
+      raw states: [policy.agent.normalize_states=false]
+      no actor penalty: [policy.agent.policy_penalty=0.0]
+      no gradient clipping: [policy.agent.grad_clip=null]
+      newest transitions dropped: [policy.real_transitions=whole_rows]
     notes: |
       **What was measured, and why the ordering is not (yet) resolved.** At `scale=small` (10k steps,
       the models and imagination at CPU sizes, docs/fidelity.md) MAX's maze has 7 cells and every
       model-based method ends at 6 or 7 of them, so the area under the curve differs only by pace,
       and the pace of one method spreads widely over seeds (ours reached its final count at steps
-      2500, 6500 and 1000). Over three seeds ours leads disagreement by +0.020 with an interval
-      that includes 0. The likeliest reasons the supplement's margin does not show: the scale (a
-      saturating maze at small sizes), three seeds, and the exploration agent's defaults, which
-      decide the pace. **Ablation (measured, studies/fidelity2.yaml, docs/results.md):** with the
-      agent's earlier defaults (raw states, no actor penalty or gradient clipping, the newest
-      transitions dropped) the generator was the slowest of the three on every seed (final count
-      at steps 8000-10000) and max the fastest; with MAX's agent terms it is level with
-      disagreement. Switching one term off at a time on seed 0 gives these areas (ours / max,
-      every default on: 0.916 / 0.802): raw states 0.877 / 0.820, no penalty 0.859 / 0.848, no
-      clipping 0.905 / 0.721; each move is within the spread of the default's own seeds
-      (ours 0.759-0.916), so one seed cannot attribute it. `disagreement_diff` (the claim's
-      third method) is in the study's `a2_diff` group and not yet run.
+      2500, 6500 and 1000). Over three seeds ours leads disagreement with an interval that includes
+      0. The likeliest reasons the supplement's margin does not show: the scale (a saturating maze
+      at small sizes), three seeds, and the exploration agent's defaults, which decide the pace.
+      **Ablation** (the table above; docs/results.md has the cells and steps): with all of the
+      agent's earlier defaults at once (raw states, no actor penalty or gradient clipping, the newest
+      transitions dropped) the generator was the slowest of the three on every seed (final count at
+      steps 8000-10000) and max the fastest; with MAX's agent terms it is level with disagreement.
+      Each term switched off on its own, on seed 0, moves the generator's area within the spread of
+      its own seeds (0.759-0.916), so one seed cannot attribute it; max with raw states or without
+      the penalty scored above its best default seed, a hint (one seed) that those terms slow max
+      in this maze. Three seeds per ablation would settle it. `disagreement_diff` (the
+      claim's third method) is in the study's `a2_diff` group and not yet run.
   - id: a2-antmaze-diff
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze the full Disagreement method improves on its reward alone

@@ -241,3 +241,23 @@ def test_an_ablation_run_is_not_counted_as_the_method_it_ablates():
     verdict = check(claim(), fast + ablated + slow)
     assert len(verdict.runs["ours"]) == 3 and verdict.scores["ours"].min() > 0.5
     assert len(verdict.runs["disagreement"]) == 3  # where a run's files went does not make it another experiment
+
+
+def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_verdict():
+    from hx.analysis.claims_report import ablation_table
+
+    c = claim(ablations={"raw states": ["policy.agent.normalize_states=false"]})
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
+    slow = [run("disagreement", s, lambda x: min(1, x / 8000)) for s in range(3)]
+    raw = [run("ours", 0, lambda x: min(1, x / 8000), overrides=["policy.agent.normalize_states=false"])]
+    verdict = check(c, fast + slow + raw)
+    assert verdict.verdict == HOLDS and verdict.scores["ours"].size == 3  # the ablation run is not one of ours
+    rows = {(r.setting, r.series): r.per_seed for r in verdict.ablations}
+    assert set(rows) == {("defaults", "ours"), ("raw states", "ours")}  # disagreement has no ablation runs
+    assert rows[("raw states", "ours")][0] == pytest.approx(statistic(c, raw[0])[0])
+    assert rows[("defaults", "ours")][0] > rows[("raw states", "ours")][0]
+    text = ablation_table(verdict)
+    assert "| raw states (`policy.agent.normalize_states=false`) | ours |" in text and "| - |" in text
+    assert check(claim(), fast + slow + raw).ablations == []
+    with pytest.raises(ValueError, match="ablations="):
+        claim(ablations={"raw states": []})

@@ -8,6 +8,10 @@ per-run statistic of its curve, and a comparison:
 - ``better: A, than: B`` - series A beats series B;
 - ``best: A, over: [B, C]`` - A beats each of the others.
 
+A claim may also list ``ablations: {label: [override, ...]}``: runs of its series that carry those
+overrides as well. They never enter the verdict; the page shows their statistic per seed beside the
+defaults' (:func:`ablation_rows`), so that an explanation of a verdict reads from runs, not prose.
+
 The per-run statistics (:func:`statistic`):
 
 - ``auc``: the area under the metric's curve over the run's steps, divided by the budget (the last
@@ -74,6 +78,7 @@ class Claim:
     context: list[str] = field(default_factory=list)
     published: dict[str, str] = field(default_factory=dict)
     notes: str = ""
+    ablations: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def higher_is_better(self) -> bool:
@@ -111,10 +116,15 @@ def _claim(spec: dict[str, Any]) -> Claim:
         if label not in named:  # a bare method name is a series of its own
             series.append(Series(label, label))
             named.add(label)
+    ablations = spec.get("ablations") or {}
+    if not isinstance(ablations, dict) or not all(isinstance(v, list) and v for v in ablations.values()):
+        raise ValueError(f"claim {spec['id']}: ablations={ablations!r} is not allowed: expected a mapping of "
+                         f"label to a non-empty list of overrides")
     keys = ("scale", "level", "maximum", "xlabel", "notes")
     return Claim(id=spec["id"], source=spec["source"], says=spec["says"], env=spec["env"], metric=spec["metric"],
                  statistic=spec["statistic"], series=series, better=better, than=than,
                  context=list(spec.get("context", [])), published=dict(spec.get("published", {})),
+                 ablations={str(k): tuple(str(o) for o in v) for k, v in ablations.items()},
                  **{k: spec[k] for k in keys if k in spec})
 
 
@@ -186,6 +196,31 @@ def compare(claim: Claim, scores: dict[str, np.ndarray], better: str, than: str)
 
 
 @dataclass
+class AblationRow:
+    """One series under one setting (``defaults`` or an ablation's label): its statistic per seed."""
+
+    setting: str
+    overrides: tuple[str, ...]
+    series: str
+    per_seed: dict[int, float]
+
+
+def ablation_rows(claim: Claim, runs: list[ExportedRun]) -> list[AblationRow]:
+    """The claim's statistic per seed for every series that has runs under one of its ablations, and
+    the same series under the defaults, defaults first; nothing when the claim lists no ablations."""
+    def row(setting: str, extra: tuple[str, ...], series: Series) -> AblationRow:
+        variant = Series(series.label, series.method, series.where + extra)
+        return AblationRow(setting, extra, series.label,
+                           {int(r.seed): statistic(claim, r)[0] for r in claim.runs_of(variant, runs)})
+
+    ablated = [row(label, extra, s) for label, extra in claim.ablations.items() for s in claim.series]
+    ablated = [r for r in ablated if r.per_seed]
+    shown = {r.series for r in ablated}
+    defaults = [row("defaults", (), s) for s in claim.series if s.label in shown]
+    return defaults + ablated
+
+
+@dataclass
 class Verdict:
     """A claim checked: every series' per-seed scores, the comparisons, the overall verdict."""
 
@@ -195,6 +230,7 @@ class Verdict:
     runs: dict[str, list[ExportedRun]]
     comparisons: list[Comparison]
     verdict: str
+    ablations: list[AblationRow] = field(default_factory=list)
 
 
 def check(claim: Claim, runs: list[ExportedRun]) -> Verdict:
@@ -215,4 +251,4 @@ def check(claim: Claim, runs: list[ExportedRun]) -> Verdict:
         overall = NOT_MEASURED
     else:
         overall = HOLDS if verdicts == {HOLDS} else INCONCLUSIVE
-    return Verdict(claim, scores, censored, chosen, comparisons, overall)
+    return Verdict(claim, scores, censored, chosen, comparisons, overall, ablation_rows(claim, runs))

@@ -109,6 +109,22 @@ def figure(verdict: Verdict):
     return fig
 
 
+def ablation_table(verdict: Verdict) -> str:
+    """The claim's statistic per seed under the defaults and under each of its ablations (none of
+    which enters the verdict), with the overrides each ablation adds."""
+    rows = verdict.ablations
+    seeds = sorted({s for r in rows for s in r.per_seed})
+    head = ["setting", "series", *(f"seed {s}" for s in seeds), "mean"]
+    out = [f"Ablations: the {_stat_words(verdict.claim)} per seed (not part of the verdict).", "",
+           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        setting = r.setting + (f" (`{' '.join(r.overrides)}`)" if r.overrides else "")
+        cells = [f"{r.per_seed[s]:.3g}" if s in r.per_seed else "-" for s in seeds]
+        mean = f"{np.mean(list(r.per_seed.values())):.3g}"
+        out.append("| " + " | ".join([setting, r.series, *cells, mean]) + " |")
+    return "\n".join(out)
+
+
 def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources: str) -> str:
     """The Markdown page: how it was made, the table, then each claim with its figure and notes."""
     counts = Counter(v.verdict for v in verdicts)
@@ -143,6 +159,8 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
         ]
         if c.id in figures:
             out += [f"![{c.id}]({figures[c.id]})", ""]
+        if v.ablations:
+            out += [ablation_table(v), ""]
         if c.notes:
             out += [c.notes.strip(), ""]
     return "\n".join(out)
