@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from hx.cli.overrides import group_options
+
 #: The groups a user picks, in the order a command line usually names them.
 GROUPS = ("env", "method", "experiment", "scale", "model", "reward", "policy", "task_agent", "sac")
 #: Groups hx chooses itself (env picks family, scale and family pick scale_family): not shown.
@@ -60,7 +62,7 @@ def text(conf_dir: str | Path) -> str:
     conf = Path(conf_dir)
     lines = [HEADER, "", "== Configuration groups (group=option) =="]
     for group in GROUPS:
-        options = sorted(p.stem for p in (conf / group).glob("*.yaml"))
+        options = group_options(group, [conf])
         lines.append(f"{group}: {', '.join(options)}")
         width = max(len(o) for o in options)
         for option in options:
