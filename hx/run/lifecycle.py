@@ -52,9 +52,8 @@ def run_name(cfg: DictConfig, resume: Resume) -> str:
     return f"{name}-resumed" if resume.run_id else name
 
 
-def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume) -> tracking.Run:
+def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume, commit: str) -> tracking.Run:
     """The job's MLflow run, opened or reopened, with its params and reproducibility files logged."""
-    commit = provenance.git_commit(Path(__file__).resolve().parent)
     run = tracking.Run(
         uri,
         cfg.tracking.experiment,
@@ -64,7 +63,7 @@ def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume) -> tracking.Ru
         artifact_location=tracking.artifact_root(uri, cfg.tracking.artifact_root),
         resume_run_id=resume.run_id,
     )
-    begin(resume, cfg, run.run_id, job.out_dir)
+    begin(resume, cfg, run.run_id, job.out_dir, commit)
     if resume.run_id:
         where = f"env step {resume.step}" if resume.resumed else "the start (no usable checkpoint)"
         run.set_tag("hx.resumed_from", where)
@@ -101,7 +100,8 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
     experiment = experiment_cls.run
     uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
     check_store_references(cfg, uri)
-    resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id))
+    commit = provenance.git_commit(Path(__file__).resolve().parent)
+    resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id), job.overrides, commit)
     if resume.finished:
         from mlflow.tracking import MlflowClient
 
@@ -109,7 +109,7 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
         if done.data.tags.get("overrides") == " ".join(job.overrides):  # the same command: done already
             return report_finished(done, uri, job)
         resume = Resume(None, resume.checkpoints)  # other overrides into this directory: a new run
-    run = open_run(cfg, job, uri, resume)
+    run = open_run(cfg, job, uri, resume, commit)
     start = time.time()
     try:
         result = experiment(cfg, run, job.out_dir, resume)

@@ -50,13 +50,50 @@ def _same_config(files: Path, cfg: DictConfig) -> bool:
     return not _diff(before, values(cfg))
 
 
-def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
+def _saved_overrides(files: Path) -> list[str] | None:
+    """The overrides the directory's run was started with (its ``overrides.yaml``), if recorded."""
+    saved = files / "overrides.yaml"
+    if not saved.is_file():
+        return None
+    loaded = OmegaConf.to_container(OmegaConf.load(saved))
+    return [str(o) for o in loaded] if isinstance(loaded, list) else None
+
+
+def refusal(out_dir: Path, step: int, differences: list[str], saved_overrides: list[str] | None,
+            overrides: tuple[str, ...] | None, saved_commit: str | None, commit: str | None) -> str:
+    """Why a checkpoint cannot be resumed, and what to do instead: rerun the command that started it
+    (when other overrides were given) or, when the very same overrides now give another configuration,
+    say that the code or its defaults changed since the checkpoint was written (with both commits)."""
+    head = (f"the output directory {out_dir} holds a checkpoint (env step {step}) of a run with another "
+            "configuration, so it cannot be resumed with this one:\n  " + "\n  ".join(differences[:20]))
+    elsewhere = "give another output directory (hydra.run.dir=...) to start a new run"
+    if saved_overrides is None or overrides is None:
+        return f"{head}\nRerun with the overrides it was started with to resume it, or {elsewhere}"
+    if sorted(saved_overrides) != sorted(overrides):
+        started = " ".join(["hx-run", *saved_overrides, f"hydra.run.dir={out_dir}"])
+        return f"{head}\nIt was started with: {started}\nRerun that to resume it, or {elsewhere}"
+    if saved_commit and saved_commit == commit and not commit.endswith("-dirty"):
+        return (f"{head}\nThese are the overrides the run was started with, at the same commit ({commit}), so "
+                "something outside them changed the configuration (an environment variable the config reads, "
+                f"or a config file outside the package): restore it to resume, or {elsewhere}")
+    written = f"commit {saved_commit}" if saved_commit else "a commit the checkpoint does not record"
+    return (f"{head}\nThese are the overrides the run was started with, so the code or its defaults changed "
+            f"since the checkpoint was written (at {written}; this code is at commit {commit or 'unknown'}). "
+            f"A checkpoint continues only under the code that wrote it: resume it from a checkout of that "
+            f"commit, or {elsewhere}")
+
+
+def prepare(cfg: DictConfig, out_dir: Path, run_status, overrides: tuple[str, ...] | None = None,
+            commit: str | None = None) -> Resume:
     """Read the output directory: which MLflow run to continue, and from which checkpoint.
 
     Args:
         cfg: the job's config (``checkpoint.every``, ``checkpoint.keep``).
         out_dir: the job's output directory.
         run_status: ``run_id -> status or None`` (None: no such run in the store).
+        overrides: the job's command-line overrides, and
+        commit: the commit of this code; with both, the refusal of a checkpoint made with another
+            configuration says whether other overrides or other code made the difference.
     """
     files = hx_dir(out_dir)
     checkpoints = Checkpoints(files / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep)
@@ -75,18 +112,17 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status) -> Resume:
     current = values(cfg)
     differences = _diff(payload["config"], current)
     if differences:
-        raise ConfigError(
-            f"the output directory {out_dir} holds a checkpoint (env step {step}) of a run with another "
-            "configuration, so it cannot be resumed with this one:\n  " + "\n  ".join(differences[:20])
-            + "\nRerun with the same overrides to resume it, or give another output directory "
-            "(hydra.run.dir=...)")
+        raise ConfigError(refusal(out_dir, step, differences, _saved_overrides(files), overrides,
+                                  payload.get("commit"), commit))
     return Resume(payload["run_id"], checkpoints, step, payload["experiment"], payload["rng"])
 
 
-def begin(resume: Resume, cfg: DictConfig, run_id: str, out_dir: Path) -> None:
-    """Record the run's id in its output directory and give the checkpoints their header."""
+def begin(resume: Resume, cfg: DictConfig, run_id: str, out_dir: Path, commit: str = "unknown") -> None:
+    """Record the run's id in its output directory and give the checkpoints their header (the run's
+    id, its resolved config and the commit of the code that writes them)."""
     files = hx_dir(out_dir)
     files.mkdir(parents=True, exist_ok=True)
     (files / RUN_ID_FILE).write_text(run_id)
-    resume.checkpoints.header = {"run_id": run_id, "config": OmegaConf.to_container(cfg, resolve=True)}
+    resume.checkpoints.header = {"run_id": run_id, "config": OmegaConf.to_container(cfg, resolve=True),
+                                 "commit": commit}
     resume.checkpoints.install_signal_handlers()
