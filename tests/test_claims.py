@@ -1,8 +1,11 @@
 """The claims registry, its statistics and verdicts, the export of runs, and a study that skips what is exported."""
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -261,3 +264,40 @@ def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_
     assert check(claim(), fast + slow + raw).ablations == []
     with pytest.raises(ValueError, match="ablations="):
         claim(ablations={"raw states": []})
+
+
+def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_run_resumes_them(tmp_path):
+    root = tmp_path / "repo"
+    (root / "studies").mkdir(parents=True)
+    study_file = root / "studies" / "tiny.yaml"
+    study_file.write_text(  # one job of 20 chain episodes, checkpointed at every episode end
+        "name: tiny\nexport: results/tiny\n"
+        "common: [scale=smoke, experiment.episodes=20, experiment.stop_when_complete=false, checkpoint.every=49]\n"
+        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [ours]}\n")
+    command = [sys.executable, "-m", "hx.analysis.study", "run", str(study_file), "--work", str(tmp_path / "work")]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    job_dir = tmp_path / "work" / "tiny" / "g" / "chain-ours-s0"
+    deadline = time.time() + 300
+    while not list((job_dir / "hx" / "checkpoints").glob("step-*.pt")):
+        assert runner.poll() is None, runner.stdout.read()
+        assert time.time() < deadline, "the job wrote no checkpoint within 300 s"
+        time.sleep(0.1)
+    job_pid = int((tmp_path / "work" / "tiny" / "g" / "chain-ours-s0.pid").read_text())
+    runner.send_signal(signal.SIGTERM)
+    out, _ = runner.communicate(timeout=300)
+    assert runner.returncode == 128 + signal.SIGTERM, out
+    assert "g/chain-ours-s0 saved a checkpoint and stopped" in out
+    assert "stopped by SIGTERM; 1 of 1 jobs not finished" in out and "run the same command again" in out
+    with pytest.raises(ProcessLookupError):  # the job is not left running unwatched
+        os.kill(job_pid, 0)
+    study = load_study(study_file)
+    assert not study.exported(study.jobs[0]).exists()
+    stopped_run = (job_dir / "hx" / "mlflow_run_id").read_text().strip()
+
+    again = subprocess.run(command, capture_output=True, text=True, timeout=600, env=env)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "1/1 g/chain-ours-s0 finished" in again.stdout
+    done = read_export(study.exported(study.jobs[0]))
+    assert done.run_id == stopped_run  # resumed into the run it had stopped, not a new one
+    assert done.curve("transitions_explored")[0] == list(range(1, 21))  # every episode logged once

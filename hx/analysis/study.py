@@ -27,6 +27,7 @@ import argparse
 import itertools
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -108,7 +109,8 @@ def _start(job: Job, work: Path) -> subprocess.Popen:
     command = [*_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     log = open(work / f"{job.name}.log", "a")  # closed with the process
-    proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+    # its own session: a Ctrl-C at the terminal reaches the job only through the runner, once
+    proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     (work / f"{job.name}.pid").write_text(str(proc.pid))
     return proc
 
@@ -153,11 +155,48 @@ def _running_elsewhere(job: Job, work: Path) -> bool:
     return True
 
 
-def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) -> int:
-    """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
+#: Signals that stop a runner: each is passed on to the running jobs, which save a checkpoint at their
+#: next episode end and exit (a second Ctrl-C stops them at once); SIGHUP is passed on as SIGTERM.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
-    A job whose run already FINISHED in the study's store (a runner stopped before exporting it) is
-    exported without running again; a job another runner's live process holds is left to it."""
+
+class StudyStopped(Exception):
+    """A runner stopped by a signal after its running jobs saved and exited; ``signum`` is the signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class _Stops:
+    """While installed: a stop signal is recorded and passed on to every running job."""
+
+    def __init__(self, running: dict) -> None:
+        self.running = running
+        self.received: list[int] = []
+        self._previous: dict = {}
+
+    def _on_signal(self, signum, frame) -> None:
+        self.received.append(signum)
+        forwarded = signal.SIGTERM if signum == signal.SIGHUP else signum
+        for proc, _ in self.running.values():
+            if proc.poll() is None:
+                proc.send_signal(forwarded)
+
+    def __enter__(self) -> _Stops:
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {sig: signal.signal(sig, self._on_signal) for sig in STOP_SIGNALS}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def _pending(study: Study, work: Path, only: str | None) -> list[Job]:
+    """The missing jobs to run here; a finished but unexported one is exported, another runner's left."""
     pending = []
     for job in study.missing():
         if only is not None and not job.name.startswith(only):
@@ -168,36 +207,66 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) 
             print(f"[study] {job.name} is running in another process ({work / job.name}.pid); left to it", flush=True)
         else:
             pending.append(job)
-    total, failed = len(pending), 0
+    return pending
+
+
+def _ended(study: Study, job: Job, proc: subprocess.Popen, began: float, work: Path, count: str,
+           stopping: bool) -> str:
+    """Report (and export) a job whose process ended: ``finished``, ``stopped`` or ``failed``."""
+    minutes = (time.time() - began) / 60
+    if proc.returncode == 0:
+        path = _export(study, job, work)
+        print(f"[study] {count} {job.name} finished in {minutes:.1f} min; exported to {path}", flush=True)
+        return "finished"
+    if stopping and proc.returncode in {128 + s for s in STOP_SIGNALS}:
+        print(f"[study] {count} {job.name} saved a checkpoint and stopped after {minutes:.1f} min; the next run "
+              "of this study resumes it", flush=True)
+        return "stopped"
+    if stopping and proc.returncode in {-s for s in STOP_SIGNALS}:  # stopped before its run had opened
+        print(f"[study] {count} {job.name} stopped after {minutes:.1f} min, before its first checkpoint; the next "
+              "run of this study starts it again", flush=True)
+        return "stopped"
+    print(f"[study] {count} {job.name} FAILED (exit {proc.returncode}) after {minutes:.1f} min; "
+          f"its log: {work / job.name}.log", flush=True)
+    return "failed"
+
+
+def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) -> int:
+    """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
+
+    A job whose run already FINISHED in the study's store (a runner stopped before exporting it) is
+    exported without running again; a job another runner's live process holds is left to it. SIGINT,
+    SIGTERM or SIGHUP stop the runner: no new job starts, the running ones are told to save and stop,
+    those that finish meanwhile are exported, and :class:`StudyStopped` is raised once all have exited."""
+    pending = _pending(study, work, only)
+    total = len(pending)
+    outcomes: list[str] = []
     print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
           f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
           flush=True)
     running: dict[Job, tuple[subprocess.Popen, float]] = {}
-    done = 0
-    while pending or running:
-        while pending and len(running) < jobs:
-            job = pending.pop(0)
-            running[job] = (_start(job, work), time.time())
-            print(f"[study] started {job.name}: hx-run {' '.join(job.overrides)}", flush=True)
-        time.sleep(5)
-        for job, (proc, began) in list(running.items()):
-            if proc.poll() is None:
-                continue
-            del running[job]
-            done += 1
-            minutes = (time.time() - began) / 60
-            if proc.returncode == 0:
-                path = _export(study, job, work)
-                print(
-                    f"[study] {done}/{total} {job.name} finished in {minutes:.1f} min; exported to {path}", flush=True
-                )
-            else:
-                failed += 1
-                print(
-                    f"[study] {done}/{total} {job.name} FAILED (exit {proc.returncode}) after {minutes:.1f} min; "
-                    f"its log: {work / job.name}.log",
-                    flush=True,
-                )
+    with _Stops(running) as stops:
+        while (pending and not stops.received) or running:
+            while pending and len(running) < jobs and not stops.received:
+                job = pending.pop(0)
+                running[job] = (_start(job, work), time.time())
+                print(f"[study] started {job.name}: hx-run {' '.join(job.overrides)}", flush=True)
+            time.sleep(0.5 if stops.received else 5)
+            for job, (proc, began) in list(running.items()):
+                if proc.poll() is None:
+                    continue
+                del running[job]
+                outcomes.append(_ended(study, job, proc, began, work, f"{len(outcomes) + 1}/{total}",
+                                       bool(stops.received)))
+    failed = outcomes.count("failed")
+    if stops.received:
+        name = signal.Signals(stops.received[0]).name
+        left = total - outcomes.count("finished") - failed
+        stopped = outcomes.count("stopped")
+        print(f"[study] {study.name}: stopped by {name}; {left} of {total} jobs not finished ({stopped} stopped, "
+              f"{failed} failed; their directories are in {work}); run the same command again to resume them",
+              flush=True)
+        raise StudyStopped(stops.received[0])
     print(
         f"[study] {study.name}: {total - failed} of {total} jobs finished, {failed} failed; exports in {study.export}",
         flush=True,
@@ -288,7 +357,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[study] re-exported {len(done)} jobs from {work}")
         return 0
     work.mkdir(parents=True, exist_ok=True)
-    return 1 if run_study(study, work, args.jobs, args.only) else 0
+    try:
+        return 1 if run_study(study, work, args.jobs, args.only) else 0
+    except StudyStopped as stopped:
+        return 128 + stopped.signum
 
 
 if __name__ == "__main__":
