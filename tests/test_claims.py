@@ -301,3 +301,18 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     done = read_export(study.exported(study.jobs[0]))
     assert done.run_id == stopped_run  # resumed into the run it had stopped, not a new one
     assert done.curve("transitions_explored")[0] == list(range(1, 21))  # every episode logged once
+
+
+def test_a_failed_job_is_reported_with_the_end_of_its_log(tmp_path, capsys):
+    root = tmp_path / "repo"
+    (root / "studies").mkdir(parents=True)
+    (root / "studies" / "bad.yaml").write_text(
+        "name: bad\nexport: results/bad\ncommon: [scale=smoke, experiment.episodes=-3]\n"
+        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [random]}\n")
+    study = load_study(root / "studies" / "bad.yaml")
+    assert run_study(study, tmp_path / "work", jobs=1) == 1
+    out = capsys.readouterr().out
+    assert "g/chain-random-s0 FAILED (exit 2)" in out and "which ends:" in out
+    report = out.split("which ends:", 1)[1]
+    assert "experiment.episodes" in report and "-3" in report  # the job's own message, not only a path
+    assert not study.exported(study.jobs[0]).exists()

@@ -27,6 +27,7 @@ import argparse
 import itertools
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -227,8 +228,23 @@ def _ended(study: Study, job: Job, proc: subprocess.Popen, began: float, work: P
               "run of this study starts it again", flush=True)
         return "stopped"
     print(f"[study] {count} {job.name} FAILED (exit {proc.returncode}) after {minutes:.1f} min; "
-          f"its log: {work / job.name}.log", flush=True)
+          f"its log: {work / job.name}.log, which ends:", flush=True)
+    for line in _log_tail(work / f"{job.name}.log"):
+        print(f"    {line}", flush=True)
     return "failed"
+
+
+_PROGRESS = re.compile(r"\d+%\|")  # a tqdm bar: "explore:  42%|####      | 4201/10000 [...]"
+
+
+def _log_tail(log: Path, lines: int = 6) -> list[str]:
+    """The last lines of a job's log, progress bars left out (they rewrite one line with carriage returns)."""
+    if not log.is_file():
+        return []
+    ends = (line.rstrip("\r").rsplit("\r", 1)[-1].rstrip() for line in log.read_text(errors="replace").split("\n"))
+    # what a job printed after a bar without a newline follows the bar's closing "]"
+    kept = [end.rsplit("]", 1)[-1].strip() if _PROGRESS.search(end) else end for end in ends]
+    return [line for line in kept if line][-lines:]
 
 
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) -> int:
