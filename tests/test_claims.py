@@ -316,3 +316,34 @@ def test_a_failed_job_is_reported_with_the_end_of_its_log(tmp_path, capsys):
     report = out.split("which ends:", 1)[1]
     assert "experiment.episodes" in report and "-3" in report  # the job's own message, not only a path
     assert not study.exported(study.jobs[0]).exists()
+
+
+def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    from hx.analysis.study import code_snapshot
+
+    clone = tmp_path / "clone"  # a repository whose checkout moves on after the study's commit
+    subprocess.run(["git", "clone", "--quiet", "--shared", str(REPO), str(clone)], check=True)
+    git = ["git", "-C", str(clone), "-c", "user.name=t", "-c", "user.email=t@t"]
+    (clone / "NOTE").write_text("a commit only the clone has\n")  # so its hx is told from the checkout's
+    subprocess.run([*git, "add", "NOTE"], check=True)
+    subprocess.run([*git, "commit", "--quiet", "-m", "the study's commit"], check=True)
+    pinned = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
+    (clone / "hx" / "__init__.py").write_text("raise ImportError('the checkout, not the pinned commit')\n")
+    subprocess.run([*git, "commit", "--quiet", "-am", "a broken hx"], check=True)
+    (clone / "studies" / "tiny.yaml").write_text(
+        "name: tiny\nexport: results/tiny\ncommon: [scale=smoke, experiment.episodes=2]\n"
+        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [random]}\n")
+    command = [sys.executable, "-m", "hx.analysis.study", "run", str(clone / "studies" / "tiny.yaml"),
+               "--work", str(tmp_path / "work"), "--code", pinned[:10]]
+    out = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert f"commit {pinned[:12]}" in out.stdout
+    done = read_export(clone / "results" / "tiny" / "g" / "chain-random-s0.json")  # exported into the checkout
+    assert done.identity["git_commit"] == pinned  # the job's hx was the worktree's, which has no edits
+    tags = MlflowClient(f"sqlite:///{tmp_path / 'work' / 'tiny' / 'mlflow.db'}").get_run(done.run_id).data.tags
+    assert tags["git_commit"] == pinned
+    assert code_snapshot(clone, pinned, tmp_path / "work" / "code") == tmp_path / "work" / "code" / pinned[:12]
+    with pytest.raises(ValueError, match="--code 'nope'"):
+        code_snapshot(clone, "nope", tmp_path / "work" / "code")

@@ -17,7 +17,9 @@ A study file (``studies/<name>.yaml``) lists groups of jobs; each group is a gri
 export yet, ``--jobs`` at a time (each with ``OMP_NUM_THREADS=1``), each in ``DIR/<job>`` with the
 store ``DIR/mlflow.db``; a job stopped mid-way resumes from its checkpoint when the same command
 runs again on the same machine. Each finished job is exported to ``<export>/<job>.json``
-(hx.analysis.export), which is what survives a new machine. ``status`` lists done and missing jobs.
+(hx.analysis.export), which is what survives a new machine. ``--code COMMIT`` runs the jobs with the
+code of that commit (a git worktree under ``DIR/code``), so that the checkout can be edited while a
+long study runs. ``status`` lists done and missing jobs.
 On a cluster, ``commands --scale paper --launcher slurm`` prints one ``hx-run -m`` sweep per group,
 and ``export --uri <the cluster's store>`` writes the exports of the jobs it finished.
 """
@@ -104,14 +106,36 @@ def _hx_run() -> list[str]:
     return [sys.executable, "-m", "hx.cli"]
 
 
-def _start(job: Job, work: Path) -> subprocess.Popen:
+def code_snapshot(repo: Path, rev: str, where: Path) -> Path:
+    """A git worktree of ``repo`` at commit ``rev`` under ``where`` (made once, reused after): the code a
+    study's jobs import with ``--code``, so that the checkout can change while they run and each run
+    records that commit, clean."""
+    found = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+                           capture_output=True, text=True, check=False)
+    if found.returncode != 0:
+        raise ValueError(f"--code {rev!r}: not a commit of the repository at {repo} (expected a commit, a "
+                         "branch or a tag that git rev-parse resolves)")
+    sha = found.stdout.strip()
+    tree = where / sha[:12]
+    if not (tree / "hx" / "__init__.py").is_file():
+        where.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), sha],
+                       capture_output=True, text=True, check=True)
+    return tree
+
+
+def _start(job: Job, work: Path, code: Path | None = None) -> subprocess.Popen:
     run_dir = work / job.name
     run_dir.mkdir(parents=True, exist_ok=True)
     command = [*_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    if code is not None:  # the snapshot's hx before any other (the job runs in its own directory, not here)
+        env["PYTHONPATH"] = os.pathsep.join([str(code), *filter(None, [os.environ.get("PYTHONPATH")])])
     log = open(work / f"{job.name}.log", "a")  # closed with the process
-    # its own session: a Ctrl-C at the terminal reaches the job only through the runner, once
-    proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    # its own session: a Ctrl-C at the terminal reaches the job only through the runner, once; its working
+    # directory is its output directory, so that the runner's (a checkout) never shadows PYTHONPATH
+    proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                            cwd=run_dir)
     (work / f"{job.name}.pid").write_text(str(proc.pid))
     return proc
 
@@ -247,13 +271,14 @@ def _log_tail(log: Path, lines: int = 6) -> list[str]:
     return [line for line in kept if line][-lines:]
 
 
-def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) -> int:
+def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None) -> int:
     """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
 
     A job whose run already FINISHED in the study's store (a runner stopped before exporting it) is
     exported without running again; a job another runner's live process holds is left to it. SIGINT,
     SIGTERM or SIGHUP stop the runner: no new job starts, the running ones are told to save and stop,
-    those that finish meanwhile are exported, and :class:`StudyStopped` is raised once all have exited."""
+    those that finish meanwhile are exported, and :class:`StudyStopped` is raised once all have exited.
+    With ``code`` (a source tree, :func:`code_snapshot`) the jobs import hx from there."""
     pending = _pending(study, work, only)
     total = len(pending)
     outcomes: list[str] = []
@@ -265,7 +290,7 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None) 
         while (pending and not stops.received) or running:
             while pending and len(running) < jobs and not stops.received:
                 job = pending.pop(0)
-                running[job] = (_start(job, work), time.time())
+                running[job] = (_start(job, work, code), time.time())
                 print(f"[study] started {job.name}: hx-run {' '.join(job.overrides)}", flush=True)
             time.sleep(0.5 if stops.received else 5)
             for job, (proc, began) in list(running.items()):
@@ -346,6 +371,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scale", default=None, help="commands: the scale to sweep at (default: the study's)")
     parser.add_argument("--launcher", default=None, help="commands: a hydra/launcher option (slurm, ray, local)")
     parser.add_argument("--uri", default=None, help="export: the MLflow store the cluster's runs went to")
+    parser.add_argument("--code", default=None, metavar="COMMIT",
+                        help="run: the jobs import hx from a git worktree of this commit (made under --work), "
+                        "so this checkout can change while they run; the exports still come here")
     args = parser.parse_args(argv)
     study = load_study(args.study)
     if args.command == "commands":
@@ -373,8 +401,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[study] re-exported {len(done)} jobs from {work}")
         return 0
     work.mkdir(parents=True, exist_ok=True)
+    return _run(parser, args, study, work)
+
+
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, study: Study, work: Path) -> int:
+    """``run``: the missing jobs, with the code of ``--code`` if given; the exit status."""
     try:
-        return 1 if run_study(study, work, args.jobs, args.only) else 0
+        code = code_snapshot(args.study.resolve().parent.parent, args.code, args.work / "code") if args.code else None
+    except ValueError as bad:
+        parser.error(str(bad))
+    if code is not None:
+        print(f"[study] the jobs run the code of {code} (commit {code.name})", flush=True)
+    try:
+        return 1 if run_study(study, work, args.jobs, args.only, code) else 0
     except StudyStopped as stopped:
         return 128 + stopped.signum
 
