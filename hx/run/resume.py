@@ -79,8 +79,7 @@ def refusal(out_dir: Path, step: int, differences: list[str], saved_overrides: l
     written = f"commit {saved_commit}" if saved_commit else "a commit the checkpoint does not record"
     return (f"{head}\nThese are the overrides the run was started with, so the code or its defaults changed "
             f"since the checkpoint was written (at {written}; this code is at commit {commit or 'unknown'}). "
-            f"A checkpoint continues only under the code that wrote it: resume it from a checkout of that "
-            f"commit, or {elsewhere}")
+            f"Resume it from a checkout of that commit, or {elsewhere}")
 
 
 def prepare(cfg: DictConfig, out_dir: Path, run_status, overrides: tuple[str, ...] | None = None,
