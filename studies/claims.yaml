@@ -71,10 +71,11 @@ claims:
       agent's earlier defaults at once (raw states, no actor penalty or gradient clipping, the newest
       transitions dropped) the generator was the slowest of the three on every seed (final count at
       steps 8000-10000) and max the fastest; with MAX's agent terms it is level with disagreement.
-      Each term switched off on its own, on seed 0, moves the generator's area within the spread of
-      its own seeds (0.759-0.916), so one seed cannot attribute it; max with raw states or without
-      the penalty scored above its best default seed, a hint (one seed) that those terms slow max
-      in this maze. Three seeds per ablation would settle it. `disagreement_diff` (the
+      The agent's state normalization, off on all three seeds, changed neither method's area
+      measurably (raw minus normalized: ours +0.019 [-0.078, +0.116], max +0.019 [-0.083, +0.120]).
+      The other terms, each off on seed 0 only, moved the generator's area within the spread of its
+      own seeds (0.759-0.916); max without the actor penalty scored above its best default seed, a
+      one-seed hint that the penalty slows max in this maze. `disagreement_diff` (the
       claim's third method) is in the study's `a2_diff` group and not yet run.
   - id: a2-antmaze-diff
     source: Supplement A.2, Figure 1(b)
