@@ -59,6 +59,7 @@ claims:
       no actor penalty: [policy.agent.policy_penalty=0.0]
       no gradient clipping: [policy.agent.grad_clip=null]
       newest transitions dropped: [policy.real_transitions=whole_rows]
+      the authors' generator: [model=generator_authors]
     notes: |
       **What was measured, and why the ordering is not (yet) resolved.** At `scale=small` (10k steps,
       the models and imagination at CPU sizes, docs/fidelity.md) MAX's maze has 7 cells and every
