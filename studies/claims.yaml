@@ -3,6 +3,9 @@
 #   python -m hx.analysis.study run studies/claims.yaml      # the runs: missing ones only, 2 at a time
 #   hx-report claims --page docs/claims.md                   # the verdicts, from the exports in results/
 #
+# This wave's runs use the code of commit 63c0d1d (`run ... --code 63c0d1d`; the earlier ones ran from a
+# worktree of it too): keep giving it, so that every claim's runs share one procedure.
+#
 # `groups` are the runs (hx.analysis.study: every combination of a grid is one hx-run job, exported to
 # results/claims/<group>/<job>.json when it finishes). `claims` read every exported run under results/
 # by env, scale and method (and the overrides a series names), so runs of other studies with the same
