@@ -347,3 +347,23 @@ def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path)
     assert code_snapshot(clone, pinned, tmp_path / "work" / "code") == tmp_path / "work" / "code" / pinned[:12]
     with pytest.raises(ValueError, match="--code 'nope'"):
         code_snapshot(clone, "nope", tmp_path / "work" / "code")
+
+
+def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
+    from hx.analysis.study import Job, job_state
+
+    work = tmp_path / "work"
+    jobs = {name: Job(f"g/{name}", ()) for name in ("missing", "running", "stopped", "started", "broken")}
+    (work / "g" / "running").mkdir(parents=True)
+    (work / "g" / "running.pid").write_text(str(os.getpid()))  # a live process holds it
+    (work / "g" / "stopped" / "hx" / "checkpoints").mkdir(parents=True)
+    for step in (2000, 4000):
+        (work / "g" / "stopped" / "hx" / "checkpoints" / f"step-{step}.pt").write_bytes(b"")
+    (work / "g" / "stopped" / "hx" / "checkpoints" / "failed-step-4100.pt").write_bytes(b"")  # never resumed
+    (work / "g" / "started" / "hx").mkdir(parents=True)
+    (work / "g" / "started" / "hx" / "mlflow_run_id").write_text("abc")
+    (work / "g" / "broken.log").write_text("ModuleNotFoundError: No module named 'hx'\n")
+    (work / "g" / "missing").mkdir()  # an empty directory is no start
+    assert {name: job_state(job, work) for name, job in jobs.items()} == {
+        "missing": "missing", "running": "running", "stopped": "stopped at step 4000", "started": "started",
+        "broken": "failed to start (see its log)"}

@@ -19,7 +19,7 @@ store ``DIR/mlflow.db``; a job stopped mid-way resumes from its checkpoint when 
 runs again on the same machine. Each finished job is exported to ``<export>/<job>.json``
 (hx.analysis.export), which is what survives a new machine. ``--code COMMIT`` runs the jobs with the
 code of that commit (a git worktree under ``DIR/code``), so that the checkout can be edited while a
-long study runs. ``status`` lists done and missing jobs.
+long study runs. ``status`` says where each job stands (:func:`job_state`).
 On a cluster, ``commands --scale paper --launcher slurm`` prints one ``hx-run -m`` sweep per group,
 and ``export --uri <the cluster's store>`` writes the exports of the jobs it finished.
 """
@@ -40,6 +40,7 @@ from pathlib import Path
 import yaml
 
 from hx.analysis.export import export_run
+from hx.core.checkpoint import FILE as CHECKPOINT_FILE
 
 
 @dataclass(frozen=True)
@@ -271,6 +272,24 @@ def _log_tail(log: Path, lines: int = 6) -> list[str]:
     return [line for line in kept if line][-lines:]
 
 
+def job_state(job: Job, work: Path) -> str:
+    """Where a job that is not exported stands on this machine: ``running`` (a live process holds it),
+    ``finished`` (its run finished, not yet exported), ``stopped at step N`` (the next run resumes it
+    from that checkpoint), ``started`` (its run opened, no checkpoint yet: the next run starts it over),
+    ``failed to start`` (a log, no run) or ``missing``."""
+    if _running_elsewhere(job, work):
+        return "running"
+    if _finished_run(job, work):
+        return "finished"
+    steps = [int(m.group(1)) for f in (work / job.name / "hx" / "checkpoints").glob("step-*.pt")
+             if (m := CHECKPOINT_FILE.match(f.name))]
+    if steps:
+        return f"stopped at step {max(steps)}"
+    if (work / job.name / "hx" / "mlflow_run_id").is_file():
+        return "started"
+    return "failed to start (see its log)" if (work / f"{job.name}.log").is_file() else "missing"
+
+
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None) -> int:
     """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
 
@@ -385,13 +404,14 @@ def main(argv: list[str] | None = None) -> int:
         written = export_from_store(study, args.uri)
         print(f"[study] exported {len(written)} jobs from {args.uri}; {len(study.missing())} still missing")
         return 0
+    work = args.work / study.name
     if args.command == "status":
         missing = set(study.missing())
         for job in study.jobs:
-            print(f"{'missing ' if job in missing else 'exported'} {job.name}")
-        print(f"{len(study.jobs) - len(missing)} of {len(study.jobs)} exported in {study.export}")
+            print(f"{job_state(job, work) if job in missing else 'exported':<30} {job.name}")
+        print(f"{len(study.jobs) - len(missing)} of {len(study.jobs)} exported in {study.export}; "
+              f"the others' directories are looked for in {work}")
         return 0
-    work = args.work / study.name
     if args.command == "reexport":
         done = [
             j for j in study.jobs if study.exported(j).is_file() and (work / j.name / "hx" / "mlflow_run_id").is_file()
