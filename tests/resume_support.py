@@ -109,7 +109,9 @@ def sigkill_then_rerun(tmp_path: Path, case: str, reference) -> None:
     assert "[hx] resuming MLflow run" in again.stdout
     resumed = _only_run(tmp_path)
     assert resumed["run"].info.status == "FINISHED"
-    assert resumed["run"].data.tags["hx.resumed_from"].startswith("env step ")
+    tags = resumed["run"].data.tags
+    assert tags["hx.resumed_from"].startswith("env step ")
+    assert tags["hx.resumed_commits"] == tags["git_commit"]  # resumed once, by the code that started it
     assert resumed["metrics"] == reference(case)  # every step of every metric, exactly
     assert len(resumed["metrics"]) >= 3
     assert not list((tmp_path / "killed" / "hx" / "checkpoints").glob("*.pt"))  # removed once finished

@@ -74,3 +74,18 @@ def test_the_same_configuration_resumes(tmp_path, compose_cfg):
     out = _checkpointed(tmp_path, compose_cfg, "c0ffee")
     resume = prepare(compose_cfg(STARTED), out, lambda run_id: "RUNNING", STARTED, "beef42")
     assert isinstance(resume, Resume) and resume.run_id == "abc123" and resume.step == 40
+
+
+def test_each_resume_adds_its_commit_once(tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    from hx.run.lifecycle import RESUMED_COMMITS_TAG, resumed_commits
+    from hx.store import tracking
+
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    run = tracking.Run(uri, "hx", run_name="r", tags={"git_commit": "c0ffee"})
+    for commit, expected in (("c0ffee", "c0ffee"), ("c0ffee", "c0ffee"), ("beef42", "c0ffee beef42")):
+        value = resumed_commits(run, commit)
+        run.set_tag(RESUMED_COMMITS_TAG, value)
+        assert value == expected
+    assert MlflowClient(uri).get_run(run.run_id).data.tags[RESUMED_COMMITS_TAG] == "c0ffee beef42"

@@ -16,7 +16,7 @@ from typing import Any
 FORMAT = 1
 SKIPPED_PREFIXES = ("sac/",)  # SB3's losses: large, and not results
 IDENTITY_TAGS = ("method", "env", "model", "reward", "policy", "task_agent", "experiment", "seed", "scale",
-                 "git_commit", "overrides", "mlflow.runName")
+                 "git_commit", "hx.resumed_commits", "overrides", "mlflow.runName")
 
 
 @dataclass

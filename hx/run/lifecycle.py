@@ -23,6 +23,7 @@ from hx.run.store_checks import check_store_references
 
 log = get_log(__name__)
 RESULT_TAG = "hx.result"  # the experiment's return value (a sweeper's objective), reported by a rerun
+RESUMED_COMMITS_TAG = "hx.resumed_commits"  # the code of each resume, when a run was continued
 ERROR_FILE = "error.txt"  # in <output dir>/hx: the traceback of a run that failed (logged as an artifact)
 
 def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
@@ -43,6 +44,14 @@ def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
     tags.update({f"choice.{k}": str(v) for k, v in job.choices.items()})
     tags.update(provenance.source_tags(commit))
     return tags
+
+
+def resumed_commits(run: tracking.Run, commit: str) -> str:
+    """The commits of the code that continued this run, oldest first, with ``commit`` added: the
+    ``git_commit`` tag is the code that started it, and a resume under other code must not hide."""
+    before = tracking.retry_locked(run.client.get_run, run.run_id).data.tags.get(RESUMED_COMMITS_TAG, "")
+    commits = before.split()
+    return " ".join(commits if commits and commits[-1] == commit else [*commits, commit])
 
 
 def run_name(cfg: DictConfig, resume: Resume) -> str:
@@ -67,6 +76,7 @@ def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume, commit: str) -
     if resume.run_id:
         where = f"env step {resume.step}" if resume.resumed else "the start (no usable checkpoint)"
         run.set_tag("hx.resumed_from", where)
+        run.set_tag(RESUMED_COMMITS_TAG, resumed_commits(run, commit))
         tracking.retry_locked(run.client.update_run, run.run_id, name=run.name)
         log.info(f"[hx] resuming MLflow run {run.run_id} from {where}")
     params = tracking.flatten(OmegaConf.to_container(cfg, resolve=True))
