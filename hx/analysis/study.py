@@ -40,7 +40,6 @@ from pathlib import Path
 import yaml
 
 from hx.analysis.export import export_run
-from hx.core.checkpoint import FILE as CHECKPOINT_FILE
 
 
 @dataclass(frozen=True)
@@ -281,10 +280,11 @@ def job_state(job: Job, work: Path) -> str:
         return "running"
     if _finished_run(job, work):
         return "finished"
-    steps = [int(m.group(1)) for f in (work / job.name / "hx" / "checkpoints").glob("step-*.pt")
-             if (m := CHECKPOINT_FILE.match(f.name))]
-    if steps:
-        return f"stopped at step {max(steps)}"
+    from hx.core.checkpoint import FILE, Checkpoints  # torch: only here, not at the runner's start
+
+    saved = Checkpoints(work / job.name / "hx" / "checkpoints", every=0).files()  # oldest first
+    if saved and (newest := FILE.match(saved[-1].name)):
+        return f"stopped at step {newest.group(1)}"
     if (work / job.name / "hx" / "mlflow_run_id").is_file():
         return "started"
     return "failed to start (see its log)" if (work / f"{job.name}.log").is_file() else "missing"
