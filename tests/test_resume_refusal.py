@@ -85,7 +85,8 @@ def test_each_resume_adds_its_commit_once(tmp_path):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     run = tracking.Run(uri, "hx", run_name="r", tags={"git_commit": "c0ffee"})
     for commit, expected in (("c0ffee", "c0ffee"), ("c0ffee", "c0ffee"), ("beef42", "c0ffee beef42")):
-        value = resumed_commits(run, commit)
-        run.set_tag(RESUMED_COMMITS_TAG, value)
+        reopened = tracking.Run(uri, "hx", run_name="r", tags={}, resume_run_id=run.run_id)  # as a resume does
+        value = resumed_commits(reopened, commit)
+        reopened.set_tag(RESUMED_COMMITS_TAG, value)
         assert value == expected
     assert MlflowClient(uri).get_run(run.run_id).data.tags[RESUMED_COMMITS_TAG] == "c0ffee beef42"

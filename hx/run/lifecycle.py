@@ -49,8 +49,7 @@ def _tags(cfg: DictConfig, job: Job, commit: str) -> dict[str, str]:
 def resumed_commits(run: tracking.Run, commit: str) -> str:
     """The commits of the code that continued this run, oldest first, with ``commit`` added: the
     ``git_commit`` tag is the code that started it, and a resume under other code must not hide."""
-    before = tracking.retry_locked(run.client.get_run, run.run_id).data.tags.get(RESUMED_COMMITS_TAG, "")
-    commits = before.split()
+    commits = run.resumed_tags.get(RESUMED_COMMITS_TAG, "").split()
     return " ".join(commits if commits and commits[-1] == commit else [*commits, commit])
 
 

@@ -142,10 +142,13 @@ class Run:
             self.client = MlflowClient(tracking_uri=uri)
             self.experiment_id = retry_locked(experiment_id, self.client, experiment, artifact_location)
         self.name = run_name
+        self.resumed_tags: dict[str, str] = {}  # a resumed run's tags as the store had them
         if resume_run_id:
             self.run_id = resume_run_id
             retry_locked(self.client.update_run, resume_run_id, status="RUNNING")
-            for key in retry_locked(self.client.get_run, resume_run_id).data.metrics:
+            resumed = retry_locked(self.client.get_run, resume_run_id)
+            self.resumed_tags = dict(resumed.data.tags)
+            for key in resumed.data.metrics:
                 history = retry_locked(self.client.get_metric_history, resume_run_id, key)
                 self.logged_steps[key] = max(m.step for m in history)
             return
