@@ -366,4 +366,4 @@ def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
     (work / "g" / "missing").mkdir()  # an empty directory is no start
     assert {name: job_state(job, work) for name, job in jobs.items()} == {
         "missing": "missing", "running": "running", "stopped": "stopped at step 4000", "started": "started",
-        "broken": "failed to start (see its log)"}
+        "broken": "failed to start, see its log; the next run starts it again"}

@@ -136,7 +136,9 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
         "**holds** when it excludes 0 on the claimed side, **contradicted** when it excludes 0 on the other, "
         "**inconclusive** otherwise (or with fewer than 2 seeds a side), **not measured** without runs. "
         "The registry is `studies/claims.yaml`; "
-        "how its runs are made, what they cost and what `scale=small` leaves out: [claims_study.md](claims_study.md).",
+        "how its runs are made, what they cost and what `scale=small` leaves out: [claims_study.md](claims_study.md); "
+        "the same study at paper scale on a Slurm cluster, one command, with the GPU-hours each run needs: "
+        "[claims_study.md, paper scale](claims_study.md#the-same-study-at-paper-scale-on-a-cluster).",
         "",
         f"Verdicts: {counts.get('holds', 0)} hold, {counts.get('contradicted', 0)} contradicted, "
         f"{counts.get('inconclusive', 0)} inconclusive, {counts.get('not measured', 0)} not measured yet."
@@ -154,7 +156,7 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
             f"*{c.source}*: {c.says}.",
             "",
             f"Statistic: the {_stat_words(c)} of `{c.metric}` per run (env={c.env}, scale={c.scale}; "
-            f"runs at commit {_commits(v)}).",
+            + (f"runs at commit {_commits(v)})." if any(v.runs.values()) else "no runs yet)."),
             "",
         ]
         if c.id in figures:

@@ -275,7 +275,7 @@ def job_state(job: Job, work: Path) -> str:
     """Where a job that is not exported stands on this machine: ``running`` (a live process holds it),
     ``finished`` (its run finished, not yet exported), ``stopped at step N`` (the next run resumes it
     from that checkpoint), ``started`` (its run opened, no checkpoint yet: the next run starts it over),
-    ``failed to start`` (a log, no run) or ``missing``."""
+    ``failed to start, ...`` (a log, no run: the next run starts it again) or ``missing``."""
     if _running_elsewhere(job, work):
         return "running"
     if _finished_run(job, work):
@@ -287,7 +287,9 @@ def job_state(job: Job, work: Path) -> str:
         return f"stopped at step {newest.group(1)}"
     if (work / job.name / "hx" / "mlflow_run_id").is_file():
         return "started"
-    return "failed to start (see its log)" if (work / f"{job.name}.log").is_file() else "missing"
+    if (work / f"{job.name}.log").is_file():
+        return "failed to start, see its log; the next run starts it again"
+    return "missing"
 
 
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None) -> int:
