@@ -108,6 +108,29 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max, random]
+    notes: |
+      **What was measured.** Three seeds of each method at `scale=small` (10k steps, 33 episodes of
+      300 steps, commit 63c0d1d). No method saturates: every model-based one ends at 29-34 % of the
+      512 orientation bins and is still climbing (final coverage, mean over seeds: ours 0.313,
+      max 0.305, disagreement 0.294, disagreement_diff 0.337, random 0.247), so the area compares
+      pace over the whole run. All four model-based methods beat random by a clear margin (area
+      0.180-0.196 against 0.136), but their curves overlap within a seed's spread from the first
+      thousand steps to the last (mean coverage at step 5000: ours 0.196, disagreement 0.200,
+      max 0.204, disagreement_diff 0.222). The supplement's ordering does not show: ours is level
+      with disagreement (-0.004 [-0.039, +0.025]) and, if anything, behind disagreement_diff
+      (-0.016 [-0.033, +0.001]: the interval just reaches 0).
+      **Likeliest reasons.** (1) Scale, and unevenly so: `scale=small` cuts the imagination that
+      trains the exploration agent of ours, max and disagreement (32 actors, 25-step horizon,
+      4 episodes and about 120 SAC updates of batch 256 per refit, against the paper's 128 actors,
+      50 steps, 50 episodes and 2,600 updates of batch 4096; docs/fidelity.md, "Departures of
+      scale=small"), while disagreement_diff keeps its full schedule (100 actor steps on 256 real
+      states per refit). On a 20-dimensional action space so short a training probably leaves the
+      agent near its random start, which would make the three SAC-trained methods alike, whatever
+      their reward. (2) Three seeds:
+      the spread of one method over seeds (disagreement's final coverage 0.268-0.338) is as large
+      as the gaps between methods. (3) No ledger row touches this env (its metric and episodes are
+      the authors'), so the departures in play are the scale's. Not measured: the same runs with
+      the paper's imagination schedule, which is GPU work (docs/claims_study.md has its cost).
   - id: a2-hand-diff
     source: Supplement A.2, Figure 1(c)
     says: on HandManipulateBlock the full Disagreement method improves on its reward alone
@@ -116,6 +139,13 @@ claims:
     statistic: auc
     better: disagreement_diff
     than: disagreement
+    notes: |
+      **What was measured.** Three seeds each (a2-hand's runs). disagreement_diff is ahead of
+      disagreement on average (area 0.196 against 0.184; final coverage 0.337 against 0.294) and in
+      final coverage on seeds 0 and 2 (behind on seed 1), but the interval (+0.013 [-0.020, +0.041]) includes 0. The likeliest
+      reasons are a2-hand's: the seeds (disagreement's own spread, 0.268-0.338 at the end, is wider
+      than the gap) and a scale that trims the SAC-trained method's imagination and not the
+      differentiable method's schedule, which tilts this comparison towards the claim.
   - id: fig2b-antmaze-rnd
     source: Supplement A.3, Figure 2(b)
     says: in pure exploration of Ant Maze ours is more sample-efficient than RND
