@@ -40,6 +40,15 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max, random]
+    notes: |
+      **What the margin is made of.** Ours and max visit all 400 angle bins on every seed (areas
+      0.900-0.909 and 0.864-0.890); neither Disagreement variant gets above random actions
+      (areas per seed: disagreement 0.218, 0.244, 0.054; disagreement_diff 0.206, 0.302, 0.320;
+      random 0.212, 0.204, 0.307). The claim holds by a wide margin, but at `scale=small` it
+      compares a method that explores Acrobot with two that do not, rather than two posteriors:
+      a static ensemble's variance reward, in env units, is far below SAC's entropy weight
+      (docs/results.md, "Acrobot", shows it and shows the same reward in the models' normalized
+      output space, `reward.space=output`, reaching all 400 bins on seed 0).
   - id: a2-acrobot-diff
     source: Supplement A.2, Figure 1(a)
     says: on Acrobot the full Disagreement method improves on its reward alone
@@ -48,6 +57,12 @@ claims:
     statistic: auc
     better: disagreement_diff
     than: disagreement
+    notes: |
+      **A narrow verdict.** The interval's lower end is +0.003: with three seeds a side the
+      bootstrap resamples only 10 distinct sets of each series, so an interval this close to 0 is
+      weak evidence. The difference rests on disagreement's seed 2 (0.054, the arm barely moving);
+      disagreement_diff (0.206, 0.302, 0.320) is level with random actions (0.212, 0.204, 0.307),
+      so at this scale the full method's gain is that it does not stall, not that it explores.
   - id: a2-antmaze
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours is the most sample-efficient of ours, disagreement and disagreement_diff
