@@ -66,8 +66,9 @@ def reference(tmp_path_factory):
 
 
 # The fast tier (`make test-fast`): every test but those that start real jobs. A test is slow when it
-# uses a fixture that runs hx-run (or a sweep, a transfer, a server), or lives in a module that does
-# nothing else; everything else - units, compose-and-validate, statistics, exports - runs in the tier.
+# uses a fixture that runs hx-run (or a sweep, a transfer, a server), lives in a module that does
+# nothing else, or starts jobs its own way (a study runner, a launcher script) and says so with
+# @pytest.mark.slow; everything else - units, compose-and-validate, statistics, exports - runs in the tier.
 SLOW_FIXTURES = {"hx_run", "reference", "transfer", "chain_store", "quick", "server", "pg", "hx_server"}
 SLOW_MODULES = {"test_resume_chain", "test_resume_acrobot", "test_resume_transfer", "test_server", "test_launchers",
                 "test_notebooks", "test_explore_e2e", "test_explore_continuous_e2e", "test_concurrent_logging",

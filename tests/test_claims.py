@@ -140,6 +140,7 @@ def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):
     assert len(kept) == 1 and len(dropped) == 1
 
 
+@pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_study_runs_only_what_is_not_exported(tmp_path):
     root = tmp_path / "repo"
     (root / "studies").mkdir(parents=True)
@@ -266,6 +267,7 @@ def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_
         claim(ablations={"raw states": []})
 
 
+@pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_run_resumes_them(tmp_path):
     root = tmp_path / "repo"
     (root / "studies").mkdir(parents=True)
@@ -303,6 +305,7 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     assert done.curve("transitions_explored")[0] == list(range(1, 21))  # every episode logged once
 
 
+@pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_failed_job_is_reported_with_the_end_of_its_log(tmp_path, capsys):
     root = tmp_path / "repo"
     (root / "studies").mkdir(parents=True)
@@ -318,6 +321,7 @@ def test_a_failed_job_is_reported_with_the_end_of_its_log(tmp_path, capsys):
     assert not study.exported(study.jobs[0]).exists()
 
 
+@pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path):
     from mlflow.tracking import MlflowClient
 

@@ -50,6 +50,7 @@ LAUNCHERS = {"chain.sh": [20], "table1.sh": [30], "table2.sh": [24], "extended_d
              "rnd_psne.sh": [12, 6]}
 
 
+@pytest.mark.slow  # runs each launcher script, a Hydra sweep of dry runs
 @pytest.mark.parametrize("script,jobs", LAUNCHERS.items())
 def test_each_launcher_lists_the_papers_jobs_with_dry_run(tmp_path, script, jobs):
     """dry_run=true lists every job with its env steps and logs nothing."""
