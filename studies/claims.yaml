@@ -94,8 +94,10 @@ claims:
       measurably (raw minus normalized: ours +0.019 [-0.078, +0.116], max +0.019 [-0.083, +0.120]).
       The other terms, each off on seed 0 only, moved the generator's area within the spread of its
       own seeds (0.759-0.916); max without the actor penalty scored above its best default seed, a
-      one-seed hint that the penalty slows max in this maze. `disagreement_diff` (the
-      claim's third method) is in the study's `a2_diff` group and not yet run.
+      one-seed hint that the penalty slows max in this maze. `disagreement_diff` (the claim's
+      third method, areas 0.845, 0.779, 0.632; 7, 6 and 6 cells) is behind ours on average
+      (+0.013 [-0.072, +0.104] for ours) and ahead of max: the four model-based methods of this
+      maze are within one seed's spread of each other, all well above random actions (0.472).
   - id: a2-antmaze-diff
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze the full Disagreement method improves on its reward alone
@@ -104,6 +106,14 @@ claims:
     statistic: auc
     better: disagreement_diff
     than: disagreement
+    notes: |
+      **What was measured.** Three seeds each: the full method is behind its reward alone on
+      average (areas 0.845, 0.779, 0.632 against 0.859, 0.873, 0.684), one cell short on two seeds
+      (6 of 7), and the interval includes 0 on both sides. The likeliest reasons: the saturating
+      maze (a2-antmaze's note: every model-based method ends at 6 or 7 cells, so only the pace
+      differs, and it spreads widely over seeds) and three seeds. The scale's uneven cut noted
+      on the hand (the differentiable method keeps its full schedule, the reward-only one trains
+      on a cut imagination) did not put the full method ahead in this maze.
   - id: a2-antmaze-reach
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours reaches 90 % of the maze (7 of 7 cells) in fewer steps than disagreement and disagreement_diff
@@ -114,6 +124,13 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max]
+    notes: |
+      **What was measured.** The step at which a run first visits all 7 cells (a run that never
+      does counts as 10000, a lower bound): ours 2500, 6500, never; disagreement 3250, 4000, 9000;
+      disagreement_diff 4250, never, never; max 9750, 8250, never. Ours is first on one seed of
+      three and the intervals span several thousand steps either way. The reasons are
+      a2-antmaze's: a maze that every method nearly fills at `scale=small`, a pace that spreads
+      over seeds by more than the gaps between methods, and three seeds.
   - id: a2-hand
     source: Supplement A.2, Figure 1(c)
     says: on HandManipulateBlock ours is the most sample-efficient of ours, disagreement and disagreement_diff
