@@ -24,9 +24,11 @@ groups:
   - name: table2             # Table 2's SAC v1 row: ours and SAC, with and without warm-up
     grid: {env: [halfcheetah], seed: [0, 1, 2], method: [ours, sac], transfer.warmup: [true, false]}
     overrides: [experiment=transfer, sac@transfer.agent=sac_v1]
+    minutes: 40              # a transfer on the 2-core CPU (explore 10k steps, then 90k of SAC v1), until one is exported
   - name: fig2a              # A.3 Figure 2(a): RND's bonus and PSNE (ours and SAC: table2's warm-up cells, the defaults)
     grid: {env: [halfcheetah], seed: [0, 1, 2], method: [rnd_bonus, psne]}
     overrides: [experiment=transfer]
+    minutes: 40
   - name: chain              # the chain: episodes to full coverage; 10 seeds, as a job takes about a minute
     grid: {env: [chain], seed: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9], method: [ours, max, disagreement]}
 

@@ -1,6 +1,7 @@
 """The claims registry, its statistics and verdicts, the export of runs, and a study that skips what is exported."""
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -14,7 +15,7 @@ from hx.analysis.claims import (CONTRADICTED, HOLDS, INCONCLUSIVE, NOT_MEASURED,
                                 _claim)
 from hx.analysis.claims_report import figure, page, table
 from hx.analysis.export import ExportedRun, dedupe, export_run, load_exports, read_export
-from hx.analysis.study import load_study, run_study
+from hx.analysis.study import load_study, run_study, time_left
 
 REPO = Path(__file__).resolve().parent.parent
 STEPS = list(range(250, 10001, 250))
@@ -371,3 +372,28 @@ def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
     assert {name: job_state(job, work) for name, job in jobs.items()} == {
         "missing": "missing", "running": "running", "stopped": "stopped at step 4000", "started": "started",
         "broken": "failed to start, see its log; the next run starts it again"}
+
+
+def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_it_cannot(tmp_path):
+    root = tmp_path / "repo"
+    (root / "studies").mkdir(parents=True)
+    spec = ("name: t\nexport: results/t\ngroups:\n"
+            "  - name: a\n    grid: {env: [chain], seed: [0, 1, 2], method: [ours, random]}\n"
+            "  - name: b\n    grid: {env: [chain], seed: [0, 1]}\n    minutes: 30\n"
+            "  - name: c\n    grid: {env: [chain], seed: [0]}\n")
+    (root / "studies" / "t.yaml").write_text(spec)
+    study = load_study(root / "studies" / "t.yaml")
+    walls = {"a/chain-ours-s0": 3000, "a/chain-ours-s1": 1000, "a/chain-random-s0": 20}
+    for job in study.jobs:
+        if job.name in walls:
+            study.exported(job).parent.mkdir(parents=True, exist_ok=True)
+            study.exported(job).write_text(json.dumps({"wall_s": walls[job.name]}))
+    said = time_left(study, jobs=2)
+    # ours s2 costs ours' median (the upper of two: 3000 s), random s1, s2 random's (20 s each), b's two
+    # jobs its 30 minutes each, c nothing: (3000 + 40 + 3600) / 2 = 3320 s = 0.9 h
+    assert said.startswith("about 0.9 h of running left, 2 at a time")
+    assert "b (30 min a job) the study file's guess" in said
+    assert "not counted: 1 jobs of c (none exported, no minutes given)" in said
+    (root / "studies" / "bad.yaml").write_text(spec.replace("minutes: 30", "minutes: soon"))
+    with pytest.raises(ValueError, match=r"group 'b': minutes='soon' is not allowed: expected a positive number"):
+        load_study(root / "studies" / "bad.yaml")

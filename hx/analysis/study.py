@@ -12,6 +12,7 @@ A study file (``studies/<name>.yaml``) lists groups of jobs; each group is a gri
       - name: antmaze_raw_states
         grid: {env: [antmaze], method: [ours, max], seed: [0, 1, 2]}
         overrides: [policy.agent.normalize_states=false]
+        minutes: 15                    # optional: a job's wall time, a guess until one is exported
 
 ``python -m hx.analysis.study run studies/fidelity2.yaml --work DIR`` runs the jobs that have no
 export yet, ``--jobs`` at a time (each with ``OMP_NUM_THREADS=1``), each in ``DIR/<job>`` with the
@@ -19,7 +20,8 @@ store ``DIR/mlflow.db``; a job stopped mid-way resumes from its checkpoint when 
 runs again on the same machine. Each finished job is exported to ``<export>/<job>.json``
 (hx.analysis.export), which is what survives a new machine. ``--code COMMIT`` runs the jobs with the
 code of that commit (a git worktree under ``DIR/code``), so that the checkout can be edited while a
-long study runs. ``status`` says where each job stands (:func:`job_state`).
+long study runs. ``status`` says where each job stands (:func:`job_state`) and how long the rest will
+take (:func:`time_left`).
 On a cluster, ``commands --scale paper --launcher slurm`` prints one ``hx-run -m`` sweep per group,
 and ``export --uri <the cluster's store>`` writes the exports of the jobs it finished.
 """
@@ -34,7 +36,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
@@ -55,6 +57,7 @@ class Study:
     name: str
     export: Path
     jobs: list[Job]
+    minutes: dict[str, float] = field(default_factory=dict)  # a group's guessed wall time per job
 
     def exported(self, job: Job) -> Path:
         return self.export / f"{job.name}.json"
@@ -84,7 +87,14 @@ def load_study(path: Path, root: Path | None = None) -> Study:
     root = Path(path).resolve().parent.parent if root is None else Path(root)
     common = [str(o) for o in spec.get("common", [])]
     jobs: list[Job] = []
+    minutes: dict[str, float] = {}
     for group in spec["groups"]:
+        if "minutes" in group:
+            if isinstance(group["minutes"], bool) or not isinstance(group["minutes"], int | float) \
+                    or group["minutes"] <= 0:
+                raise ValueError(f"{path}: group {group.get('name')!r}: minutes={group['minutes']!r} is not "
+                                 "allowed: expected a positive number (the wall time of one job, in minutes)")
+            minutes[group["name"]] = float(group["minutes"])
         grid = group.get("grid") or {}
         keys = list(grid)
         for combo in itertools.product(*(grid[k] for k in keys)):
@@ -97,7 +107,7 @@ def load_study(path: Path, root: Path | None = None) -> Study:
     doubled = sorted({n for n in names if names.count(n) > 1})
     if doubled:
         raise ValueError(f"{path}: jobs named twice: {doubled}")
-    return Study(spec["name"], root / spec["export"], jobs)
+    return Study(spec["name"], root / spec["export"], jobs, minutes)
 
 
 def _hx_run() -> list[str]:
@@ -292,6 +302,45 @@ def job_state(job: Job, work: Path) -> str:
     return "missing"
 
 
+def _setting(job: Job) -> tuple[str, tuple[str, ...]]:
+    """A job's group and its overrides but the seed: jobs alike in cost."""
+    return job.name.split("/")[0], tuple(o for o in job.overrides if not o.startswith("seed="))
+
+
+def time_left(study: Study, jobs: int = 2) -> str:
+    """How long the study's missing jobs will take, ``jobs`` at a time: each job costs the median wall
+    time of exported jobs with the same group and overrides but the seed (or, without one, of the same
+    group), else its group's ``minutes`` from the study file; jobs with neither are counted, not guessed."""
+    walls: dict[tuple, list[float]] = {}
+    for job in study.jobs:
+        path = study.exported(job)
+        if path.is_file() and (wall := json.loads(path.read_text()).get("wall_s")) is not None:
+            walls.setdefault(_setting(job), []).append(float(wall))
+            walls.setdefault(_setting(job)[:1], []).append(float(wall))
+    seconds, guessed, unknown = 0.0, set[str](), dict[str, int]()
+    for job in study.missing():
+        group = _setting(job)[0]
+        known = walls.get(_setting(job)) or walls.get((group,))
+        if known:
+            seconds += sorted(known)[len(known) // 2]
+        elif group in study.minutes:
+            seconds += 60 * study.minutes[group]
+            guessed.add(group)
+        else:
+            unknown[group] = unknown.get(group, 0) + 1
+    if not study.missing():
+        return "nothing left to run"
+    words = [f"about {seconds / jobs / 3600:.1f} h of running left, {jobs} at a time, from the wall times of "
+             "exported jobs alike (upper bounds where the machine was shared)"]
+    if guessed:
+        words.append("for " + ", ".join(f"{g} ({study.minutes[g]:g} min a job)" for g in sorted(guessed))
+                     + " the study file's guess, until one of its jobs is exported")
+    if unknown:
+        words.append("not counted: " + ", ".join(f"{n} jobs of {g} (none exported, no minutes given)"
+                                                 for g, n in unknown.items()))
+    return "; ".join(words)
+
+
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None) -> int:
     """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
 
@@ -413,6 +462,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{job_state(job, work) if job in missing else 'exported':<30} {job.name}")
         print(f"{len(study.jobs) - len(missing)} of {len(study.jobs)} exported in {study.export}; "
               f"the others' directories are looked for in {work}")
+        print(time_left(study, args.jobs))
         return 0
     if args.command == "reexport":
         done = [
