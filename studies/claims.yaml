@@ -193,7 +193,7 @@ claims:
       **What the margin is made of.** RND visits 4, 3 and 4 of the 7 cells (areas 0.561, 0.416,
       0.454), as many as random actions (3.67 cells, area 0.472), and on two seeds it finds its
       last cell before step 1000. RND has no dynamics model: SB3's SAC acts in the real env with
-      the RND bonus as its reward, one update per step, and 10k steps of the ant are too few for a
+      the RND bonus as its reward, one update per step, and 10k steps of the ant are likely too few for a
       model-free agent to learn to walk, whatever its reward. The claim holds by a wide margin,
       as the supplement's figure shows, but at this budget it compares a model-based explorer
       with one that has not yet left random behaviour, not two novelty signals.
