@@ -249,7 +249,7 @@ def test_an_ablation_run_is_not_counted_as_the_method_it_ablates():
 
 
 def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_verdict():
-    from hx.analysis.claims_report import ablation_table
+    from hx.analysis.claims_report import seed_table
 
     c = claim(ablations={"raw states": ["policy.agent.normalize_states=false"]})
     fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
@@ -257,15 +257,30 @@ def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_
     raw = [run("ours", 0, lambda x: min(1, x / 8000), overrides=["policy.agent.normalize_states=false"])]
     verdict = check(c, fast + slow + raw)
     assert verdict.verdict == HOLDS and verdict.scores["ours"].size == 3  # the ablation run is not one of ours
-    rows = {(r.setting, r.series): r.per_seed for r in verdict.ablations}
-    assert set(rows) == {("defaults", "ours"), ("raw states", "ours")}  # disagreement has no ablation runs
+    rows = {(r.setting, r.series): r.per_seed for r in verdict.per_seed}
+    # every series under the defaults (the verdict's data), and only those with runs under an ablation
+    assert list(rows) == [("defaults", "ours"), ("defaults", "disagreement"), ("raw states", "ours")]
     assert rows[("raw states", "ours")][0] == pytest.approx(statistic(c, raw[0])[0])
     assert rows[("defaults", "ours")][0] > rows[("raw states", "ours")][0]
-    text = ablation_table(verdict)
+    assert [rows[("defaults", "disagreement")][s] for s in range(3)] == pytest.approx(verdict.scores["disagreement"])
+    text = seed_table(verdict)
     assert "| raw states (`policy.agent.normalize_states=false`) | ours |" in text and "| - |" in text
-    assert check(claim(), fast + slow + raw).ablations == []
+    assert "the ablations' rows are not part of it" in text
+    assert [r.setting for r in check(claim(), fast + slow + raw).per_seed] == ["defaults", "defaults"]
     with pytest.raises(ValueError, match="ablations="):
         claim(ablations={"raw states": []})
+
+
+def test_the_per_seed_table_marks_a_run_that_never_reached_the_level():
+    from hx.analysis.claims_report import seed_table
+
+    c = claim(statistic="reach", level=0.9)
+    runs = [run("ours", 0, lambda x: min(1, x / 2000)), run("ours", 1, lambda x: min(1, x / 4000)),
+            run("disagreement", 0, lambda x: 0.5), run("disagreement", 1, lambda x: min(1, x / 8000))]
+    text = seed_table(check(c, runs))
+    budget = int(runs[2].curve("coverage")[0][-1])
+    assert f"| defaults | disagreement | {budget} (never) |" in text and "(never): the run did not get there" in text
+    assert "| defaults | ours | 2000 | 3750 | 2875 |" in text  # 0.9 first logged at 1800 -> 2000, 3600 -> 3750
 
 
 @pytest.mark.slow  # starts hx-run jobs through the study runner

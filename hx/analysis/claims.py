@@ -9,8 +9,8 @@ per-run statistic of its curve, and a comparison:
 - ``best: A, over: [B, C]`` - A beats each of the others.
 
 A claim may also list ``ablations: {label: [override, ...]}``: runs of its series that carry those
-overrides as well. They never enter the verdict; the page shows their statistic per seed beside the
-defaults' (:func:`ablation_rows`), so that an explanation of a verdict reads from runs, not prose.
+overrides as well. They never enter the verdict; the page shows their statistic per seed below the
+defaults' (:func:`seed_rows`), so that an explanation of a verdict reads from runs, not prose.
 
 The per-run statistics (:func:`statistic`):
 
@@ -196,28 +196,29 @@ def compare(claim: Claim, scores: dict[str, np.ndarray], better: str, than: str)
 
 
 @dataclass
-class AblationRow:
-    """One series under one setting (``defaults`` or an ablation's label): its statistic per seed."""
+class SeedRow:
+    """One series under one setting (``defaults`` or an ablation's label): its statistic per seed, and
+    the seeds whose run never reached a ``reach`` claim's level (their value is the run's budget)."""
 
     setting: str
     overrides: tuple[str, ...]
     series: str
     per_seed: dict[int, float]
+    never: frozenset[int] = frozenset()
 
 
-def ablation_rows(claim: Claim, runs: list[ExportedRun]) -> list[AblationRow]:
-    """The claim's statistic per seed for every series that has runs under one of its ablations, and
-    the same series under the defaults, defaults first; nothing when the claim lists no ablations."""
-    def row(setting: str, extra: tuple[str, ...], series: Series) -> AblationRow:
+def seed_rows(claim: Claim, runs: list[ExportedRun]) -> list[SeedRow]:
+    """The claim's statistic per seed: every series with runs under the defaults (what the verdict
+    compares), then every series with runs under each of the claim's ablations (which it does not)."""
+    def row(setting: str, extra: tuple[str, ...], series: Series) -> SeedRow:
         variant = Series(series.label, series.method, series.where + extra)
-        return AblationRow(setting, extra, series.label,
-                           {int(r.seed): statistic(claim, r)[0] for r in claim.runs_of(variant, runs)})
+        scored = {int(r.seed): statistic(claim, r) for r in claim.runs_of(variant, runs)}
+        return SeedRow(setting, extra, series.label, {seed: v for seed, (v, _) in scored.items()},
+                       frozenset(seed for seed, (_, never) in scored.items() if never))
 
-    ablated = [row(label, extra, s) for label, extra in claim.ablations.items() for s in claim.series]
-    ablated = [r for r in ablated if r.per_seed]
-    shown = {r.series for r in ablated}
-    defaults = [row("defaults", (), s) for s in claim.series if s.label in shown]
-    return defaults + ablated
+    rows = [row("defaults", (), s) for s in claim.series]
+    rows += [row(label, extra, s) for label, extra in claim.ablations.items() for s in claim.series]
+    return [r for r in rows if r.per_seed]
 
 
 @dataclass
@@ -230,7 +231,7 @@ class Verdict:
     runs: dict[str, list[ExportedRun]]
     comparisons: list[Comparison]
     verdict: str
-    ablations: list[AblationRow] = field(default_factory=list)
+    per_seed: list[SeedRow] = field(default_factory=list)
 
 
 def check(claim: Claim, runs: list[ExportedRun]) -> Verdict:
@@ -251,4 +252,4 @@ def check(claim: Claim, runs: list[ExportedRun]) -> Verdict:
         overall = NOT_MEASURED
     else:
         overall = HOLDS if verdicts == {HOLDS} else INCONCLUSIVE
-    return Verdict(claim, scores, censored, chosen, comparisons, overall, ablation_rows(claim, runs))
+    return Verdict(claim, scores, censored, chosen, comparisons, overall, seed_rows(claim, runs))

@@ -109,18 +109,36 @@ def figure(verdict: Verdict):
     return fig
 
 
-def ablation_table(verdict: Verdict) -> str:
-    """The claim's statistic per seed under the defaults and under each of its ablations (none of
-    which enters the verdict), with the overrides each ablation adds."""
-    rows = verdict.ablations
+def _number(v: float) -> str:
+    """A statistic for a table: steps and episodes as whole numbers, areas and returns to 3 digits."""
+    return f"{v:.0f}" if float(v).is_integer() and abs(v) < 1e7 else f"{v:.3g}"
+
+
+def seed_table(verdict: Verdict) -> str:
+    """The claim's statistic per seed: the defaults' rows (what the verdict compares), then each
+    ablation's (none of which enters the verdict), with the overrides each ablation adds."""
+    rows = verdict.per_seed
     seeds = sorted({s for r in rows for s in r.per_seed})
     head = ["setting", "series", *(f"seed {s}" for s in seeds), "mean"]
-    out = [f"Ablations: the {_stat_words(verdict.claim)} per seed (not part of the verdict).", "",
-           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    claim = verdict.claim
+    compared = [claim.better, *claim.than]
+    words = (f"The {_stat_words(claim)} per seed: the defaults' rows of {', '.join(compared)} are what the "
+             "verdict compares")
+    if any(r.series not in compared for r in rows if r.setting == "defaults"):
+        words += " (the others are context)"
+    if any(r.setting != "defaults" for r in rows):
+        words += "; the ablations' rows are not part of it"
+    if any(r.never for r in rows):
+        words += "; (never): the run did not get there, its budget counts (a lower bound)"
+    out = [words + ".", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         setting = r.setting + (f" (`{' '.join(r.overrides)}`)" if r.overrides else "")
-        cells = [f"{r.per_seed[s]:.3g}" if s in r.per_seed else "-" for s in seeds]
-        mean = f"{np.mean(list(r.per_seed.values())):.3g}"
+        cells = [_number(r.per_seed[s]) + (" (never)" if s in r.never else "") if s in r.per_seed else "-"
+                 for s in seeds]
+        values = list(r.per_seed.values())
+        average = float(np.mean(values))
+        whole = all(float(v).is_integer() for v in values) and abs(average) >= 1000  # a step, not 5.6 episodes
+        mean = f"{average:.0f}" if whole else _number(average)
         out.append("| " + " | ".join([setting, r.series, *cells, mean]) + " |")
     return "\n".join(out)
 
@@ -161,8 +179,8 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
         ]
         if c.id in figures:
             out += [f"![{c.id}]({figures[c.id]})", ""]
-        if v.ablations:
-            out += [ablation_table(v), ""]
+        if v.per_seed:
+            out += [seed_table(v), ""]
         if c.notes:
             out += [c.notes.strip(), ""]
     return "\n".join(out)
