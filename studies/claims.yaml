@@ -43,10 +43,8 @@ claims:
     over: [disagreement, disagreement_diff]
     context: [max, random]
     notes: |
-      **What the margin is made of.** Ours and max visit all 400 angle bins on every seed (areas
-      0.900-0.909 and 0.864-0.890); neither Disagreement variant gets above random actions
-      (areas per seed: disagreement 0.218, 0.244, 0.054; disagreement_diff 0.206, 0.302, 0.320;
-      random 0.212, 0.204, 0.307). The claim holds by a wide margin, but at `scale=small` it
+      **What the margin is made of.** Ours and max visit all 400 angle bins on every seed; neither
+      Disagreement variant gets above random actions (the table above). The claim holds by a wide margin, but at `scale=small` it
       compares a method that explores Acrobot with two that do not, rather than two posteriors:
       a static ensemble's variance reward, in env units, is far below SAC's entropy weight
       (docs/results.md, "Acrobot", shows it and shows the same reward in the models' normalized
@@ -59,12 +57,13 @@ claims:
     statistic: auc
     better: disagreement_diff
     than: disagreement
+    context: [random]
     notes: |
       **A narrow verdict.** The interval's lower end is +0.003: with three seeds a side the
       bootstrap resamples only 10 distinct sets of each series, so an interval this close to 0 is
       weak evidence. The difference rests on disagreement's seed 2 (0.054, the arm barely moving);
-      disagreement_diff (0.206, 0.302, 0.320) is level with random actions (0.212, 0.204, 0.307),
-      so at this scale the full method's gain is that it does not stall, not that it explores.
+      disagreement_diff is level with random actions (0.276 against 0.241 on average, the table
+      above), so at this scale the full method's gain is that it does not stall, not that it explores.
   - id: a2-antmaze
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours is the most sample-efficient of ours, disagreement and disagreement_diff
@@ -190,8 +189,8 @@ claims:
     than: rnd
     context: [random]
     notes: |
-      **What the margin is made of.** RND visits 4, 3 and 4 of the 7 cells (areas 0.561, 0.416,
-      0.454), as many as random actions (3.67 cells, area 0.472), and on two seeds it finds its
+      **What the margin is made of.** RND visits 4, 3 and 4 of the 7 cells, as many as random
+      actions (3.67 cells on average, and about the same area), and on two seeds it finds its
       last cell before step 1000. RND has no dynamics model: SB3's SAC acts in the real env with
       the RND bonus as its reward, one update per step, and 10k steps of the ant are likely too few for a
       model-free agent to learn to walk, whatever its reward. The claim holds by a wide margin,
