@@ -182,11 +182,12 @@ def load_runs(uri: str | None = None, experiment: str = "hx", *, unique: bool = 
     (method, env, seed, scale and every other override), the newest, as hx-report counts them.
     ``pandas.DataFrame(load_runs())`` makes a table of them."""
     from hx.analysis import store
+    from hx.analysis.export import unique_runs
 
     client = _client(uri)
     runs = store.find_runs(client, experiment, **filters)
     if unique:
-        runs, _ = store.unique_runs(runs)
+        runs, _ = unique_runs(runs)
     rows = []
     for r in runs:
         tags = r.data.tags

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hx.analysis.store import find_runs
+
 FORMAT = 1
 SKIPPED_PREFIXES = ("sac/",)  # SB3's losses: large, and not results
 IDENTITY_TAGS = ("method", "env", "model", "reward", "policy", "task_agent", "experiment", "seed", "scale",
@@ -136,10 +138,21 @@ def dedupe(runs: list[ExportedRun]) -> tuple[list[ExportedRun], list[ExportedRun
     return list(kept.values()), dropped
 
 
+def unique_runs(runs: list) -> tuple[list, list]:
+    """``(kept, dropped)``: one run per (method, env, seed, scale and every other override but where its
+    files and store went), the rule of exported runs (:func:`identity_key`, ``PATH_OVERRIDES``) applied
+    to the store's runs, so that a rerun never counts twice. Of a group the newest FINISHED run is
+    kept (else the newest); ``kept`` keeps the order given. A run without an ``overrides`` tag (not
+    logged by hx-run) cannot be told apart and is always kept."""
+    known = [r for r in runs if "overrides" in r.data.tags]
+    preferred = sorted(known, key=lambda r: (r.info.status != "FINISHED", -(r.info.start_time or 0)))
+    kept_ids = {e.run_id for e in dedupe([read_run(None, r, metrics=False) for r in preferred])[0]}
+    keep = ["overrides" not in r.data.tags or r.info.run_id in kept_ids for r in runs]
+    return [r for r, k in zip(runs, keep, strict=True) if k], [r for r, k in zip(runs, keep, strict=True) if not k]
+
+
 def from_store(client, experiment: str = "hx") -> list[ExportedRun]:
     """Every FINISHED job run of ``experiment`` in the store behind ``client``, as :class:`ExportedRun`
     objects (read in memory, nothing written), newest first."""
-    from hx.analysis.store import find_runs
-
     return [read_run(client, run) for run in reversed(find_runs(client, experiment, status="FINISHED"))
             if "method" in run.data.tags]

@@ -28,6 +28,7 @@ from pathlib import Path
 from collections.abc import Sequence
 
 from hx.analysis import store
+from hx.analysis.export import unique_runs
 from hx.analysis.store import NoRuns
 
 
@@ -41,7 +42,7 @@ class Selection:
 
 def _counted(selection: Selection, scale: str | None) -> Selection:
     """Only the runs at ``scale`` (when given), one per (method, env, seed, scale and every other
-    override: hx.analysis.store.unique_runs); notes that say what was dropped and which scales remain."""
+    override: hx.analysis.export.unique_runs); notes that say what was dropped and which scales remain."""
     runs = selection.runs
     if scale:
         runs = [r for r in runs if r.data.tags.get("scale") == scale]
@@ -49,7 +50,7 @@ def _counted(selection: Selection, scale: str | None) -> Selection:
             there = sorted({r.data.tags.get("scale", "?") for r in selection.runs})
             raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is at scale={scale}; "
                          f"their scales: {', '.join(there)}")
-    kept, dropped = store.unique_runs(runs)
+    kept, dropped = unique_runs(runs)
     notes = []
     if dropped:
         shown = ", ".join(r.info.run_id[:8] for r in dropped[:8]) + (" ..." if len(dropped) > 8 else "")

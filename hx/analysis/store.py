@@ -114,21 +114,6 @@ def find_runs(client, experiment: str = "hx", parent: str | None = None, sweep: 
     return [r for r in runs if not is_sweep_parent(r)]
 
 
-def unique_runs(runs: list) -> tuple[list, list]:
-    """``(kept, dropped)``: one run per (method, env, seed, scale and every other override but where its
-    files and store went), the rule of exported runs (hx.analysis.export.identity_key and
-    ``PATH_OVERRIDES``), so that a rerun never counts twice. Of a group the newest FINISHED run is
-    kept (else the newest); ``kept`` keeps the order given. A run without an ``overrides`` tag (not
-    logged by hx-run) cannot be told apart and is always kept."""
-    from hx.analysis.export import dedupe, read_run
-
-    known = [r for r in runs if "overrides" in r.data.tags]
-    preferred = sorted(known, key=lambda r: (r.info.status != "FINISHED", -(r.info.start_time or 0)))
-    kept_ids = {e.run_id for e in dedupe([read_run(None, r, metrics=False) for r in preferred])[0]}
-    keep = ["overrides" not in r.data.tags or r.info.run_id in kept_ids for r in runs]
-    return [r for r, k in zip(runs, keep, strict=True) if k], [r for r, k in zip(runs, keep, strict=True) if not k]
-
-
 def metric_history(client, run_id: str, key: str) -> tuple[np.ndarray, np.ndarray]:
     """The logged values of ``key``: (steps (T,), values (T,)), sorted by step; where a step was logged
     more than once the latest value counts. Empty arrays when the run never logged ``key``."""
