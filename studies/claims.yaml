@@ -157,9 +157,10 @@ claims:
       4 episodes and about 120 SAC updates of batch 256 per refit, against the paper's 128 actors,
       50 steps, 50 episodes and 2,600 updates of batch 4096; docs/fidelity.md, "Departures of
       scale=small"), while disagreement_diff keeps its full schedule (100 actor steps on 256 real
-      states per refit). On a 20-dimensional action space so short a training probably leaves the
-      agent near its random start, which would make the three SAC-trained methods alike, whatever
-      their reward. (2) Three seeds:
+      states per refit). The SAC-trained agents do learn (each is ahead of random actions), but on
+      a 20-dimensional action space so short a training may leave too little room for their
+      rewards to tell them apart, while it spares the one method that does not train that way.
+      (2) Three seeds:
       the spread of one method over seeds (disagreement's final coverage 0.268-0.338) is as large
       as the gaps between methods. (3) No ledger row touches this env (its metric and episodes are
       the authors'), so the departures in play are the scale's. Not measured: the same runs with
