@@ -373,9 +373,14 @@ def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
     from hx.analysis.study import Job, job_state
 
     work = tmp_path / "work"
-    jobs = {name: Job(f"g/{name}", ()) for name in ("missing", "running", "stopped", "started", "broken")}
+    jobs = {name: Job(f"g/{name}", ()) for name in ("missing", "running", "busy", "stopped", "started", "broken")}
     (work / "g" / "running").mkdir(parents=True)
     (work / "g" / "running.pid").write_text(str(os.getpid()))  # a live process holds it
+    (work / "g" / "busy.pid").write_text(str(os.getpid()))
+    (work / "g" / "busy.log").write_text(  # tqdm's bars, each redrawn after a carriage return
+        "[hx] started\nexplore: 100%|##########| 10000/10000 [12:23<00:00, 13.46step/s]\n"
+        "transfer:  19%|#9        | 19350/100000 [01:19<26:29, 50.74step/s, eval_return=-1977.1]\r"
+        "transfer:  20%|#9        | 19500/100000 [01:22<30:04, 44.61step/s, eval_return=-1977.1]\r")
     (work / "g" / "stopped" / "hx" / "checkpoints").mkdir(parents=True)
     for step in (2000, 4000):
         (work / "g" / "stopped" / "hx" / "checkpoints" / f"step-{step}.pt").write_bytes(b"")
@@ -385,7 +390,8 @@ def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
     (work / "g" / "broken.log").write_text("ModuleNotFoundError: No module named 'hx'\n")
     (work / "g" / "missing").mkdir()  # an empty directory is no start
     assert {name: job_state(job, work) for name, job in jobs.items()} == {
-        "missing": "missing", "running": "running", "stopped": "stopped at step 4000", "started": "started",
+        "missing": "missing", "running": "running", "busy": "running (transfer 19500/100000 steps)",
+        "stopped": "stopped at step 4000", "started": "started",
         "broken": "failed to start, see its log; the next run starts it again"}
 
 
@@ -409,6 +415,11 @@ def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_
     assert said.startswith("about 0.9 h of running left, 2 at a time")
     assert "b (30 min a job) the study file's guess" in said
     assert "not counted: 1 jobs of c (none exported, no minutes given)" in said
+    work = tmp_path / "work"  # b's first job is running, three quarters of its steps done
+    (work / "b").mkdir(parents=True)
+    (work / "b" / "chain-s0.pid").write_text(str(os.getpid()))
+    (work / "b" / "chain-s0.log").write_text("explore:  75%|#######5  | 7500/10000 [22:30<07:30, 5.56step/s]\r")
+    assert time_left(study, jobs=2, work=work).startswith("about 0.7 h")  # (3000 + 40 + 450 + 1800) / 2 s
     (root / "studies" / "bad.yaml").write_text(spec.replace("minutes: 30", "minutes: soon"))
     with pytest.raises(ValueError, match=r"group 'b': minutes='soon' is not allowed: expected a positive number"):
         load_study(root / "studies" / "bad.yaml")

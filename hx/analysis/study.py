@@ -281,13 +281,33 @@ def _log_tail(log: Path, lines: int = 6) -> list[str]:
     return [line for line in kept if line][-lines:]
 
 
+#: A progress bar's last state in a job's log: ``explore:  82%|...| 8206/10000 [09:54<02:51, ...``.
+PROGRESS = re.compile(r"(\w[\w ]*?):\s+\d+%\|[^|\r\n]*\|\s*(\d+)/(\d+)\b")
+
+
+def progress(log: Path) -> tuple[str, int, int] | None:
+    """The last progress bar in the job's log: (its label, steps done, steps in all); None without one."""
+    if not log.is_file():
+        return None
+    with log.open("rb") as f:
+        f.seek(max(0, log.stat().st_size - 4096))
+        tail = f.read().decode("utf-8", errors="replace")
+    found = PROGRESS.findall(tail)
+    if not found:
+        return None
+    label, done, total = found[-1]
+    return label.strip(), int(done), int(total)
+
+
 def job_state(job: Job, work: Path) -> str:
-    """Where a job that is not exported stands on this machine: ``running`` (a live process holds it),
-    ``finished`` (its run finished, not yet exported), ``stopped at step N`` (the next run resumes it
-    from that checkpoint), ``started`` (its run opened, no checkpoint yet: the next run starts it over),
-    ``failed to start, ...`` (a log, no run: the next run starts it again) or ``missing``."""
+    """Where a job that is not exported stands on this machine: ``running`` (a live process holds it;
+    with its progress bar's count where its log has one), ``finished`` (its run finished, not yet
+    exported), ``stopped at step N`` (the next run resumes it from that checkpoint), ``started`` (its
+    run opened, no checkpoint yet: the next run starts it over), ``failed to start, ...`` (a log, no
+    run: the next run starts it again) or ``missing``."""
     if _running_elsewhere(job, work):
-        return "running"
+        bar = progress(work / f"{job.name}.log")
+        return f"running ({bar[0]} {bar[1]}/{bar[2]} steps)" if bar else "running"
     if _finished_run(job, work):
         return "finished"
     from hx.core.checkpoint import FILE, Checkpoints  # torch: only here, not at the runner's start
@@ -307,10 +327,11 @@ def _setting(job: Job) -> tuple[str, tuple[str, ...]]:
     return job.name.split("/")[0], tuple(o for o in job.overrides if not o.startswith("seed="))
 
 
-def time_left(study: Study, jobs: int = 2) -> str:
+def time_left(study: Study, jobs: int = 2, work: Path | None = None) -> str:
     """How long the study's missing jobs will take, ``jobs`` at a time: each job costs the median wall
     time of exported jobs with the same group and overrides but the seed (or, without one, of the same
-    group), else its group's ``minutes`` from the study file; jobs with neither are counted, not guessed."""
+    group), else its group's ``minutes`` from the study file; jobs with neither are counted, not guessed.
+    With ``work``, a job running there counts for the share of its last progress bar still to go."""
     walls: dict[tuple, list[float]] = {}
     for job in study.jobs:
         path = study.exported(job)
@@ -321,10 +342,12 @@ def time_left(study: Study, jobs: int = 2) -> str:
     for job in study.missing():
         group = _setting(job)[0]
         known = walls.get(_setting(job)) or walls.get((group,))
+        bar = progress(work / f"{job.name}.log") if work is not None and _running_elsewhere(job, work) else None
+        share = 1 - bar[1] / bar[2] if bar and bar[2] else 1.0
         if known:
-            seconds += sorted(known)[len(known) // 2]
+            seconds += share * sorted(known)[len(known) // 2]
         elif group in study.minutes:
-            seconds += 60 * study.minutes[group]
+            seconds += share * 60 * study.minutes[group]
             guessed.add(group)
         else:
             unknown[group] = unknown.get(group, 0) + 1
@@ -458,11 +481,12 @@ def main(argv: list[str] | None = None) -> int:
     work = args.work / study.name
     if args.command == "status":
         missing = set(study.missing())
+        width = max(len(job.name) for job in study.jobs)
         for job in study.jobs:
-            print(f"{job_state(job, work) if job in missing else 'exported':<30} {job.name}")
+            print(f"{job.name:<{width}}  {job_state(job, work) if job in missing else 'exported'}")
         print(f"{len(study.jobs) - len(missing)} of {len(study.jobs)} exported in {study.export}; "
               f"the others' directories are looked for in {work}")
-        print(time_left(study, args.jobs))
+        print(time_left(study, args.jobs, work))
         return 0
     if args.command == "reexport":
         done = [
