@@ -219,8 +219,8 @@ claims:
     statistic: final
     xlabel: environment steps (exploration included)
     series:
-      ours (warm-up): {method: ours, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
-      ours: {method: ours, where: [transfer.warmup=false, sac@transfer.agent=sac_v1]}
+      ours (warm-up): {method: ours, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      ours: {method: ours, where: [experiment=transfer, transfer.warmup=false, sac@transfer.agent=sac_v1]}
     better: ours (warm-up)
     than: ours
     published: {ours (warm-up): 10999 +- 355, ours: 9701 +- 210}
@@ -232,8 +232,8 @@ claims:
     statistic: final
     xlabel: environment steps
     series:
-      sac (warm-up): {method: sac, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
-      sac: {method: sac, where: [transfer.warmup=false, sac@transfer.agent=sac_v1]}
+      sac (warm-up): {method: sac, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      sac: {method: sac, where: [experiment=transfer, transfer.warmup=false, sac@transfer.agent=sac_v1]}
     better: sac (warm-up)
     than: sac
     published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
@@ -245,8 +245,8 @@ claims:
     statistic: final
     xlabel: environment steps
     series:
-      ours (warm-up): {method: ours, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
-      sac (warm-up): {method: sac, where: [transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      ours (warm-up): {method: ours, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
+      sac (warm-up): {method: sac, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
     better: ours (warm-up)
     than: sac (warm-up)
     published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}

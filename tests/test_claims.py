@@ -104,6 +104,26 @@ def test_the_registry_loads_and_every_claim_names_its_source_and_a_known_statist
         claim(statistic="median")
 
 
+def test_every_series_of_every_claim_is_made_by_some_job_of_the_studies():
+    """A series selects runs by their exact overrides; one that no job of studies/*.yaml carries would
+    leave its claim 'not measured' however long the study ran."""
+    jobs = [j for path in sorted((REPO / "studies").glob("*.yaml")) for j in load_study(path).jobs]
+
+    def as_run(job) -> ExportedRun:  # the identity hx-run records for the job's overrides
+        given = dict(o.split("=", 1) for o in job.overrides if "=" in o)
+        identity = {k: given.get(k) for k in ("env", "method", "seed")} | {"scale": given.get("scale", "paper")}
+        return ExportedRun(job=job.name, overrides=list(job.overrides), identity=identity, metrics={})
+
+    runs = [as_run(j) for j in jobs]
+    orphans = []
+    for c in load_claims(REPO / "studies" / "claims.yaml"):
+        for series in c.series:
+            if not any(r.identity["env"] == c.env and r.identity["scale"] == c.scale and series.matches(r)
+                       for r in runs):
+                orphans.append(f"{c.id}: {series.label} ({series.method}, where {list(series.where)})")
+    assert not orphans, orphans
+
+
 def test_the_report_table_page_and_figure(tmp_path):
     fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
     slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(3)]
