@@ -134,6 +134,9 @@ def test_the_report_table_page_and_figure(tmp_path):
     assert [line.get_label() for line in fig.axes[0].get_lines()] == ["ours (n=3)", "disagreement (n=3)"]
     assert "commit abc1234" in fig.texts[0].get_text()
     assert "![t](claims/t.png)" in page([verdict], {"t": "claims/t.png"}, 0, "6 runs")
+    spread = [run("ours", 0, lambda x: 1.0), run("ours", 1, lambda x: 0.6)]  # mean + std > 1 from the start
+    bands = figure(check(claim(), spread)).axes[0].collections
+    assert max(p.vertices[:, 1].max() for band in bands for p in band.get_paths()) <= 1.0  # coverage ends at 1
 
 
 def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):

@@ -92,7 +92,10 @@ def figure(verdict: Verdict):
         style = STYLES[used[series.method] % len(STYLES)]
         used[series.method] += 1
         ax.plot(grid, mean, style, color=colour, label=f"{series.label} (n={len(runs)})")
-        ax.fill_between(grid, mean - std, mean + std, color=colour, alpha=0.2, linewidth=0)
+        low, high = mean - std, mean + std
+        if claim.statistic in ("auc", "reach"):  # the metric has a range: coverage in [0, maximum]
+            low, high = np.clip(low, 0, claim.maximum), np.clip(high, 0, claim.maximum)
+        ax.fill_between(grid, low, high, color=colour, alpha=0.2, linewidth=0)
     ax.set_xlabel(claim.xlabel)
     ax.set_ylabel(claim.metric)
     ax.set_title(f"{claim.id} ({claim.source})", fontsize=9)
