@@ -446,3 +446,20 @@ def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_
     (root / "studies" / "bad.yaml").write_text(spec.replace("minutes: 30", "minutes: soon"))
     with pytest.raises(ValueError, match=r"group 'b': minutes='soon' is not allowed: expected a positive number"):
         load_study(root / "studies" / "bad.yaml")
+
+
+def test_seeds_first_runs_every_groups_first_seeds_before_any_later_one(tmp_path):
+    from hx.analysis.study import _pending
+
+    root = tmp_path / "repo"
+    (root / "studies").mkdir(parents=True)
+    (root / "studies" / "t.yaml").write_text(
+        "name: t\nexport: results/t\ngroups:\n"
+        "  - name: a\n    grid: {env: [chain], seed: [0, 1], method: [ours, max]}\n"
+        "  - name: b\n    grid: {env: [chain], seed: [0, 1]}\n")
+    study = load_study(root / "studies" / "t.yaml")
+    work = tmp_path / "work"
+    assert [j.name for j in _pending(study, work, None)] == [
+        "a/chain-ours-s0", "a/chain-max-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s0", "b/chain-s1"]
+    assert [j.name for j in _pending(study, work, None, seeds_first=True)] == [
+        "a/chain-ours-s0", "a/chain-max-s0", "b/chain-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s1"]

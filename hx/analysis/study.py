@@ -230,8 +230,16 @@ class _Stops:
             signal.signal(sig, handler)
 
 
-def _pending(study: Study, work: Path, only: str | None) -> list[Job]:
-    """The missing jobs to run here; a finished but unexported one is exported, another runner's left."""
+def _seed(job: Job) -> int:
+    """The job's seed (-1 for a job without one: it goes first)."""
+    given = [o.split("=", 1)[1] for o in job.overrides if o.startswith("seed=")]
+    return int(given[-1]) if given and given[-1].lstrip("-").isdigit() else -1
+
+
+def _pending(study: Study, work: Path, only: str | None, seeds_first: bool = False) -> list[Job]:
+    """The missing jobs to run here, in the study's order (``seeds_first``: every job of seed 0, then of
+    seed 1, ...: each group's first seeds soonest); a finished but unexported one is exported, another
+    runner's left."""
     pending = []
     for job in study.missing():
         if only is not None and not job.name.startswith(only):
@@ -242,7 +250,7 @@ def _pending(study: Study, work: Path, only: str | None) -> list[Job]:
             print(f"[study] {job.name} is running in another process ({work / job.name}.pid); left to it", flush=True)
         else:
             pending.append(job)
-    return pending
+    return sorted(pending, key=_seed) if seeds_first else pending  # sorted() is stable: the study's order
 
 
 def _ended(study: Study, job: Job, proc: subprocess.Popen, began: float, work: Path, count: str,
@@ -364,7 +372,8 @@ def time_left(study: Study, jobs: int = 2, work: Path | None = None) -> str:
     return "; ".join(words)
 
 
-def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None) -> int:
+def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None,
+              seeds_first: bool = False) -> int:
     """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
 
     A job whose run already FINISHED in the study's store (a runner stopped before exporting it) is
@@ -372,7 +381,7 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, 
     SIGTERM or SIGHUP stop the runner: no new job starts, the running ones are told to save and stop,
     those that finish meanwhile are exported, and :class:`StudyStopped` is raised once all have exited.
     With ``code`` (a source tree, :func:`code_snapshot`) the jobs import hx from there."""
-    pending = _pending(study, work, only)
+    pending = _pending(study, work, only, seeds_first)
     total = len(pending)
     outcomes: list[str] = []
     print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
@@ -461,6 +470,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--jobs", type=int, default=2, help="jobs at a time (default 2)")
     parser.add_argument("--only", default=None, help="run only the jobs whose name starts with this")
+    parser.add_argument("--seeds-first", action="store_true",
+                        help="run: every group's seed 0 before any seed 1, and so on, so that every group has its "
+                        "first seeds soonest (a verdict needs two a side; default: the study file's order)")
     parser.add_argument("--scale", default=None, help="commands: the scale to sweep at (default: the study's)")
     parser.add_argument("--launcher", default=None, help="commands: a hydra/launcher option (slurm, ray, local)")
     parser.add_argument("--uri", default=None, help="export: the MLflow store the cluster's runs went to")
@@ -509,7 +521,7 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, study: Study
     if code is not None:
         print(f"[study] the jobs run the code of {code} (commit {code.name})", flush=True)
     try:
-        return 1 if run_study(study, work, args.jobs, args.only, code) else 0
+        return 1 if run_study(study, work, args.jobs, args.only, code, args.seeds_first) else 0
     except StudyStopped as stopped:
         return 128 + stopped.signum
 
