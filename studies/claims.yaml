@@ -1,10 +1,12 @@
 # The supplement's claims, each checked by hx from runs anyone can rebuild (docs/claims.md).
 #
-#   python -m hx.analysis.study run studies/claims.yaml      # the runs: missing ones only, 2 at a time
+#   python -m hx.analysis.study run studies/claims.yaml --code 63c0d1d --seeds-first   # the missing runs, 2 at a time
+#   python -m hx.analysis.study status studies/claims.yaml   # where each job stands, and the time left
 #   hx-report claims --page docs/claims.md                   # the verdicts, from the exports in results/
 #
 # This wave's runs use the code of commit 63c0d1d (`run ... --code 63c0d1d`; the earlier ones ran from a
-# worktree of it too): keep giving it, so that every claim's runs share one procedure.
+# worktree of it too): keep giving it, so that every claim's runs share one procedure. `--seeds-first`
+# (since Table 2's first seed): each group's seed 0, then seed 1, ..., so every claim gets two seeds soonest.
 #
 # `groups` are the runs (hx.analysis.study: every combination of a grid is one hx-run job, exported to
 # results/claims/<group>/<job>.json when it finishes). `claims` read every exported run under results/
