@@ -1,14 +1,15 @@
-"""Optuna studies whose trials are hx jobs: the supplement's learning-rate search (docs/tuning.md).
+"""Optuna studies whose trials are hx jobs: what the supplement's learning-rate search searches and
+how it scores a trial (docs/tuning.md).
 
-``hx-run -m experiment=lr_search`` selects ``hydra/sweeper=hx_optuna``: Hydra's plugin scan finds
-``hydra_plugins.hx_tune`` (a thin subclass of :class:`hx.tune.sweeper.StudySweeper`), which runs one
-Optuna study per method; each trial samples the searched learning rates and launches one hx job per
-env (and seed) through the configured Hydra launcher.
+``hx-run -m experiment=lr_search`` selects ``hydra/sweeper=hx_optuna``, the sweeper of
+:mod:`hx.sweeper`, which runs one Optuna study per method; each trial samples the searched learning
+rates and launches one hx job per env (and seed) through the configured Hydra launcher. This package
+is what the sweeper and ``hx-report lr_search`` share:
 
+    plan.py     the sweep's overrides split into studies and each trial's jobs
     space.py    what is searched: key, log-uniform bounds, when the key matters for a job
     score.py    a job's final exploration metric -> its normalised score; the trial's objective
     study.py    the Optuna storage beside the MLflow store, studies, trial bookkeeping, heartbeats
-    sweeper.py  the Hydra sweeper: studies x trials x jobs, nested MLflow runs
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """hx's Optuna sweeper as a Hydra plugin: Hydra instantiates plugins only from the ``hydra_plugins``
-namespace, which its plugin scan imports; the implementation is :mod:`hx.tune.sweeper`
+namespace, which its plugin scan imports; the implementation is :mod:`hx.sweeper.study_sweeper`
 (docs/tuning.md). Selected by ``hydra/sweeper=hx_optuna`` (conf/hydra/sweeper/hx_optuna.yaml)."""
-from hx.tune import sweeper as _impl  # the module, not the class: the scan registers classes it finds here
+from hx.sweeper import study_sweeper as _impl  # the module, not the class: the scan registers classes it finds here
 
 
 class HxOptunaSweeper(_impl.StudySweeper):

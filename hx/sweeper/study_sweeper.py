@@ -2,7 +2,7 @@
 
 The sweep's overrides split into studies and each trial's jobs (hx.tune.plan); every job is composed
 and validated before anything runs. Then, each round, every unfinished study asks for
-``trials_per_batch`` trials (hx.tune.trials: an MLflow run under the sweep's parent run, its jobs
+``trials_per_batch`` trials (hx.sweeper.trials: an MLflow run under the sweep's parent run, its jobs
 nested under it), and the round's jobs, every trial's, go to the configured launcher in one call
 (local, joblib, submitit, ray). Each job returns its final exploration metric; the trial's objective
 (hx.tune.score) goes to Optuna and to the trial's run. A study stops at ``n_trials`` COMPLETE trials;
@@ -25,7 +25,7 @@ from hx.core.params import ConfigError, Int, Num, OneOf, fail
 from hx.tune.plan import Plan, StudySpec, key_of, make_plan, merge, path_value
 from hx.tune.score import check_normalize
 from hx.tune.space import Bound, format_value, parse_space
-from hx.tune.trials import Pending, Study, Trials, child_dir, job_value
+from hx.sweeper.trials import Pending, Study, Trials, child_dir, job_value
 
 CHECKS = {"n_trials": Int(0), "trials_per_batch": Int(1), "max_failures": Int(1), "n_startup_trials": Int(0),
           "sampler_seed": Int(0), "direction": OneOf("maximize", "minimize"), "sampler": OneOf("tpe", "random"),
