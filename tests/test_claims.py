@@ -342,6 +342,9 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     done = read_export(study.exported(study.jobs[0]))
     assert done.run_id == stopped_run  # resumed into the run it had stopped, not a new one
     assert done.curve("transitions_explored")[0] == list(range(1, 21))  # every episode logged once
+    segments = [float(x) for x in (tmp_path / "work" / "tiny" / "g" / "chain-ours-s0.seconds").read_text().split()]
+    assert len(segments) == 2 and done.run_s == pytest.approx(sum(segments))  # both processes, the stop not
+    assert done.run_s > 0  # start-ups included, so it may exceed wall_s, which begins as the run opens
 
 
 @pytest.mark.slow  # starts hx-run jobs through the study runner
@@ -433,6 +436,9 @@ def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_
             study.exported(job).parent.mkdir(parents=True, exist_ok=True)
             study.exported(job).write_text(json.dumps({"wall_s": walls[job.name]}))
     said = time_left(study, jobs=2)
+    exported = study.exported(study.jobs[0])  # a run counted by a runner costs what its processes ran
+    exported.write_text(json.dumps({"wall_s": 9000, "run_s": 3000}))
+    assert time_left(study, jobs=2) == said
     # ours s2 costs ours' median (the upper of two: 3000 s), random s1, s2 random's (20 s each), b's two
     # jobs its 30 minutes each, c nothing: (3000 + 40 + 3600) / 2 = 3320 s = 0.9 h
     assert said.startswith("about 0.9 h of running left, 2 at a time")
@@ -463,3 +469,30 @@ def test_seeds_first_runs_every_groups_first_seeds_before_any_later_one(tmp_path
         "a/chain-ours-s0", "a/chain-max-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s0", "b/chain-s1"]
     assert [j.name for j in _pending(study, work, None, seeds_first=True)] == [
         "a/chain-ours-s0", "a/chain-max-s0", "b/chain-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s1"]
+
+
+def test_a_jobs_cost_counts_every_process_of_it_and_only_where_each_was_counted(tmp_path):
+    from types import SimpleNamespace
+
+    from hx.analysis.study import Job, Study, _ended, _open_ledger, run_seconds
+
+    work = tmp_path / "work"
+    job = Job("g/j", ("env=chain",))
+    study = Study("t", tmp_path / "results", [job])
+    (work / "g" / "j").mkdir(parents=True)
+    (work / "g" / "j.seconds").write_text("120.0\n")  # an earlier attempt that left no checkpoint
+    _open_ledger(job, work)
+    assert run_seconds(job, work) is None  # a start from scratch: nothing counted yet, the attempt dropped
+    stopped = SimpleNamespace(returncode=128 + signal.SIGTERM)
+    assert _ended(study, job, stopped, time.time() - 90, work, "1/1", stopping=True) == "stopped"
+    _open_ledger(job, work)  # no checkpoint was written: it starts over again
+    assert _ended(study, job, stopped, time.time() - 60, work, "1/1", stopping=True) == "stopped"
+    assert run_seconds(job, work) == pytest.approx(60, abs=1)
+    (work / "g" / "j" / "hx" / "checkpoints").mkdir(parents=True)
+    (work / "g" / "j" / "hx" / "checkpoints" / "step-1000.pt").write_bytes(b"")
+    _open_ledger(job, work)  # it resumes: the ledger goes on
+    assert _ended(study, job, stopped, time.time() - 30, work, "1/1", stopping=True) == "stopped"
+    assert run_seconds(job, work) == pytest.approx(90, abs=1)
+    (work / "g" / "j.seconds").unlink()  # a checkpoint of a process that no runner timed
+    _open_ledger(job, work)
+    assert run_seconds(job, work) is None and "unknown" in (work / "g" / "j.seconds").read_text()

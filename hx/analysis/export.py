@@ -30,8 +30,14 @@ class ExportedRun:
     identity: dict[str, str]
     metrics: dict[str, list[tuple[int, float]]]
     run_id: str = ""
-    wall_s: float | None = None
+    wall_s: float | None = None  # from the run's opening to its end: a resumed run's stops included
     extra: dict[str, Any] = field(default_factory=dict)
+    run_s: float | None = None  # the seconds its processes ran, over every resume (a study runner's count)
+
+    @property
+    def seconds(self) -> float | None:
+        """What the run cost: ``run_s`` where it was counted, else ``wall_s``."""
+        return self.run_s if self.run_s is not None else self.wall_s
 
     @property
     def method(self) -> str:
@@ -75,14 +81,16 @@ def read_run(client, run, *, job: str | None = None, overrides: list[str] | None
 
 
 def export_run(client, run_id: str, path: Path, *, job: str, overrides: list[str],
-               versions: dict[str, str] | None = None) -> ExportedRun:
+               versions: dict[str, str] | None = None, run_s: float | None = None) -> ExportedRun:
     """Read run ``run_id`` from the store behind ``client`` (an ``MlflowClient``) and write it to ``path``;
-    ``versions``: the package versions the run recorded (its ``hx/versions.json``), when at hand."""
+    ``versions``: the package versions the run recorded (its ``hx/versions.json``), when at hand;
+    ``run_s``: the seconds its processes ran, where the caller counted them."""
     exported = read_run(client, client.get_run(run_id), job=job, overrides=overrides)
     exported.extra["versions"] = dict(versions or {})
+    exported.run_s = run_s
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "job": job, "overrides": exported.overrides, "identity": exported.identity,
-               "run_id": run_id, "wall_s": exported.wall_s, "extra": exported.extra,
+               "run_id": run_id, "wall_s": exported.wall_s, "run_s": run_s, "extra": exported.extra,
                "metrics": {k: [[s, v] for s, v in pts] for k, pts in exported.metrics.items()}}
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(payload, indent=0, sort_keys=True) + "\n")
@@ -97,7 +105,8 @@ def read_export(path: Path) -> ExportedRun:
         raise ValueError(f"{path}: export format {data.get('format')!r}, this hx reads format {FORMAT}")
     return ExportedRun(job=data["job"], overrides=list(data["overrides"]), identity=dict(data["identity"]),
                        metrics={k: [(int(s), float(v)) for s, v in pts] for k, pts in data["metrics"].items()},
-                       run_id=data.get("run_id", ""), wall_s=data.get("wall_s"), extra=data.get("extra", {}))
+                       run_id=data.get("run_id", ""), wall_s=data.get("wall_s"), extra=data.get("extra", {}),
+                       run_s=data.get("run_s"))
 
 
 def load_exports(directory: Path) -> list[ExportedRun]:

@@ -6,7 +6,9 @@
 One row per (group, method) - the group is the first part of the job's name, ``antmaze`` in
 ``antmaze/antmaze-ours-s0`` -, one column per seed: the final value and, in brackets, the first
 logged step at which the run reached it (or ``--reach``'s value: "never" when it did not), then the
-mean +- sample std over the seeds, the wall time per run and the runs' commits.
+mean +- sample std over the seeds, the time per run (the minutes its processes ran, where a study
+runner counted them over its resumes; else from its start to its end, stops included) and the
+runs' commits.
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ def markdown(runs: list[ExportedRun], metric: str, reach: float | None = None) -
             cells.append(f"{final:g} ({where})")
         x = np.asarray(finals, dtype=np.float64)
         spread = f"{x.mean():.3g} +- {x.std(ddof=1):.2g}" if x.size > 1 else (f"{x[0]:.3g}" if x.size else "-")
-        walls = [r.wall_s / 60 for r in found if r.wall_s]
+        walls = [r.seconds / 60 for r in found if r.seconds]
         wall = f"{min(walls):.0f}-{max(walls):.0f} min" if walls else "-"
         commits = ", ".join(sorted({r.identity.get("git_commit", "?")[:7] for r in found}))
         lines.append(f"| {group} | {method} | " + " | ".join(cells) + f" | {spread} | {wall} | {commits} |")

@@ -134,9 +134,33 @@ def code_snapshot(repo: Path, rev: str, where: Path) -> Path:
     return tree
 
 
+def _ledger(job: Job, work: Path) -> Path:
+    """The seconds each of the job's processes ran under a runner, one line each (``unknown``: a resume
+    of a process no runner timed), summed into the export's ``run_s``."""
+    return work / f"{job.name}.seconds"
+
+
+def run_seconds(job: Job, work: Path) -> float | None:
+    """The seconds the job's processes ran, over every resume; None where a part went uncounted."""
+    ledger = _ledger(job, work)
+    lines = ledger.read_text().split() if ledger.is_file() else ["unknown"]
+    return None if "unknown" in lines or not lines else sum(float(x) for x in lines)
+
+
+def _open_ledger(job: Job, work: Path) -> None:
+    """Before a job's process starts: a start from scratch empties its ledger (earlier attempts left
+    nothing it keeps); a resume of a process that no runner timed marks it ``unknown``."""
+    checkpoints = work / job.name / "hx" / "checkpoints"
+    if not (checkpoints.is_dir() and any(checkpoints.iterdir())):
+        _ledger(job, work).write_text("")
+    elif not _ledger(job, work).is_file():
+        _ledger(job, work).write_text("unknown\n")
+
+
 def _start(job: Job, work: Path, code: Path | None = None) -> subprocess.Popen:
     run_dir = work / job.name
     run_dir.mkdir(parents=True, exist_ok=True)
+    _open_ledger(job, work)
     command = [*_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     if code is not None:  # the snapshot's hx before any other (the job runs in its own directory, not here)
@@ -158,7 +182,8 @@ def _export(study: Study, job: Job, work: Path) -> Path:
     versions = json.loads((files / "versions.json").read_text()) if (files / "versions.json").is_file() else None
     client = MlflowClient(tracking_uri=f"sqlite:///{work / 'mlflow.db'}")
     path = study.exported(job)
-    export_run(client, run_id, path, job=job.name, overrides=list(job.overrides), versions=versions)
+    export_run(client, run_id, path, job=job.name, overrides=list(job.overrides), versions=versions,
+               run_s=run_seconds(job, work))
     return path
 
 
@@ -257,6 +282,8 @@ def _ended(study: Study, job: Job, proc: subprocess.Popen, began: float, work: P
            stopping: bool) -> str:
     """Report (and export) a job whose process ended: ``finished``, ``stopped`` or ``failed``."""
     minutes = (time.time() - began) / 60
+    with _ledger(job, work).open("a") as ledger:
+        ledger.write(f"{60 * minutes:.1f}\n")
     if proc.returncode == 0:
         path = _export(study, job, work)
         print(f"[study] {count} {job.name} finished in {minutes:.1f} min; exported to {path}", flush=True)
@@ -336,14 +363,16 @@ def _setting(job: Job) -> tuple[str, tuple[str, ...]]:
 
 
 def time_left(study: Study, jobs: int = 2, work: Path | None = None) -> str:
-    """How long the study's missing jobs will take, ``jobs`` at a time: each job costs the median wall
-    time of exported jobs with the same group and overrides but the seed (or, without one, of the same
-    group), else its group's ``minutes`` from the study file; jobs with neither are counted, not guessed.
-    With ``work``, a job running there counts for the share of its last progress bar still to go."""
+    """How long the study's missing jobs will take, ``jobs`` at a time: each job costs the median time
+    (``run_s``, else ``wall_s``) of exported jobs with the same group and overrides but the seed (or,
+    without one, of the same group), else its group's ``minutes`` from the study file; jobs with
+    neither are counted, not guessed. With ``work``, a job running there counts for the share of its
+    last progress bar still to go."""
     walls: dict[tuple, list[float]] = {}
     for job in study.jobs:
         path = study.exported(job)
-        if path.is_file() and (wall := json.loads(path.read_text()).get("wall_s")) is not None:
+        data = json.loads(path.read_text()) if path.is_file() else {}
+        if (wall := data.get("run_s") if data.get("run_s") is not None else data.get("wall_s")) is not None:
             walls.setdefault(_setting(job), []).append(float(wall))
             walls.setdefault(_setting(job)[:1], []).append(float(wall))
     seconds, guessed, unknown = 0.0, set[str](), dict[str, int]()
