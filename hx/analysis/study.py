@@ -390,7 +390,7 @@ def time_left(study: Study, jobs: int = 2, work: Path | None = None) -> str:
             unknown[group] = unknown.get(group, 0) + 1
     if not study.missing():
         return "nothing left to run"
-    words = [f"about {seconds / jobs / 3600:.1f} h of running left, {jobs} at a time, from the wall times of "
+    words = [f"about {seconds / jobs / 3600:.1f} h of running left, {jobs} at a time, from the times of "
              "exported jobs alike (upper bounds where the machine was shared)"]
     if guessed:
         words.append("for " + ", ".join(f"{g} ({study.minutes[g]:g} min a job)" for g in sorted(guessed))
