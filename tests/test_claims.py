@@ -36,6 +36,14 @@ def claim(**kw):
     return _claim(spec)
 
 
+def study_file(tmp_path: Path, name: str, text: str) -> Path:
+    """A study file ``studies/<name>.yaml`` in a repository under ``tmp_path``, its exports beside it."""
+    (tmp_path / "repo" / "studies").mkdir(parents=True, exist_ok=True)
+    path = tmp_path / "repo" / "studies" / f"{name}.yaml"
+    path.write_text(text)
+    return path
+
+
 def test_the_statistics_of_a_known_curve():
     c = claim()
     ramp = run("ours", 0, lambda s: min(1.0, s / 5000))  # linear to 1 at step 5000, then flat
@@ -166,13 +174,10 @@ def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):
 
 @pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_study_runs_only_what_is_not_exported(tmp_path):
-    root = tmp_path / "repo"
-    (root / "studies").mkdir(parents=True)
-    (root / "studies" / "tiny.yaml").write_text(
-        "name: tiny\nexport: results/tiny\ncommon: [scale=smoke, experiment.episodes=2]\n"
-        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [random]}\n"
-    )
-    study = load_study(root / "studies" / "tiny.yaml")
+    tiny = study_file(tmp_path, "tiny", "name: tiny\nexport: results/tiny\n"
+                      "common: [scale=smoke, experiment.episodes=2]\n"
+                      "groups:\n  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [random]}\n")
+    study = load_study(tiny)
     assert [j.name for j in study.jobs] == ["g/chain-random-s0", "g/chain-random-s1"]
     study.exported(study.jobs[1]).parent.mkdir(parents=True)
     study.exported(study.jobs[1]).write_text("{}")  # as if exported on another machine
@@ -192,7 +197,7 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
             "-m",
             "hx.analysis.study",
             "run",
-            str(root / "studies" / "tiny.yaml"),
+            str(tiny),
             "--work",
             str(tmp_path / "work2"),
         ],
@@ -308,14 +313,12 @@ def test_the_per_seed_table_marks_a_run_that_never_reached_the_level():
 
 @pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_run_resumes_them(tmp_path):
-    root = tmp_path / "repo"
-    (root / "studies").mkdir(parents=True)
-    study_file = root / "studies" / "tiny.yaml"
-    study_file.write_text(  # one job of 20 chain episodes, checkpointed at every episode end
+    tiny = study_file(  # one job of 20 chain episodes, checkpointed at every episode end
+        tmp_path, "tiny",
         "name: tiny\nexport: results/tiny\n"
         "common: [scale=smoke, experiment.episodes=20, experiment.stop_when_complete=false, checkpoint.every=49]\n"
         "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [ours]}\n")
-    command = [sys.executable, "-m", "hx.analysis.study", "run", str(study_file), "--work", str(tmp_path / "work")]
+    command = [sys.executable, "-m", "hx.analysis.study", "run", str(tiny), "--work", str(tmp_path / "work")]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     job_dir = tmp_path / "work" / "tiny" / "g" / "chain-ours-s0"
@@ -332,7 +335,7 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     assert "stopped by SIGTERM; 1 of 1 jobs not finished" in out and "run the same command again" in out
     with pytest.raises(ProcessLookupError):  # the job is not left running unwatched
         os.kill(job_pid, 0)
-    study = load_study(study_file)
+    study = load_study(tiny)
     assert not study.exported(study.jobs[0]).exists()
     stopped_run = (job_dir / "hx" / "mlflow_run_id").read_text().strip()
 
@@ -422,14 +425,11 @@ def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
 
 
 def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_it_cannot(tmp_path):
-    root = tmp_path / "repo"
-    (root / "studies").mkdir(parents=True)
     spec = ("name: t\nexport: results/t\ngroups:\n"
             "  - name: a\n    grid: {env: [chain], seed: [0, 1, 2], method: [ours, random]}\n"
             "  - name: b\n    grid: {env: [chain], seed: [0, 1]}\n    minutes: 30\n"
             "  - name: c\n    grid: {env: [chain], seed: [0]}\n")
-    (root / "studies" / "t.yaml").write_text(spec)
-    study = load_study(root / "studies" / "t.yaml")
+    study = load_study(study_file(tmp_path, "t", spec))
     walls = {"a/chain-ours-s0": 3000, "a/chain-ours-s1": 1000, "a/chain-random-s0": 20}
     for job in study.jobs:
         if job.name in walls:
@@ -449,21 +449,16 @@ def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_
     (work / "b" / "chain-s0.pid").write_text(str(os.getpid()))
     (work / "b" / "chain-s0.log").write_text("explore:  75%|#######5  | 7500/10000 [22:30<07:30, 5.56step/s]\r")
     assert time_left(study, jobs=2, work=work).startswith("about 0.7 h")  # (3000 + 40 + 450 + 1800) / 2 s
-    (root / "studies" / "bad.yaml").write_text(spec.replace("minutes: 30", "minutes: soon"))
     with pytest.raises(ValueError, match=r"group 'b': minutes='soon' is not allowed: expected a positive number"):
-        load_study(root / "studies" / "bad.yaml")
+        load_study(study_file(tmp_path, "bad", spec.replace("minutes: 30", "minutes: soon")))
 
 
 def test_seeds_first_runs_every_groups_first_seeds_before_any_later_one(tmp_path):
     from hx.analysis.study import _pending
 
-    root = tmp_path / "repo"
-    (root / "studies").mkdir(parents=True)
-    (root / "studies" / "t.yaml").write_text(
-        "name: t\nexport: results/t\ngroups:\n"
-        "  - name: a\n    grid: {env: [chain], seed: [0, 1], method: [ours, max]}\n"
-        "  - name: b\n    grid: {env: [chain], seed: [0, 1]}\n")
-    study = load_study(root / "studies" / "t.yaml")
+    study = load_study(study_file(tmp_path, "t", "name: t\nexport: results/t\ngroups:\n"
+                                  "  - name: a\n    grid: {env: [chain], seed: [0, 1], method: [ours, max]}\n"
+                                  "  - name: b\n    grid: {env: [chain], seed: [0, 1]}\n"))
     work = tmp_path / "work"
     assert [j.name for j in _pending(study, work, None)] == [
         "a/chain-ours-s0", "a/chain-max-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s0", "b/chain-s1"]
