@@ -434,10 +434,12 @@ def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_
     for job in study.jobs:
         if job.name in walls:
             study.exported(job).parent.mkdir(parents=True, exist_ok=True)
-            study.exported(job).write_text(json.dumps({"wall_s": walls[job.name]}))
+            study.exported(job).write_text(json.dumps({"format": 1, "job": job.name, "overrides": [], "identity": {},
+                                                       "metrics": {}, "wall_s": walls[job.name]}))
     said = time_left(study, jobs=2)
     exported = study.exported(study.jobs[0])  # a run counted by a runner costs what its processes ran
-    exported.write_text(json.dumps({"wall_s": 9000, "run_s": 3000}))
+    exported.write_text(json.dumps({"format": 1, "job": study.jobs[0].name, "overrides": [], "identity": {},
+                                    "metrics": {}, "wall_s": 9000, "run_s": 3000}))
     assert time_left(study, jobs=2) == said
     # ours s2 costs ours' median (the upper of two: 3000 s), random s1, s2 random's (20 s each), b's two
     # jobs its 30 minutes each, c nothing: (3000 + 40 + 3600) / 2 = 3320 s = 0.9 h

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import yaml
 
-from hx.analysis.export import export_run
+from hx.analysis.export import export_run, read_export
 
 
 @dataclass(frozen=True)
@@ -371,10 +371,9 @@ def time_left(study: Study, jobs: int = 2, work: Path | None = None) -> str:
     walls: dict[tuple, list[float]] = {}
     for job in study.jobs:
         path = study.exported(job)
-        data = json.loads(path.read_text()) if path.is_file() else {}
-        if (wall := data.get("run_s") if data.get("run_s") is not None else data.get("wall_s")) is not None:
-            walls.setdefault(_setting(job), []).append(float(wall))
-            walls.setdefault(_setting(job)[:1], []).append(float(wall))
+        if path.is_file() and (cost := read_export(path).seconds) is not None:
+            walls.setdefault(_setting(job), []).append(cost)
+            walls.setdefault(_setting(job)[:1], []).append(cost)
     seconds, guessed, unknown = 0.0, set[str](), dict[str, int]()
     for job in study.missing():
         group = _setting(job)[0]
