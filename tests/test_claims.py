@@ -416,12 +416,16 @@ def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
     (work / "g" / "stopped" / "hx" / "checkpoints" / "failed-step-4100.pt").write_bytes(b"")  # never resumed
     (work / "g" / "started" / "hx").mkdir(parents=True)
     (work / "g" / "started" / "hx" / "mlflow_run_id").write_text("abc")
-    (work / "g" / "broken.log").write_text("ModuleNotFoundError: No module named 'hx'\n")
+    (work / "g" / "broken.log").write_text(
+        "Traceback (most recent call last):\nModuleNotFoundError: No module named 'hx'\n")
+    os.utime(work / "g" / "broken.log", (1_700_000_000, 1_700_000_000))  # an old failure says when it was
+    when = time.strftime("%Y-%m-%d %H:%M", time.localtime(1_700_000_000))
     (work / "g" / "missing").mkdir()  # an empty directory is no start
     assert {name: job_state(job, work) for name, job in jobs.items()} == {
         "missing": "missing", "running": "running", "busy": "running (transfer 19500/100000 steps)",
         "stopped": "stopped at step 4000", "started": "started",
-        "broken": "failed to start, see its log; the next run starts it again"}
+        "broken": f"failed to start ({when}: ModuleNotFoundError: No module named 'hx'); "
+                  "the next run starts it again"}
 
 
 def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_it_cannot(tmp_path):

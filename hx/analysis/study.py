@@ -338,8 +338,9 @@ def job_state(job: Job, work: Path) -> str:
     """Where a job that is not exported stands on this machine: ``running`` (a live process holds it;
     with its progress bar's count where its log has one), ``finished`` (its run finished, not yet
     exported), ``stopped at step N`` (the next run resumes it from that checkpoint), ``started`` (its
-    run opened, no checkpoint yet: the next run starts it over), ``failed to start, ...`` (a log, no
-    run: the next run starts it again) or ``missing``."""
+    run opened, no checkpoint yet: the next run starts it over), ``failed to start (WHEN: LAST LINE), ...``
+    (a log, no run: when the log was last written and its last line, so that an old failure reads as
+    old) or ``missing``."""
     if _running_elsewhere(job, work):
         bar = progress(work / f"{job.name}.log")
         return f"running ({bar[0]} {bar[1]}/{bar[2]} steps)" if bar else "running"
@@ -352,8 +353,11 @@ def job_state(job: Job, work: Path) -> str:
         return f"stopped at step {newest.group(1)}"
     if (work / job.name / "hx" / "mlflow_run_id").is_file():
         return "started"
-    if (work / f"{job.name}.log").is_file():
-        return "failed to start, see its log; the next run starts it again"
+    if (log := work / f"{job.name}.log").is_file():
+        when = time.strftime("%Y-%m-%d %H:%M", time.localtime(log.stat().st_mtime))
+        last = (_log_tail(log, lines=1) or ["(an empty log)"])[0]
+        last = last if len(last) <= 100 else last[:97] + "..."
+        return f"failed to start ({when}: {last}); the next run starts it again"
     return "missing"
 
 
