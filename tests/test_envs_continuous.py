@@ -305,7 +305,24 @@ def test_halfcheetah_coverage_bins_and_clipping():
     expected = [(10, 5), (0, 0), (0, 19), (10, 19), (10, 0), (9, 9)]
     np.testing.assert_array_equal(m.bin_index(obs), [i * 20 + j for i, j in expected])
     m.update(obs)
-    assert m.values() == {"coverage": 6 / 400, "pitch_velocity_bins_visited": 6.0}
+    # pitches 0, -pi, pi, 2 pi + 0.1, 0.1, -0.01: the second and third are on the cheetah's back
+    assert m.values() == {"coverage": 6 / 400, "pitch_velocity_bins_visited": 6.0, "upside_down": 2 / 6}
+
+
+def test_halfcheetah_upside_down_is_the_share_of_steps_past_a_quarter_turn_and_survives_a_checkpoint():
+    m = halfcheetah.HalfCheetahCoverage()
+    assert m.values()["upside_down"] == 0.0  # nothing seen yet
+    obs = np.zeros((4, 17))
+    obs[:, halfcheetah.PITCH] = [np.pi / 2 - 0.01, np.pi / 2 + 0.01, -np.pi / 2 - 0.01, 4 * np.pi + 0.2]
+    m.update(obs)  # one flipped forwards, one backwards; two full turns and a bit are upright again
+    assert m.values()["upside_down"] == 2 / 4
+    again = halfcheetah.HalfCheetahCoverage()
+    again.set_state(m.get_state())
+    again.update(obs[:1])
+    assert again.values()["upside_down"] == 2 / 5
+    old = {"counts": m.get_state()["counts"]}  # a checkpoint from before the value existed
+    again.set_state(old)
+    assert again.values()["upside_down"] == 2 / 5
 
 
 def test_every_env_is_registered_from_its_yaml_and_a_new_yaml_registers_a_new_env(tmp_path):

@@ -56,6 +56,9 @@ def test_evaluation_replays_the_same_episodes():
     agent = make_sac(cheetah(), SMALL, device="cpu")
     first, second = evaluate(agent, cheetah(), 2, seed=5), evaluate(agent, cheetah(), 2, seed=5)
     assert first == second and len(first) == 2
+    seen = []
+    assert evaluate(agent, cheetah(), 2, seed=5, observe=seen.append) == first
+    assert len(seen) == 2 * 31  # every observation of both 30-step episodes, the first and the last included
 
 
 @pytest.fixture
@@ -86,6 +89,9 @@ def test_halfcheetah_runs_the_transfer_by_default_with_warm_up(transfer):
     assert steps_of(client, run, "eval/return") == [300, 400, 500]
     returns = [m.value for m in client.get_metric_history(run.info.run_id, "eval/return")]
     assert run.data.metrics["final_return"] == returns[-1] and run.data.metrics["best_return"] == max(returns)
+    # beside each return, the share of the evaluation's steps the cheetah spent on its back
+    flipped = client.get_metric_history(run.info.run_id, "eval/upside_down")
+    assert [m.step for m in flipped] == [300, 400, 500] and all(0.0 <= m.value <= 1.0 for m in flipped)
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
     assert {"buffer.npz", "policy.zip", "task_policy.zip", "returns.png"} <= artifacts
 

@@ -150,7 +150,8 @@ class BinCoverage:
     def set_state(self, state: dict) -> None:
         self.counts = np.asarray(state["counts"], dtype=np.int64).copy()
         for k in self.running:
-            setattr(self, k, state[k])
+            if k in state:  # a checkpoint from before a running value existed keeps the fresh one
+                setattr(self, k, state[k])
 
     def grid(self) -> np.ndarray:
         """The visit counts shaped as ``grid_shape`` (for a heatmap)."""

@@ -12,7 +12,7 @@ steps; docs/diagnostics.md); with ``experiment.video``, an episode of each polic
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 import tempfile
 from pathlib import Path
 from typing import Any, ClassVar
@@ -27,7 +27,7 @@ from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.core.rng_state import set_env_rng_state
-from hx.core.config import ConfigError, build_with, env_kwargs, is_set, values
+from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import Videos, videos_for
@@ -48,12 +48,16 @@ EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001
 
 
 class Evaluations(BaseCallback):
-    """Evaluate every ``every`` env steps (counted from the run's start), log, keep the curve."""
+    """Evaluate every ``every`` env steps (counted from the run's start), log, keep the curve.
+
+    With ``metric`` (a fresh env metric per evaluation), its env-specific values over the evaluation
+    episodes are logged beside the return as ``eval/<name>``: HalfCheetah's ``eval/upside_down``,
+    the share of those steps the cheetah spent on its back."""
 
     def __init__(self, env: gym.Env, *, every: int, episodes: int, offset: int, total: int, seed: int,
-                 mlflow_run: Run) -> None:
+                 mlflow_run: Run, metric: Callable[[], Any] | None = None) -> None:
         super().__init__()
-        self.env, self.every, self.episodes = env, every, episodes
+        self.env, self.every, self.episodes, self.metric = env, every, episodes, metric
         self.offset, self.total, self.seed, self.mlflow_run = offset, total, seed, mlflow_run
         self.steps: list[int] = []
         self.returns: list[float] = []
@@ -61,10 +65,14 @@ class Evaluations(BaseCallback):
                         mininterval=1.0)
 
     def evaluate_now(self, step: int) -> None:
-        mean = float(np.mean(evaluate(self.model, self.env, self.episodes, self.seed + EVAL_SEED_OFFSET)))
+        metric = self.metric() if self.metric is not None else None
+        mean = float(np.mean(evaluate(self.model, self.env, self.episodes, self.seed + EVAL_SEED_OFFSET,
+                                      observe=metric.update if metric is not None else None)))
         self.steps.append(step)
         self.returns.append(mean)
-        self.mlflow_run.log_metrics({"eval/return": mean}, step=step)
+        extra = metric.extra_values() if metric is not None and hasattr(metric, "extra_values") else {}
+        self.mlflow_run.log_metrics({"eval/return": mean, **{f"eval/{k}": float(v) for k, v in extra.items()}},
+                                    step=step)
         self.bar.set_postfix(eval_return=f"{mean:.1f}")
 
     def _on_step(self) -> bool:
@@ -142,7 +150,8 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
                           f"and warm-up ({warmed}) steps leave none to train")
 
     evaluations = Evaluations(make_env(), every=tr.eval_every, episodes=tr.eval_episodes, offset=offset,
-                              total=tr.total_steps, seed=cfg.seed, mlflow_run=mlflow_run)
+                              total=tr.total_steps, seed=cfg.seed, mlflow_run=mlflow_run,
+                              metric=lambda: build(cfg.env.metric))
     evaluations.init_callback(agent)
     if training is None:
         evaluations.evaluate_now(offset)  # the transferred policy before any task training

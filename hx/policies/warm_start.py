@@ -2,6 +2,8 @@
 and the evaluation of the agent's deterministic policy."""
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import gymnasium as gym
 import numpy as np
 from stable_baselines3 import SAC
@@ -54,17 +56,23 @@ def roll_into_buffer(source: SAC, env: gym.Env, agent: SAC, steps: int, seed: in
     return returns
 
 
-def evaluate(agent: BaseAlgorithm, env: gym.Env, episodes: int, seed: int) -> list[float]:
+def evaluate(agent: BaseAlgorithm, env: gym.Env, episodes: int, seed: int,
+             observe: Callable[[np.ndarray], None] | None = None) -> list[float]:
     """Returns of ``episodes`` episodes of ``agent``'s deterministic policy, reset with seeds
-    ``seed, seed + 1, ...`` (the same episodes at every evaluation)."""
+    ``seed, seed + 1, ...`` (the same episodes at every evaluation). ``observe`` is given every
+    observation the episodes pass through (e.g. an env metric's ``update``)."""
     returns = []
     for episode in range(episodes):
         obs, _ = env.reset(seed=seed + episode)
         total, done = 0.0, False
         while not done:
+            if observe is not None:
+                observe(obs)
             action, _ = agent.predict(obs, deterministic=True)
             obs, reward, terminated, truncated, _ = env.step(action)
             total += float(reward)
             done = terminated or truncated
+        if observe is not None:
+            observe(obs)
         returns.append(total)
     return returns
