@@ -497,3 +497,11 @@ def test_a_jobs_cost_counts_every_process_of_it_and_only_where_each_was_counted(
     (work / "g" / "j.seconds").unlink()  # a checkpoint of a process that no runner timed
     _open_ledger(job, work)
     assert run_seconds(job, work) is None and "unknown" in (work / "g" / "j.seconds").read_text()
+
+
+def test_the_page_writes_returns_and_steps_whole_and_areas_to_three_digits():
+    from hx.analysis.claims_report import _number
+
+    assert [_number(v) for v in (1986.7, 6333.33, 0.82514, 5.6, 7.0, 1.5e8)] == \
+        ["1987", "6333", "0.825", "5.6", "7", "1.5e+08"]
+    assert [_number(v, sign=True) for v in (-917.4, 0.0309, 1.6)] == ["-917", "+0.0309", "+1.6"]

@@ -35,10 +35,10 @@ def _score(verdict: Verdict, label: str) -> str:
     x = verdict.scores[label]
     if x.size == 0:
         return "not run"
-    std = f" +- {x.std(ddof=1):.3g}" if x.size > 1 else ""
+    std = f" +- {_number(x.std(ddof=1))}" if x.size > 1 else ""
     cens = verdict.censored[label]
     never = f", {cens} never reached" if cens else ""
-    return f"{x.mean():.3g}{std} (n={x.size}{never})"
+    return f"{_number(x.mean())}{std} (n={x.size}{never})"
 
 
 def _commits(verdict: Verdict) -> str:
@@ -60,7 +60,7 @@ def table(verdicts: list[Verdict]) -> str:
         published = "; ".join(f"{k} {val}" for k, val in c.published.items()) or "-"
         pairs = "; ".join(
             f"{p.better} vs {p.than}: {p.verdict}"
-            + (f" ({p.difference:+.3g} [{p.low:+.3g}, {p.high:+.3g}])"
+            + (f" ({_number(p.difference, True)} [{_number(p.low, True)}, {_number(p.high, True)}])"
                if np.isfinite(p.difference)
                else f" ({p.reason})")
             for p in v.comparisons
@@ -112,9 +112,12 @@ def figure(verdict: Verdict):
     return fig
 
 
-def _number(v: float) -> str:
-    """A statistic for a table: steps and episodes as whole numbers, areas and returns to 3 digits."""
-    return f"{v:.0f}" if float(v).is_integer() and abs(v) < 1e7 else f"{v:.3g}"
+def _number(v: float, sign: bool = False) -> str:
+    """A number for the page: whole numbers, and anything of 1000 or more (returns, steps), without
+    decimals; the rest (areas, episodes' means) to 3 digits. ``sign``: always with its sign."""
+    plus = "+" if sign else ""
+    whole = (float(v).is_integer() or abs(v) >= 1000) and abs(v) < 1e7
+    return f"{v:{plus}.0f}" if whole else f"{v:{plus}.3g}"
 
 
 def seed_table(verdict: Verdict) -> str:
