@@ -306,7 +306,10 @@ def test_halfcheetah_coverage_bins_and_clipping():
     np.testing.assert_array_equal(m.bin_index(obs), [i * 20 + j for i, j in expected])
     m.update(obs)
     # pitches 0, -pi, pi, 2 pi + 0.1, 0.1, -0.01: the second and third are on the cheetah's back
-    assert m.values() == {"coverage": 6 / 400, "pitch_velocity_bins_visited": 6.0, "upside_down": 2 / 6}
+    values = m.values()
+    assert {k: values[k] for k in ("coverage", "pitch_velocity_bins_visited", "upside_down")} == \
+        {"coverage": 6 / 400, "pitch_velocity_bins_visited": 6.0, "upside_down": 2 / 6}
+    assert values["pitch_abs_mean"] == pytest.approx((0 + np.pi + np.pi + 0.1 + 0.1 + 0.01) / 6)
 
 
 def test_halfcheetah_upside_down_is_the_share_of_steps_past_a_quarter_turn_and_survives_a_checkpoint():

@@ -45,9 +45,10 @@ class HalfCheetahCoverage(BinCoverage):
     Pitch ``obs[:, PITCH]`` is wrapped to [-pi, pi) and cut in ``bins`` equal bins (rows,
     ``axes[0]``); the forward velocity ``obs[:, VELOCITY]`` is cut in ``bins`` equal bins of
     ``velocity_range`` (columns), values below or above it counting in the first or last bin.
-    Flat index ``i * bins + j``. Beside the coverage, ``upside_down``: the fraction of the recorded
-    observations whose wrapped pitch is beyond a quarter turn (the cheetah on its back, a gait that
-    SAC often settles in; its return stays far below an upright run's).
+    Flat index ``i * bins + j``. Beside the coverage, the posture of the recorded observations:
+    ``upside_down``, the fraction whose wrapped pitch is beyond a quarter turn (the cheetah on its
+    back, a gait SAC can settle in, far slower than running upright), and ``pitch_abs_mean``, the
+    mean absolute wrapped pitch in radians (0 for a level torso).
 
     Args:
         bins: bins per axis (20).
@@ -56,7 +57,7 @@ class HalfCheetahCoverage(BinCoverage):
 
     name = "pitch_velocity_bins"
     axes = ("pitch", "velocity")
-    running = ("steps_seen", "steps_upside_down")
+    running = ("steps_seen", "steps_upside_down", "pitch_abs_sum")
 
     def __init__(self, bins: int = 20, velocity_range: tuple[float, float] = VELOCITY_RANGE) -> None:
         low, high = (float(v) for v in velocity_range)
@@ -69,7 +70,7 @@ class HalfCheetahCoverage(BinCoverage):
         self.grid_shape = (self.bins, self.bins)
         self.extent = (-np.pi, np.pi, low, high)
         super().__init__()
-        self.steps_seen, self.steps_upside_down = 0, 0
+        self.steps_seen, self.steps_upside_down, self.pitch_abs_sum = 0, 0, 0.0
 
     def bin_index(self, obs: np.ndarray) -> np.ndarray:
         pitch = np.mod(obs[:, PITCH] + np.pi, 2 * np.pi)  # in [0, 2 pi)
@@ -79,14 +80,16 @@ class HalfCheetahCoverage(BinCoverage):
         return i * self.bins + np.clip(j, 0, self.bins - 1)
 
     def observe_extra(self, obs: np.ndarray) -> None:
+        tilt = np.abs(wrapped_pitch(obs))
         self.steps_seen += len(obs)
-        self.steps_upside_down += int(upside_down(obs).sum())
+        self.steps_upside_down += int((tilt > np.pi / 2).sum())
+        self.pitch_abs_sum += float(tilt.sum())
 
     def extra_values(self) -> dict[str, float]:
-        return {"upside_down": self.steps_upside_down / self.steps_seen if self.steps_seen else 0.0}
+        seen = max(self.steps_seen, 1)
+        return {"upside_down": self.steps_upside_down / seen, "pitch_abs_mean": self.pitch_abs_sum / seen}
 
 
-def upside_down(obs: np.ndarray) -> np.ndarray:
-    """(N, 17) observations -> (N,) bool: the root's pitch, wrapped to [-pi, pi), beyond +-pi/2."""
-    pitch = np.mod(obs[:, PITCH] + np.pi, 2 * np.pi) - np.pi
-    return np.abs(pitch) > np.pi / 2
+def wrapped_pitch(obs: np.ndarray) -> np.ndarray:
+    """(N, 17) observations -> (N,) the root's pitch in [-pi, pi) (0: level; +-pi: on its back)."""
+    return np.mod(obs[:, PITCH] + np.pi, 2 * np.pi) - np.pi
