@@ -226,6 +226,18 @@ claims:
     better: ours (warm-up)
     than: ours
     published: {ours (warm-up): 10999 +- 355, ours: 9701 +- 210}
+    notes: |
+      **What was measured, and what decides it at this budget.** The final return after 100k steps
+      in all (the paper's is after 1M: 10999 with the warm-up, 9701 without), seeds 0 and 1 (seed 2
+      is still to run): with the warm-up 1987 and 2312, without 1581 and 1589. Rolled out again
+      (`hx-watch <run id> --episodes 3`, each run's id is in its export), the final policies differ
+      in gait more than in pace: without the warm-up the cheetah runs on its back on both seeds
+      (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9 rad), with it on its feet, nose
+      down (`upside_down` 0.00, `pitch_abs_mean` 0.8-1.1 rad). So on these two seeds the margin is
+      the gait: the runs warmed up with the exploration policy stayed on their feet, the others
+      did not; the paper's 13 % gain after 1M steps need not be the same effect. Two seeds a side leave the bootstrap 3 distinct means a side to
+      resample, so its interval is narrow by construction. Likeliest reasons a paper-scale run could
+      differ: 1M steps where this runs 100k, a 10k warm-up where this takes 5k, and the seeds.
   - id: table2-warmup-sac
     source: Supplement Table 2 (SAC v1 row)
     says: for SAC, a warm-up of random steps gives a better final return than none
@@ -239,6 +251,16 @@ claims:
     better: sac (warm-up)
     than: sac
     published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
+    notes: |
+      **What was measured.** SAC v1 with 5k uniformly random steps before its first update: 1226 and
+      1466 on seeds 0 and 1; without them: 2191 on seed 0 (seed 1 is running). On seed 0 the published
+      direction (9363 against 7273 after 1M steps) is reversed, and the gait explains it: both
+      warm-up runs end on the cheetah's back (`hx-watch`: `upside_down` 0.93-0.98 and 0.46-0.85 over
+      three episodes), the run without it on its feet (0.00, nose down at 0.7 rad). At 100k steps
+      a gait's return band (on the back about 1200-1600, nose down 2000-2500, level 4200-4500 in
+      this study) is the whole of the difference. Why random warm-up steps tip SAC towards the
+      flipped gait on these seeds hx has not measured; the likeliest reasons the paper's result
+      does not show are the budget (100k steps, a warm-up of 5 % of them) and the seeds.
   - id: table2-ours-vs-sac
     source: Supplement Table 2 (SAC v1 row)
     says: with warm-up, ours gives a better final return than SAC
@@ -252,6 +274,12 @@ claims:
     better: ours (warm-up)
     than: sac (warm-up)
     published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}
+    notes: |
+      **A comparison of gaits.** Ours with its warm-up (1987, 2312) is ahead of SAC with its random
+      warm-up (1226, 1466) on both seeds, but ours' final policies run on their feet and SAC's on
+      their back (table2-warmup-sac), so the margin measures which gait each run settled in. SAC
+      without a warm-up, on its feet, ended at 2191 on seed 0, level with ours. Two seeds; the
+      reasons of table2-warmup-ours apply.
   - id: chain
     source: Supplement, toy chain environment
     says: on the 40-state chain ours tries every transition in fewer episodes than max and disagreement
