@@ -253,14 +253,15 @@ claims:
     published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
     notes: |
       **What was measured.** SAC v1 with 5k uniformly random steps before its first update: 1226 and
-      1466 on seeds 0 and 1; without them: 2191 on seed 0 (seed 1 is running). On seed 0 the published
-      direction (9363 against 7273 after 1M steps) is reversed, and the gait explains it: both
-      warm-up runs end on the cheetah's back (`hx-watch`: `upside_down` 0.93-0.98 and 0.46-0.85 over
-      three episodes), the run without it on its feet (0.00, nose down at 0.7 rad). At 100k steps
-      a gait's return band (on the back about 1200-1600, nose down 2000-2500, level 4200-4500 in
-      this study) is the whole of the difference. Why random warm-up steps tip SAC towards the
-      flipped gait on these seeds hx has not measured; the likeliest reasons the paper's result
-      does not show are the budget (100k steps, a warm-up of 5 % of them) and the seeds.
+      1466 on seeds 0 and 1; without them: 2191 and 1150. The mean is the other way round from the
+      published one (9363 against 7273 after 1M steps) with an interval that includes 0, and the
+      gait explains each seed: both warm-up runs end on the cheetah's back (`hx-watch`:
+      `upside_down` 0.93-0.98 and 0.46-0.85 over three episodes), the runs without it on its feet,
+      nose down, on seed 0 (`upside_down` 0.00, `pitch_abs_mean` 0.7 rad) and on its back on seed 1
+      (0.98). At 100k steps a gait's band of return (on the back about 1150-1650, nose down
+      2000-2500, level 4100-4500 in this study) is the whole of the difference, so the verdict
+      counts flips. The likeliest reasons the paper's result does not show: the budget (100k steps,
+      whose 5k of warm-up are 5 % of them, not 1 %), and the seeds (two; seed 2 to run).
   - id: table2-ours-vs-sac
     source: Supplement Table 2 (SAC v1 row)
     says: with warm-up, ours gives a better final return than SAC
@@ -278,8 +279,8 @@ claims:
       **A comparison of gaits.** Ours with its warm-up (1987, 2312) is ahead of SAC with its random
       warm-up (1226, 1466) on both seeds, but ours' final policies run on their feet and SAC's on
       their back (table2-warmup-sac), so the margin measures which gait each run settled in. SAC
-      without a warm-up, on its feet, ended at 2191 on seed 0, level with ours. Two seeds; the
-      reasons of table2-warmup-ours apply.
+      without a warm-up ended on its feet at 2191 on seed 0, level with ours, and on its back at
+      1150 on seed 1. Two seeds; the reasons of table2-warmup-ours apply.
   - id: chain
     source: Supplement, toy chain environment
     says: on the 40-state chain ours tries every transition in fewer episodes than max and disagreement
