@@ -73,7 +73,7 @@ class HalfCheetahCoverage(BinCoverage):
         self.steps_seen, self.steps_upside_down, self.pitch_abs_sum = 0, 0, 0.0
 
     def bin_index(self, obs: np.ndarray) -> np.ndarray:
-        pitch = np.mod(obs[:, PITCH] + np.pi, 2 * np.pi)  # in [0, 2 pi)
+        pitch = _pitch_from_minus_pi(obs)  # in [0, 2 pi)
         i = np.floor(pitch / (2 * np.pi) * self.bins).astype(np.int64) % self.bins
         low, high = self.velocity_range
         j = np.floor((obs[:, VELOCITY] - low) / (high - low) * self.bins).astype(np.int64)
@@ -90,6 +90,11 @@ class HalfCheetahCoverage(BinCoverage):
         return {"upside_down": self.steps_upside_down / seen, "pitch_abs_mean": self.pitch_abs_sum / seen}
 
 
+def _pitch_from_minus_pi(obs: np.ndarray) -> np.ndarray:
+    """(N, 17) observations -> (N,) the root's pitch measured from -pi, in [0, 2 pi) (flips wound off)."""
+    return np.mod(obs[:, PITCH] + np.pi, 2 * np.pi)
+
+
 def wrapped_pitch(obs: np.ndarray) -> np.ndarray:
     """(N, 17) observations -> (N,) the root's pitch in [-pi, pi) (0: level; +-pi: on its back)."""
-    return np.mod(obs[:, PITCH] + np.pi, 2 * np.pi) - np.pi
+    return _pitch_from_minus_pi(obs) - np.pi
