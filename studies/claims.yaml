@@ -216,7 +216,7 @@ claims:
     notes: |
       **Contradicted against RND's bonus and PSNE, at two seeds; what was measured.** The final
       return after 100k steps, seeds 0 and 1: ours (10k steps of exploration, a 5k warm-up with its
-      policy, then SAC v1 on the task) 1987 and 2312; SAC (5k random steps, then SAC v1) 1226 and
+      policy, then SAC v1 on the task) 1987 and 2312 (and 1321, on its back, on seed 2); SAC (5k random steps, then SAC v1) 1226 and
       1466; PSNE 4457 and 5135; RND's bonus 4186 and 3697. Ours is ahead of SAC and well behind PSNE and RND's bonus, the opposite of the
       supplement's figure for those two. The final policies' gaits, three episodes each
       (`hx-watch <run id> --episodes 3`; the run ids are in the exports):
@@ -252,16 +252,17 @@ claims:
     published: {ours (warm-up): 10999 +- 355, ours: 9701 +- 210}
     notes: |
       **What was measured, and what decides it at this budget.** The final return after 100k steps
-      in all (the paper's is after 1M: 10999 with the warm-up, 9701 without), seeds 0 and 1 (seed 2
-      is still to run): with the warm-up 1987 and 2312, without 1581 and 1589. Rolled out again
-      (`hx-watch <run id> --episodes 3`, each run's id is in its export), the final policies differ
-      in gait more than in pace: without the warm-up the cheetah runs on its back on both seeds
-      (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9 rad), with it on its feet, nose
-      down (`upside_down` 0.00, `pitch_abs_mean` 0.8-1.1 rad). So on these two seeds the margin is
-      the gait: the runs warmed up with the exploration policy stayed on their feet, the others
-      did not; the paper's 13 % gain after 1M steps need not be the same effect. Two seeds a side leave the bootstrap 3 distinct means a side to
-      resample, so its interval is narrow by construction. Likeliest reasons a paper-scale run could
-      differ: 1M steps where this runs 100k, a 10k warm-up where this takes 5k, and the seeds.
+      in all (the paper's is after 1M: 10999 with the warm-up, 9701 without): with the warm-up
+      1987, 2312 and 1321 on seeds 0, 1 and 2; without it 1581 and 1589 on seeds 0 and 1 (seed 2
+      is still to run). Rolled out again (`hx-watch <run id> --episodes 3`, each run's id is in its
+      export), the final policies differ in gait more than in pace: without the warm-up the cheetah
+      runs on its back on both seeds (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9
+      rad); with it, on its feet and nose down on seeds 0 and 1 (`upside_down` 0.00,
+      `pitch_abs_mean` 0.8-1.1 rad) and on its back on seed 2 (`upside_down` 0.99, return 1250-1340).
+      So the margin is a count of flips: the warm-up kept two runs of three on their feet, and the
+      verdict is inconclusive because the third flipped too. The paper's 13 % gain after 1M steps
+      need not be the same effect. Likeliest reasons a paper-scale run could differ: 1M steps where
+      this runs 100k, a 10k warm-up where this takes 5k, and the seeds.
   - id: table2-warmup-sac
     source: Supplement Table 2 (SAC v1 row)
     says: for SAC, a warm-up of random steps gives a better final return than none
@@ -300,9 +301,10 @@ claims:
     than: sac (warm-up)
     published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}
     notes: |
-      **A comparison of gaits.** Ours with its warm-up (1987, 2312) is ahead of SAC with its random
-      warm-up (1226, 1466) on both seeds, but ours' final policies run on their feet and SAC's on
-      their back (table2-warmup-sac), so the margin measures which gait each run settled in. SAC
+      **A comparison of gaits.** Ours with its warm-up (1987, 2312, 1321 on seeds 0-2) is ahead of
+      SAC with its random warm-up (1226, 1466 on seeds 0 and 1), but ours' final policies on seeds
+      0 and 1 run on their feet and SAC's on their back (table2-warmup-sac), as does ours' on seed
+      2, so the margin measures which gait each run settled in. SAC
       without a warm-up ended on its feet at 2191 on seed 0, level with ours, and on its back at
       1150 on seed 1. Two seeds; the reasons of table2-warmup-ours apply.
   - id: chain
