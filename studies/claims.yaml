@@ -253,11 +253,10 @@ claims:
     notes: |
       **What was measured, and what decides it at this budget.** The final return after 100k steps
       in all (the paper's is after 1M: 10999 with the warm-up, 9701 without): with the warm-up
-      1987, 2312 and 1321 on seeds 0, 1 and 2; without it 1581 and 1589 on seeds 0 and 1 (seed 2
-      is still to run). Rolled out again (`hx-watch <run id> --episodes 3`, each run's id is in its
-      export), the final policies differ in gait more than in pace: without the warm-up the cheetah
-      runs on its back on both seeds (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9
-      rad); with it, on its feet and nose down on seeds 0 and 1 (`upside_down` 0.00,
+      1987, 2312 and 1321 on seeds 0, 1 and 2; without it 1581, 1589 and 1689. Rolled out again
+      (`hx-watch <run id> --episodes 3`, each run's id is in its export), the final policies differ
+      in gait more than in pace: without the warm-up the cheetah runs on its back on all three seeds
+      (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9 rad); with it, on its feet and nose down on seeds 0 and 1 (`upside_down` 0.00,
       `pitch_abs_mean` 0.8-1.1 rad) and on its back on seed 2 (`upside_down` 0.99, return 1250-1340).
       So the margin is a count of flips: the warm-up kept two runs of three on their feet, and the
       verdict is inconclusive because the third flipped too. The paper's 13 % gain after 1M steps
