@@ -276,16 +276,18 @@ claims:
     than: sac
     published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
     notes: |
-      **What was measured.** SAC v1 with 5k uniformly random steps before its first update: 1226 and
-      1466 on seeds 0 and 1; without them: 2191 and 1150. The mean is the other way round from the
-      published one (9363 against 7273 after 1M steps) with an interval that includes 0, and the
-      gait explains each seed: both warm-up runs end on the cheetah's back (`hx-watch`:
-      `upside_down` 0.93-0.98 and 0.46-0.85 over three episodes), the runs without it on its feet,
-      nose down, on seed 0 (`upside_down` 0.00, `pitch_abs_mean` 0.7 rad) and on its back on seed 1
-      (0.98). At 100k steps a gait's band of return (on the back about 1150-1650, nose down
-      2000-2500, level 4100-4500 in this study) is the whole of the difference, so the verdict
-      counts flips. The likeliest reasons the paper's result does not show: the budget (100k steps,
-      whose 5k of warm-up are 5 % of them, not 1 %), and the seeds (two; seed 2 to run).
+      **What was measured.** SAC v1 with 5k uniformly random steps before its first update: 1226,
+      1466 and 5180 on seeds 0, 1 and 2; without them: 2191, 1150 and 2185. The mean goes the
+      published way (9363 against 7273 after 1M steps) but the interval spans 0 widely, and the gait
+      explains each seed (`hx-watch <run id> --episodes 3`): with the warm-up, on its back on seeds 0
+      and 1 (`upside_down` 0.93-0.98 and 0.46-0.85 over three episodes) and level on seed 2
+      (`pitch_abs_mean` 0.09 rad, the best run of Table 2's cells); without it, on its feet nose down
+      on seeds 0 and 2 (`pitch_abs_mean` 0.6-0.7 rad) and on its back on seed 1. At 100k steps a
+      gait's band of return (on the back about 1150-1700, nose down 2000-2500, level 3600-5200 in
+      this study) is the whole of the difference, so the verdict counts gaits, and one level run of
+      three decides the mean. The likeliest reasons the paper's result does not show: the budget
+      (100k steps, whose 5k of warm-up are 5 % of them, not 1 %), and the seeds (three, as the
+      paper's, against a spread this wide).
   - id: table2-ours-vs-sac
     source: Supplement Table 2 (SAC v1 row)
     says: with warm-up, ours gives a better final return than SAC
@@ -300,12 +302,13 @@ claims:
     than: sac (warm-up)
     published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}
     notes: |
-      **A comparison of gaits.** Ours with its warm-up (1987, 2312, 1321 on seeds 0-2) is ahead of
-      SAC with its random warm-up (1226, 1466 on seeds 0 and 1), but ours' final policies on seeds
-      0 and 1 run on their feet and SAC's on their back (table2-warmup-sac), as does ours' on seed
-      2, so the margin measures which gait each run settled in. SAC
-      without a warm-up ended on its feet at 2191 on seed 0, level with ours, and on its back at
-      1150 on seed 1. Two seeds; the reasons of table2-warmup-ours apply.
+      **A comparison of gaits.** Ours with its warm-up ends at 1987, 2312 and 1321 on seeds 0-2
+      (nose down, nose down, on its back); SAC with its random warm-up at 1226, 1466 and 5180 (on
+      its back, on its back, level). Ours is ahead on two seeds of three and far behind on the
+      third, so the mean favours SAC (-750) with an interval from -3084 to +898: inconclusive. No
+      ours run of Table 2 reached the level gait that one SAC run, every PSNE run and every
+      RND-bonus run did (fig2a-halfcheetah), which is where the next seeds, or a longer budget,
+      would decide it. The reasons of table2-warmup-ours apply.
   - id: chain
     source: Supplement, toy chain environment
     says: on the 40-state chain ours tries every transition in fewer episodes than max and disagreement
