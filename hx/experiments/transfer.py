@@ -26,6 +26,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
+from hx.envs.coverage import BinCoverage
 from hx.core.rng_state import set_env_rng_state
 from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
@@ -55,7 +56,7 @@ class Evaluations(BaseCallback):
     the share of those steps the cheetah spent on its back."""
 
     def __init__(self, env: gym.Env, *, every: int, episodes: int, offset: int, total: int, seed: int,
-                 mlflow_run: Run, metric: Callable[[], Any] | None = None) -> None:
+                 mlflow_run: Run, metric: Callable[[], BinCoverage] | None = None) -> None:
         super().__init__()
         self.env, self.every, self.episodes, self.metric = env, every, episodes, metric
         self.offset, self.total, self.seed, self.mlflow_run = offset, total, seed, mlflow_run
@@ -70,7 +71,7 @@ class Evaluations(BaseCallback):
                                       observe=metric.update if metric is not None else None)))
         self.steps.append(step)
         self.returns.append(mean)
-        extra = metric.extra_values() if metric is not None and hasattr(metric, "extra_values") else {}
+        extra = metric.extra_values() if metric is not None else {}
         self.mlflow_run.log_metrics({"eval/return": mean, **{f"eval/{k}": float(v) for k, v in extra.items()}},
                                     step=step)
         self.bar.set_postfix(eval_return=f"{mean:.1f}")
