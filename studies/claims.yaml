@@ -214,29 +214,32 @@ claims:
     best: ours
     over: [rnd_bonus, psne, sac]
     notes: |
-      **Contradicted against RND's bonus and PSNE, at two seeds; what was measured.** The final
-      return after 100k steps, seeds 0 and 1: ours (10k steps of exploration, a 5k warm-up with its
-      policy, then SAC v1 on the task) 1987 and 2312 (and 1321, on its back, on seed 2); SAC (5k random steps, then SAC v1) 1226 and
-      1466; PSNE 4457 and 5135; RND's bonus 4186 and 3697. Ours is ahead of SAC and well behind PSNE and RND's bonus, the opposite of the
-      supplement's figure for those two. The final policies' gaits, three episodes each
-      (`hx-watch <run id> --episodes 3`; the run ids are in the exports):
+      **Contradicted against RND's bonus and PSNE, inconclusive against SAC; what was measured.**
+      The final return after 100k steps, seeds 0, 1 and 2: ours (10k steps of exploration, a 5k
+      warm-up with its policy, then SAC v1 on the task) 1987, 2312 and 1321; SAC (5k random steps,
+      then SAC v1) 1226, 1466 and 5180; PSNE 4457, 5135 and 3029; RND's bonus 4186, 3697 and 4659.
+      Ours is well behind PSNE and RND's bonus on every seed, the opposite of the supplement's
+      figure for those two, and ahead of SAC on two seeds of three. The final policies' gaits,
+      three episodes each (`hx-watch <run id> --episodes 3`; the run ids are in the exports):
 
       | run | final return | `upside_down` | `pitch_abs_mean` (rad) |
       |---|---|---|---|
-      | ours, seeds 0 / 1 | 1987 / 2312 | 0.00 / 0.00 | 0.85 / 1.05 |
-      | sac, seeds 0 / 1 | 1226 / 1466 | 0.95 / 0.66 | 2.79 / 2.00 |
-      | psne, seeds 0 / 1 | 4457 / 5135 | 0.00 / 0.00 | 0.07 / 0.09 |
-      | rnd_bonus, seeds 0 / 1 | 4186 / 3697 | 0.00 / 0.00 | 0.11 / 0.17 |
+      | ours, seeds 0 / 1 / 2 | 1987 / 2312 / 1321 | 0.00 / 0.00 / 0.99 | 0.85 / 1.05 / 2.87 |
+      | sac, seeds 0 / 1 / 2 | 1226 / 1466 / 5180 | 0.95 / 0.66 / 0.00 | 2.79 / 2.00 / 0.09 |
+      | psne, seeds 0 / 1 / 2 | 4457 / 5135 / 3029 | 0.00 / 0.00 / 0.76 | 0.07 / 0.09 / 2.27 |
+      | rnd_bonus, seeds 0 / 1 / 2 | 4186 / 3697 / 4659 | 0.00 / 0.00 / 0.00 | 0.11 / 0.17 / 0.13 |
 
-      Every PSNE and RND-bonus run runs level; no ours or SAC run does (ours nose down, SAC mostly
-      on its back). The likeliest reasons: (1) the learner (docs/fidelity.md, "PSNE's and RND's
-      bonus's learner"): hx's PSNE and RND's bonus are SAC v1 with noise on the actor's weights or
-      a bonus on the reward, where the supplement ran the authors' DDPG and PPO codes (and could not
-      recover PSNE's published results), so they are likely stronger baselines here than in the
-      supplement; what their exploration adds to SAC shows against SAC's own runs, which ended
-      on their back. (2) The budget: ours trains on the task reward from step 15k, the others from
-      step 5k, but that is not the gap: PSNE's seed 0 was at 4280 by step 85k. (3) The seeds: two of
-      three (seed 2 to run), though both margins are wider than either side's spread.
+      Every run but PSNE's seed 2 falls in one of the gait bands of Table 2's notes (on its back,
+      nose down, level); the level gait (3600-5200) is reached by every RND-bonus run, two PSNE runs
+      and one SAC run, never by ours, which ends nose down or on its back. PSNE's seed 2 is unsteady: its last evaluation gave 3029, the three
+      episodes above 770-2240, flipping partway through each. The likeliest reasons: (1) the learner
+      (docs/fidelity.md, "PSNE's and RND's bonus's learner"): hx's PSNE and RND's bonus are SAC v1
+      with noise on the actor's weights or a bonus on the reward, where the supplement ran the
+      authors' DDPG and PPO codes (and could not recover PSNE's published results), so they are
+      likely stronger baselines here than in the supplement. (2) The budget: ours trains on the
+      task reward from step 15k, the others from step 5k, but that is not the gap: PSNE's seed 0 was
+      at 4280 by step 85k. (3) Against SAC, the seeds: three, whose gaits split the runs into bands
+      1000-4000 apart, so the interval (-3084 to +898) is wide.
   - id: table2-warmup-ours
     source: Supplement Table 2 (SAC v1 row)
     says: for ours, the warm-up with the exploration policy gives a better final return than transferring the weights alone
