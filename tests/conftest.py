@@ -10,6 +10,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from hx import config_dir
+from store_template import seed_store
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -27,10 +28,13 @@ def compose_cfg():
 
 @pytest.fixture
 def hx_run(tmp_path):
-    """hx_run(*overrides, multirun=False) runs the real `hx-run` into tmp_path/mlflow.db."""
+    """hx_run(*overrides, multirun=False) runs the real `hx-run` into tmp_path/mlflow.db (a copied empty
+    store, tests/store_template.py, when the run must succeed; a refusal's test sees no store made)."""
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
 
     def _run(*overrides: str, multirun: bool = False, check: bool = True):
+        if check and "dry_run=true" not in overrides:  # a run that must succeed opens the store anyway
+            seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
         args = [sys.executable, "-m", "hx.cli"]
         if multirun:
             args += ["-m", f"hydra.sweep.dir={tmp_path / 'multirun'}"]

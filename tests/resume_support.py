@@ -13,6 +13,8 @@ from pathlib import Path
 
 from mlflow.tracking import MlflowClient
 
+from store_template import seed_store
+
 # Long enough that the kill lands before the end, short enough for the suite: checkpoints at every
 # episode end (the chain's episodes are 49 steps; acrobot's are cut to 40).
 CASES = {
@@ -29,6 +31,7 @@ FIRST_CHECKPOINT_AFTER = {"transfer": 300}  # kill only after a checkpoint of th
 
 
 def _command(tmp: Path, run_dir: str, overrides: list[str]) -> list[str]:
+    seed_store(tmp / "mlflow.db", cwd=tmp)  # every case's first run opens its store
     return [sys.executable, "-m", "hx.cli", f"hydra.run.dir={tmp / run_dir}",
             f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}", *overrides]
 

@@ -15,6 +15,7 @@ from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.sac_reward import RewardMeans
 from hx.policies.sb3_logging import DumpWhenDue, MLflowOutputFormat, TrainLog
 from hx.cli.validation import validate
+from store_template import seed_store
 
 HAS_MOVIEPY = importlib.util.find_spec("moviepy") is not None
 
@@ -105,7 +106,7 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
     from hx.run.job import Job
     from hx.run.lifecycle import run_tracked
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     monkeypatch.chdir(tmp_path)
     video = ["experiment.video=true", "experiment.video_length=5"] if HAS_MOVIEPY else []
     cfg = compose_cfg(["env=halfcheetah", "method=disagreement", "scale=smoke", f"tracking.uri={uri}",

@@ -11,6 +11,7 @@ from hx.core.config import ConfigError
 from hx.run.job import Job
 from hx.run.lifecycle import run_tracked
 from hx.cli.validation import validate
+from store_template import seed_store
 
 ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
 METHODS = ["ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "random"]
@@ -21,7 +22,7 @@ ENV_COUNT_METRIC = {"acrobot": "angle_bins_visited", "antmaze": "cells_visited",
 @pytest.fixture
 def explore(compose_cfg, tmp_path, monkeypatch):
     """explore(*overrides) -> (MlflowClient, the run) after an in-process hx run into tmp_path."""
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
 

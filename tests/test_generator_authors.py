@@ -17,6 +17,7 @@ from hx.core.config import ConfigError
 from hx.models import Generator, ensemble_forward
 from hx.models.svgd import paired_direction, svgd_direction
 from hx.cli.validation import validate
+from store_template import seed_store
 
 AUTHORS = dict(z_dim=32, generator_hidden=[16], z_sharing="shared", generator_activation="leaky_relu",
                generator_bias=False, generator_init="orthogonal", activation="leaky_relu", svgd="paired",
@@ -245,7 +246,7 @@ def test_the_preset_explores_acrobot_at_smoke_scale(compose_cfg, tmp_path, monke
     from hx.run.job import Job
     from hx.run.lifecycle import run_tracked
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
     cfg = compose_cfg(["env=acrobot", "method=ours", "model=generator_authors", "scale=smoke",

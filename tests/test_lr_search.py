@@ -17,6 +17,7 @@ from hx.tune import study as st  # noqa: E402
 from hx.tune.plan import make_plan  # noqa: E402
 from hx.tune.score import objective  # noqa: E402
 from hx.tune.space import parse_space  # noqa: E402
+from store_template import seed_store  # noqa: E402
 
 # The chain at its smallest: one 19-step episode per job, the fastest model-based methods.
 SMALL = ("experiment=lr_search", "scale=smoke", "env=chain", "env.n_states=10", "experiment.episodes=1",
@@ -39,7 +40,7 @@ def children(client, parent_id: str) -> list:
 def test_lr_search_nests_trials_under_the_sweep_and_resumes(tmp_path):
     from mlflow.tracking import MlflowClient
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     first = hx(tmp_path, "-m", *SMALL, "hydra.sweeper.n_trials=1", f"hydra.sweep.dir={tmp_path / 'sweep1'}",
                f"tracking.uri={uri}")
     storage = f"sqlite:///{tmp_path / 'optuna.db'}"  # beside the MLflow store

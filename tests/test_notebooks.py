@@ -21,6 +21,7 @@ from jupyter_client.manager import AsyncKernelManager
 from nbclient import NotebookClient
 
 from hx.analysis import paper
+from store_template import seed_store
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "analysis"
@@ -40,7 +41,7 @@ KERNEL = "hx-test-python"
 def sweeps(tmp_path_factory):
     """(uri, {sweep name: parent run id}) of a store holding the three slices."""
     tmp = tmp_path_factory.mktemp("notebook-store")
-    uri = f"sqlite:///{tmp / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp / 'mlflow.db')}"
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
     parents = {}
     for name, overrides in SWEEPS.items():

@@ -14,9 +14,11 @@ from mlflow.tracking import MlflowClient
 
 from hx import api
 from hx.models.artifact import MODEL_FILE, load_learners, predict, save_learners
+from store_template import seed_store
 
 
 def _hx_run(tmp, *args: str, run_dir: str = "run") -> subprocess.CompletedProcess:
+    seed_store(tmp / "mlflow.db")  # every call here logs a run
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
     where = [f"hydra.sweep.dir={tmp / run_dir}"] if args and args[0] == "-m" else [f"hydra.run.dir={tmp / run_dir}"]
     return subprocess.run([sys.executable, "-m", "hx.cli", *args, f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}",

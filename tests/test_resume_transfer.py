@@ -9,6 +9,7 @@ import sys
 import time
 
 from resume_support import _children, _env, _histories, sigkill_then_rerun
+from store_template import seed_store
 
 
 def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, reference):
@@ -22,7 +23,7 @@ def test_submitit_requeues_a_preempted_job_and_it_resumes_into_the_same_run(tmp_
     episodes = 60
     args = [sys.executable, "-m", "hx.cli", "-m", "hydra/launcher=submitit_local", "scale=smoke",
             f"experiment.episodes={episodes}", "experiment.stop_when_complete=false", "checkpoint.every=0",
-            f"hydra.sweep.dir={tmp_path / 'sweep'}", f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"]
+            f"hydra.sweep.dir={tmp_path / 'sweep'}", f"tracking.uri=sqlite:///{seed_store(tmp_path / 'mlflow.db')}"]
     sweep = subprocess.Popen(args, cwd=tmp_path, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                              text=True)
     jobs, deadline = tmp_path / "sweep" / ".submitit", time.time() + 300

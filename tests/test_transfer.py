@@ -16,6 +16,7 @@ from hx.run.lifecycle import run_tracked
 from hx.policies.sac_agent import SACSettings, make_sac
 from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
 from hx.cli.validation import validate
+from store_template import seed_store
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
 
@@ -63,7 +64,7 @@ def test_evaluation_replays_the_same_episodes():
 
 @pytest.fixture
 def transfer(compose_cfg, tmp_path, monkeypatch):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     monkeypatch.chdir(tmp_path)
 
     def _transfer(*overrides):
