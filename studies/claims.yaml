@@ -259,8 +259,9 @@ claims:
       1987, 2312 and 1321 on seeds 0, 1 and 2; without it 1581, 1589 and 1689. Rolled out again
       (`hx-watch <run id> --episodes 3`, each run's id is in its export), the final policies differ
       in gait more than in pace: without the warm-up the cheetah runs on its back on all three seeds
-      (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9 rad); with it, on its feet and nose down on seeds 0 and 1 (`upside_down` 0.00,
-      `pitch_abs_mean` 0.8-1.1 rad) and on its back on seed 2 (`upside_down` 0.99, return 1250-1340).
+      (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9 rad); with it, on its feet and
+      nose down on seeds 0 and 1 (`upside_down` 0.00, `pitch_abs_mean` 0.8-1.1 rad) and on its back
+      on seed 2 (`upside_down` 0.99, return 1250-1340).
       So the margin is a count of flips: the warm-up kept two runs of three on their feet, and the
       verdict is inconclusive because the third flipped too. The paper's 13 % gain after 1M steps
       need not be the same effect. Likeliest reasons a paper-scale run could differ: 1M steps where
@@ -309,7 +310,7 @@ claims:
       (nose down, nose down, on its back); SAC with its random warm-up at 1226, 1466 and 5180 (on
       its back, on its back, level). Ours is ahead on two seeds of three and far behind on the
       third, so the mean favours SAC (-750) with an interval from -3084 to +898: inconclusive. No
-      ours run of Table 2 reached the level gait that one SAC run, every PSNE run and every
+      ours run of Table 2 reached the level gait that one SAC run, two PSNE runs and every
       RND-bonus run did (fig2a-halfcheetah), which is where the next seeds, or a longer budget,
       would decide it. The reasons of table2-warmup-ours apply.
   - id: chain
