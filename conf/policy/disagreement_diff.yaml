@@ -4,6 +4,9 @@
 # from `batch_size` real states of the buffer (docs/methods.md section 3). The actor's sizes and
 # learning rate are the method's Table 1 row (conf/sac), so experiment=transfer copies it as it
 # copies sac_imagination's. A scale preset may size the schedule under scale.diff.{updates,batch_size}.
+defaults:
+  - reward_norm: none          # the reward as given; return_std: scale-free (conf/policy/reward_norm)
+  - _self_
 _target_: hx.policies.disagreement_diff.DifferentiableDisagreement
 _partial_: true                # spaces, model, reward and device come from the run
 name: disagreement_diff

@@ -5,6 +5,7 @@
 # below are MAX's by default (docs/fidelity.md has the source and the other value of each).
 defaults:
   - agent: max                # MAX's agent: normalized states, actor penalty, clipping (conf/policy/agent)
+  - reward_norm: none          # the intrinsic reward as given; return_std: scale-free (conf/policy/reward_norm)
   - _self_
 _target_: hx.policies.sac_imagination.ImaginationSAC
 _partial_: true                # spaces, model, reward and device come from the run

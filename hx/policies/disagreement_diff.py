@@ -40,6 +40,7 @@ from hx.policies.sac_agent import SACSettings, make_sac, save_agent
 from hx.policies.sac_state import agent_state, load_agent_state
 from hx.policies.sb3_logging import TrainLog
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.normalization import RewardNorm
 
 # The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
 # so it is much smaller than Table 1's alpha = 0.02: enough to keep log_std off its floor, small
@@ -63,6 +64,11 @@ class DifferentiableDisagreement(ExplorationPolicy):
         entropy_coef: weight of ``log pi(a|s)`` in the loss (a bonus on entropy); 0 disables it.
         normalize_states: the actor reads states normalized with the model's normalizer, as it is at
             each refit (as MAX's agents do, hx.policies.explore_sac); False: raw states.
+        reward_norm: how the reward is scaled in the loss (:class:`RewardNorm` or a mapping of its
+            fields): ``kind=none`` (the default) as the reward gives it; ``return_std`` divided by the
+            running std of the rollouts' summed rewards (each start state's rollout is one whole return:
+            there is no stream to carry between gradient steps), so that the entropy weight faces a
+            reward of unit scale. None: ``none``.
         seed: seeds the draws of start states and followed models, and the action space.
         device: torch device of the actor.
         train_log: where the actor's loss goes (``sac/explore/actor_loss`` and ``n_updates``, at the
@@ -74,7 +80,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
     PARAMS: ClassVar[Mapping[str, Rule]] = {
         "updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
         "normalize_states": Flag(), "seed": Int(0)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"sac": SACSettings}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"sac": SACSettings, "reward_norm": RewardNorm}
 
     @classmethod
     def check_choices(cls, name: str, *, reward_cls: type[IntrinsicReward] | None, **picked) -> None:
@@ -86,7 +92,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  updates: int = 100, batch_size: int = 256, horizon: int = 1,
-                 entropy_coef: float = DEFAULT_ENTROPY_COEF, normalize_states: bool = True, seed: int = 0,
+                 entropy_coef: float = DEFAULT_ENTROPY_COEF, normalize_states: bool = True,
+                 reward_norm: RewardNorm | Mapping | None = None, seed: int = 0,
                  device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("policy=disagreement_diff differentiates an intrinsic reward through a "
@@ -98,6 +105,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
         self.check_params(dict(updates=updates, batch_size=batch_size, horizon=horizon, entropy_coef=entropy_coef,
                                normalize_states=normalize_states))
         self.normalize_states = bool(normalize_states)
+        self.normalizer = RewardNorm.create(reward_norm).make()  # None: the reward as given
         if not isinstance(action_space, spaces.Box) or not np.all(np.isfinite(action_space.low)) \
                 or not np.all(np.isfinite(action_space.high)):
             raise ValueError(f"policy=disagreement_diff needs a bounded Box action space, got {action_space}")
@@ -169,6 +177,9 @@ class DifferentiableDisagreement(ExplorationPolicy):
         for _ in range(self.updates):
             idx = torch.randint(obs.shape[0], (self.batch_size,), generator=self.generator)
             rewards, log_probs, total = self.objective(models, obs[idx.to(obs.device)])
+            if self.normalizer is not None:  # this step's returns enter the moments, then divide
+                self.normalizer.observe_values(total)
+                total = total / self.normalizer.divisor()
             loss = -total.mean() + self.entropy_coef * log_probs.mean()
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
@@ -192,13 +203,16 @@ class DifferentiableDisagreement(ExplorationPolicy):
         """The actor and its optimizer (inside the SB3 agent), the update count, the draws."""
         return {"agent": agent_state(self.agent), "n_updates": self.n_updates,
                 "generator": generator_state(self.generator),
-                "action_space": generator_state(self.action_space.np_random)}
+                "action_space": generator_state(self.action_space.np_random),
+                "reward_norm": None if self.normalizer is None else self.normalizer.get_state()}
 
     def set_state(self, state: dict) -> None:
         load_agent_state(self.agent, state["agent"])
         self.n_updates = int(state["n_updates"])
         set_generator_state(self.generator, state["generator"])
         set_generator_state(self.action_space.np_random, state["action_space"])
+        if self.normalizer is not None and state.get("reward_norm") is not None:
+            self.normalizer.set_state(state["reward_norm"])  # a checkpoint of older code has none: fresh
 
     def save(self, path: Path) -> Path | None:
         """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""

@@ -19,6 +19,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from hx.models.sampled_models import SampledModels
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.normalization import ReturnNormalizer
 
 
 NEXT_STATES = ("sample", "mean")
@@ -44,11 +45,14 @@ class ImaginationVecEnv(VecEnv):
             ``"mean"`` (some versions of the authors' imagination, ``imagination.py`` at 157a7b4):
             every actor steps to the mean over the sampled models' (mean) predictions.
         seed: seeds the draws of start states, of the followed model and of sampled next states.
+        normalizer: with one, every imagined actor is a stream of :class:`ReturnNormalizer` and the
+            rewards handed to SB3 are divided by its running return std (``policy.reward_norm``);
+            None: rewards as the reward gives them.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, *, n_actors: int,
                  horizon: int, reward_scale: float = 1.0, next_state: str = "sample", follow: str = "member",
-                 seed: int = 0) -> None:
+                 seed: int = 0, normalizer: ReturnNormalizer | None = None) -> None:
         if n_actors < 1 or horizon < 1:
             raise ValueError(f"n_actors and horizon must be >= 1, got {n_actors}, {horizon}")
         if next_state not in NEXT_STATES:
@@ -61,6 +65,7 @@ class ImaginationVecEnv(VecEnv):
         super().__init__(n_actors, observation_space, action_space)
         self.horizon = int(horizon)
         self.reward_scale = float(reward_scale)
+        self.normalizer = normalizer
         self.generator = torch.Generator().manual_seed(int(seed))
         self.action_space.seed(int(seed))
         self.models: SampledModels | None = None
@@ -152,6 +157,9 @@ class ImaginationVecEnv(VecEnv):
         reward = torch.nan_to_num(reward, nan=0.0, posinf=0.0, neginf=0.0)
         self._reward_sum += float(reward.sum())
         self._reward_count += reward.shape[0]
+        if self.normalizer is not None:  # each actor's discounted return enters the moments first
+            self.normalizer.observe_stream(reward)
+            reward = reward / self.normalizer.divisor()
         reward = reward * self.reward_scale
         self.t += 1
         obs = next_state.cpu().numpy().astype(np.float32)

@@ -37,6 +37,7 @@ from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, real_r
 from hx.policies.sac_state import agent_state, load_agent_state, replay_of
 from hx.policies.sb3_logging import TrainLog
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.normalization import RewardNorm, discounted_returns
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
 STARTS = ("current", "buffer")
@@ -77,6 +78,10 @@ class ImaginationSAC(ExplorationPolicy):
         real_transitions: ``"all"`` (MAX): the reactive updates sample every real transition;
             ``"whole_rows"``: only the first ``n_actors * (N // n_actors)`` of them, which is what
             fits the imagination replay's rows (the newest N mod n_actors are dropped).
+        reward_norm: how the intrinsic reward is scaled before SAC sees it (:class:`RewardNorm` or a
+            mapping of its fields): ``kind=none`` (the default) as the reward gives it; ``return_std``
+            divided by the running std of each imagined actor's discounted return, kept for the whole
+            run (the real relabelled rewards are divided by the same value). None: ``none``.
         seed: seeds the imagination's draws and the action space.
         device: torch device of the agent.
         train_log: where SAC's training diagnostics go (``sac/explore/*``, logged at the end of a
@@ -92,7 +97,8 @@ class ImaginationSAC(ExplorationPolicy):
         "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
         "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "follow": OneOf(*FOLLOW),
         "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings}
+    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings,
+                                                     "reward_norm": RewardNorm}
 
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box, model: DynamicsModel,
                  reward: IntrinsicReward, sac: SACSettings | Mapping | None = None, n_actors: int = 128,
@@ -100,8 +106,8 @@ class ImaginationSAC(ExplorationPolicy):
                  real_updates: int = 100, fresh_agent: bool = True, start: str = "current", reset_replay: bool = True,
                  deterministic: bool = True, resample: str = "step", retrain_each_episode: bool = True,
                  next_state: str = "sample", follow: str = "member", agent: AgentTerms | Mapping | None = None,
-                 real_transitions: str = "all", seed: int = 0, device: torch.device | str = "cpu",
-                 train_log: TrainLog | None = None) -> None:
+                 real_transitions: str = "all", reward_norm: RewardNorm | Mapping | None = None, seed: int = 0,
+                 device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("sac_imagination needs a dynamics model and an intrinsic reward "
                              "(pick method=ours|max|disagreement|icm, or policy=sac_reward)")
@@ -111,6 +117,7 @@ class ImaginationSAC(ExplorationPolicy):
                  next_state=next_state, follow=follow, real_transitions=real_transitions)
         )
         self.terms = AgentTerms.create(agent)
+        self.normalizer = RewardNorm.create(reward_norm).make()  # None: rewards as given
         self.real_transitions = real_transitions
         self.start, self.resample = start, resample
         self.reset_replay, self.deterministic = bool(reset_replay), bool(deterministic)
@@ -123,7 +130,7 @@ class ImaginationSAC(ExplorationPolicy):
         self.device = torch.device(device)
         self.venv = ImaginationVecEnv(observation_space, action_space, n_actors=n_actors, horizon=horizon,
                                       reward_scale=self.settings.reward_scale, next_state=next_state, follow=follow,
-                                      seed=seed)
+                                      seed=seed, normalizer=self.normalizer)
         self.action_space = action_space
         self.agent: SAC | None = None
         self.updates = 0
@@ -164,9 +171,11 @@ class ImaginationSAC(ExplorationPolicy):
         obs, act, next_obs = buffer.tensors()
         stats: dict[str, float] = {}
         if self.real_updates > 0 and obs.shape[0] > 0:
-            rewards = self.relabel(obs, act, next_obs) * self.settings.reward_scale
+            raw = self.relabel(obs, act, next_obs)  # (N,)
+            rewards = (raw if self.normalizer is None else raw / self._divisor(raw)) * self.settings.reward_scale
             self._train_on_real(*(t.cpu().numpy() for t in (obs, act, rewards, next_obs)))
-            stats["real_reward"] = float(rewards.mean()) / self.settings.reward_scale
+            stats["real_reward"] = (float(rewards.mean()) / self.settings.reward_scale if self.normalizer is None
+                                    else float(raw.mean()))  # unscaled, unnormalized
         if self.reset_replay:
             replay_of(self.agent).reset()
         starts = (
@@ -186,6 +195,15 @@ class ImaginationSAC(ExplorationPolicy):
         stats["imagined_nonfinite"] = self.venv.nonfinite_fraction()
         self.updates += 1
         return stats
+
+    def _divisor(self, relabelled: torch.Tensor) -> float:
+        """What the relabelled real rewards (N,) are divided by under ``reward_norm=return_std``: the
+        running return std, which, before any imagined step, starts from the real buffer read as one
+        stream in the order it was collected."""
+        assert self.normalizer is not None  # only called with one
+        if not self.normalizer.observed:
+            self.normalizer.observe_values(discounted_returns(relabelled, self.normalizer.gamma))
+        return self.normalizer.divisor()
 
     def _train_on_real(self, obs: np.ndarray, act: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray) -> None:
         """``real_updates`` gradient steps on the relabelled real transitions (N, ...). With
@@ -221,6 +239,7 @@ class ImaginationSAC(ExplorationPolicy):
             "updates": self.updates,
             "imagination": generator_state(self.venv.generator),
             "action_space": generator_state(self.action_space.np_random),
+            "reward_norm": None if self.normalizer is None else self.normalizer.get_state(),
         }
 
     def set_state(self, state: dict) -> None:
@@ -232,6 +251,8 @@ class ImaginationSAC(ExplorationPolicy):
             self.agent = agent
         set_generator_state(self.venv.generator, state["imagination"])
         set_generator_state(self.action_space.np_random, state["action_space"])
+        if self.normalizer is not None and state.get("reward_norm") is not None:
+            self.normalizer.set_state(state["reward_norm"])  # a checkpoint of older code has none: fresh
 
     def save(self, path: Path) -> Path | None:
         """Save the agent as an SB3 zip (loadable with ``stable_baselines3.SAC.load``); None if untrained."""
