@@ -144,3 +144,39 @@ def test_the_method_preset_picks_ensemble_variance_and_the_policy(compose_cfg):
     p = cfg.policy
     assert (p.updates, p.batch_size, p.horizon, p.entropy_coef) == (100, 256, 1, 1e-3)
     assert list(p.sac.hidden_sizes) == [256, 256]  # Table 1's actor, transferable
+
+
+def test_the_aligned_ablation_trains_at_the_current_state_and_acts_with_the_mean():
+    model, buffer = fitted()
+    here = buffer.tensors()[0][7].numpy()  # (d,) the real state the actor acts from next
+    policy = policy_for(model, updates=40, start="current", deterministic=True)
+    models = model.sample()
+    before_here = mean_reward(policy, models, torch.as_tensor(here)[None])
+    policy.update(buffer, here)
+    assert mean_reward(policy, models, torch.as_tensor(here)[None]) > before_here  # ascended at that state
+    first, second = policy.act(here), policy.act(here)
+    np.testing.assert_array_equal(first, second)  # the mean action: no sampling
+    sampled = policy_for(model, updates=1)
+    sampled.update(buffer, here)
+    assert not np.array_equal(sampled.act(here), sampled.act(here))  # the default samples
+    with pytest.raises(ValueError, match="start=current needs the current real state"):
+        policy.update(buffer, None)
+
+
+def test_the_small_scale_gives_the_actor_the_sac_methods_share_of_its_paper_budget(compose_cfg):
+    small = compose_cfg(["env=acrobot", "method=disagreement_diff", "scale=small"]).policy
+    paper = compose_cfg(["env=acrobot", "method=disagreement_diff", "scale=paper"]).policy
+    sac_small = compose_cfg(["env=acrobot", "method=ours", "scale=small"])
+    sac_paper = compose_cfg(["env=acrobot", "method=ours", "scale=paper"])
+
+    def per_retraining(cfg):
+        p = cfg.policy  # a fresh agent's first random_episodes act at random, so they train nothing
+        trained = p.episodes - (p.random_episodes if p.fresh_agent else 0)
+        return p.real_updates + trained * p.updates_per_episode
+
+    refits_small = 10_000 // sac_small.model.fit.every
+    refits_paper = 10_000 // sac_paper.model.fit.every
+    sac_share = per_retraining(sac_small) * refits_small / (per_retraining(sac_paper) * refits_paper)
+    diff_share = small.updates * refits_small / (paper.updates * refits_paper)
+    assert diff_share == pytest.approx(sac_share, rel=0.05)
+    assert small.batch_size == paper.batch_size

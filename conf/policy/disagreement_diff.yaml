@@ -16,4 +16,6 @@ batch_size: ${oc.select:scale.diff.batch_size,256}  # real start states per grad
 horizon: 1                     # imagined steps per start state (>1: sum of rewards along the rollout)
 entropy_coef: 1.0e-3           # weight of log pi(a|s) in the loss; small: it faces a one-step reward
 normalize_states: true         # the actor reads states normalized by the model's normalizer (as MAX's agents)
+start: buffer                  # buffer: start states drawn from the whole buffer (Pathak et al.); current: all at the real state (as the SAC agent)
+deterministic: false           # false: act with a sampled action (Pathak et al.); true: the mean action (as the SAC agent)
 seed: ${seed}

@@ -32,7 +32,7 @@ from gymnasium import spaces
 from hx.core.buffer import TransitionBuffer
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.core.params import Declared, Flag, Int, Num, Rule, refuse
+from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, refuse
 from hx.policies.base import ExplorationPolicy
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.explore_sac import set_state_normalization
@@ -46,6 +46,7 @@ from hx.rewards.normalization import RewardNorm
 # so it is much smaller than Table 1's alpha = 0.02: enough to keep log_std off its floor, small
 # next to the variance reward of a model that still disagrees.
 DEFAULT_ENTROPY_COEF = 1e-3
+STARTS = ("buffer", "current")
 
 
 class DifferentiableDisagreement(ExplorationPolicy):
@@ -64,6 +65,13 @@ class DifferentiableDisagreement(ExplorationPolicy):
         entropy_coef: weight of ``log pi(a|s)`` in the loss (a bonus on entropy); 0 disables it.
         normalize_states: the actor reads states normalized with the model's normalizer, as it is at
             each refit (as MAX's agents do, hx.policies.explore_sac); False: raw states.
+        start: ``"buffer"`` (the default, Pathak et al.'s: the objective is taken at states of the
+            collected data): every gradient step's start states are drawn from the whole buffer;
+            ``"current"``: all ``batch_size`` rows start at the real state the actor acts from next,
+            as the SAC agent's imagination does (``policy.start=current``; the ablation that aligns
+            the two).
+        deterministic: step the real env with the actor's mean action, as the SAC agent does
+            (``policy.deterministic=true``); False (the default): sample from the actor.
         reward_norm: how the reward is scaled in the loss (:class:`RewardNorm` or a mapping of its
             fields): ``kind=none`` (the default) as the reward gives it; ``return_std`` divided by the
             running std of the rollouts' summed rewards (each start state's rollout is one whole return:
@@ -79,7 +87,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
     needs_reason = "differentiates an intrinsic reward through a learned model"
     PARAMS: ClassVar[Mapping[str, Rule]] = {
         "updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
-        "normalize_states": Flag(), "seed": Int(0)}
+        "normalize_states": Flag(), "start": OneOf(*STARTS), "deterministic": Flag(), "seed": Int(0)}
     NESTED: ClassVar[Mapping[str, type[Declared]]] = {"sac": SACSettings, "reward_norm": RewardNorm}
 
     @classmethod
@@ -93,7 +101,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,
                  updates: int = 100, batch_size: int = 256, horizon: int = 1,
                  entropy_coef: float = DEFAULT_ENTROPY_COEF, normalize_states: bool = True,
-                 reward_norm: RewardNorm | Mapping | None = None, seed: int = 0,
+                 reward_norm: RewardNorm | Mapping | None = None, start: str = "buffer",
+                 deterministic: bool = False, seed: int = 0,
                  device: torch.device | str = "cpu", train_log: TrainLog | None = None) -> None:
         if model is None or reward is None:
             raise ValueError("policy=disagreement_diff differentiates an intrinsic reward through a "
@@ -103,7 +112,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
             raise ValueError(f"policy=disagreement_diff ascends a reward of the predictions at (s, pi(s)); "
                              f"{type(reward).__name__} needs the observed next state (use reward=variance|jrd)")
         self.check_params(dict(updates=updates, batch_size=batch_size, horizon=horizon, entropy_coef=entropy_coef,
-                               normalize_states=normalize_states))
+                               normalize_states=normalize_states, start=start, deterministic=deterministic))
+        self.start, self.deterministic = start, bool(deterministic)
         self.normalize_states = bool(normalize_states)
         self.normalizer = RewardNorm.create(reward_norm).make()  # None: the reward as given
         if not isinstance(action_space, spaces.Box) or not np.all(np.isfinite(action_space.low)) \
@@ -159,7 +169,8 @@ class DifferentiableDisagreement(ExplorationPolicy):
 
     def update(self, buffer: TransitionBuffer, state: np.ndarray | None = None) -> dict[str, float]:
         """``updates`` gradient steps of the actor after a refit of the model, from start states
-        drawn from the whole buffer (``state``, the current real state, is not used).
+        drawn from the whole buffer, or all at ``state`` (d,), the real state it acts from next
+        (``start="current"``).
 
         Returns:
             ``{"diff_reward": r}``: the mean reward per imagined step (over the batch and the
@@ -170,13 +181,20 @@ class DifferentiableDisagreement(ExplorationPolicy):
             raise ValueError("disagreement_diff.update needs a non-empty buffer of real states")
         if self.normalize_states:
             set_state_normalization(self.agent, *self.model.state_statistics())
+        current = None
+        if self.start == "current":
+            if state is None:
+                raise ValueError("disagreement_diff with start=current needs the current real state")
+            current = torch.as_tensor(np.asarray(state), dtype=obs.dtype, device=obs.device).reshape(1, -1)
+            current = current.expand(self.batch_size, -1)  # (B, d): every row at the real state
         models = self.model.sample()
         optimizer = self.agent.actor.optimizer
         self.agent.actor.set_training_mode(True)
         last, last_loss = float("nan"), float("nan")
         for _ in range(self.updates):
             idx = torch.randint(obs.shape[0], (self.batch_size,), generator=self.generator)
-            rewards, log_probs, total = self.objective(models, obs[idx.to(obs.device)])
+            starts = obs[idx.to(obs.device)] if current is None else current  # (B, d)
+            rewards, log_probs, total = self.objective(models, starts)
             if self.normalizer is not None:  # this step's returns enter the moments, then divide
                 self.normalizer.observe_values(total)
                 total = total / self.normalizer.divisor()
@@ -193,10 +211,10 @@ class DifferentiableDisagreement(ExplorationPolicy):
         return {"diff_reward": last}
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """A stochastic action of the actor; uniformly random before the first update."""
+        """The actor's action (sampled, or its mean with ``deterministic``); random before the first update."""
         if self.n_updates == 0:
             return self.action_space.sample()
-        action, _ = self.agent.predict(obs, deterministic=False)
+        action, _ = self.agent.predict(obs, deterministic=self.deterministic)
         return action
 
     def get_state(self) -> dict:
