@@ -5,6 +5,7 @@ traceback or its search-path listing."""
 from __future__ import annotations
 
 import difflib
+import inspect
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -69,7 +70,9 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     A group option must be one of the group's yaml files (every value of a sweep is checked).
     Group choices are composed first (a sweep's first value stands for the sweep), so keys that
     exist only under some option (``policy.leaf`` with policy=mcts) are checked against the options
-    actually chosen. Additions (``+key=``), deletions (``~key``) and ``hydra.*`` are Hydra's.
+    actually chosen. An addition (``+key=``) is checked as a plain key is: the class its node builds
+    must take it (:func:`addition_message`). Forced additions (``++key=``), deletions (``~key``) and
+    ``hydra.*`` are Hydra's.
     """
     from hydra import compose, initialize_config_dir
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -86,6 +89,8 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     extra, opaque = _search_dirs(parsed)
     confs = [conf, *extra]
     groups = {p.name for c in confs if c.is_dir() for p in c.iterdir() if p.is_dir()}
+    additions = [o for o in parsed if o.type == OverrideType.ADD and not o.key_or_group.startswith("hydra")
+                 and not o.package and not (o.key_or_group in groups or (conf / o.key_or_group).is_dir())]
     choices, keys = [], []
     for override in parsed:
         name = override.key_or_group
@@ -101,14 +106,14 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
         else:
             keys.append(override)
     static = OmegaConf.load(conf / "config.yaml")  # the keys config.yaml itself sets: no compose needed
-    if all(OmegaConf.select(static, o.key_or_group, default=_ABSENT) is not _ABSENT for o in keys):
+    if not additions and all(OmegaConf.select(static, o.key_or_group, default=_ABSENT) is not _ABSENT for o in keys):
         return None
     try:
         with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
             cfg = compose(config_name="config", overrides=choices)
     except Exception:  # an unknown option: Hydra names it and lists the options
         return None
-    return _missing_key_message(cfg, keys, groups)
+    return _missing_key_message(cfg, keys, groups) or addition_message(cfg, additions)
 
 
 def _missing_key_message(cfg: DictConfig, keys: list, groups: set[str]) -> str | None:
@@ -119,8 +124,104 @@ def _missing_key_message(cfg: DictConfig, keys: list, groups: set[str]) -> str |
             continue
         text = override.input_line
         value = text.split("=", 1)[1] if text and "=" in text else "..."
-        near = difflib.get_close_matches(name, _keys(cfg) + sorted(groups), n=1, cutoff=0.6)
-        hint = f"did you mean {near[0]}={value}?" if near else "`hx-run --cfg job` lists every key"
-        return (f"{name}={value} is not allowed: the config has no key {name!r}; {hint} "
-                f"(+{name}={value} adds a new key)")
+        near = _near(cfg, name, groups)
+        if near:
+            hint = f"did you mean {near[0]}={value}?"
+        elif _reader_takes(cfg, name):  # the class of its node takes it: adding it works
+            hint = f"+{name}={value} adds it"
+        else:
+            hint = "`hx-run --cfg job` lists every key"
+        return f"{name}={value} is not allowed: the config has no key {name!r}; {hint}"
+    return None
+
+
+def _near(cfg: DictConfig, name: str, groups: set[str]) -> list[str]:
+    """The key nearest ``name`` that can be set to a value: a sibling (same parent) whose value is not
+    a mapping, or, when the parent itself is not in the config (``modle.lr``), any such key."""
+    parent, _, leaf = name.rpartition(".")
+    node = OmegaConf.select(cfg, parent, default=None) if parent else cfg
+    if isinstance(node, DictConfig):
+        siblings = [str(k) for k in node.keys() if not isinstance(node._get_node(k), DictConfig)]
+        near = difflib.get_close_matches(leaf, siblings + ([] if parent else sorted(groups)), n=1, cutoff=0.6)
+        return [f"{parent}.{near[0]}" if parent else near[0]] if near else []
+    values = [k for k in _keys(cfg) if not isinstance(OmegaConf.select(cfg, k), DictConfig)]
+    return difflib.get_close_matches(name, values, n=1, cutoff=0.6)
+
+
+def _takes(cls: type) -> set[str]:
+    """The keyword parameters with a default that ``cls`` is made with: its constructor's, and its
+    bases' where a constructor passes ``**kwargs`` on, and the mappings it declares (``NESTED``).
+    Parameters without a default are the run's to pass (spaces, dims), not the config's."""
+    names = set(getattr(cls, "NESTED", {}))
+    for klass in cls.__mro__:
+        init = vars(klass).get("__init__")
+        if init is None or klass is object:
+            continue
+        params = inspect.signature(init).parameters.values()
+        names |= {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+                  and p.default is not p.empty}
+        if not any(p.kind is p.VAR_KEYWORD for p in params):
+            break
+    return names
+
+
+def _reader(cfg: DictConfig, parent: str) -> type | None:
+    """The class that reads the keys of the node at ``parent`` (a dotted path; "" the root): the class
+    the node builds (``_target_``; the env's ``entry_point``) or a mapping a class declares
+    (``model.fit``: the refit schedule); None when nothing takes keys the node does not already have."""
+    from hydra.utils import get_class
+
+    node, cls = cfg, None
+    for part in parent.split(".") if parent else ():
+        child = node.get(part)
+        if not isinstance(child, DictConfig):
+            return None
+        nested = getattr(cls, "NESTED", {}).get(part)
+        target = child.get("_target_") or str(child.get("entry_point") or "").replace(":", ".") or None
+        cls = nested if nested is not None else (get_class(target) if target else None)
+        node = child
+    return cls
+
+
+def _direct_keys(cfg: DictConfig, parent: str) -> set[str]:
+    node = OmegaConf.select(cfg, parent) if parent else cfg
+    return {str(k) for k in node.keys()} if isinstance(node, DictConfig) else set()
+
+
+def _reader_takes(cfg: DictConfig, name: str) -> bool:
+    parent, _, leaf = name.rpartition(".")
+    try:
+        cls = _reader(cfg, parent)
+    except Exception:  # a class that cannot be imported: validation says so later
+        return False
+    return cls is not None and leaf in _takes(cls)
+
+
+def addition_message(cfg: DictConfig, additions: list) -> str | None:
+    """The message for the first addition (``+key=value``) that nothing would read, else None: the
+    key must be a parameter that the class of its node (``model``: the model's class) takes and its
+    yaml leaves out; a key the class does not take would fail when the run builds it."""
+    for override in additions:
+        name = override.key_or_group
+        parent, _, leaf = name.rpartition(".")
+        if OmegaConf.select(cfg, name, default=_ABSENT, throw_on_missing=False) is not _ABSENT:
+            continue  # it is there already: Hydra says to drop the +
+        if _reader_takes(cfg, name):
+            continue
+        text = override.input_line or ""
+        value = text.split("=", 1)[1] if "=" in text else "..."
+        try:
+            cls = _reader(cfg, parent)
+        except Exception:  # a class that cannot be imported: validation says so later
+            cls = None
+        new = sorted(_takes(cls) - _direct_keys(cfg, parent)) if cls is not None else []
+        where = f"{parent} ({cls.__module__}.{cls.__qualname__})" if cls is not None else (parent or "the top level")
+        near, near_new = _near(cfg, name, set()), difflib.get_close_matches(leaf, new, n=1, cutoff=0.6)
+        if near:
+            hint = f"did you mean {near[0]}={value}?"
+        elif near_new:
+            hint = f"did you mean +{parent}.{near_new[0]}={value}?"
+        else:
+            hint = "`hx-run --cfg job` lists every key"
+        return f"+{name}={value} is not allowed: nothing reads a new key {leaf!r} in {where}; {hint}"
     return None
