@@ -102,6 +102,17 @@ def test_without_warm_up_only_the_parameters_move(transfer):
     assert steps_of(client, run, "eval/return") == [200, 300, 400, 500]
 
 
+def test_a_task_budget_gives_the_explorer_as_many_task_steps_as_the_baseline(transfer):
+    client, ours = transfer("method=disagreement", "transfer.budget=task")
+    # exploration (200) is not counted: warm-up (100) and training end at 200 + total_steps (500)
+    assert steps_of(client, ours, "eval/return") == [300, 400, 500, 600, 700]
+    assert steps_of(client, ours, "final_return") == [700]
+    client, sac = transfer("method=sac", "transfer.budget=task")  # no exploration: the same as budget=total
+    assert steps_of(client, sac, "eval/return") == [0, 100, 200, 300, 400, 500]
+    # the last evaluations of both are at the same task step (env step minus exploration steps)
+    assert [s - 200 for s in steps_of(client, ours, "eval/return")[-3:]] == steps_of(client, sac, "eval/return")[-3:]
+
+
 @pytest.mark.parametrize("method", ["sac", "psne", "rnd_bonus"])
 def test_the_baselines_without_exploration_train_the_task_agent_alone(transfer, method):
     client, run = transfer(f"method={method}")

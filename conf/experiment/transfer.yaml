@@ -25,5 +25,8 @@ transfer:
   warmup: true            # roll the frozen exploration policy into the fresh agent's empty buffer first
   warmup_steps: ${oc.select:scale.transfer.warmup_steps,10000}
   total_steps: ${oc.select:scale.transfer.total_steps,1000000}  # exploration and warm-up included
+  budget: total           # total: total_steps counts every env step, exploration included (hx's reading of
+                          # the supplement); task: only the warm-up and training, so every arm gets the same
+                          # task updates (the fair protocol of the transfer claims, docs/fidelity.md)
   eval_every: ${oc.select:scale.transfer.eval_every,10000}      # env steps between evaluations
   eval_episodes: ${oc.select:scale.transfer.eval_episodes,5}    # deterministic-policy episodes each

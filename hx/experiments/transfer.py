@@ -5,7 +5,8 @@ With warm-up, the frozen exploration policy first fills the fresh agent's empty 
 ``transfer.warmup_steps``; without, only the parameters move. The SAC baseline (``method=sac``) has no
 exploration stage; its warm-up is uniformly random steps; ``method=psne`` is that baseline acting
 with parameter-space noise on its actor. All steps - exploration, warm-up and
-training - count towards ``transfer.total_steps``; the deterministic policy is evaluated every
+training - count towards ``transfer.total_steps`` (``transfer.budget=total``; with ``budget=task`` only the
+warm-up and training do, so every arm gets the same task updates); the deterministic policy is evaluated every
 ``transfer.eval_every`` env steps (``eval/return``, step = env steps). Both stages' SACs log their
 training diagnostics (``sac/explore/*``, ``sac/task/*``, every ``experiment.train_log_every`` env
 steps; docs/diagnostics.md); with ``experiment.video``, an episode of each policy goes under ``video/``.
@@ -46,6 +47,7 @@ from hx.experiments.base import Steps
 from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
+BUDGETS = ("total", "task")  # what transfer.total_steps counts: every env step, or the task stage's
 
 
 class Evaluations(BaseCallback):
@@ -142,16 +144,17 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
             roll_into_buffer(source, env, agent, tr.warmup_steps, seed=cfg.seed)
             warmed = tr.warmup_steps
     offset = explored + warmed
-    remaining = tr.total_steps - offset
+    end = tr.total_steps + (explored if tr.budget == "task" else 0)  # the last env step of the run
+    remaining = end - offset
     task_log = TrainLog(mlflow_run, exp.get("train_log_every", DEFAULT_EVERY)).writer("sac/task", offset=offset)
     agent.set_logger(sb3_logger(task_log))  # SAC's losses (and psne/*) every experiment.train_log_every steps
     task.attach(agent)
     if remaining < 1:
         raise ConfigError(f"transfer.total_steps={tr.total_steps} is not allowed: exploration ({explored}) "
-                          f"and warm-up ({warmed}) steps leave none to train")
+                          f"and warm-up ({warmed}) steps leave none to train (transfer.budget={tr.budget})")
 
     evaluations = Evaluations(make_env(), every=tr.eval_every, episodes=tr.eval_episodes, offset=offset,
-                              total=tr.total_steps, seed=cfg.seed, mlflow_run=mlflow_run,
+                              total=end, seed=cfg.seed, mlflow_run=mlflow_run,
                               metric=lambda: build(cfg.env.metric))
     evaluations.init_callback(agent)
     if training is None:
@@ -171,7 +174,7 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
         evaluations.close()
 
     return _report(cfg, mlflow_run, out_dir, agent, evaluations, videos,
-                   explored=explored, warmed=warmed, random_warmup=random_warmup)
+                   explored=explored, warmed=warmed, random_warmup=random_warmup, end=end)
 
 
 def _exploration(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None, training: dict | None,
@@ -221,11 +224,11 @@ def _restore_training(training: dict, agent: Any, task: Any, evaluations: Evalua
 
 
 def _report(cfg: DictConfig, mlflow_run: Run, out_dir: Path, agent: Any, evaluations: Evaluations,
-            videos: Videos | None, *, explored: int, warmed: int, random_warmup: int) -> float:
+            videos: Videos | None, *, explored: int, warmed: int, random_warmup: int, end: int) -> float:
     """Log the final and best returns, save the task policy and its returns' figure (and video); the final return."""
     tr = cfg.transfer
     returns = evaluations.returns
-    mlflow_run.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=tr.total_steps)
+    mlflow_run.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=end)
     files = hx_dir(out_dir)
     files.mkdir(parents=True, exist_ok=True)
     agent.save(files / "task_policy.zip")
@@ -239,7 +242,7 @@ def _report(cfg: DictConfig, mlflow_run: Run, out_dir: Path, agent: Any, evaluat
         videos.record(lambda obs: agent.predict(obs, deterministic=True)[0], "task")
     warm = f"{warmed} warm-up with the exploration policy" if warmed else f"{random_warmup} random warm-up"
     print(f"[hx] {cfg.method.name} transfer on {cfg.env.name}: final return {returns[-1]:.1f}, best "
-          f"{max(returns):.1f} after {tr.total_steps} env steps ({explored} exploring, {warm})")
+          f"{max(returns):.1f} after {end} env steps ({explored} exploring, {warm})")
     return returns[-1]
 
 
@@ -249,7 +252,7 @@ class TransferStage(Declared):
     GROUP = "transfer"
     PARAMS: ClassVar[Mapping[str, Rule]] = {
         "total_steps": Int(1), "eval_every": Int(1), "eval_episodes": Int(1), "warmup_steps": Int(0),
-        "warmup": Flag()}
+        "warmup": Flag(), "budget": OneOf(*BUDGETS)}
     NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": SACSettings}
 
 
@@ -283,7 +286,7 @@ class Transfer(Steps):
         """Refuse a ``transfer.total_steps`` that exploration and warm-up would use up, before either
         runs (a reused exploration run's length is known only from its buffer: checked when read)."""
         tr = cfg.transfer
-        explored = 0 if cfg.experiment.explore_run_id else int(cfg.experiment.steps)
+        explored = 0 if cfg.experiment.explore_run_id or tr.budget == "task" else int(cfg.experiment.steps)
         warmed = int(tr.warmup_steps) if tr.warmup else 0
         if int(tr.total_steps) - explored - warmed < 1:
             refuse("transfer.total_steps", tr.total_steps,
@@ -292,7 +295,8 @@ class Transfer(Steps):
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:
-        return int(cfg.transfer.total_steps)
+        task_only = cfg.transfer.budget == "task" and is_set(cfg.policy) and not cfg.experiment.explore_run_id
+        return int(cfg.transfer.total_steps) + (int(cfg.experiment.steps) if task_only else 0)
 
     @classmethod
     def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
