@@ -1,9 +1,15 @@
 """Start-up validation of a composed config: every check runs before any run is opened or any
-compute starts, and fails with the key, the value and what is allowed."""
+compute starts, and fails with the key, the value and what is allowed.
+
+Two stages. :func:`check_values` applies the rules on plain values (the seed, the device, the
+checkpoint settings, the store, the env) and imports no option class: the modules of the option
+classes import torch (about 1.2 s of CPU), so a refusal there prints without it. :func:`check_classes`
+then asks each option's class (``_target_``) for its contract, which imports its module and torch.
+"""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import ClassVar, TypeVar
+from typing import TYPE_CHECKING, ClassVar, TypeVar
 
 from hydra.utils import get_class
 from omegaconf import DictConfig
@@ -11,12 +17,9 @@ from omegaconf import DictConfig
 from hx.core.config import ConfigError, env_kwargs, is_set, values
 from hx.cli.overrides import group_options
 from hx.core.params import Declared, Int, Rule, refuse
-from hx.experiments.base import Experiment
-from hx.models.base import DynamicsModel
-from hx.policies.base import Policy
-from hx.policies.sac_agent import SACSettings
-from hx.rewards.base import IntrinsicReward
-from hx.task_agents.base import TaskAgent
+
+if TYPE_CHECKING:
+    from hx.rewards.base import IntrinsicReward
 
 D = TypeVar("D", bound=Declared)
 
@@ -35,6 +38,14 @@ def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
         overrides: the job's command-line overrides: a refusal of a group none of them names (the
             method or the env picked it) is said in terms of the method.
     """
+    check_values(cfg)
+    check_classes(cfg, overrides)
+
+
+def check_values(cfg: DictConfig) -> None:
+    """The rules on the config's plain values, which no option class is asked for: the seed, the
+    device, ``checkpoint.*``, the store (``tracking.*``) and the env (its packages, its parameters,
+    its metric). Imports no torch unless ``device=cuda[:N]`` asks torch for the GPU."""
     from hx.core.checkpoint import Checkpoints
     from hx.run.store_checks import check_tracking
 
@@ -48,9 +59,19 @@ def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
         refuse("checkpoint", None, "expected a mapping with every (env steps) and keep (files)")
     Checkpoints.check_params(values(cfg.checkpoint))
     check_tracking(cfg)
+    _check_env(cfg)
+
+
+def check_classes(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
+    """What each option's class declares: ``sac.*`` (:class:`hx.policies.sac_agent.SACSettings`), the
+    experiment's checks, the task agent, the policy, the model and the reward, and what each needs
+    of the others. Resolving a class imports its module, and with it torch."""
+    from hx.experiments.base import Experiment
+    from hx.policies.sac_agent import SACSettings
+    from hx.rewards.base import IntrinsicReward
+
     if cfg.get("sac") is not None:  # the sac group (Table 1's rows) by its own rules, named as the user sets it
         SACSettings.check_params(values(cfg.sac))
-    _check_env(cfg)
     try:
         experiment = _declared(cfg.experiment, "experiment", Experiment)
         reward = cfg.get("reward")
@@ -115,6 +136,8 @@ def _declared(node: DictConfig, group: str, base: type[D]) -> type[D]:
 
 def _check_policy(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
     """The policy's own declared contract: env family, model and reward it needs, its parameters."""
+    from hx.policies.base import Policy
+
     env, policy = cfg.env, cfg.policy
     name = policy.get("name")
     if not is_set(policy):  # policy=none: no exploration stage (checked with the experiment)
@@ -128,6 +151,8 @@ def _check_policy(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> 
 
 def _check_task_agent(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
     """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
+    from hx.task_agents.base import TaskAgent
+
     node = cfg.get("task_agent")
     if node is None or not is_set(node):
         refuse("task_agent", None if node is None else node.get("name"),
@@ -142,6 +167,8 @@ def _check_task_agent(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None)
 
 def _check_model_and_reward(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
     """The model's parameters and env, and what the reward (its class resolved once, by validate) needs of it."""
+    from hx.models.base import DynamicsModel
+
     model, reward = cfg.model, cfg.reward
     if reward_cls is not None and reward_cls.needs_model and not is_set(model):
         models = "|".join(o for o in group_options("model") if o != "none")

@@ -24,12 +24,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-import numpy as np
-import torch
-
 from hx.core.console import get as _get_log
 from hx.core.params import Declared, Int, Rule
-from hx.core.rng_state import global_rng_state, set_global_rng_state
+
+# numpy, torch and hx.core.rng_state (which imports torch) are imported by the functions that save
+# and load: validation reads ``Checkpoints``' rules and ``hx-run`` catches ``Preempted`` without them
+# (a refusal prints before torch is imported).
 
 log = _get_log(__name__)
 
@@ -59,6 +59,9 @@ def _submitit_role(handler) -> str | None:
 def to_safe(value: Any) -> Any:
     """``value`` with every numpy array (and numpy scalar) turned into something weights-only
     loading accepts: arrays become ``{"__ndarray__": tensor, "dtype": str}``."""
+    import numpy as np
+    import torch
+
     if isinstance(value, np.ndarray):
         dtype = str(value.dtype)
         data = value.astype(np.int64) if value.dtype == np.uint32 else value
@@ -178,6 +181,8 @@ class Checkpoints(Declared):
         :class:`Preempted`."""
         if not self.due(step):
             return
+        from hx.core.rng_state import global_rng_state
+
         self.save(step, {**self.header, "rng": global_rng_state(), "experiment": state_fn()})
         if self.stop_signal is not None:
             if self._handoff is not None:
@@ -186,6 +191,8 @@ class Checkpoints(Declared):
 
     def save(self, step: int, state: dict) -> Path:
         """Write ``state`` as ``step-<step>.pt`` atomically, drop all but the newest ``keep``."""
+        import torch
+
         self.directory.mkdir(parents=True, exist_ok=True)
         path = self.directory / f"step-{step}.pt"
         payload = {"step": int(step), "state": to_safe(state)}
@@ -207,6 +214,8 @@ class Checkpoints(Declared):
     def save_failed(self, step: int, state: dict) -> Path:
         """The state at a failure (e.g. a diverged fit) as ``failed-step-<n>.pt``, for a post-mortem:
         it is never resumed from (resuming uses the last good ``step-<n>.pt``)."""
+        import torch
+
         self.directory.mkdir(parents=True, exist_ok=True)
         path = self.directory / f"failed-step-{step}.pt"
         tmp = path.with_suffix(".tmp")
@@ -227,6 +236,8 @@ class Checkpoints(Declared):
 
         A file that fails to load (truncated, corrupt, not a checkpoint) is reported on stderr,
         recorded in ``rejected``, and the one before it is tried."""
+        import torch
+
         for path in reversed(self.files()):
             try:
                 payload = torch.load(path, map_location="cpu", weights_only=True)
@@ -274,4 +285,6 @@ class Resume:
         was rebuilt (building one draws from them)."""
         if self.rng is None:
             raise RuntimeError("not a resumed job: there are no generator states")
+        from hx.core.rng_state import set_global_rng_state
+
         set_global_rng_state(self.rng)

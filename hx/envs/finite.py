@@ -8,14 +8,16 @@ that picks ``family: discrete`` and a test (hx.envs.chain, hx.envs.grid).
 """
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import gymnasium
 import numpy as np
-import torch
 
 from hx.envs.coverage import TabularCoverage
 from hx.core.params import Declared
+
+if TYPE_CHECKING:
+    import torch
 
 
 class FiniteCoverage(Protocol):
@@ -104,4 +106,6 @@ def episode_horizon(env: gymnasium.Env) -> int:
 
 def one_hot_actions(n_actions: int, device: torch.device | str | None = None) -> torch.Tensor:
     """(A, A) float32: row a is action a as the models and the buffer read it (one-hot)."""
+    import torch  # here: start-up validation imports this module's env classes before torch
+
     return torch.eye(n_actions, device=device)
