@@ -147,7 +147,9 @@ def test_with_no_penalty_and_no_clipping_the_update_is_sb3s_and_each_term_change
 
     sb3 = trained(SAC)
     torch.testing.assert_close(trained(ExploreSAC), sb3, rtol=0, atol=0)
-    assert not torch.equal(trained(ExploreSAC, policy_penalty=1.0), sb3)
+    maxs = trained(ExploreSAC, policy_penalty=1.0)
+    assert not torch.equal(maxs, sb3)
+    assert not torch.equal(trained(ExploreSAC, policy_penalty=1.0, penalty_form="pre_tanh"), maxs)
     assert not torch.equal(trained(ExploreSAC, grad_clip=1e-4), sb3)
 
 
@@ -202,4 +204,5 @@ def test_agent_terms_check_their_values_and_a_model_free_agent_cannot_normalize(
         AgentTerms(policy_penalty="big")
     with pytest.raises(ValueError, match="unknown keys"):
         AgentTerms.create({"normalise_states": True})
-    assert AgentTerms.create(None) == AgentTerms(normalize_states=True, policy_penalty=1e-3, grad_clip=5.0)  # MAX's
+    assert AgentTerms.create(None) == AgentTerms(normalize_states=True, policy_penalty=1e-3, penalty_form="max",
+                                                 grad_clip=5.0)  # MAX's

@@ -9,9 +9,12 @@ MAX's exploration SAC ([max] ``sac.py``) differs from SB3's in three ways that h
    as they are at the agent's latest retraining. Here that is a features extractor
    (:class:`NormalizedStates`) in front of the actor, the critics and the target critics; its
    statistics are buffers of the policy, so SB3's zip and hx's checkpoints carry them.
-2. **A penalty on the pre-tanh policy:** ``policy_penalty * (mean(mu^2) + mean(log_std^2))`` added
-   to the actor's loss (MAX: 0.001 each), which keeps the deterministic action ``tanh(mu)`` that
-   the real env is stepped with away from saturation.
+2. **A penalty on the policy:** ``policy_penalty * (mean(m^2) + mean(l^2))`` added to the actor's
+   loss (MAX: 0.001), which keeps the deterministic action ``tanh(mu)`` that the real env is stepped
+   with away from saturation. By default (``penalty_form=max``) ``m = tanh(mu)`` and ``l`` is MAX's
+   tanh-rescaled log-std of the actor's raw output, as MAX's ``sac.py`` computes them;
+   ``penalty_form=pre_tanh`` penalizes the pre-tanh mean and SB3's clamped log-std instead
+   (hx.policies.actor_penalty).
 3. **Gradient values clipped** at ``grad_clip`` (MAX: 5) on the actor and the critics before each
    optimizer step.
 
@@ -35,7 +38,8 @@ from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.utils import polyak_update
 
-from hx.core.params import Flag, Num, Rule, Settings
+from hx.core.params import Flag, Num, OneOf, Rule, Settings
+from hx.policies.actor_penalty import PENALTY_FORMS, actor_penalty, gaussian_head
 from hx.policies.sac_state import replay_of
 
 
@@ -47,19 +51,22 @@ class AgentTerms(Settings):
     Attributes:
         normalize_states: the agent reads states normalized with the dynamics model's normalizer
             (MAX); False: raw env states (SB3's default).
-        policy_penalty: weight of ``mean(mu^2) + mean(log_std^2)`` of the pre-tanh Gaussian in the
-            actor's loss (MAX: 1e-3); 0 switches it off.
+        policy_penalty: weight of the actor penalty ``mean(m^2) + mean(l^2)`` in the actor's loss
+            (MAX: 1e-3); 0 switches it off.
+        penalty_form: what the penalty reads: ``"max"`` ``tanh(mu)`` and MAX's rescaled log-std
+            (MAX's ``sac.py``), ``"pre_tanh"`` the pre-tanh mean and SB3's clamped log-std.
         grad_clip: clip every gradient element of actor and critics to ``[-grad_clip, grad_clip]``
             (MAX: 5); None: no clipping.
     """
 
     normalize_states: bool = True
     policy_penalty: float = 1e-3
+    penalty_form: str = "max"
     grad_clip: float | None = 5.0
 
     GROUP = "policy.agent"
     PARAMS: ClassVar[Mapping[str, Rule]] = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
-              "grad_clip": Num(low=0, optional=True)}
+              "penalty_form": OneOf(*PENALTY_FORMS), "grad_clip": Num(low=0, optional=True)}
 
     @classmethod
     def sb3(cls) -> AgentTerms:
@@ -69,7 +76,7 @@ class AgentTerms(Settings):
     def sac_kwargs(self) -> dict[str, Any]:
         """Arguments of :func:`hx.policies.sac_agent.make_sac` that build this agent."""
         return {"cls": ExploreSAC, "normalized_states": self.normalize_states,
-                "policy_penalty": self.policy_penalty, "grad_clip": self.grad_clip}
+                "policy_penalty": self.policy_penalty, "penalty_form": self.penalty_form, "grad_clip": self.grad_clip}
 
 
 class NormalizedStates(BaseFeaturesExtractor):
@@ -123,14 +130,23 @@ class ExploreSAC(SAC):
     """SB3's SAC with MAX's actor penalty and gradient-value clipping (module docstring, 2 and 3).
 
     Args:
-        policy_penalty: weight of ``mean(mu^2) + mean(log_std^2)`` in the actor's loss.
+        policy_penalty: weight of the actor penalty in the actor's loss.
+        penalty_form: ``"max"`` or ``"pre_tanh"`` (:class:`AgentTerms`, hx.policies.actor_penalty).
         grad_clip: clip value of every gradient element of actor and critics; None: none.
         *args, **kwargs: SB3's SAC arguments.
+
+    Raises:
+        ValueError: for gSDE (``use_sde``) with a penalty: the penalty reads the actor's per-state
+            log-std output, which gSDE does not have.
     """
 
-    def __init__(self, *args: Any, policy_penalty: float = 0.0, grad_clip: float | None = None,
-                 **kwargs: Any) -> None:
+    def __init__(self, *args: Any, policy_penalty: float = 0.0, penalty_form: str = "max",
+                 grad_clip: float | None = None, **kwargs: Any) -> None:
+        if policy_penalty > 0 and kwargs.get("use_sde"):
+            raise ValueError("ExploreSAC: use_sde=True has no per-state log-std for the actor penalty; "
+                             "set policy_penalty=0")
         self.policy_penalty = float(policy_penalty)
+        self.penalty_form = penalty_form
         self.grad_clip = None if grad_clip is None else float(grad_clip)
         super().__init__(*args, **kwargs)
 
@@ -171,7 +187,11 @@ class ExploreSAC(SAC):
             discounts = batch.discounts if batch.discounts is not None else self.gamma
             if self.use_sde:
                 self.actor.reset_noise()
-            mu, log_std, dist_kwargs = self.actor.get_action_dist_params(batch.observations)  # (B, a) each
+                head = None
+                mu, log_std, dist_kwargs = self.actor.get_action_dist_params(batch.observations)  # (B, a) each
+            else:
+                head = gaussian_head(self.actor, batch.observations)
+                mu, log_std, dist_kwargs = head.mu, head.log_std, {}
             actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(mu, log_std, **dist_kwargs)
             log_prob = log_prob.reshape(-1, 1)  # (B, 1)
             coef = self._temperature(log_prob, coef_losses)
@@ -189,8 +209,8 @@ class ExploreSAC(SAC):
 
             min_q_pi = torch.cat(self.critic(batch.observations, actions_pi), dim=1).min(dim=1, keepdim=True).values
             actor_loss = (coef * log_prob - min_q_pi).mean()
-            if self.policy_penalty > 0:
-                penalty = self.policy_penalty * (mu.pow(2).mean() + log_std.pow(2).mean())
+            if self.policy_penalty > 0 and head is not None:
+                penalty = actor_penalty(head, self.policy_penalty, self.penalty_form)
                 penalties.append(penalty.item())
                 actor_loss = actor_loss + penalty
             actor_losses.append(actor_loss.item())

@@ -1,4 +1,5 @@
 # SB3's SAC as it is: raw env states, no actor penalty, no gradient clipping (hx before issue 22).
 normalize_states: false
 policy_penalty: 0.0
+penalty_form: max        # read only when policy_penalty > 0
 grad_clip: null
