@@ -20,7 +20,10 @@ store ``DIR/mlflow.db``; a job stopped mid-way resumes from its checkpoint when 
 runs again on the same machine. Each finished job is exported to ``<export>/<job>.json``
 (hx.analysis.export), which is what survives a new machine. ``--code COMMIT`` runs the jobs with the
 code of that commit (a git worktree under ``DIR/code``), so that the checkout can be edited while a
-long study runs. ``status`` says where each job stands (:func:`job_state`) and how long the rest will
+long study runs. Before its first job starts, ``run`` asks a job's interpreter which hx it imports and
+refuses (exit 2) when that code is not a commit's: the checkout's (without ``--code``) or the
+worktree's (with it) has changes under hx/, conf/ or hydra_plugins/ (:mod:`hx.core.code_version`),
+or no checkout tracks it. ``status`` says where each job stands (:func:`job_state`) and how long the rest will
 take (:func:`time_left`).
 On a cluster, ``commands --scale paper --launcher slurm`` prints one ``hx-run -m`` sweep per group,
 and ``export --uri <the cluster's store>`` writes the exports of the jobs it finished.
@@ -36,12 +39,14 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
 from hx.analysis.export import export_run, read_export
+from hx.core import code_version
 
 
 @dataclass(frozen=True)
@@ -119,19 +124,9 @@ def _hx_run() -> list[str]:
 def code_snapshot(repo: Path, rev: str, where: Path) -> Path:
     """A git worktree of ``repo`` at commit ``rev`` under ``where`` (made once, reused after): the code a
     study's jobs import with ``--code``, so that the checkout can change while they run and each run
-    records that commit, clean."""
-    found = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
-                           capture_output=True, text=True, check=False)
-    if found.returncode != 0:
-        raise ValueError(f"--code {rev!r}: not a commit of the repository at {repo} (expected a commit, a "
-                         "branch or a tag that git rev-parse resolves)")
-    sha = found.stdout.strip()
-    tree = where / sha[:12]
-    if not (tree / "hx" / "__init__.py").is_file():
-        where.mkdir(parents=True, exist_ok=True)
-        subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), sha],
-                       capture_output=True, text=True, check=True)
-    return tree
+    records that commit, clean. :class:`~hx.core.code_version.CodeError` for a name git does not
+    resolve, and for a worktree found at another commit or with its code edited."""
+    return code_version.worktree(repo, code_version.resolve_commit(repo, rev, "--code"), where)
 
 
 def _ledger(job: Job, work: Path) -> Path:
@@ -162,9 +157,7 @@ def _start(job: Job, work: Path, code: Path | None = None) -> subprocess.Popen:
     run_dir.mkdir(parents=True, exist_ok=True)
     _open_ledger(job, work)
     command = [*_hx_run(), *job.overrides, f"hydra.run.dir={run_dir}", f"tracking.uri=sqlite:///{work / 'mlflow.db'}"]
-    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    if code is not None:  # the snapshot's hx before any other (the job runs in its own directory, not here)
-        env["PYTHONPATH"] = os.pathsep.join([str(code), *filter(None, [os.environ.get("PYTHONPATH")])])
+    env = code_version.job_env(code)  # with code: the snapshot's hx before any other
     log = open(work / f"{job.name}.log", "a")  # closed with the process
     # its own session: a Ctrl-C at the terminal reaches the job only through the runner, once; its working
     # directory is its output directory, so that the runner's (a checkout) never shadows PYTHONPATH
@@ -405,15 +398,19 @@ def time_left(study: Study, jobs: int = 2, work: Path | None = None) -> str:
 
 
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None,
-              seeds_first: bool = False) -> int:
+              seeds_first: bool = False, check_code: Callable[[], object] | None = None) -> int:
     """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
 
     A job whose run already FINISHED in the study's store (a runner stopped before exporting it) is
     exported without running again; a job another runner's live process holds is left to it. SIGINT,
     SIGTERM or SIGHUP stop the runner: no new job starts, the running ones are told to save and stop,
     those that finish meanwhile are exported, and :class:`StudyStopped` is raised once all have exited.
-    With ``code`` (a source tree, :func:`code_snapshot`) the jobs import hx from there."""
+    With ``code`` (a source tree, :func:`code_snapshot`) the jobs import hx from there. ``check_code`` is
+    called once before the first job starts (none when nothing is left to start) and may refuse the
+    code by raising :class:`~hx.core.code_version.CodeError`."""
     pending = _pending(study, work, only, seeds_first)
+    if pending and check_code is not None:
+        check_code()
     total = len(pending)
     outcomes: list[str] = []
     print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
@@ -545,15 +542,24 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, study: Study, work: Path) -> int:
-    """``run``: the missing jobs, with the code of ``--code`` if given; the exit status."""
+    """``run``: the missing jobs, with the code of ``--code`` if given, once that code is found clean (the
+    checkout's, or the worktree's); the exit status (2: refused)."""
     try:
         code = code_snapshot(args.study.resolve().parent.parent, args.code, args.work / "code") if args.code else None
-    except ValueError as bad:
-        parser.error(str(bad))
-    if code is not None:
-        print(f"[study] the jobs run the code of {code} (commit {code.name})", flush=True)
+    except code_version.CodeError as bad:
+        print(f"[study] refused: {bad}", file=sys.stderr, flush=True)
+        return 2
+
+    def check_code() -> None:
+        commit = code_version.clean_code(code_version.job_env(code), work, expected=code)
+        print(f"[study] the jobs run the code of commit {commit[:12]}"
+              f"{f' from the worktree {code}' if code is not None else ''}", flush=True)
+
     try:
-        return 1 if run_study(study, work, args.jobs, args.only, code, args.seeds_first) else 0
+        return 1 if run_study(study, work, args.jobs, args.only, code, args.seeds_first, check_code) else 0
+    except code_version.CodeError as bad:
+        print(f"[study] refused: {bad}", file=sys.stderr, flush=True)
+        return 2
     except StudyStopped as stopped:
         return 128 + stopped.signum
 

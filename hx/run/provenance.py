@@ -6,12 +6,13 @@ import getpass
 import json
 import os
 import platform
-import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
+
+from hx.core import code_version
 
 PACKAGES = ("hx", "torch", "numpy", "gymnasium", "hydra-core", "omegaconf", "mlflow-skinny", "mlflow", "mujoco",
             "stable-baselines3", "gymnasium-robotics", "optuna")
@@ -20,21 +21,10 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"
 
 
 def git_commit(where: str | os.PathLike) -> str:
-    """The commit of the code (with -dirty when the tree has changes), or 'unknown'."""
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=where,
-            capture_output=True,
-            text=True,
-            timeout=10,
-        ).stdout.strip()
-        return commit + ("-dirty" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    """The commit of the code in ``where`` (the imported hx's folder): ``<sha>``, ``<sha>-dirty`` when the
+    code (``hx/``, ``conf/``, ``hydra_plugins/``) differs from it, or ``unknown`` where no checkout
+    tracks ``where`` (an installed copy). See :mod:`hx.core.code_version`."""
+    return code_version.commit_of(where)
 
 
 def package_versions() -> dict[str, str]:
