@@ -6,10 +6,9 @@ flip per state of which action moves right [supp, "Toy Chain Environment"]; docs
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
-from gymnasium import spaces
 
 from hx.envs.finite import FiniteEnv
 from hx.core.params import Int, Rule
@@ -42,7 +41,6 @@ class ChainEnv(FiniteEnv):
         ValueError: on an argument out of range, naming it, its value and what is allowed.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 - gym.Env: an instance attribute
     PARAMS: ClassVar[Mapping[str, Rule]] = {
         "n_states": Int(2), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
 
@@ -54,49 +52,22 @@ class ChainEnv(FiniteEnv):
         render_mode: str | None = None,
     ) -> None:
         self.check_params({"n_states": n_states, "layout_seed": layout_seed, "episode_length": episode_length})
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
-            )
-        self.n_states = int(n_states)
         self.layout_seed = int(layout_seed)
-        self.episode_length = self.n_states + 9 if episode_length is None else int(episode_length)
-        self.render_mode = render_mode
-        self.start_state = 1
-
         # right_action: (N,) the action (0 or 1) that moves right in each state.
         layout_rng = np.random.default_rng(self.layout_seed)
-        self.right_action = layout_rng.integers(0, 2, size=self.n_states).astype(np.int64)
-        self._table = self._build_transition_table()  # (N, 2)
+        self.right_action = layout_rng.integers(0, 2, size=int(n_states)).astype(np.int64)
+        length = int(n_states) + 9 if episode_length is None else int(episode_length)
+        self.setup(self._build_transition_table(int(n_states)), start_state=1, episode_length=length,
+                   render_mode=render_mode)
 
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(self.n_states,), dtype=np.float32)
-        self.action_space = spaces.Discrete(2)
-        self._state = self.start_state
-        self._steps = 0
-
-    def _build_transition_table(self) -> np.ndarray:
-        states = np.arange(self.n_states)
-        right = np.minimum(states + 1, self.n_states - 1)
+    def _build_transition_table(self, n_states: int) -> np.ndarray:
+        states = np.arange(n_states)
+        right = np.minimum(states + 1, n_states - 1)
         left = np.maximum(states - 1, 0)
-        table = np.empty((self.n_states, 2), dtype=np.int64)
+        table = np.empty((n_states, 2), dtype=np.int64)
         table[states, self.right_action] = right
         table[states, 1 - self.right_action] = left
-        return table
-
-    # -- the finite env's contract ----------------------------------------------------------
-    @property
-    def horizon(self) -> int:
-        """Steps per episode (``episode_length``)."""
-        return self.episode_length
-
-    def observations(self) -> np.ndarray:
-        """All observations, (N, N) float32: row i is the one-hot observation of state i."""
-        return np.eye(self.n_states, dtype=np.float32)
-
-    # -- helpers ---------------------------------------------------------------------------
-    def transition_table(self) -> np.ndarray:
-        """Next state per (state, action), (N, 2) int64 (a copy)."""
-        return self._table.copy()
+        return table  # (N, 2)
 
     def reward_of(self, next_state: int) -> float:
         """Extrinsic reward for arriving in ``next_state``."""
@@ -106,44 +77,7 @@ class ChainEnv(FiniteEnv):
             return SMALL_REWARD
         return 0.0
 
-    def state_of(self, obs: np.ndarray) -> int:
-        """The state index of an observation (argmax of the one-hot vector)."""
-        obs = np.asarray(obs)
-        if obs.shape != (self.n_states,):
-            raise ValueError(f"obs must have shape ({self.n_states},), got {obs.shape}")
-        return int(np.argmax(obs))
-
-    def _obs(self) -> np.ndarray:
-        obs = np.zeros(self.n_states, dtype=np.float32)
-        obs[self._state] = 1.0
-        return obs
-
-    @property
-    def state(self) -> int:
-        """The current state index."""
-        return self._state
-
-    # -- gymnasium API -----------------------------------------------------------------------
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        self._state = self.start_state
-        self._steps = 0
-        return self._obs(), {"state": self._state}
-
-    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if not self.action_space.contains(action):
-            raise ValueError(f"action must be 0 or 1, got {action!r}")
-        self._state = int(self._table[self._state, int(action)])
-        self._steps += 1
-        reward = self.reward_of(self._state)
-        truncated = self._steps >= self.episode_length
-        return self._obs(), reward, False, truncated, {"state": self._state}
-
-    def render(self) -> str | None:
-        if self.render_mode != "ansi":
-            return None
+    def picture(self) -> str:
         cells = ["o"] * self.n_states
         cells[self._state] = "X"
         return "".join(cells)

@@ -7,10 +7,9 @@ loop, MCTS in the tabulated models and the coverage metric read it only through
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
-from gymnasium import spaces
 
 from hx.envs.finite import FiniteEnv
 from hx.core.params import Int, Rule
@@ -43,7 +42,6 @@ class GridEnv(FiniteEnv):
         ValueError: on an argument out of range, naming it, its value and what is allowed.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 - gym.Env: an instance attribute
     PARAMS: ClassVar[Mapping[str, Rule]] = {
         "width": Int(2), "height": Int(1), "layout_seed": Int(0), "episode_length": Int(1, optional=True)}
 
@@ -51,74 +49,26 @@ class GridEnv(FiniteEnv):
                  render_mode: str | None = None) -> None:
         self.check_params({"width": width, "height": height, "layout_seed": layout_seed,
                            "episode_length": episode_length})
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.width, self.height = int(width), int(height)
-        self.n_states = self.width * self.height
-        self.episode_length = 2 * (self.width + self.height) if episode_length is None else int(episode_length)
-        self.render_mode = render_mode
-        self.start_state = 0
-
+        cells = self.width * self.height
         rng = np.random.default_rng(int(layout_seed))
-        self.moves = np.stack([rng.permutation(4) for _ in range(self.n_states)])  # (S, 4): action -> move
-        self._table = self._build_transition_table()  # (S, 4)
+        self.moves = np.stack([rng.permutation(4) for _ in range(cells)])  # (S, 4): action -> move
+        length = 2 * (self.width + self.height) if episode_length is None else int(episode_length)
+        self.setup(self._build_transition_table(cells), start_state=0, episode_length=length, render_mode=render_mode)
 
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(self.n_states,), dtype=np.float32)
-        self.action_space = spaces.Discrete(4)
-        self._state = self.start_state
-        self._steps = 0
-
-    def _build_transition_table(self) -> np.ndarray:
-        states = np.arange(self.n_states)
+    def _build_transition_table(self, cells: int) -> np.ndarray:
+        states = np.arange(cells)
         xy = np.stack([states % self.width, states // self.width], axis=1)  # (S, 2)
         moved = xy[:, None, :] + MOVES[self.moves]  # (S, 4, 2)
         moved[..., 0] = moved[..., 0].clip(0, self.width - 1)
         moved[..., 1] = moved[..., 1].clip(0, self.height - 1)
         return moved[..., 1] * self.width + moved[..., 0]  # (S, 4)
 
-    # -- the finite env's contract ----------------------------------------------------------
-    @property
-    def horizon(self) -> int:
-        """Steps per episode (``episode_length``)."""
-        return self.episode_length
+    def reward_of(self, next_state: int) -> float:
+        """``GOAL_REWARD`` on arriving in the far corner, else 0."""
+        return GOAL_REWARD if next_state == self.n_states - 1 else 0.0
 
-    def observations(self) -> np.ndarray:
-        """All observations, (S, S) float32: row i is the one-hot observation of state i."""
-        return np.eye(self.n_states, dtype=np.float32)
-
-    def state_of(self, obs: np.ndarray) -> int:
-        """The state index of an observation (argmax of the one-hot vector)."""
-        obs = np.asarray(obs)
-        if obs.shape != (self.n_states,):
-            raise ValueError(f"obs must have shape ({self.n_states},), got {obs.shape}")
-        return int(np.argmax(obs))
-
-    # -- helpers ---------------------------------------------------------------------------
-    def transition_table(self) -> np.ndarray:
-        """Next state per (state, action), (S, 4) int64 (a copy)."""
-        return self._table.copy()
-
-    def _obs(self) -> np.ndarray:
-        return self.observations()[self._state]
-
-    # -- gymnasium API -----------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        self._state, self._steps = self.start_state, 0
-        return self._obs(), {"state": self._state}
-
-    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if not self.action_space.contains(action):
-            raise ValueError(f"action must be in [0, 4), got {action!r}")
-        self._state = int(self._table[self._state, int(action)])
-        self._steps += 1
-        reward = GOAL_REWARD if self._state == self.n_states - 1 else 0.0
-        return self._obs(), reward, False, self._steps >= self.episode_length, {"state": self._state}
-
-    def render(self) -> str | None:
-        if self.render_mode != "ansi":
-            return None
+    def picture(self) -> str:
         cells = np.full((self.height, self.width), "o")
         cells[self._state // self.width, self._state % self.width] = "X"
         return "\n".join("".join(row) for row in cells[::-1])  # y up
