@@ -9,6 +9,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from hx.core.env_tree import envs_within
+
 
 def global_rng_state() -> dict:
     """The process-wide generators: python's, numpy's legacy global one, torch's (CPU, CUDA)."""
@@ -40,30 +42,15 @@ def set_generator_state(gen: np.random.Generator | torch.Generator, state: Any) 
         gen.bit_generator.state = state
 
 
-def _envs_within(env) -> list:
-    """``env.unwrapped`` and every gymnasium env it holds (an inner maze or hand env), depth first."""
-    import gymnasium as gym
-
-    found: list[gym.Env] = []
-    todo = [env.unwrapped]
-    while todo:
-        e = todo.pop(0)
-        if any(e is f for f in found):
-            continue
-        found.append(e)
-        todo.extend(v.unwrapped for v in vars(e).values() if isinstance(v, gym.Env))
-    return found
-
-
 def env_rng_state(env) -> dict:
     """The generators of a gymnasium env (and of the envs inside it) that a reset or an
     action-space sample draws from."""
-    return {"envs": [None if e._np_random is None else generator_state(e._np_random) for e in _envs_within(env)],
+    return {"envs": [None if e._np_random is None else generator_state(e._np_random) for e in envs_within(env)],
             "action_space": generator_state(env.action_space.np_random)}
 
 
 def set_env_rng_state(env, state: dict) -> None:
-    envs = _envs_within(env)
+    envs = envs_within(env)
     if len(envs) != len(state["envs"]):
         raise ValueError(f"checkpoint holds the generators of {len(state['envs'])} envs, this env has {len(envs)}")
     for e, s in zip(envs, state["envs"], strict=True):

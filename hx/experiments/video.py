@@ -30,6 +30,7 @@ import torch
 from omegaconf import DictConfig
 
 from hx.core.config import env_kwargs
+from hx.core.env_tree import envs_within
 from hx.core.params import Declared, Flag, Int, Rule, refuse
 from hx.store.tracking import Run
 from hx.core.paths import hx_dir
@@ -143,19 +144,7 @@ class Videos(Declared):
 
 def _mujoco_models(env: gym.Env) -> list:
     """The MuJoCo models of ``env`` and of the envs it holds (an inner maze or hand env)."""
-    found: list = []
-    todo: list[gym.Env] = [env.unwrapped]
-    seen: list[gym.Env] = []
-    while todo:
-        e = todo.pop(0)
-        if any(e is s for s in seen):
-            continue
-        seen.append(e)
-        model = getattr(e, "model", None)
-        if type(model).__name__ == "MjModel":
-            found.append(model)
-        todo.extend(v.unwrapped for v in vars(e).values() if isinstance(v, gym.Env))
-    return found
+    return [e.model for e in envs_within(env) if type(getattr(e, "model", None)).__name__ == "MjModel"]
 
 
 def videos_for(cfg: DictConfig, mlflow_run: Run, out_dir: Path) -> Videos | None:
