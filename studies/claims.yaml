@@ -204,7 +204,9 @@ claims:
     says: on HalfCheetah with the external reward, exploring with ours and then transferring gives a better task return than RND's bonus, PSNE and SAC
     env: halfcheetah
     metric: eval/return
-    statistic: final
+    statistic: final_mean
+    last: 5
+    budget: 100k of 1M steps
     xlabel: environment steps (exploration included)
     series:
       ours: {method: ours, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
@@ -245,7 +247,9 @@ claims:
     says: for ours, the warm-up with the exploration policy gives a better final return than transferring the weights alone
     env: halfcheetah
     metric: eval/return
-    statistic: final
+    statistic: final_mean
+    last: 5
+    budget: 100k of 1M steps
     xlabel: environment steps (exploration included)
     series:
       ours (warm-up): {method: ours, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
@@ -271,7 +275,9 @@ claims:
     says: for SAC, a warm-up of random steps gives a better final return than none
     env: halfcheetah
     metric: eval/return
-    statistic: final
+    statistic: final_mean
+    last: 5
+    budget: 100k of 1M steps
     xlabel: environment steps
     series:
       sac (warm-up): {method: sac, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
@@ -297,7 +303,9 @@ claims:
     says: with warm-up, ours gives a better final return than SAC
     env: halfcheetah
     metric: eval/return
-    statistic: final
+    statistic: final_mean
+    last: 5
+    budget: 100k of 1M steps
     xlabel: environment steps
     series:
       ours (warm-up): {method: ours, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}

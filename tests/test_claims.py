@@ -11,21 +11,24 @@ from pathlib import Path
 
 import pytest
 
-from hx.analysis.claims import (CONTRADICTED, HOLDS, INCONCLUSIVE, NOT_MEASURED, check, load_claims, statistic,
-                                _claim)
-from hx.analysis.claims_report import figure, page, table
+from hx.analysis.claims import _claim, load_claims, statistic
+from hx.analysis.claims_figure import figure
+from hx.analysis.claims_page import page, table
 from hx.analysis.export import ExportedRun, dedupe, export_run, load_exports, read_export
 from hx.analysis.study import load_study, run_study, time_left
+from hx.analysis.verdicts import CONTRADICTED, HOLDS, INCONCLUSIVE, NOT_MEASURED, check
 
 REPO = Path(__file__).resolve().parent.parent
 STEPS = list(range(250, 10001, 250))
+COMMIT = "abc1234" + "0" * 33  # one clean commit for every made-up run
 
 
-def run(method: str, seed: int, curve, env: str = "antmaze", overrides=(), scale: str = "small") -> ExportedRun:
+def run(method: str, seed: int, curve, env: str = "antmaze", overrides=(), scale: str = "small",
+        commit: str = COMMIT) -> ExportedRun:
     values = [float(curve(s)) for s in STEPS]
     return ExportedRun(
         job=f"{env}-{method}-s{seed}", overrides=[f"env={env}", f"method={method}", f"seed={seed}", *overrides],
-        identity={"env": env, "method": method, "seed": str(seed), "scale": scale, "git_commit": "abc1234"},
+        identity={"env": env, "method": method, "seed": str(seed), "scale": scale, "git_commit": commit},
         metrics={"coverage": list(zip(STEPS, values, strict=True))})
 
 
@@ -54,17 +57,18 @@ def test_the_statistics_of_a_known_curve():
 
 
 def test_made_up_curves_get_the_verdict_they_should():
-    fast = [run("ours", s, lambda x, s=s: min(1, x / (2000 + 100 * s))) for s in range(3)]
-    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(3)]
+    fast = [run("ours", s, lambda x, s=s: min(1, x / (2000 + 100 * s))) for s in range(5)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(5)]
     assert check(claim(), fast + slow).verdict == HOLDS
     assert check(claim(best="disagreement", over=["ours"]), fast + slow).verdict == CONTRADICTED
     # reaching earlier is better: the sign flips for `reach`
     assert check(claim(statistic="reach"), fast + slow).verdict == HOLDS
-    noisy = [run("disagreement", s, lambda x, s=s: min(1, x / [1500, 9000, 2500][s])) for s in range(3)]
+    noisy = [run("disagreement", s, lambda x, s=s: min(1, x / [1500, 9000, 2500, 1800, 7000][s])) for s in range(5)]
     assert check(claim(), fast + noisy).verdict == INCONCLUSIVE
-    assert check(claim(), fast + slow[:1]).verdict == INCONCLUSIVE  # one seed is not enough
+    assert check(claim(), fast[:3] + slow[:3]).verdict == INCONCLUSIVE  # 3 seeds a side are not enough
+    assert check(claim(), fast + slow[:1]).verdict == INCONCLUSIVE
     assert check(claim(), fast).verdict == NOT_MEASURED
-    other_scale = [run("disagreement", s, lambda x: 0.1, scale="paper") for s in range(3)]
+    other_scale = [run("disagreement", s, lambda x: 0.1, scale="paper") for s in range(5)]
     assert check(claim(), fast + other_scale).verdict == NOT_MEASURED  # another scale's runs do not count
 
 
@@ -78,15 +82,17 @@ def test_series_select_by_overrides_and_the_best_claim_needs_every_comparison():
         over=["ours"],
         statistic="final",
     )
-    warm = [run("ours", s, lambda x: 0.9, overrides=["transfer.warmup=true"]) for s in range(3)]
-    cold = [run("ours", s, lambda x, s=s: 0.5 + 0.01 * s, overrides=["transfer.warmup=false"]) for s in range(3)]
+    warm = [run("ours", s, lambda x: 0.9, overrides=["transfer.warmup=true"]) for s in range(5)]
+    cold = [run("ours", s, lambda x, s=s: 0.5 + 0.01 * s, overrides=["transfer.warmup=false"]) for s in range(5)]
     verdict = check(c, warm + cold)
-    assert verdict.verdict == HOLDS and len(verdict.runs["ours"]) == 3
+    assert verdict.verdict == HOLDS and len(verdict.runs["ours"]) == 5
     three = claim(over=["disagreement", "max"])
-    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
-    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s))) for s in range(3)]
-    faster = [run("max", s, lambda x, s=s: min(1, x / (1000 + s))) for s in range(3)]
-    assert check(three, fast + slow + faster).verdict == CONTRADICTED
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(5)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s))) for s in range(5)]
+    faster = [run("max", s, lambda x, s=s: min(1, x / (1000 + s))) for s in range(5)]
+    both = check(three, fast + slow + faster)
+    # ours beats disagreement and max beats ours: the claim neither holds nor is contradicted by every comparison
+    assert [p.verdict for p in both.comparisons] == [HOLDS, CONTRADICTED] and both.verdict == INCONCLUSIVE
 
 
 def test_the_registry_loads_and_every_claim_names_its_source_and_a_known_statistic():
@@ -133,13 +139,13 @@ def test_every_series_of_every_claim_is_made_by_some_job_of_the_studies():
 
 
 def test_the_report_table_page_and_figure(tmp_path):
-    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
-    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(3)]
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(5)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + 100 * s))) for s in range(5)]
     verdict = check(claim(), fast + slow)
     text = table([verdict])
-    assert "**holds**" in text and "ours 0.9" in text and "(n=3)" in text
+    assert "**holds**" in text and "ours 0.9" in text and "(n=5)" in text and "n 5/5, p 0.00397" in text
     fig = figure(verdict)
-    assert [line.get_label() for line in fig.axes[0].get_lines()] == ["ours (n=3)", "disagreement (n=3)"]
+    assert [line.get_label() for line in fig.axes[0].get_lines()] == ["ours (n=5)", "disagreement (n=5)"]
     assert "commit abc1234" in fig.texts[0].get_text()
     assert "![t](claims/t.png)" in page([verdict], {"t": "claims/t.png"}, 0, "6 runs")
     spread = [run("ours", 0, lambda x: 1.0), run("ours", 1, lambda x: 0.6)]  # mean + std > 1 from the start
@@ -277,20 +283,20 @@ def test_an_ablation_run_is_not_counted_as_the_method_it_ablates():
 
 
 def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_verdict():
-    from hx.analysis.claims_report import seed_table
+    from hx.analysis.claims_page import seed_table
 
     c = claim(ablations={"raw states": ["policy.agent.normalize_states=false"]})
-    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(3)]
-    slow = [run("disagreement", s, lambda x: min(1, x / 8000)) for s in range(3)]
+    fast = [run("ours", s, lambda x: min(1, x / 2000)) for s in range(5)]
+    slow = [run("disagreement", s, lambda x, s=s: min(1, x / (8000 + s))) for s in range(5)]
     raw = [run("ours", 0, lambda x: min(1, x / 8000), overrides=["policy.agent.normalize_states=false"])]
     verdict = check(c, fast + slow + raw)
-    assert verdict.verdict == HOLDS and verdict.scores["ours"].size == 3  # the ablation run is not one of ours
+    assert verdict.verdict == HOLDS and verdict.scores["ours"].size == 5  # the ablation run is not one of ours
     rows = {(r.setting, r.series): r.per_seed for r in verdict.per_seed}
     # every series under the defaults (the verdict's data), and only those with runs under an ablation
     assert list(rows) == [("defaults", "ours"), ("defaults", "disagreement"), ("raw states", "ours")]
     assert rows[("raw states", "ours")][0] == pytest.approx(statistic(c, raw[0])[0])
     assert rows[("defaults", "ours")][0] > rows[("raw states", "ours")][0]
-    assert [rows[("defaults", "disagreement")][s] for s in range(3)] == pytest.approx(verdict.scores["disagreement"])
+    assert [rows[("defaults", "disagreement")][s] for s in range(5)] == pytest.approx(verdict.scores["disagreement"])
     text = seed_table(verdict)
     assert "| raw states (`policy.agent.normalize_states=false`) | ours |" in text and "| - |" in text
     assert "the ablations' rows are not part of it" in text
@@ -300,7 +306,7 @@ def test_an_ablation_gets_its_own_rows_beside_the_defaults_and_stays_out_of_the_
 
 
 def test_the_per_seed_table_marks_a_run_that_never_reached_the_level():
-    from hx.analysis.claims_report import seed_table
+    from hx.analysis.claims_page import seed_table
 
     c = claim(statistic="reach", level=0.9)
     runs = [run("ours", 0, lambda x: min(1, x / 2000)), run("ours", 1, lambda x: min(1, x / 4000)),
@@ -500,7 +506,7 @@ def test_a_jobs_cost_counts_every_process_of_it_and_only_where_each_was_counted(
 
 
 def test_the_page_writes_returns_and_steps_whole_and_areas_to_three_digits():
-    from hx.analysis.claims_report import _number
+    from hx.analysis.claims_page import _number
 
     assert [_number(v) for v in (1986.7, 6333.33, 0.82514, 5.6, 7.0, 1.5e8)] == \
         ["1987", "6333", "0.825", "5.6", "7", "1.5e+08"]

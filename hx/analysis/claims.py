@@ -1,4 +1,4 @@
-"""The supplement's claims as data, and hx's verdict on each from its runs.
+"""The supplement's claims as data, and the per-run statistic each of them compares.
 
 A claim (an entry of ``studies/claims.yaml``) names its source in the supplement, the runs it reads
 (env, scale, and per series the method and the overrides its runs carry - exactly those: a run with
@@ -21,12 +21,14 @@ The per-run statistics (:func:`statistic`):
   that never gets there counts as its budget (a lower bound on the true step: said in the report).
   Lower is better.
 - ``final``: the last logged value.
+- ``final_mean``: the mean of the last ``last`` logged values (a claim key, 5 by default): for a
+  transfer's evaluations, logged every 5k steps, the last 20k steps of the run.
 
-A comparison's verdict comes from the stratified bootstrap of the difference of the two series'
-means (each series' seeds resampled on their own, 2000 times, percentile 95 % interval): **holds**
-when the whole interval is on the claimed side of 0, **contradicted** when it is on the other side,
-**inconclusive** otherwise - and also when a series has fewer than two seeds; **not measured** when
-a series has no runs at all.
+A claim may say ``budget: "100k of 1M steps"`` where its runs are shorter than the supplement's; the
+page labels it "below the claim's budget" with those words.
+
+The verdict on a claim's runs is :mod:`hx.analysis.verdicts`' (the permutation test, the bootstrap
+interval, one code version, Holm's correction over the page).
 """
 from __future__ import annotations
 
@@ -38,10 +40,9 @@ import numpy as np
 import yaml
 
 from hx.analysis.export import ExportedRun, setting_overrides
-from hx.analysis.robust import CONFIDENCE, REPS
 
-STATISTICS = ("auc", "reach", "final")
-HOLDS, CONTRADICTED, INCONCLUSIVE, NOT_MEASURED = "holds", "contradicted", "inconclusive", "not measured"
+STATISTICS = ("auc", "reach", "final", "final_mean")
+LAST = 5  # final_mean: the evaluations averaged, unless a claim says `last:`
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,13 @@ class Claim:
     published: dict[str, str] = field(default_factory=dict)
     notes: str = ""
     ablations: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    last: int = LAST
+    budget: str = ""
+
+    @property
+    def compared(self) -> list[str]:
+        """The series its verdict compares, the claimed best first (the others are context)."""
+        return [self.better, *self.than]
 
     @property
     def higher_is_better(self) -> bool:
@@ -120,12 +128,27 @@ def _claim(spec: dict[str, Any]) -> Claim:
     if not isinstance(ablations, dict) or not all(isinstance(v, list) and v for v in ablations.values()):
         raise ValueError(f"claim {spec['id']}: ablations={ablations!r} is not allowed: expected a mapping of "
                          f"label to a non-empty list of overrides")
-    keys = ("scale", "level", "maximum", "xlabel", "notes")
+    _check_options(spec)
+    keys = ("scale", "level", "maximum", "xlabel", "notes", "last", "budget")
     return Claim(id=spec["id"], source=spec["source"], says=spec["says"], env=spec["env"], metric=spec["metric"],
                  statistic=spec["statistic"], series=series, better=better, than=than,
                  context=list(spec.get("context", [])), published=dict(spec.get("published", {})),
                  ablations={str(k): tuple(str(o) for o in v) for k, v in ablations.items()},
                  **{k: spec[k] for k in keys if k in spec})
+
+
+def _check_options(spec: dict[str, Any]) -> None:
+    """``last`` (final_mean's evaluations) and ``budget`` (the page's label), where given."""
+    if "last" in spec:
+        last = spec["last"]
+        if spec["statistic"] != "final_mean":
+            raise ValueError(f"claim {spec['id']}: last={last!r} is read only by statistic final_mean, "
+                             f"not {spec['statistic']!r}")
+        if isinstance(last, bool) or not isinstance(last, int) or last < 1:
+            raise ValueError(f"claim {spec['id']}: last={last!r} is not allowed: expected an integer >= 1")
+    if "budget" in spec and not (isinstance(spec["budget"], str) and spec["budget"].strip()):
+        raise ValueError(f"claim {spec['id']}: budget={spec['budget']!r} is not allowed: expected a phrase "
+                         "such as '100k of 1M steps'")
 
 
 def load_claims(path: Path) -> list[Claim]:
@@ -144,6 +167,11 @@ def statistic(claim: Claim, run: ExportedRun) -> tuple[float, bool]:
     steps, values = (np.asarray(v, dtype=np.float64) for v in run.curve(claim.metric))
     if claim.statistic == "final":
         return float(values[-1]), False
+    if claim.statistic == "final_mean":
+        if values.size < claim.last:
+            raise ValueError(f"claim {claim.id}: run {run.job} logged {values.size} values of {claim.metric}; "
+                             f"final_mean with last={claim.last} needs {claim.last} or more")
+        return float(values[-claim.last:].mean()), False
     if claim.statistic == "reach":
         hit = np.nonzero(values >= claim.level * claim.maximum - 1e-12)[0]
         return (float(steps[hit[0]]), False) if hit.size else (float(steps[-1]), True)
@@ -151,48 +179,6 @@ def statistic(claim: Claim, run: ExportedRun) -> tuple[float, bool]:
         steps, values = np.concatenate([[0.0], steps]), np.concatenate([[0.0], values])
     area = float(np.sum((steps[1:] - steps[:-1]) * (values[1:] + values[:-1]) / 2))
     return area / (steps[-1] * claim.maximum), False
-
-
-@dataclass
-class Comparison:
-    """The claimed side's difference of means (positive = as claimed) with its interval, and the verdict."""
-
-    better: str
-    than: str
-    difference: float
-    low: float
-    high: float
-    verdict: str
-    reason: str = ""
-
-
-def difference_interval(a: np.ndarray, b: np.ndarray, reps: int = REPS, confidence: float = CONFIDENCE,
-                        seed: int = 0) -> tuple[float, float, float]:
-    """mean(a) - mean(b) and its bootstrap percentile interval, each sample resampled on its own."""
-    rng = np.random.default_rng(seed)
-    da = a[rng.integers(0, a.size, size=(reps, a.size))].mean(axis=1)  # (reps,)
-    db = b[rng.integers(0, b.size, size=(reps, b.size))].mean(axis=1)  # (reps,)
-    tail = (1 - confidence) / 2 * 100
-    low, high = np.percentile(da - db, [tail, 100 - tail])
-    return float(a.mean() - b.mean()), float(low), float(high)
-
-
-def compare(claim: Claim, scores: dict[str, np.ndarray], better: str, than: str) -> Comparison:
-    """The verdict on ``better`` beating ``than`` from their per-seed scores."""
-    a, b = scores.get(better, np.empty(0)), scores.get(than, np.empty(0))
-    if a.size < 2 or b.size < 2:
-        verdict = NOT_MEASURED if min(a.size, b.size) == 0 else INCONCLUSIVE
-        return Comparison(better, than, float("nan"), float("nan"), float("nan"), verdict,
-                          f"seeds: {better} {a.size}, {than} {b.size} (2 or more each needed)")
-    sign = 1.0 if claim.higher_is_better else -1.0
-    diff, low, high = difference_interval(sign * a, sign * b)
-    if low > 0:
-        verdict = HOLDS
-    elif high < 0:
-        verdict = CONTRADICTED
-    else:
-        verdict = INCONCLUSIVE
-    return Comparison(better, than, diff, low, high, verdict)
 
 
 @dataclass
@@ -219,37 +205,3 @@ def seed_rows(claim: Claim, runs: list[ExportedRun]) -> list[SeedRow]:
     rows = [row("defaults", (), s) for s in claim.series]
     rows += [row(label, extra, s) for label, extra in claim.ablations.items() for s in claim.series]
     return [r for r in rows if r.per_seed]
-
-
-@dataclass
-class Verdict:
-    """A claim checked: every series' per-seed scores, the comparisons, the overall verdict."""
-
-    claim: Claim
-    scores: dict[str, np.ndarray]
-    censored: dict[str, int]
-    runs: dict[str, list[ExportedRun]]
-    comparisons: list[Comparison]
-    verdict: str
-    per_seed: list[SeedRow] = field(default_factory=list)
-
-
-def check(claim: Claim, runs: list[ExportedRun]) -> Verdict:
-    """Score every series of ``claim`` on ``runs`` and decide: holds when every comparison holds,
-    contradicted when any is contradicted, not measured when any lacks runs, else inconclusive."""
-    scores, censored, chosen = {}, {}, {}
-    for series in claim.series:
-        mine = claim.runs_of(series, runs)
-        values = [statistic(claim, r) for r in mine]
-        chosen[series.label] = mine
-        scores[series.label] = np.asarray([v for v, _ in values], dtype=np.float64)
-        censored[series.label] = sum(1 for _, c in values if c)
-    comparisons = [compare(claim, scores, claim.better, other) for other in claim.than]
-    verdicts = {c.verdict for c in comparisons}
-    if CONTRADICTED in verdicts:
-        overall = CONTRADICTED
-    elif NOT_MEASURED in verdicts:
-        overall = NOT_MEASURED
-    else:
-        overall = HOLDS if verdicts == {HOLDS} else INCONCLUSIVE
-    return Verdict(claim, scores, censored, chosen, comparisons, overall, seed_rows(claim, runs))
