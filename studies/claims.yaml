@@ -46,11 +46,13 @@ claims:
     context: [max, random]
     notes: |
       **What the margin is made of.** Ours and max visit all 400 angle bins on every seed; neither
-      Disagreement variant gets above random actions (the table above). The claim holds by a wide margin, but at `scale=small` it
-      compares a method that explores Acrobot with two that do not, rather than two posteriors:
-      a static ensemble's variance reward, in env units, is far below SAC's entropy weight
-      (docs/results.md, "Acrobot", shows it and shows the same reward in the models' normalized
-      output space, `reward.space=output`, reaching all 400 bins on seed 0).
+      Disagreement variant gets above random actions (the table above). The margin is wide (ours
+      0.900-0.909 per seed, the others 0.244 and 0.320 at best), but three seeds a side cannot give
+      a permutation p below 0.05; five would, at this spread. At `scale=small` the claim compares a
+      method that explores Acrobot with two that do not, rather than two posteriors: a static
+      ensemble's variance reward, in env units, is far below SAC's entropy weight (docs/results.md,
+      "Acrobot", shows it and shows the same reward in the models' normalized output space,
+      `reward.space=output`, reaching all 400 bins on seed 0).
   - id: a2-acrobot-diff
     source: Supplement A.2, Figure 1(a)
     says: on Acrobot the full Disagreement method improves on its reward alone
@@ -61,11 +63,11 @@ claims:
     than: disagreement
     context: [random]
     notes: |
-      **A narrow verdict.** The interval's lower end is +0.003: with three seeds a side the
-      bootstrap resamples only 10 distinct sets of each series, so an interval this close to 0 is
-      weak evidence. The difference rests on disagreement's seed 2 (0.054, the arm barely moving);
-      disagreement_diff is level with random actions (0.276 against 0.241 on average, the table
-      above), so at this scale the full method's gain is that it does not stall, not that it explores.
+      **A difference that rests on one seed.** The bootstrap interval excludes 0, barely, but the
+      permutation p is 0.15: disagreement_diff is behind on seed 0 (0.206 against 0.218), and the
+      gap comes from disagreement's seed 2 (0.0542, the arm barely moving). disagreement_diff is
+      level with random actions (0.276 against 0.241 on average, the table above), so at this scale
+      the full method's gain is that it does not stall, not that it explores.
   - id: a2-antmaze
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours is the most sample-efficient of ours, disagreement and disagreement_diff
@@ -82,25 +84,26 @@ claims:
       newest transitions dropped: [policy.real_transitions=whole_rows]
       the authors' generator: [model=generator_authors]
     notes: |
-      **What was measured, and why the ordering is not (yet) resolved.** At `scale=small` (10k steps,
-      the models and imagination at CPU sizes, docs/fidelity.md) MAX's maze has 7 cells and every
-      model-based method ends at 6 or 7 of them, so the area under the curve differs only by pace,
-      and the pace of one method spreads widely over seeds (ours reached its final count at steps
-      2500, 6500 and 1000). Over three seeds ours leads disagreement with an interval that includes
-      0. The likeliest reasons the supplement's margin does not show: the scale (a saturating maze
-      at small sizes), three seeds, and the exploration agent's defaults, which decide the pace.
-      **Ablation** (the table above; docs/results.md has the cells and steps): with all of the
-      agent's earlier defaults at once (raw states, no actor penalty or gradient clipping, the newest
-      transitions dropped) the generator was the slowest of the three on every seed (final count at
-      steps 8000-10000) and max the fastest; with MAX's agent terms it is level with disagreement.
-      The agent's state normalization, off on all three seeds, changed neither method's area
-      measurably (raw minus normalized: ours +0.019 [-0.078, +0.116], max +0.019 [-0.083, +0.120]).
-      The other terms, each off on seed 0 only, moved the generator's area within the spread of its
-      own seeds (0.759-0.916); max without the actor penalty scored above its best default seed, a
-      one-seed hint that the penalty slows max in this maze. `disagreement_diff` (the claim's
-      third method, areas 0.845, 0.779, 0.632; 7, 6 and 6 cells) is behind ours on average
-      (+0.013 [-0.072, +0.104] for ours) and ahead of max: the four model-based methods of this
-      maze are within one seed's spread of each other, all well above random actions (0.472).
+      **What was measured, and why the ordering is not (yet) resolved.** At `scale=small` (10k
+      steps, the models and imagination at CPU sizes, docs/fidelity.md) MAX's maze has 7 cells and
+      every model-based method ends at 6 or 7 of them, so the area under the curve differs only by
+      pace, and the pace of one method spreads widely over seeds (ours reached its final count at
+      steps 2500, 6500 and 1000). Over three seeds ours leads disagreement and disagreement_diff by
+      Hedges' g +0.17 and +0.61, within one seed's spread. The likeliest reasons the supplement's
+      margin does not show: the scale (a saturating maze at small sizes), three seeds, and the
+      exploration agent's defaults, which decide the pace. **Ablation** (the table above;
+      docs/results.md has the cells and steps): with all of the agent's earlier defaults at once
+      (raw states, no actor penalty or gradient clipping, the newest transitions dropped) the
+      generator was the slowest of the three on every seed (final count at steps 8000-10000) and max
+      the fastest; with MAX's agent terms it is level with disagreement. The agent's state
+      normalization, off on all three seeds, changed neither method's area measurably (mean area raw
+      against normalized: ours 0.844 against 0.825, max 0.738 against 0.719, each within its seeds'
+      spread). The other terms, each off on seed 0 only, moved the generator's area within the
+      spread of its own seeds (0.759-0.916); max without the actor penalty scored above its best
+      default seed (0.848 against 0.802), a one-seed hint that the penalty slows max in this maze.
+      `disagreement_diff` (the claim's third method, areas 0.845, 0.779, 0.632; 7, 6 and 6 cells) is
+      behind ours on average (0.752 against 0.825) and ahead of max: the four model-based methods of
+      this maze are within one seed's spread of each other, all well above random actions (0.472).
   - id: a2-antmaze-diff
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze the full Disagreement method improves on its reward alone
@@ -110,13 +113,13 @@ claims:
     better: disagreement_diff
     than: disagreement
     notes: |
-      **What was measured.** Three seeds each: the full method is behind its reward alone on
-      average (areas 0.845, 0.779, 0.632 against 0.859, 0.873, 0.684), one cell short on two seeds
-      (6 of 7), and the interval includes 0 on both sides. The likeliest reasons: the saturating
+      **What was measured.** Three seeds each: the full method is behind its reward alone on average
+      (areas 0.845, 0.779, 0.632 against 0.859, 0.873, 0.684), one cell short on two seeds (6 of 7),
+      and the interval (-0.0536 [-0.183, +0.0804]) includes 0. The likeliest reasons: the saturating
       maze (a2-antmaze's note: every model-based method ends at 6 or 7 cells, so only the pace
-      differs, and it spreads widely over seeds) and three seeds. The scale's uneven cut noted
-      on the hand (the differentiable method keeps its full schedule, the reward-only one trains
-      on a cut imagination) did not put the full method ahead in this maze.
+      differs, and it spreads widely over seeds) and three seeds. The scale's uneven cut noted on
+      the hand (the differentiable method keeps its full schedule, the reward-only one trains on a
+      cut imagination) did not put the full method ahead in this maze.
   - id: a2-antmaze-reach
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours reaches 90 % of the maze (7 of 7 cells) in fewer steps than disagreement and disagreement_diff
@@ -128,12 +131,12 @@ claims:
     over: [disagreement, disagreement_diff]
     context: [max]
     notes: |
-      **What was measured.** The step at which a run first visits all 7 cells (a run that never
-      does counts as 10000, a lower bound): ours 2500, 6500, never; disagreement 3250, 4000, 9000;
+      **What was measured.** The step at which a run first visits all 7 cells (a run that never does
+      counts as 10000, a lower bound): ours 2500, 6500, never; disagreement 3250, 4000, 9000;
       disagreement_diff 4250, never, never; max 9750, 8250, never. Ours is first on one seed of
-      three and the intervals span several thousand steps either way. The reasons are
-      a2-antmaze's: a maze that every method nearly fills at `scale=small`, a pace that spreads
-      over seeds by more than the gaps between methods, and three seeds.
+      three and the intervals span several thousand steps either way. The reasons are a2-antmaze's:
+      a maze that every method nearly fills at `scale=small`, a pace that spreads over seeds by more
+      than the gaps between methods, and three seeds.
   - id: a2-hand
     source: Supplement A.2, Figure 1(c)
     says: on HandManipulateBlock ours is the most sample-efficient of ours, disagreement and disagreement_diff
@@ -146,27 +149,26 @@ claims:
     notes: |
       **What was measured.** Three seeds of each method at `scale=small` (10k steps, 33 episodes of
       300 steps, commit 63c0d1d). No method saturates: every model-based one ends at 29-34 % of the
-      512 orientation bins and is still climbing (final coverage, mean over seeds: ours 0.313,
-      max 0.305, disagreement 0.294, disagreement_diff 0.337, random 0.247), so the area compares
-      pace over the whole run. All four model-based methods beat random by a clear margin (area
+      512 orientation bins and is still climbing (final coverage, mean over seeds: ours 0.313, max
+      0.305, disagreement 0.294, disagreement_diff 0.337, random 0.247), so the area compares pace
+      over the whole run. All four model-based methods beat random by a clear margin (area
       0.180-0.196 against 0.136), but their curves overlap within a seed's spread from the first
-      thousand steps to the last (mean coverage at step 5000: ours 0.196, disagreement 0.200,
-      max 0.204, disagreement_diff 0.222). The supplement's ordering does not show: ours is level
-      with disagreement (-0.004 [-0.039, +0.025]) and, if anything, behind disagreement_diff
-      (-0.016 [-0.033, +0.001]: the interval just reaches 0).
-      **Likeliest reasons.** (1) Scale, and unevenly so: `scale=small` cuts the imagination that
-      trains the exploration agent of ours, max and disagreement (32 actors, 25-step horizon,
-      4 episodes and about 120 SAC updates of batch 256 per refit, against the paper's 128 actors,
-      50 steps, 50 episodes and 2,600 updates of batch 4096; docs/fidelity.md, "Departures of
-      scale=small"), while disagreement_diff keeps its full schedule (100 actor steps on 256 real
-      states per refit). The SAC-trained agents do learn (each is ahead of random actions), but on
-      a 20-dimensional action space so short a training may leave too little room for their
-      rewards to tell them apart, while it spares the one method that does not train that way.
-      (2) Three seeds:
-      the spread of one method over seeds (disagreement's final coverage 0.268-0.338) is as large
-      as the gaps between methods. (3) No ledger row touches this env (its metric and episodes are
-      the authors'), so the departures in play are the scale's. Not measured: the same runs with
-      the paper's imagination schedule, which is GPU work (docs/claims_study.md has its cost).
+      thousand steps to the last (mean coverage at step 5000: ours 0.196, disagreement 0.200, max
+      0.204, disagreement_diff 0.222). The supplement's ordering does not show: ours is level with
+      disagreement (-0.00373 [-0.0387, +0.0245]) and, if anything, behind disagreement_diff (-0.0164
+      [-0.0334, +0.0007]: the interval just reaches 0; p 0.15 the other way). **Likeliest reasons.**
+      (1) Scale, and unevenly so: `scale=small` cuts the imagination that trains the exploration
+      agent of ours, max and disagreement (32 actors, 25-step horizon, 4 episodes and about 120 SAC
+      updates of batch 256 per refit, against the paper's 128 actors, 50 steps, 50 episodes and
+      2,600 updates of batch 4096; docs/fidelity.md, "Departures of scale=small"), while
+      disagreement_diff keeps its full schedule (100 actor steps on 256 real states per refit). The
+      SAC-trained agents do learn (each is ahead of random actions), but on a 20-dimensional action
+      space so short a training may leave too little room for their rewards to tell them apart,
+      while it spares the one method that does not train that way. (2) Three seeds: the spread of
+      one method over seeds (disagreement's final coverage 0.268-0.338) is as large as the gaps
+      between methods. (3) No ledger row touches this env (its metric and episodes are the
+      authors'), so the departures in play are the scale's. Not measured: the same runs with the
+      paper's imagination schedule, which is GPU work (docs/claims_study.md has its cost).
   - id: a2-hand-diff
     source: Supplement A.2, Figure 1(c)
     says: on HandManipulateBlock the full Disagreement method improves on its reward alone
@@ -178,10 +180,11 @@ claims:
     notes: |
       **What was measured.** Three seeds each (a2-hand's runs). disagreement_diff is ahead of
       disagreement on average (area 0.196 against 0.184; final coverage 0.337 against 0.294) and in
-      final coverage on seeds 0 and 2 (behind on seed 1), but the interval (+0.013 [-0.020, +0.041]) includes 0. The likeliest
-      reasons are a2-hand's: the seeds (disagreement's own spread, 0.268-0.338 at the end, is wider
-      than the gap) and a scale that trims the SAC-trained method's imagination and not the
-      differentiable method's schedule, which tilts this comparison towards the claim.
+      final coverage on seeds 0 and 2 (behind on seed 1), but the interval (+0.0126 [-0.0204,
+      +0.0411]) includes 0. The likeliest reasons are a2-hand's: the seeds (disagreement's own
+      spread, 0.268-0.338 at the end, is wider than the gap) and a scale that trims the SAC-trained
+      method's imagination and not the differentiable method's schedule, which tilts this comparison
+      towards the claim.
   - id: fig2b-antmaze-rnd
     source: Supplement A.3, Figure 2(b)
     says: in pure exploration of Ant Maze ours is more sample-efficient than RND
@@ -193,11 +196,13 @@ claims:
     context: [random]
     notes: |
       **What the margin is made of.** RND visits 4, 3 and 4 of the 7 cells, as many as random
-      actions (3.67 cells on average, and about the same area), and on two seeds it finds its
-      last cell before step 1000. RND has no dynamics model: SB3's SAC acts in the real env with
-      the RND bonus as its reward, one update per step, and 10k steps of the ant are likely too few for a
-      model-free agent to learn to walk, whatever its reward. The claim holds by a wide margin,
-      as the supplement's figure shows, but at this budget it compares a model-based explorer
+      actions (3.67 cells on average, and about the same area), and on two seeds it finds its last
+      cell before step 1000. RND has no dynamics model: SB3's SAC acts in the real env with the RND
+      bonus as its reward, one update per step, and 10k steps of the ant are likely too few for a
+      model-free agent to learn to walk, whatever its reward. The margin is wide, as the
+      supplement's figure shows: every seed of ours (0.759-0.916) is above every seed of RND
+      (0.416-0.561), which at three seeds a side is p = 0.05, the smallest there is; five seeds a
+      side would decide it at this spread. But at this budget it compares a model-based explorer
       with one that has not yet left random behaviour, not two novelty signals.
   - id: fig2a-halfcheetah
     source: Supplement A.3, Figure 2(a)
@@ -216,15 +221,17 @@ claims:
     best: ours
     over: [rnd_bonus, psne, sac]
     notes: |
-      **Contradicted against RND's bonus and PSNE, inconclusive against SAC; what was measured.**
-      The final return after 100k steps, seeds 0, 1 and 2: ours (10k steps of exploration, a 5k
-      warm-up with its policy, then SAC v1 on the task) 1987, 2312 and 1321; SAC (5k random steps,
-      then SAC v1) 1226, 1466 and 5180; PSNE 4457, 5135 and 3029; RND's bonus 4186, 3697 and 4659.
-      Ours is well behind PSNE and RND's bonus on every seed, the opposite of the supplement's
-      figure for those two, and ahead of SAC on two seeds of three. The final policies' gaits,
-      three episodes each (`hx-watch <run id> --episodes 3`; the run ids are in the exports):
+      **What was measured.** The mean of the last five evaluations (80k-100k steps), seeds 0, 1 and
+      2: ours (10k steps of exploration, a 5k warm-up with its policy, then SAC v1 on the task)
+      1994, 1902 and 1232; SAC (5k random steps, then SAC v1) 1192, 1236 and 4705; PSNE 4206, 4883
+      and 1879; RND's bonus 3978, 3254 and 4244. Ours is behind PSNE and RND's bonus on every seed,
+      the opposite of the supplement's figure for those two, and ahead of SAC on two seeds of three.
+      Against RND's bonus every seed of ours is below every one of its seeds, which at three seeds a
+      side is p = 0.05 the other way, not below it. The final policies' gaits, three episodes each
+      (`hx-watch <run id> --episodes 3`; the run ids are in the exports), beside each run's last
+      evaluation:
 
-      | run | final return | `upside_down` | `pitch_abs_mean` (rad) |
+      | run | last evaluation | `upside_down` | `pitch_abs_mean` (rad) |
       |---|---|---|---|
       | ours, seeds 0 / 1 / 2 | 1987 / 2312 / 1321 | 0.00 / 0.00 / 0.99 | 0.85 / 1.05 / 2.87 |
       | sac, seeds 0 / 1 / 2 | 1226 / 1466 / 5180 | 0.95 / 0.66 / 0.00 | 2.79 / 2.00 / 0.09 |
@@ -233,15 +240,16 @@ claims:
 
       Every run but PSNE's seed 2 falls in one of the gait bands of Table 2's notes (on its back,
       nose down, level); the level gait (3600-5200) is reached by every RND-bonus run, two PSNE runs
-      and one SAC run, never by ours, which ends nose down or on its back. PSNE's seed 2 is unsteady: its last evaluation gave 3029, the three
-      episodes above 770-2240, flipping partway through each. The likeliest reasons: (1) the learner
-      (docs/fidelity.md, "PSNE's and RND's bonus's learner"): hx's PSNE and RND's bonus are SAC v1
-      with noise on the actor's weights or a bonus on the reward, where the supplement ran the
-      authors' DDPG and PPO codes (and could not recover PSNE's published results), so they are
-      likely stronger baselines here than in the supplement. (2) The budget: ours trains on the
-      task reward from step 15k, the others from step 5k, but that is not the gap: PSNE's seed 0 was
-      at 4280 by step 85k. (3) Against SAC, the seeds: three, whose gaits split the runs into bands
-      1000-4000 apart, so the interval (-3084 to +898) is wide.
+      and one SAC run, never by ours, which ends nose down or on its back. PSNE's seed 2 is
+      unsteady: its last evaluation gave 3029, the three episodes above 770-2240, flipping partway
+      through each. The likeliest reasons: (1) the learner (docs/fidelity.md, "PSNE's and RND's
+      bonus's learner"): hx's PSNE and RND's bonus are SAC v1 with noise on the actor's weights or a
+      bonus on the reward, where the supplement ran the authors' DDPG and PPO codes (and could not
+      recover PSNE's published results), so they are likely stronger baselines here than in the
+      supplement. (2) The budget: ours trains on the task reward from step 15k, the others from step
+      5k, but that is not the gap: PSNE's seed 0 was at 4280 by step 85k. (3) Against SAC, the
+      seeds: three, whose gaits split the runs into bands 1000-4000 apart, so the interval (-2804 to
+      +742) is wide.
   - id: table2-warmup-ours
     source: Supplement Table 2 (SAC v1 row)
     says: for ours, the warm-up with the exploration policy gives a better final return than transferring the weights alone
@@ -258,18 +266,18 @@ claims:
     than: ours
     published: {ours (warm-up): 10999 +- 355, ours: 9701 +- 210}
     notes: |
-      **What was measured, and what decides it at this budget.** The final return after 100k steps
-      in all (the paper's is after 1M: 10999 with the warm-up, 9701 without): with the warm-up
-      1987, 2312 and 1321 on seeds 0, 1 and 2; without it 1581, 1589 and 1689. Rolled out again
-      (`hx-watch <run id> --episodes 3`, each run's id is in its export), the final policies differ
-      in gait more than in pace: without the warm-up the cheetah runs on its back on all three seeds
-      (`upside_down` 0.98-0.99 of the steps, `pitch_abs_mean` 2.9 rad); with it, on its feet and
-      nose down on seeds 0 and 1 (`upside_down` 0.00, `pitch_abs_mean` 0.8-1.1 rad) and on its back
-      on seed 2 (`upside_down` 0.99, return 1250-1340).
-      So the margin is a count of flips: the warm-up kept two runs of three on their feet, and the
-      verdict is inconclusive because the third flipped too. The paper's 13 % gain after 1M steps
-      need not be the same effect. Likeliest reasons a paper-scale run could differ: 1M steps where
-      this runs 100k, a 10k warm-up where this takes 5k, and the seeds.
+      **What was measured, and what decides it at this budget.** The mean of the last five
+      evaluations, at 80k-100k steps of 100k in all (the paper's returns are after 1M: 10999 with
+      the warm-up, 9701 without): with the warm-up 1994, 1902 and 1232 on seeds 0, 1 and 2; without
+      it 1534, 1558 and 1673. Rolled out again (`hx-watch <run id> --episodes 3`, each run's id is
+      in its export), the final policies differ in gait more than in pace: without the warm-up the
+      cheetah runs on its back on all three seeds (`upside_down` 0.98-0.99 of the steps,
+      `pitch_abs_mean` 2.9 rad); with it, on its feet and nose down on seeds 0 and 1 (`upside_down`
+      0.00, `pitch_abs_mean` 0.8-1.1 rad) and on its back on seed 2 (`upside_down` 0.99, return
+      1250-1340). So the margin is a count of flips: the warm-up kept two runs of three on their
+      feet, and the third, on its back, scores below every run without the warm-up. The paper's 13 %
+      gain after 1M steps need not be the same effect. Likeliest reasons a paper-scale run could
+      differ: 1M steps where this runs 100k, a 10k warm-up where this takes 5k, and the seeds.
   - id: table2-warmup-sac
     source: Supplement Table 2 (SAC v1 row)
     says: for SAC, a warm-up of random steps gives a better final return than none
@@ -286,18 +294,19 @@ claims:
     than: sac
     published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
     notes: |
-      **What was measured.** SAC v1 with 5k uniformly random steps before its first update: 1226,
-      1466 and 5180 on seeds 0, 1 and 2; without them: 2191, 1150 and 2185. The mean goes the
-      published way (9363 against 7273 after 1M steps) but the interval spans 0 widely, and the gait
-      explains each seed (`hx-watch <run id> --episodes 3`): with the warm-up, on its back on seeds 0
-      and 1 (`upside_down` 0.93-0.98 and 0.46-0.85 over three episodes) and level on seed 2
-      (`pitch_abs_mean` 0.09 rad, the best run of Table 2's cells); without it, on its feet nose down
-      on seeds 0 and 2 (`pitch_abs_mean` 0.6-0.7 rad) and on its back on seed 1. At 100k steps a
-      gait's band of return (on the back about 1150-1700, nose down 2000-2500, level 3600-5200 in
-      this study) is the whole of the difference, so the verdict counts gaits, and one level run of
-      three decides the mean. The likeliest reasons the paper's result does not show: the budget
-      (100k steps, whose 5k of warm-up are 5 % of them, not 1 %), and the seeds (three, as the
-      paper's, against a spread this wide).
+      **What was measured.** The mean of the last five evaluations of SAC v1 with 5k uniformly
+      random steps before its first update: 1192, 1236 and 4705 on seeds 0, 1 and 2; without them:
+      1974, 1105 and 1914. The mean goes the published way (9363 against 7273 after 1M steps) but
+      the interval spans 0 widely, and the gait explains each seed (`hx-watch <run id> --episodes
+      3`): with the warm-up, on its back on seeds 0 and 1 (`upside_down` 0.93-0.98 and 0.46-0.85
+      over three episodes) and level on seed 2 (`pitch_abs_mean` 0.09 rad, the best run of Table 2's
+      cells); without it, on its feet nose down on seeds 0 and 2 (`pitch_abs_mean` 0.6-0.7 rad) and
+      on its back on seed 1. At 100k steps a gait's band of return (in this study's last evaluations
+      on the back about 1150-1700, nose down 2000-2500, level 3600-5200) is the whole of the
+      difference, so the comparison counts gaits, and one level run of three decides the mean. The
+      likeliest reasons the paper's result does not show: the budget (100k steps, whose 5k of
+      warm-up are 5 % of them, not 1 %), and the seeds (three, as the paper's, against a spread this
+      wide).
   - id: table2-ours-vs-sac
     source: Supplement Table 2 (SAC v1 row)
     says: with warm-up, ours gives a better final return than SAC
@@ -314,13 +323,13 @@ claims:
     than: sac (warm-up)
     published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}
     notes: |
-      **A comparison of gaits.** Ours with its warm-up ends at 1987, 2312 and 1321 on seeds 0-2
-      (nose down, nose down, on its back); SAC with its random warm-up at 1226, 1466 and 5180 (on
-      its back, on its back, level). Ours is ahead on two seeds of three and far behind on the
-      third, so the mean favours SAC (-750) with an interval from -3084 to +898: inconclusive. No
-      ours run of Table 2 reached the level gait that one SAC run, two PSNE runs and every
-      RND-bonus run did (fig2a-halfcheetah), which is where the next seeds, or a longer budget,
-      would decide it. The reasons of table2-warmup-ours apply.
+      **A comparison of gaits.** Ours with its warm-up scores 1994, 1902 and 1232 on seeds 0-2 (nose
+      down, nose down, on its back); SAC with its random warm-up 1192, 1236 and 4705 (on its back,
+      on its back, level). Ours is ahead on two seeds of three and far behind on the third, so the
+      mean favours SAC (-669, interval -2804 to +742). No ours run of Table 2 reached the level gait
+      that one SAC run, two PSNE runs and every RND-bonus run did (fig2a-halfcheetah), which is
+      where the next seeds, or a longer budget, would decide it. The reasons of table2-warmup-ours
+      apply.
   - id: chain
     source: Supplement, toy chain environment
     says: on the 40-state chain ours tries every transition in fewer episodes than max and disagreement
