@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from hx.core.adam import EagerAdam, EagerAdamW
+
 if TYPE_CHECKING:
     import gymnasium
 
@@ -34,8 +36,9 @@ def resolve_device(device: str | torch.device) -> torch.device:
 
 def make_adam(params, lr: float, weight_decay: float = 0.0, decoupled: bool = True) -> torch.optim.Optimizer:
     """Adam over ``params``: AdamW (decoupled decay) or Adam's coupled L2, fused where the device
-    has a fused kernel (a memory-bound step several times faster on a CPU), else the default."""
-    cls = torch.optim.AdamW if decoupled else torch.optim.Adam
+    has a fused kernel (a memory-bound step several times faster on a CPU), else the default; torch's
+    classes without their import of torch._dynamo (hx.core.adam)."""
+    cls = EagerAdamW if decoupled else EagerAdam
     params = list(params)
     try:
         return cls(params, lr=lr, weight_decay=weight_decay, fused=True)

@@ -1,0 +1,186 @@
+"""Start-up that costs nothing (issue 34): hx-run's help and refusals print before torch or MLflow's
+store is imported, and a run that never compiles does not import torch._dynamo.
+
+Each command runs as a user runs it, in a fresh interpreter: ``python -c`` calls hx-run's ``main``
+(or hx-report's), catches its exit and prints its status and which heavy modules were loaded by then.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+import torch
+
+from hx.core.adam import EagerAdam, EagerAdamW, unwrapped
+
+from store_template import seed_store
+
+HEAVY = ("torch", "torch._dynamo", "mlflow", "mlflow.store.tracking.sqlalchemy_store", "sqlalchemy", "matplotlib",
+         "stable_baselines3")
+STORE = {"mlflow", "mlflow.store.tracking.sqlalchemy_store", "sqlalchemy"}
+PROBE = textwrap.dedent("""\
+    import json, sys
+    sys.argv = [{prog!r}, *{args!r}]
+    from {module} import main
+    try:
+        code = main()
+    except SystemExit as stop:
+        code = stop.code
+    print(json.dumps({{"code": code, "loaded": [m for m in {heavy!r} if m in sys.modules]}}), file=sys.stderr)
+""")
+
+
+def probe(tmp_path: Path, *args: str, prog: str = "hx-run", module: str = "hx.cli.main") -> tuple[int, list[str], str]:
+    """(exit status, the heavy modules loaded when it exited, stderr before the probe's line) of
+    ``prog args`` run in a new interpreter in ``tmp_path``."""
+    code = PROBE.format(prog=prog, args=list(args), module=module, heavy=HEAVY)
+    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=600)
+    *said, last = proc.stderr.rstrip("\n").splitlines()
+    found = json.loads(last)
+    return found["code"], found["loaded"], "\n".join(said) + proc.stdout
+
+
+def _store(tmp_path: Path) -> list[str]:
+    return [f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}", f"hydra.run.dir={tmp_path / 'run'}"]
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (("method=ours", "seed=abc"), "seed='abc' is not allowed: expected an integer >= 0."),
+    (("method=ours", "seed=-1"), "seed=-1 is not allowed"),
+    (("device=gpu",), "device='gpu' is not allowed: expected auto, cpu, cuda or cuda:N."),
+    (("checkpoint.keep=0",), "checkpoint.keep=0 is not allowed"),
+    (("sed=3",), "did you mean seed=3?"),  # an unknown key: before Hydra composes
+    (("method=ours_",), "did you mean method=ours?"),  # an unknown option
+    (("env.n_states=1",), "env.n_states=1 is not allowed"),  # the env's own rules
+    (("experiment=chain",), "run the sweep with: hx-run -m"),  # a sweep preset without -m
+])
+def test_a_refusal_of_a_plain_value_prints_before_torch_is_imported(tmp_path, overrides, message):
+    code, loaded, said = probe(tmp_path, "env=chain", "scale=smoke", *overrides, *_store(tmp_path))
+    assert code == 2, said
+    assert message in said and "Traceback" not in said, said
+    assert loaded == [], f"{loaded} imported before the refusal:\n{said}"
+    assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run").exists()
+
+
+def test_a_store_that_cannot_be_written_is_refused_without_torch_or_mlflow(tmp_path):
+    code, loaded, said = probe(tmp_path, "env=chain", "scale=smoke", "tracking.uri=sqlite:////proc/hx/mlflow.db",
+                               f"hydra.run.dir={tmp_path / 'run'}")
+    assert code == 2 and "cannot write /proc/hx/mlflow.db" in said, said
+    assert loaded == [], loaded
+
+
+def test_a_refusal_only_the_classes_make_imports_torch_but_not_the_store_nor_dynamo(tmp_path):
+    """policy=mcts cannot score reward=icm: the two classes' contracts, whose modules import torch;
+    MLflow's store, torch._dynamo and matplotlib stay out."""
+    code, loaded, said = probe(tmp_path, "env=chain", "method=icm", "scale=smoke", *_store(tmp_path))
+    assert code == 2, said
+    assert "method=icm cannot run on env=chain (it uses reward=icm)" in said, said
+    assert "torch" in loaded
+    assert not ({"torch._dynamo", "matplotlib"} | STORE) & set(loaded), loaded
+
+
+@pytest.mark.parametrize("prog, module", [("hx-run", "hx.cli.main"), ("hx-report", "hx.analysis.report")])
+def test_help_pages_import_neither_torch_nor_mlflow(tmp_path, prog, module):
+    code, loaded, said = probe(tmp_path, "--help", prog=prog, module=module)
+    assert code in (0, None), said
+    assert prog in said and loaded == [], (loaded, said[:500])
+
+
+def test_a_report_of_a_missing_store_is_refused_without_mlflow(tmp_path):
+    code, loaded, said = probe(tmp_path, "chain", prog="hx-report", module="hx.analysis.report")
+    assert code == 1 and "no MLflow store at" in said, said
+    assert not ({"torch"} | STORE) & set(loaded), loaded  # matplotlib, which draws the report, may be
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+@pytest.mark.slow
+def test_a_chain_run_that_never_compiles_does_not_import_dynamo(tmp_path):
+    seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
+    code, loaded, said = probe(tmp_path, "env=chain", "method=ours", "scale=smoke", "experiment.episodes=1",
+                               *_store(tmp_path))
+    assert code in (0, None), said
+    assert "[hx] done in" in said
+    assert "torch" in loaded and "torch._dynamo" not in loaded, loaded
+
+
+# ---- hx's Adam: torch's, without the torch._dynamo import ------------------------------------
+def test_this_torch_s_wrappers_are_the_ones_looked_through():
+    """Where a torch release wraps these methods in anything else, hx's Adam falls back to torch's
+    methods and the run imports torch._dynamo again: this says so first."""
+    for method in (torch.optim.Optimizer.add_param_group, torch.optim.Optimizer.zero_grad,
+                   torch.optim.Optimizer.state_dict, torch.optim.Optimizer.load_state_dict, torch.optim.Adam.step):
+        assert unwrapped(method) is not None, method
+
+    def other_wrapper():
+        pass
+
+    assert unwrapped(other_wrapper) is other_wrapper  # a plain function is its own body
+    other_wrapper.__wrapped__ = print  # a wrapper of a kind not looked through
+    assert unwrapped(other_wrapper) is None
+
+
+def _train(cls, fused: bool, weight_decay: float, steps: int = 4, resume_at: int = 2):
+    """Parameters and optimizer state of a small net after ``steps`` steps of ``cls``, reloaded from
+    its own state_dict into a new optimizer at step ``resume_at``."""
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Linear(3, 5), torch.nn.Tanh(), torch.nn.Linear(5, 2))
+    opt = cls(net.parameters(), lr=1e-2, weight_decay=weight_decay, fused=fused)
+    x, y = torch.randn(16, 3), torch.randn(16, 2)
+    for step in range(steps):
+        if step == resume_at:
+            saved = opt.state_dict()
+            opt = cls(net.parameters(), lr=1e-2, weight_decay=weight_decay, fused=fused)
+            opt.load_state_dict(saved)
+        opt.zero_grad()
+        torch.nn.functional.mse_loss(net(x), y).backward()
+        opt.step()
+    return [p.detach().clone() for p in net.parameters()], opt.state_dict()
+
+
+@pytest.mark.parametrize("ours, theirs", [(EagerAdam, torch.optim.Adam), (EagerAdamW, torch.optim.AdamW)])
+@pytest.mark.parametrize("fused", [False, True])
+def test_hx_s_adam_computes_what_torch_s_computes(ours, theirs, fused):
+    got, got_state = _train(ours, fused, weight_decay=0.1)
+    want, want_state = _train(theirs, fused, weight_decay=0.1)
+    for a, b in zip(got, want, strict=True):
+        assert torch.equal(a, b)
+    assert got_state["param_groups"] == want_state["param_groups"]
+    for key, state in want_state["state"].items():
+        for name, value in state.items():
+            assert torch.equal(got_state["state"][key][name], value), name
+
+
+def test_hx_s_adam_imports_no_dynamo_and_runs_the_step_hooks_once(tmp_path):
+    """In a fresh interpreter: building, stepping, saving and reloading hx's AdamW leaves torch._dynamo
+    unloaded; once torch._dynamo is loaded it runs torch's own methods, and either way the step's
+    hooks run once per step."""
+    code = textwrap.dedent("""\
+        import sys, torch
+        from hx.core.utils import make_adam
+        calls = []
+        def steps(n):
+            p = torch.nn.Parameter(torch.ones(3))
+            opt = make_adam([p], 1e-2)
+            opt.register_step_pre_hook(lambda *a: calls.append("pre"))
+            opt.register_step_post_hook(lambda *a: calls.append("post"))
+            for _ in range(n):
+                opt.zero_grad(); (p ** 2).sum().backward(); opt.step()
+            opt.load_state_dict(opt.state_dict())
+            return p.detach().clone()
+        before = steps(3)
+        print("dynamo" if "torch._dynamo" in sys.modules else "no dynamo", len(calls))
+        import torch._dynamo
+        calls.clear()
+        after = steps(3)
+        print(len(calls), torch.equal(before, after))
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["no", "dynamo", "6", "6", "True"], proc.stdout
