@@ -22,18 +22,22 @@ class NoRuns(LookupError):
     """The store has no runs matching a query (the message says which)."""
 
 
-def connect(uri: str | None = None, cwd: str | os.PathLike | None = None):
+NO_STORE_HINT = "pass --uri or set MLFLOW_TRACKING_URI"  # the command line's; hx.api says it in Python
+
+
+def connect(uri: str | None = None, cwd: str | os.PathLike | None = None, hint: str = NO_STORE_HINT):
     """An ``MlflowClient`` on ``uri`` resolved as hx-run resolves it (see hx.store.tracking.resolve_uri).
 
-    A SQLite store that does not exist is an error here: a report must not create an empty store.
+    A SQLite store that does not exist is an error here (NoRuns, ending with ``hint``: how the caller
+    names another store): a report must not create an empty store.
     """
-    from mlflow.tracking import MlflowClient
-
     resolved = resolve_uri(uri, cwd or Path.cwd())
     if resolved.startswith("sqlite:///"):
         path = Path(resolved[len("sqlite:///"):])
         if not path.is_file():
-            raise NoRuns(f"no MLflow store at {resolved} (no such file); pass --uri or set MLFLOW_TRACKING_URI")
+            raise NoRuns(f"no MLflow store at {resolved} (no such file); {hint}")
+    from mlflow.tracking import MlflowClient  # after the check: a missing store is refused without MLflow
+
     return MlflowClient(tracking_uri=resolved)
 
 

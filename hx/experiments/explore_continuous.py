@@ -23,7 +23,6 @@ from hx.core.rng_state import env_rng_state, set_env_rng_state
 from hx.core.config import build, build_with, env_kwargs, is_set
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
-from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure
 from hx.experiments.explore import Explore
 from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
@@ -150,6 +149,8 @@ def save_exploration(found: Exploration, cfg: DictConfig, mlflow_run: Run, out_d
                      videos: Videos | None = None) -> dict[str, float]:
     """Log the final metric values, the buffer, the policy, the trained model (``model.pt``) and the
     figures (and, with ``videos``, an episode of the final policy); returns the final values."""
+    from hx.experiments.plots import coverage_figure, grid_figure, positions_figure, save_figure  # matplotlib: here
+
     metric, buffer, policy = found.metric, found.buffer, found.policy
     final = metric.values()
     mlflow_run.log_metrics({f"final_{k}": v for k, v in final.items()}, step=found.steps)

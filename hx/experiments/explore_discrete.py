@@ -26,7 +26,6 @@ from hx.envs import env_class  # importing hx.envs registers the hx/ envs
 from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, finite_env, one_hot_actions
 from hx.envs.finite import n_actions as n_actions_of
 from hx.experiments.explore import Explore
-from hx.experiments.plots import coverage_figure, save_figure, visits_figure
 from hx.experiments.recorder import Refits, learners_of
 from hx.core.paths import hx_dir
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
@@ -165,6 +164,8 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     mlflow_run.log_metrics(summary, step=episodes)
 
     curves = {name.replace("_", " "): curve for name, curve in result.curves.items()}
+    from hx.experiments.plots import coverage_figure, save_figure, visits_figure  # matplotlib: here
+
     title = f"{cfg.method.name} on {cfg.env.name} (seed {cfg.seed})"
     figures = {"coverage.png": coverage_figure(curves, title), "visits.png": visits_figure(result.visits, title)}
     for name, figure in figures.items():

@@ -31,7 +31,6 @@ from hx.envs.coverage import BinCoverage
 from hx.core.rng_state import set_env_rng_state
 from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
-from hx.experiments.plots import coverage_figure, save_figure
 from hx.experiments.video import Videos, videos_for
 from hx.policies.learn_checkpoint import LearnCheckpoints
 from hx.policies.explore_sac import set_state_normalization, state_normalization
@@ -226,6 +225,8 @@ def _restore_training(training: dict, agent: Any, task: Any, evaluations: Evalua
 def _report(cfg: DictConfig, mlflow_run: Run, out_dir: Path, agent: Any, evaluations: Evaluations,
             videos: Videos | None, *, explored: int, warmed: int, random_warmup: int, end: int) -> float:
     """Log the final and best returns, save the task policy and its returns' figure (and video); the final return."""
+    from hx.experiments.plots import coverage_figure, save_figure  # matplotlib: here
+
     tr = cfg.transfer
     returns = evaluations.returns
     mlflow_run.log_metrics({"final_return": returns[-1], "best_return": max(returns)}, step=end)
