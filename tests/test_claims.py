@@ -319,12 +319,15 @@ def test_the_per_seed_table_marks_a_run_that_never_reached_the_level():
 
 @pytest.mark.slow  # starts hx-run jobs through the study runner
 def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_run_resumes_them(tmp_path):
+    clone = tmp_path / "repo"  # the jobs run a clean commit's code: the runner refuses a checkout's edits
+    subprocess.run(["git", "clone", "--quiet", "--shared", str(REPO), str(clone)], check=True)
     tiny = study_file(  # one job of 20 chain episodes, checkpointed at every episode end
         tmp_path, "tiny",
         "name: tiny\nexport: results/tiny\n"
         "common: [scale=smoke, experiment.episodes=20, experiment.stop_when_complete=false, checkpoint.every=49]\n"
         "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [ours]}\n")
-    command = [sys.executable, "-m", "hx.analysis.study", "run", str(tiny), "--work", str(tmp_path / "work")]
+    command = [sys.executable, "-m", "hx.analysis.study", "run", str(tiny), "--work", str(tmp_path / "work"),
+               "--code", "HEAD"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     job_dir = tmp_path / "work" / "tiny" / "g" / "chain-ours-s0"
