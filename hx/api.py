@@ -103,10 +103,14 @@ def run(overrides: Sequence[str], tracking_uri: str | None = None, *, run_dir: s
 
 
 # ---- what a run left ---------------------------------------------------------------------------
+NO_STORE_HINT = ("pass the store as uri= (tracking_uri= for run), e.g. uri=\"sqlite:////abs/path/mlflow.db\", "
+                 "or set os.environ[\"MLFLOW_TRACKING_URI\"]")
+
+
 def _client(uri: str | None):
     from hx.analysis.store import connect
 
-    return connect(uri)
+    return connect(uri, hint=NO_STORE_HINT)
 
 
 def _download(client, run_id: str, names: Sequence[str], into: str) -> Path:
@@ -174,26 +178,64 @@ def load_model(run_id: str, uri: str | None = None, device: str = "cpu"):
 
 
 # ---- results -----------------------------------------------------------------------------------
-def load_runs(uri: str | None = None, experiment: str = "hx", *, unique: bool = True, **filters: Any) -> list[dict]:
-    """One dict per job run (never a sweep's parent), oldest first: ``run_id``, ``name``, ``status``,
-    the tags ``method env seed scale experiment model reward policy overrides``, and every ``final_*``
-    metric. ``filters``: those of hx.analysis.store.find_runs (``method``, ``env``, ``seed``,
-    ``kind`` = explore | transfer, ``status``, ``parent``, ``sweep``). ``unique``: one run per
-    (method, env, seed, scale and every other override), the newest, as hx-report counts them.
-    ``pandas.DataFrame(load_runs())`` makes a table of them."""
+def filter_names() -> tuple[str, ...]:
+    """The filters :func:`load_runs` takes: hx.analysis.store.find_runs's, read from its signature."""
+    import inspect
+
     from hx.analysis import store
+
+    return tuple(n for n in inspect.signature(store.find_runs).parameters if n not in ("client", "experiment"))
+
+
+def _check_filters(given: Sequence[str]) -> None:
+    """ValueError naming a filter :func:`load_runs` does not take, the nearest one and all of them."""
+    import difflib
+
+    allowed = filter_names()
+    for name in given:
+        if name not in allowed:
+            near = difflib.get_close_matches(name, allowed, n=1, cutoff=0.5)
+            hint = f"did you mean {near[0]}? " if near else ""
+            raise ValueError(f"load_runs({name}=...): no filter {name!r}; {hint}the filters are "
+                             f"{', '.join(allowed)} (kind: explore or transfer)")
+
+
+def load_runs(uri: str | None = None, experiment: str = "hx", *, unique: bool = True,
+              setting_keys: Sequence[str] | None = None, **filters: Any) -> list[dict]:
+    """One dict per job run (never a sweep's parent), oldest first: ``run_id``, ``name``, ``status``,
+    the tags ``method env seed scale experiment model reward policy overrides``, ``setting`` and every
+    ``final_*`` metric. ``filters``: those of hx.analysis.store.find_runs (``method``, ``env``,
+    ``seed``, ``kind`` = explore | transfer, ``status``, ``parent``, ``sweep``; :func:`filter_names`); a
+    misspelled one is a ValueError naming them. ``unique``: one run per (method, env, seed, scale and
+    every other override), the newest, as hx-report counts them.
+
+    ``setting`` tells apart runs of one method and env that differ in a setting (an override other
+    than the seed, hx.analysis.settings): ``reward.space=output``, "" where the method's runs share
+    one; ``setting_keys`` names the settings instead (as hx-report's ``--by``). Group by ``env``,
+    ``method`` and ``setting`` and two settings never count as two seeds:
+    ``pandas.DataFrame(load_runs()).groupby(["env", "method", "setting"])``."""
+    from hx.analysis import settings, store
+    from hx.analysis.aggregate import group
     from hx.analysis.export import unique_runs
 
+    _check_filters(list(filters))
+    setting_keys = settings.check_by(setting_keys, "setting_keys:")
     client = _client(uri)
     runs = store.find_runs(client, experiment, **filters)
     if unique:
         runs, _ = unique_runs(runs)
+    settings.check_known(runs, setting_keys, "setting_keys:")
+    labels = {}
+    for scoped in group(runs, settings.SCOPE).values():
+        for setting, rs in settings.split(scoped, setting_keys).items():
+            labels.update({r.info.run_id: setting.label for r in rs})
     rows = []
     for r in runs:
         tags = r.data.tags
         row = {"run_id": r.info.run_id, "name": r.info.run_name, "status": r.info.status}
         row.update({k: tags.get(k) for k in ("method", "env", "seed", "scale", "experiment", "model", "reward",
                                              "policy", "overrides")})
+        row["setting"] = labels[r.info.run_id]
         row.update({k: v for k, v in sorted(r.data.metrics.items()) if k.startswith("final_")})
         rows.append(row)
     return rows

@@ -320,7 +320,8 @@ def test_hx_report_without_matching_runs_exits_1(filled, tmp_path, capsys):
 def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
     uri = f"sqlite:///{tmp_path}/mlflow.db"
     root = artifact_root(uri, None)
-    finals = {("antmaze", "ours"): [5, 4, 6], ("antmaze", "random"): [3, 3], ("acrobot", "max"): [120]}
+    finals = {("antmaze", "ours"): [5, 4, 6], ("antmaze", "random"): [3, 3], ("acrobot", "max"): [120],
+              ("acrobot", "ours"): [10, 12, 14, 16, 18]}
     for (env, method), counts in finals.items():
         for seed, count in enumerate(counts):
             run = _run(uri, f"{method}-{env}-s{seed}", _tags(method, env, "explore", seed), root=root)
@@ -331,17 +332,24 @@ def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
     running.log_metrics({"coverage": 0.5}, step=250)
     table = exploration(store.find_runs(MlflowClient(uri), kind="explore"))
     rows = {(r[0], r[1]): r for r in table.rows}
-    assert list(rows) == [("acrobot", "max"), ("antmaze", "ours"), ("antmaze", "random")]
+    assert list(rows) == [("acrobot", "ours"), ("acrobot", "max"), ("antmaze", "ours"), ("antmaze", "random")]
     assert rows["antmaze", "ours"][2:5] == ["cells_visited", "s0: 5, s1: 4, s2: 6", "5.00 +- 1.00 (n=3)"]
-    iqm = rows["antmaze", "ours"][5]  # IQM [bootstrap 95% CI] beside mean +- std: 3 seeds, the mean
+    # below 5 seeds the bootstrap's 95% interval would be the seeds' min and max: the IQM alone
+    assert rows["antmaze", "ours"][5] == "5.00 (n=3, no interval)"
+    assert rows["antmaze", "random"][4:6] == ["3.00 +- 0.00 (n=2)", "3.00 (n=2, no interval)"]
+    assert rows["acrobot", "max"][4:6] == ["120.00 (n=1)", "120.00 (n=1, no interval)"]
+    iqm = rows["acrobot", "ours"][5]  # 5 seeds: IQM (the middle three) [bootstrap 95% CI], inside the range
     point, low, high = (float(v) for v in iqm.replace("[", "").replace("]", "").replace(",", "").split())
-    assert point == 5.0 and 4.0 <= low < 5.0 < high <= 6.0
-    assert rows["antmaze", "random"][4] == "3.00 +- 0.00 (n=2)"
-    assert rows["acrobot", "max"][4] == "120.00 (n=1)"
+    assert point == 14.0 and 10.0 < low < 14.0 < high < 18.0
     assert any("1 run(s) without a final count" in n for n in table.notes)
+    assert any(n.startswith("IQM without an interval below 5 seeds") for n in table.notes)
+    assert not any("3 seeds" in n for n in table.notes)
+    records = {(r["env"], r["method"]): r for r in table.records}
+    assert records["antmaze", "random"]["iqm_ci_low"] == ""
+    assert records["acrobot", "ours"]["iqm_ci_low"] == pytest.approx(low, abs=0.005)
     assert main(["explore", "--uri", uri, "--env", "antmaze", "--out", str(tmp_path / "rep")]) == 0
     out = capsys.readouterr().out
     assert "antmaze  ours" in out and "acrobot" not in out.split("\n\n")[1]
-    assert (tmp_path / "rep" / "explore.csv").read_text().startswith("env,method,metric,n,mean")
+    assert (tmp_path / "rep" / "explore.csv").read_text().startswith("env,method,setting,metric,n,mean")
     assert (tmp_path / "rep" / "explore.png").stat().st_size > 0  # the performance profile
     assert main(["explore", "--uri", uri, "--env", "hand_block", "--out", str(tmp_path / "none")]) == 1

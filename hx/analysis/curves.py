@@ -3,7 +3,9 @@
 
 :func:`collect` reads the runs' metric histories and aggregates them per panel and label
 (:func:`hx.analysis.aggregate.mean_curve`); :func:`figure` draws them; :func:`coverage_curves` and
-:func:`return_curves` do both.
+:func:`return_curves` do both. A label's runs never differ in a setting: runs of one label that
+differ in an override other than the seed (hx.analysis.settings) are curves of their own, labelled
+by it (``disagreement reward.space=output``), or split by the settings ``setting_keys`` names.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hx.analysis import paper
+from hx.analysis import paper, settings
 from hx.analysis.aggregate import Curve, as_bool, group, mean_curve
 from hx.analysis.store import metric_history
 from hx.analysis.table_format import METHOD_ORDER, method_sort_key
@@ -40,22 +42,29 @@ def color(method: str | None):
 
 
 def label(by: Sequence[str], values: tuple) -> str:
-    """``ours``, ``ours (warm-up)``, ...: the values of ``by``; a warm-up flag reads as "(warm-up)"."""
+    """``ours``, ``ours (warm-up)``, ``disagreement reward.space=output``: the values of ``by`` (a
+    warm-up flag reads as "(warm-up)"), then the setting's label where :func:`collect` added one."""
     parts = []
-    for key, value in zip(by, values, strict=True):
+    for key, value in zip(by, values[:len(by)], strict=True):
         if key.endswith("warmup"):
             if as_bool(value):
                 parts.append("(warm-up)")
         else:
             parts.append(str(value))
+    parts += [str(v) for v in values[len(by):] if v]
     return " ".join(parts)
 
 
 def collect(runs: Sequence, key: str, *, client, by: Sequence[str] = ("method",), panel: str | None = "env",
-            hold_last: bool | None = None) -> dict[str | None, dict[tuple, Curve]]:
-    """{panel value: {values of ``by``: mean +- std curve of ``key``}} over the runs that logged ``key``.
+            hold_last: bool | None = None,
+            setting_keys: Sequence[str] | None = None) -> dict[str | None, dict[tuple, Curve]]:
+    """{panel value: {values of ``by`` + (setting label,): mean +- std curve of ``key``}} over the
+    runs that logged ``key``.
 
-    ``hold_last`` (default: for coverage keys) keeps a run that stopped early at its last value.
+    The runs of one panel and one value of ``by`` are split by every setting that differs among them
+    (hx.analysis.settings.split), or by ``setting_keys`` when given; the setting's label ("" when
+    there is one setting) ends each key. ``hold_last`` (default: for coverage keys) keeps a run that
+    stopped early at its last value.
     """
     hold = key in COVERAGE_KEYS if hold_last is None else hold_last
     out: dict[str | None, dict[tuple, Curve]] = {}
@@ -71,33 +80,39 @@ def collect(runs: Sequence, key: str, *, client, by: Sequence[str] = ("method",)
             if grid.size > MAX_POINTS:
                 grid = np.linspace(grid[0], grid[-1], MAX_POINTS)
         curves = {}
-        for values, rs in group(panel_runs, by).items():
-            curve = mean_curve([histories[r.info.run_id] for r in rs], grid=grid, hold_last=hold,
-                               max_points=MAX_POINTS)
-            if curve.steps.size and curve.n.max() > 0:
-                curves[values] = curve
+        for values, by_runs in group(panel_runs, by).items():
+            for setting, rs in settings.split(by_runs, setting_keys).items():
+                curve = mean_curve([histories[r.info.run_id] for r in rs], grid=grid, hold_last=hold,
+                                   max_points=MAX_POINTS)
+                if curve.steps.size and curve.n.max() > 0:
+                    curves[(*values, setting.label)] = curve
         if curves:
             ordered = sorted(curves, key=lambda v: (method_sort_key(v[0]), tuple(str(x) for x in v[1:])))
             out[panel_value] = {v: curves[v] for v in ordered}
     return out
 
 
+def _style(by: Sequence[str], values: tuple, styles: dict[str, str]) -> str:
+    """A warm-up flag (the second of ``by``): solid with, dashed without; else one line style per
+    distinct rest of the label (the second of ``by``, the setting)."""
+    if len(by) > 1 and by[1].endswith("warmup"):
+        return "-" if as_bool(values[1]) else "--"
+    rest = " ".join(str(v) for v in values[1:] if v)
+    return styles.setdefault(rest, LINESTYLES[len(styles) % len(LINESTYLES)])
+
+
 def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = ("method",),
            panel: str | None = "env", title: str | None = None, xlabel: str = "environment steps",
-           ylabel: str = "", ylim: tuple[float, float] | None = None):
+           ylabel: str = "", ylim: tuple[float | None, float | None] | None = None):
     """One panel per panel value: a mean line per label, +- one std shaded; colour by the first of
-    ``by`` (the method), line style by the second (e.g. warm-up: solid, none: dashed)."""
+    ``by`` (the method), line style by the rest (e.g. warm-up: solid, none: dashed; or the setting).
+    ``ylim``: the y-axis' (bottom, top); None in either place leaves that end to the data."""
     n = max(1, len(curves))
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 3.6), squeeze=False)
     for ax, (panel_value, series) in zip(axes[0], curves.items(), strict=False):  # no curves: one empty panel
         styles: dict[str, str] = {}
         for values, curve in series.items():
-            if len(values) > 1 and by[1].endswith("warmup"):
-                style = "-" if as_bool(values[1]) else "--"
-            elif len(values) > 1:
-                style = styles.setdefault(str(values[1]), LINESTYLES[len(styles) % len(LINESTYLES)])
-            else:
-                style = "-"
+            style = _style(by, values, styles)
             c = color(values[0])
             ax.plot(curve.steps, curve.mean, style, color=c, lw=1.6, label=f"{label(by, values)} (n={curve.n.max()})")
             shade = ~np.isnan(curve.std)
@@ -108,7 +123,7 @@ def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = 
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         if ylim is not None:
-            ax.set_ylim(*ylim)
+            ax.set_ylim(bottom=ylim[0], top=ylim[1])
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)
     if not curves:
@@ -120,21 +135,46 @@ def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = 
     return fig
 
 
+# Coverage is a fraction: the axis starts at 0 and ends where the curves do (a smoke run's 2% is not
+# drawn flat at the foot of a 0-1 axis); a full-coverage curve still ends below the frame.
+COVERAGE_YLIM = (0.0, None)
+
+
+def draw(curves: dict[str | None, dict[tuple, Curve]], key: str, *, by: Sequence[str] = ("method",),
+         panel: str | None = "env", title: str | None = None):
+    """The figure of ``collect``'s curves of metric ``key``: coverage (from 0, ending where the curves
+    do) vs environment steps (episodes on the chain), or ``eval/return`` vs environment steps."""
+    if key in COVERAGE_KEYS:
+        xlabel = "episode" if key in EPISODE_KEYS else "environment steps"
+        return figure(curves, by=by, panel=panel, title=title, xlabel=xlabel, ylabel=key.replace("_", " "),
+                      ylim=COVERAGE_YLIM)
+    ylabel = "evaluation return" if key == "eval/return" else key
+    return figure(curves, by=by, panel=panel, title=title, xlabel="environment steps", ylabel=ylabel)
+
+
 def coverage_curves(runs: Sequence, key: str = "coverage", *, client, by: Sequence[str] = ("method",),
-                    panel: str | None = "env", title: str | None = None):
+                    panel: str | None = "env", title: str | None = None, setting_keys: Sequence[str] | None = None):
     """Coverage vs environment steps (``transitions_explored`` vs episodes on the chain), one panel per env."""
-    curves = collect(runs, key, client=client, by=by, panel=panel)
-    xlabel = "episode" if key in EPISODE_KEYS else "environment steps"
-    return figure(curves, by=by, panel=panel, title=title, xlabel=xlabel, ylabel=key.replace("_", " "),
-                  ylim=(0, 1.02))
+    curves = collect(runs, key, client=client, by=by, panel=panel, setting_keys=setting_keys)
+    return draw(curves, key, by=by, panel=panel, title=title)
 
 
 def return_curves(runs: Sequence, key: str = "eval/return", *, client,
                   by: Sequence[str] = ("method", "transfer.warmup"), panel: str | None = "transfer.agent.name",
-                  title: str | None = None):
+                  title: str | None = None, setting_keys: Sequence[str] | None = None):
     """``eval/return`` vs environment steps of transfer runs, one panel per task agent's SAC set."""
-    curves = collect(runs, key, client=client, by=by, panel=panel)
-    return figure(curves, by=by, panel=panel, title=title, xlabel="environment steps", ylabel="evaluation return")
+    curves = collect(runs, key, client=client, by=by, panel=panel, setting_keys=setting_keys)
+    return draw(curves, key, by=by, panel=panel, title=title)
+
+
+def groups_text(curves: dict[str | None, dict[tuple, Curve]], by: Sequence[str] = ("method",),
+                panel: str | None = "env") -> list[str]:
+    """One line per panel: each curve's label and its number of runs, ``acrobot: disagreement
+    reward.space=next_state (n=1), disagreement reward.space=output (n=1)``."""
+    name = PANEL_NAMES.get(panel, panel) if panel else None
+    return [f"{f'{name} {value}: ' if name and value is not None else ''}"
+            + ", ".join(f"{label(by, values)} (n={int(c.n.max())})" for values, c in series.items())
+            for value, series in curves.items()]
 
 
 def to_csv(curves: dict[str | None, dict[tuple, Curve]], by: Sequence[str] = ("method",)) -> str:

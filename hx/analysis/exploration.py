@@ -1,10 +1,13 @@
-"""The pure-exploration table: per env and method, the env's own count at the end of each run.
+"""The pure-exploration table: per env, method and setting, the env's own count at the end of each run.
 
 The count is the metric ``final_<bins>_visited`` an env's coverage metric logs at a run's end
 (``final_cells_visited`` of the Ant Maze, ``final_angle_bins_visited`` of Acrobot, ...), shown per
-seed, as mean +- sample std and as IQM with its bootstrap 95% interval over the seeds, beside the
-final coverage fraction. :func:`coverage_profiles` draws the sweep's performance profile: per method,
-the fraction of runs whose final coverage exceeds each threshold, pooled over envs (stratified).
+seed, as mean +- sample std and, from :data:`MIN_SEEDS_FOR_INTERVAL` seeds, as IQM with its
+bootstrap 95% interval over the seeds, beside the final coverage fraction. A method's runs that
+differ in a setting (an override such as ``reward.space``; hx.analysis.settings) are separate rows,
+never seeds of one. :func:`coverage_profiles` draws the sweep's performance profile: per method and
+setting, the fraction of runs whose final coverage exceeds each threshold, pooled over envs
+(stratified).
 """
 from __future__ import annotations
 
@@ -12,9 +15,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hx.analysis.aggregate import summarize
+from hx.analysis import settings
+from hx.analysis.aggregate import number_format, summarize
 from hx.analysis.robust import Profile, performance_profile, profile_figure, stratified_ci
 from hx.analysis.table_format import Table, method_sort_key
+
+# Below 5 seeds the percentile bootstrap's 95% interval of the IQM is exactly the lowest to the highest
+# seed: a resample whose middle half is all the lowest seed has probability 1/4 at n=2, 1/27 at n=3 and
+# 13/256 at n=4, each above the 2.5% tail (at n=5: 21/3125). It says nothing the per-seed values do not.
+MIN_SEEDS_FOR_INTERVAL = 5
+
+Key = tuple[str, str, settings.Setting]  # (env, method, setting)
 
 
 def count_metric(run) -> str | None:
@@ -30,7 +41,7 @@ def _seed(run) -> int:
         return 0
 
 
-def _groups(runs: Sequence) -> tuple[dict[tuple[str, str], list], int]:
+def _finished(runs: Sequence) -> tuple[dict[tuple[str, str], list], int]:
     """The finished explore runs of continuous envs by (env, method), and how many were unfinished."""
     groups: dict[tuple[str, str], list] = {}
     unfinished = 0
@@ -44,52 +55,102 @@ def _groups(runs: Sequence) -> tuple[dict[tuple[str, str], list], int]:
     return groups, unfinished
 
 
-def coverage_profiles(runs: Sequence, taus: np.ndarray | None = None) -> dict[str, Profile]:
-    """Per method: the performance profile of final coverage (a fraction, so already normalized),
-    each env a stratum of the bootstrap."""
-    groups, _ = _groups(runs)
+def groups(runs: Sequence,
+           setting_keys: Sequence[str] | None = None) -> tuple[dict[Key, list], int, dict[str, list[str]]]:
+    """The finished explore runs by (env, method, setting) in table order, how many were unfinished,
+    and (with ``setting_keys``) the settings left pooled (hx.analysis.settings.pooled)."""
+    found, unfinished = _finished(runs)
+    out: dict[Key, list] = {}
+    pooled: dict[str, list[str]] = {}
+    for env, method in sorted(found, key=lambda k: (k[0], method_sort_key(k[1]))):
+        for setting, rs in settings.split(found[env, method], setting_keys).items():
+            out[env, method, setting] = rs
+        if setting_keys is not None:
+            for key, values in settings.pooled(found[env, method], setting_keys).items():
+                pooled[key] = sorted(set(pooled.get(key, [])) | set(values))
+    return out, unfinished, pooled
+
+
+def name(method: str, setting: settings.Setting) -> str:
+    """``disagreement``, or ``disagreement reward.space=output`` when the method's runs differ."""
+    return f"{method} {setting.label}" if setting.label else method
+
+
+def coverage_profiles(runs: Sequence, taus: np.ndarray | None = None,
+                      setting_keys: Sequence[str] | None = None) -> dict[str, Profile]:
+    """Per method and setting: the performance profile of final coverage (a fraction, so already
+    normalized), each env a stratum of the bootstrap."""
+    found, _, _ = groups(runs, setting_keys)
     taus = np.linspace(0.0, 1.0, 101) if taus is None else taus
-    by_method: dict[str, list[list[float]]] = {}
-    for (_env, method), rs in groups.items():
-        by_method.setdefault(method, []).append([r.data.metrics["final_coverage"] for r in rs])
-    return {m: performance_profile(by_method[m], taus) for m in sorted(by_method, key=method_sort_key)}
+    by_name: dict[str, list[list[float]]] = {}
+    for (_env, method, setting), rs in found.items():
+        by_name.setdefault(name(method, setting), []).append([r.data.metrics["final_coverage"] for r in rs])
+    order = sorted(by_name, key=lambda n: (method_sort_key(n.split(" ", 1)[0]), n))
+    return {n: performance_profile(by_name[n], taus) for n in order}
 
 
-def profile_plot(runs: Sequence, title: str = "Pure exploration: performance profile of final coverage"):
+def profile_plot(runs: Sequence, title: str = "Pure exploration: performance profile of final coverage",
+                 setting_keys: Sequence[str] | None = None):
     """The figure of :func:`coverage_profiles` (None when no run finished)."""
-    profiles = coverage_profiles(runs)
+    profiles = coverage_profiles(runs, setting_keys=setting_keys)
     if not profiles:
         return None
-    envs = sorted({env for env, _ in _groups(runs)[0]})
+    envs = sorted({env for env, _, _ in groups(runs, setting_keys)[0]})
     return profile_figure(profiles, f"{title}\n(envs: {', '.join(envs)}; bands: stratified bootstrap 95%)",
                           xlabel="final coverage tau")
 
 
-def exploration(runs: Sequence, source: str = "") -> Table:
-    """One row per (env, method) over the finished explore runs among ``runs``."""
-    groups, unfinished = _groups(runs)
-    header = ["env", "method", "count", "per seed", "mean +- std", "IQM [95% CI]", "coverage mean +- std", "scale"]
-    rows, records = [], []
-    for env, method in sorted(groups, key=lambda k: (k[0], method_sort_key(k[1]))):
-        rs = sorted(groups[env, method], key=_seed)
-        key = count_metric(rs[0])
-        assert key is not None  # _groups keeps only runs with one
-        counts = [r.data.metrics[key] for r in rs]
-        stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
+def _iqm(counts: list[float]) -> tuple[str, dict]:
+    """The IQM cell and its CSV fields: with an interval from MIN_SEEDS_FOR_INTERVAL seeds, else the
+    IQM alone (below 4 seeds the IQM is the mean)."""
+    if len(counts) >= MIN_SEEDS_FOR_INTERVAL:
         robust = stratified_ci([counts])
-        seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts, strict=True))
-        scales = ",".join(sorted({r.data.tags.get("scale", "?") for r in rs}))
-        rows.append([env, method, key[len("final_"):], seeds, stats.format(2), robust.format(2), coverage.format(3),
-                     scales])
-        records.append({"env": env, "method": method, "metric": key, "n": stats.n, "mean": stats.mean,
-                        "std": stats.std, "iqm": robust.point, "iqm_ci_low": robust.low, "iqm_ci_high": robust.high,
-                        "per_seed": seeds, "coverage_mean": coverage.mean, "scale": scales})
+        return robust.format(2), {"iqm": robust.point, "iqm_ci_low": robust.low, "iqm_ci_high": robust.high}
+    point = float(stratified_ci([counts]).point)
+    return f"{number_format(point, 2)(point)} (n={len(counts)}, no interval)", {
+        "iqm": point, "iqm_ci_low": "", "iqm_ci_high": ""}
+
+
+def _notes(ns: list[int], source: str, unfinished: int, pooled: dict[str, list[str]]) -> list[str]:
     notes = ["Count: the env's own final count (cells of 7, angle bins of 400, ...); mean +- sample std "
-             "(ddof=1) over the seeds shown; IQM [stratified bootstrap 95% CI] over the same seeds (with 3 "
-             "seeds the IQM is the mean and the interval shows how little 3 seeds pin down)."]
+             "(ddof=1) over the seeds shown. A method's runs that differ in a setting (an override other "
+             "than the seed) are separate rows, labelled by it."]
+    if any(n >= MIN_SEEDS_FOR_INTERVAL for n in ns):
+        notes.append("IQM [stratified bootstrap 95% CI] over the seeds of a row.")
+    if any(1 < n < MIN_SEEDS_FOR_INTERVAL for n in ns):
+        notes.append(f"IQM without an interval below {MIN_SEEDS_FOR_INTERVAL} seeds: there the bootstrap's 95% "
+                     "interval is exactly the lowest to the highest seed, which the per-seed column shows.")
+    for key, values in pooled.items():
+        notes.append(f"Pooled as seeds, as --by asked: {key} = {', '.join(values)}.")
     if source:
         notes.append(f"From {source}.")
     if unfinished:
         notes.append(f"{unfinished} run(s) without a final count (failed or still running) left out.")
-    return Table("explore", "Pure exploration: the final count per env and method", header, rows, notes,
+    return notes
+
+
+def exploration(runs: Sequence, source: str = "", setting_keys: Sequence[str] | None = None) -> Table:
+    """One row per (env, method, setting) over the finished explore runs among ``runs``; ``setting_keys``:
+    the settings to group by (default: every one that differs among a method's runs)."""
+    found, unfinished, pooled = groups(runs, setting_keys)
+    labelled = any(setting.label for _, _, setting in found)
+    header = ["env", "method", *(["setting"] if labelled else []), "count", "per seed", "mean +- std",
+              "IQM [95% CI]", "coverage mean +- std", "scale"]
+    rows, records = [], []
+    for (env, method, setting), group in found.items():
+        rs = sorted(group, key=_seed)
+        key = count_metric(rs[0])
+        assert key is not None  # _finished keeps only runs with one
+        counts = [r.data.metrics[key] for r in rs]
+        stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
+        iqm, iqm_fields = _iqm(counts)
+        seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts, strict=True))
+        scales = ",".join(sorted({r.data.tags.get("scale", "?") for r in rs}))
+        rows.append([env, method, *([setting.label or "-"] if labelled else []), key[len("final_"):], seeds,
+                     stats.format(2), iqm, coverage.format(3), scales])
+        records.append({"env": env, "method": method, "setting": setting.label, "metric": key, "n": stats.n,
+                        "mean": stats.mean, "std": stats.std, **iqm_fields, "per_seed": seeds,
+                        "coverage_mean": coverage.mean, "scale": scales})
+    notes = _notes([r["n"] for r in records], source, unfinished, pooled)
+    return Table("explore", "Pure exploration: the final count per env, method and setting", header, rows, notes,
                  records or None)

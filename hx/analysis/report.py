@@ -23,79 +23,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 from collections.abc import Sequence
 
-from hx.analysis import store
-from hx.analysis.export import unique_runs
+from hx.analysis import settings, store
+from hx.analysis.selection import Selection, counted, noted, per_setting, pooled_notes, select
 from hx.analysis.store import NoRuns
-
-
-@dataclass
-class Selection:
-    runs: list
-    parent_id: str | None
-    source: str
-    notes: list[str] = field(default_factory=list)  # what was counted: duplicates dropped, the scales
-
-
-def _counted(selection: Selection, scale: str | None) -> Selection:
-    """Only the runs at ``scale`` (when given), one per (method, env, seed, scale and every other
-    override: hx.analysis.export.unique_runs); notes that say what was dropped and which scales remain."""
-    runs = selection.runs
-    if scale:
-        runs = [r for r in runs if r.data.tags.get("scale") == scale]
-        if not runs:
-            there = sorted({r.data.tags.get("scale", "?") for r in selection.runs})
-            raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is at scale={scale}; "
-                         f"their scales: {', '.join(there)}")
-    kept, dropped = unique_runs(runs)
-    notes = []
-    if dropped:
-        shown = ", ".join(r.info.run_id[:8] for r in dropped[:8]) + (" ..." if len(dropped) > 8 else "")
-        notes.append(f"One run counted per (method, env, seed, scale and every other override): {len(dropped)} "
-                     f"duplicate run(s) dropped ({shown}); the newest finished one of each is kept.")
-    scales = sorted({r.data.tags.get("scale", "?") for r in kept})
-    notes.append(f"Runs at scale={', '.join(scales)}" + (" (pooled; --scale reads one)." if len(scales) > 1 else "."))
-    return Selection(kept, selection.parent_id, selection.source + (f" at scale={scale}" if scale else ""), notes)
-
-
-def _noted(table, selection: Selection):
-    """The table with the selection's notes after its own."""
-    table.notes.extend(selection.notes)
-    return table
-
-
-def _select(client, args, default_sweep: str | None, fallback: dict | None) -> Selection:
-    """The runs a command reads: ``--parent``'s children, else the newest ``--sweep`` (or the
-    command's default sweep), else - for the default only - every run matching ``fallback``."""
-    if args.parent:
-        try:
-            parent = client.get_run(args.parent)
-        except Exception:
-            raise NoRuns(f"no run {args.parent!r} in the store at {client.tracking_uri}") from None
-        runs = store.find_runs(client, args.experiment, parent=args.parent)
-        selection = Selection(runs, args.parent, f"the children of sweep run {store.describe(parent)}")
-    else:
-        name = args.sweep or default_sweep
-        parent = store.latest_sweep(client, name, args.experiment)  # name None: the newest of any name
-        if parent is not None:
-            runs = store.find_runs(client, args.experiment, parent=parent.info.run_id)
-            selection = Selection(runs, parent.info.run_id,
-                                  f"the children of the newest {parent.data.tags.get(store.SWEEP_NAME_TAG)} "
-                                  f"sweep, run {store.describe(parent)}")
-        elif fallback is not None and not args.sweep:
-            runs = store.find_runs(client, args.experiment, **fallback)
-            shown = ", ".join(f"{k}={v}" for k, v in fallback.items())
-            selection = Selection(runs, None, f"every run with {shown} (no {name} sweep in the store)")
-        else:
-            what = f"sweep named {name!r}" if name else "sweep"
-            raise NoRuns(f"no {what} in experiment {args.experiment!r} of the store at {client.tracking_uri}")
-    if not selection.runs:
-        raise NoRuns(f"no matching runs in experiment {args.experiment!r} of the store at {client.tracking_uri}: "
-                     f"looked for {selection.source}")
-    return _counted(selection, args.scale)
 
 
 def _write(name: str, out: Path, files: dict[str, str], figures: dict[str, object]) -> list[Path]:
@@ -135,8 +68,8 @@ def cmd_table1(args) -> None:
     client, selection = None, None
     if args.parent or args.sweep:
         client = store.connect(args.uri)
-        selection = _select(client, args, None, None)
-        table = _noted(table1(runs=selection.runs, source=selection.source), selection)
+        selection = select(client, args, None, None)
+        table = noted(table1(runs=selection.runs, source=selection.source), selection)
     else:
         table = table1()
     paths = _write("table1", _out(args, "table1"), {"table1.md": table.markdown(), "table1.csv": table.csv()}, {})
@@ -148,9 +81,10 @@ def cmd_table2(args) -> None:
     from hx.analysis.paper_tables import table2
 
     client = store.connect(args.uri)
-    selection = _select(client, args, "table2", {"kind": "transfer", "env": "halfcheetah"})
-    table = _noted(table2(selection.runs, source=selection.source), selection)
-    if not any(r["n"] for r in table.records):
+    selection = select(client, args, "table2", {"kind": "transfer", "env": "halfcheetah"})
+    cell = ("method", "transfer.warmup", "transfer.agent.name")
+    table = noted(per_setting(lambda runs: table2(runs, source=selection.source), selection.runs, cell), selection)
+    if not any(r["n"] for r in table.records or ()):
         raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is a finished run of a Table 2 cell "
                      "(a transfer run of method ours or sac with final_return)\n" + table.text())
     fig = return_curves(selection.runs, client=client, title="HalfCheetah: evaluation return after transfer")
@@ -164,8 +98,9 @@ def cmd_chain(args) -> None:
     from hx.analysis.chain_coverage_table import chain
 
     client = store.connect(args.uri)
-    selection = _select(client, args, "chain", {"kind": "explore", "env": "chain"})
-    table = _noted(chain(selection.runs, source=selection.source), selection)
+    selection = select(client, args, "chain", {"kind": "explore", "env": "chain"})
+    table = noted(per_setting(lambda runs: chain(runs, source=selection.source), selection.runs, ("method",)),
+                  selection)
     if not table.rows:
         raise NoRuns(f"none of {selection.source} logged final_transitions_explored (a chain explore run)")
     fig = coverage_curves(selection.runs, "transitions_explored", client=client,
@@ -180,21 +115,22 @@ def cmd_explore(args) -> None:
 
     client = store.connect(args.uri)
     if args.parent or args.sweep:
-        selection = _select(client, args, None, None)
+        selection = select(client, args, None, None)
     else:
         runs = store.find_runs(client, args.experiment, kind="explore", env=args.env)
         where = f"the explore runs{f' of env={args.env}' if args.env else ''} in experiment {args.experiment!r}"
         selection = Selection(runs, None, where)
         if runs:
-            selection = _counted(selection, args.scale)
+            selection = counted(selection, args.scale)
     runs = [r for r in selection.runs if not args.env or r.data.tags.get("env") == args.env]
-    table = _noted(exploration(runs, source=selection.source), selection)
+    settings.check_known(runs, args.by)
+    table = noted(exploration(runs, source=selection.source, setting_keys=args.by), selection)
     if not table.rows:
         hint = "; the chain's table is `hx-report chain`" if args.env == "chain" else ""
         raise NoRuns(
             f"no finished exploration run of a continuous env among {selection.source} ({len(runs)} runs){hint}"
         )
-    fig = profile_plot(runs)
+    fig = profile_plot(runs, setting_keys=args.by)
     md = table.markdown() + "\n![performance profile of final coverage](explore.png)\n"
     paths = _write(
         "explore", _out(args, "explore"), {"explore.md": md, "explore.csv": table.csv()}, {"explore.png": fig}
@@ -213,7 +149,8 @@ def cmd_curves(args) -> None:
     from hx.analysis import curves as cv
 
     client = store.connect(args.uri)
-    selection = _select(client, args, None, None)
+    selection = select(client, args, None, None)
+    settings.check_known(selection.runs, args.by)
     figures: dict[str, object] = {}
     csv_parts: list[str] = []
     lines = [f"### Curves of {selection.source}", ""]
@@ -222,19 +159,19 @@ def cmd_curves(args) -> None:
         if not runs:
             continue
         by: tuple[str, ...]
-        if key == "eval/return":
-            by, panel = ("method", "transfer.warmup"), "transfer.agent.name"
-            fig = cv.return_curves(runs, client=client)
-        else:
-            by, panel = ("method",), "env"
-            fig = cv.coverage_curves(runs, key, client=client)
-        figures[f"{stem}.png"] = fig
-        data = cv.collect(runs, key, client=client, by=by, panel=panel)
+        by, panel = (("method", "transfer.warmup"), "transfer.agent.name") if key == "eval/return" else \
+            (("method",), "env")
+        data = cv.collect(runs, key, client=client, by=by, panel=panel, setting_keys=args.by)
+        figures[f"{stem}.png"] = cv.draw(data, key, by=by, panel=panel)
         body = cv.to_csv(data, by).splitlines()
         csv_parts += ([f"metric,{body[0]}"] if not csv_parts else []) + [f"{key},{line}" for line in body[1:]]
-        lines += [f"- {what}: {len(runs)} runs", "", f"![{what}]({stem}.png)", ""]
+        lines += [f"- {what}: {len(runs)} runs", *[f"  - {g}" for g in cv.groups_text(data, by, panel)], "",
+                  f"![{what}]({stem}.png)", ""]
+        lines += [f"- {note}" for note in pooled_notes(runs, (panel, *by), args.by)]
     if not figures:
         raise NoRuns(f"none of {selection.source} logged coverage, transitions_explored or eval/return")
+    lines += ["- A curve's runs never differ in a setting: runs of one method that differ in an override other "
+              "than the seed are curves of their own, labelled by it (--by KEY picks the settings)."]
     lines += [f"- {note}" for note in selection.notes] + [""]
     text = "\n".join(lines) + "\n"
     paths = _write(
@@ -260,13 +197,20 @@ def sweep_summary(
     names = [SWEEP_TABLES[sweep_name]] if sweep_name in SWEEP_TABLES else list(FALLBACK_TABLES)
     for name in names:
         args = argparse.Namespace(uri=uri, experiment=experiment, parent=parent_id, sweep=None, scale=None, env=None,
-                                  out=str(Path(out) / name), no_log=not log)
+                                  by=None, out=str(Path(out) / name), no_log=not log)
         try:
             commands[name](args)
         except NoRuns:
             continue
         return name
     return None
+
+
+def _setting_key(text: str) -> list[str]:
+    try:
+        return settings.check_by([text]) or []
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def parser() -> argparse.ArgumentParser:
@@ -300,6 +244,11 @@ def parser() -> argparse.ArgumentParser:
         p.add_argument("--scale", help="only the runs of this scale (smoke, small, paper; the tag scale)")
         if name == "explore":
             p.add_argument("--env", help="only this env's runs")
+        if name in ("explore", "curves"):
+            p.add_argument("--by", metavar="KEY", action="append", type=_setting_key,
+                           help="group a method's runs by this setting (an override key such as reward.space, a "
+                           "param or a tag; repeat or comma-separate for several) and pool the others as seeds, "
+                           "saying so (default: every setting that differs among a method's runs)")
         p.set_defaults(func=command)
     from hx.analysis.lr_search import add_parser as add_lr  # its own options: an Optuna storage, not runs
 
@@ -312,11 +261,16 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    if getattr(args, "by", None):  # --by a --by b,c: each a list (_setting_key)
+        args.by = [key for keys in args.by for key in keys]
     try:
         args.func(args)
     except NoRuns as err:
         print(f"hx-report: {err}", file=sys.stderr)
         return 1
+    except settings.UnknownSetting as err:  # a --by no run has
+        print(f"hx-report: {err}", file=sys.stderr)
+        return 2
     return 0
 
 
