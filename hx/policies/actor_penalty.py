@@ -1,5 +1,5 @@
-"""The exploration actor's Gaussian with its raw log-std, and MAX's penalty in the two forms hx
-offers (``policy.agent.penalty_form``).
+"""The exploration actor's Gaussian with its raw log-std, a squashed sample of it, and MAX's penalty
+in the two forms hx offers (``policy.agent.penalty_form``).
 
 SB3's actor (``stable_baselines3.sac.policies.Actor``) outputs a mean ``mu`` and a log-std that
 it clamps to [-20, 2]; its action is ``tanh`` of a sample of ``N(mu, exp(log_std))``. MAX's actor
@@ -15,6 +15,7 @@ In both the agent's distribution stays SB3's (the clamped log-std); only the pen
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, cast
 
 import torch
@@ -25,6 +26,8 @@ from stable_baselines3.sac.policies import Actor
 
 MAX_LOG_STD_MIN, MAX_LOG_STD_MAX = -20.0, 2.0  # [max] sac.py
 PENALTY_FORMS = ("max", "pre_tanh")
+SQUASH_EPS = 1e-6  # SB3's SquashedDiagGaussianDistribution epsilon
+HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 
 
 class GaussianHead(NamedTuple):
@@ -42,6 +45,18 @@ def gaussian_head(actor: Actor, obs: torch.Tensor) -> GaussianHead:
     latent = actor.latent_pi(features)  # (B, h)
     raw = cast(nn.Module, actor.log_std)(latent)  # (B, a); a Linear without gSDE (SB3 types it either)
     return GaussianHead(actor.mu(latent), raw.clamp(SB3_LOG_STD_MIN, SB3_LOG_STD_MAX), raw)
+
+
+def squashed_sample(head: GaussianHead) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(tanh(u), log p(tanh(u)))`` for one reparametrized draw ``u = mu + eps * exp(log_std)``:
+    actions (B, a) and their log-densities (B, 1). What SB3's ``log_prob_from_params`` computes (the
+    same draw from torch's generator, the same density) in fewer operations: no ``Normal`` object,
+    and ``(u - mu) / std`` is ``eps`` itself."""
+    eps = torch.empty_like(head.mu).normal_()  # (B, a), drawn as torch's Normal.rsample draws it
+    actions = torch.tanh(head.mu + eps * head.log_std.exp())
+    log_prob = (-0.5 * eps.square() - head.log_std - HALF_LOG_2PI
+                - torch.log(1 - actions.square() + SQUASH_EPS)).sum(dim=1, keepdim=True)
+    return actions, log_prob
 
 
 def max_log_std(raw_log_std: torch.Tensor) -> torch.Tensor:

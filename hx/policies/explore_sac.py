@@ -19,27 +19,31 @@ MAX's exploration SAC ([max] ``sac.py``) differs from SB3's in three ways that h
    optimizer step.
 
 MAX's agent is SAC v1 (a state-value network and its target); SB3's is SAC v2 (target critics, no
-value network). :class:`ExploreSAC` keeps SB3's update otherwise exactly (with the penalty 0 and no
-clipping it computes what ``SAC.train`` computes), and SB3's replay, logger and save format.
+value network). :class:`ExploreSAC` keeps SB3's update otherwise: with the penalty 0 and no clipping
+it computes what ``SAC.train`` computes, to floating-point rounding (tests/test_sac_update_equality.py),
+and it keeps SB3's replay, logger and save format. It computes it with fewer, larger operations: the
+twin critics and their targets batched (``batched_critics``, hx.policies.batched_critic), the
+critics frozen where the actor's loss is differentiated (SB3 computes their weight gradients there
+and discards them), the actor's squashed sample without a ``Normal`` object, the clipping and the
+target update as foreach kernels, and the losses read once per ``train`` instead of once per step.
 """
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, cast
+from typing import Any, ClassVar
 
-import numpy as np
 import torch
-import torch.nn.functional as F
 from gymnasium import spaces
 from stable_baselines3 import SAC
-from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.utils import polyak_update
 
 from hx.core.params import Flag, Num, OneOf, Rule, Settings
-from hx.policies.actor_penalty import PENALTY_FORMS, actor_penalty, gaussian_head
+from hx.policies.actor_penalty import PENALTY_FORMS, GaussianHead, actor_penalty, gaussian_head, squashed_sample
+from hx.policies.batched_critic import stacked_q
 from hx.policies.sac_state import replay_of
 
 
@@ -57,25 +61,30 @@ class AgentTerms(Settings):
             (MAX's ``sac.py``), ``"pre_tanh"`` the pre-tanh mean and SB3's clamped log-std.
         grad_clip: clip every gradient element of actor and critics to ``[-grad_clip, grad_clip]``
             (MAX: 5); None: no clipping.
+        batched_critics: the twin critics and their targets as one batched module
+            (hx.policies.batched_critic: the same functions, fewer and larger products); False:
+            SB3's separate critic MLPs. Not a term of MAX's: how the update is computed.
     """
 
     normalize_states: bool = True
     policy_penalty: float = 1e-3
     penalty_form: str = "max"
     grad_clip: float | None = 5.0
+    batched_critics: bool = True
 
     GROUP = "policy.agent"
     PARAMS: ClassVar[Mapping[str, Rule]] = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
-              "penalty_form": OneOf(*PENALTY_FORMS), "grad_clip": Num(low=0, optional=True)}
+              "penalty_form": OneOf(*PENALTY_FORMS), "grad_clip": Num(low=0, optional=True),
+              "batched_critics": Flag()}
 
     @classmethod
     def sb3(cls) -> AgentTerms:
-        """None of the three: SB3's SAC as it is (conf/policy/agent/sb3.yaml)."""
+        """None of the three: SB3's SAC as it is (conf/policy/agent/sb3.yaml), its critics batched."""
         return cls(normalize_states=False, policy_penalty=0.0, grad_clip=None)
 
     def sac_kwargs(self) -> dict[str, Any]:
         """Arguments of :func:`hx.policies.sac_agent.make_sac` that build this agent."""
-        return {"cls": ExploreSAC, "normalized_states": self.normalize_states,
+        return {"cls": ExploreSAC, "normalized_states": self.normalize_states, "batched_critics": self.batched_critics,
                 "policy_penalty": self.policy_penalty, "penalty_form": self.penalty_form, "grad_clip": self.grad_clip}
 
 
@@ -126,6 +135,9 @@ def state_normalization(agent: SAC) -> tuple[torch.Tensor, torch.Tensor] | None:
     return extractor.mean.detach().clone(), extractor.std.detach().clone()
 
 
+Params = tuple[list[torch.Tensor], list[torch.Tensor]]  # the actor's and the critics' parameters
+
+
 class ExploreSAC(SAC):
     """SB3's SAC with MAX's actor penalty and gradient-value clipping (module docstring, 2 and 3).
 
@@ -150,25 +162,72 @@ class ExploreSAC(SAC):
         self.grad_clip = None if grad_clip is None else float(grad_clip)
         super().__init__(*args, **kwargs)
 
-    def _optimize(self, module: BaseModel, loss: torch.Tensor) -> None:
-        """One step of ``module``'s optimizer on ``loss``, its gradients clipped first when asked."""
-        module.optimizer.zero_grad()
+    def _optimize(self, optimizer: torch.optim.Optimizer, loss: torch.Tensor, params: list[torch.Tensor]) -> None:
+        """One step of ``optimizer`` on ``loss``; the gradients of ``params`` clipped first when asked."""
+        optimizer.zero_grad()
         loss.backward()
-        if self.grad_clip is not None:
-            torch.nn.utils.clip_grad_value_(module.parameters(), self.grad_clip, foreach=True)
-        module.optimizer.step()
+        if self.grad_clip is not None:  # clip_grad_value_'s two foreach kernels, without its grouping per call
+            grads = [p.grad for p in params if p.grad is not None]
+            torch._foreach_clamp_min_(grads, -self.grad_clip)
+            torch._foreach_clamp_max_(grads, self.grad_clip)
+        optimizer.step()
 
-    def _temperature(self, log_prob: torch.Tensor, losses: list[float]) -> torch.Tensor:
+    def _sample(self, obs: torch.Tensor) -> tuple[GaussianHead | None, torch.Tensor, torch.Tensor]:
+        """The actor's Gaussian on ``obs`` (None under gSDE), a squashed sample (B, a), its log-density (B, 1)."""
+        if self.use_sde:
+            actions, log_prob = self.actor.action_log_prob(obs)
+            return None, actions, log_prob.reshape(-1, 1)
+        head = gaussian_head(self.actor, obs)
+        return (head, *squashed_sample(head))
+
+    def _temperature(self, log_prob: torch.Tensor, log: TrainLog) -> torch.Tensor:
         """The entropy coefficient for this step; when it is learned, one step of its optimizer."""
         if self.ent_coef_optimizer is None or self.log_ent_coef is None:
             return self.ent_coef_tensor
         coef = torch.exp(self.log_ent_coef.detach())
         loss = -(self.log_ent_coef * (log_prob + float(self.target_entropy)).detach()).mean()
-        losses.append(loss.item())
+        log.add("ent_coef_loss", loss)
         self.ent_coef_optimizer.zero_grad()
         loss.backward()
         self.ent_coef_optimizer.step()
         return coef
+
+    def _update(self, batch: ReplayBufferSamples, params: Params, log: TrainLog) -> None:
+        """One SAC update on ``batch``: what SB3's ``SAC.train`` computes per step, plus the two terms."""
+        discounts = batch.discounts if batch.discounts is not None else self.gamma
+        if self.use_sde:
+            self.actor.reset_noise()
+        head, actions_pi, log_prob = self._sample(batch.observations)  # (B, a), (B, 1)
+        coef = self._temperature(log_prob, log)
+        log.add("ent_coef", coef)
+
+        with torch.no_grad():  # the soft TD target from the target critics
+            _, next_actions, next_log_prob = self._sample(batch.next_observations)
+            next_q = stacked_q(self.critic_target, batch.next_observations, next_actions).min(dim=0).values  # (B, 1)
+            target_q = batch.rewards + (1 - batch.dones) * discounts * (next_q - coef * next_log_prob)  # (B, 1)
+        q = stacked_q(self.critic, batch.observations, batch.actions)  # (n, B, 1)
+        critic_loss = 0.5 * (q - target_q).square().mean(dim=(1, 2)).sum()  # SB3's 0.5 * sum of the critics' MSEs
+        log.add("critic_loss", critic_loss)
+        self._optimize(self.critic.optimizer, critic_loss, params[1])
+
+        # Q of the actor's actions by the critics just stepped; frozen: SB3 computes their weights'
+        # gradients here too and discards them at the next critic step, so they are skipped
+        min_q_pi = stacked_q(self.critic, batch.observations, actions_pi, frozen=True).min(dim=0).values
+        actor_loss = (coef * log_prob - min_q_pi).mean()
+        if self.policy_penalty > 0 and head is not None:
+            penalty = actor_penalty(head, self.policy_penalty, self.penalty_form)
+            log.add("policy_penalty", penalty)
+            actor_loss = actor_loss + penalty
+        log.add("actor_loss", actor_loss)
+        self._optimize(self.actor.optimizer, actor_loss, params[0])
+
+    def _update_targets(self, critic: list[torch.Tensor], target: list[torch.Tensor]) -> None:
+        """SB3's ``polyak_update`` of the target critics, ``t <- (1 - tau) t + tau c``, in two foreach kernels."""
+        with torch.no_grad():
+            torch._foreach_mul_(target, 1 - self.tau)
+            torch._foreach_add_(target, critic, alpha=self.tau)
+        if self.batch_norm_stats:
+            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """``gradient_steps`` SAC updates on minibatches of the replay (SB3's, plus the two terms)."""
@@ -177,54 +236,30 @@ class ExploreSAC(SAC):
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
-        coefs: list[float] = []
-        coef_losses: list[float] = []
-        actor_losses: list[float] = []
-        critic_losses: list[float] = []
-        penalties: list[float] = []
+        params: Params = ([*self.actor.parameters()], [*self.critic.parameters()])  # (actor's, critics')
+        target: list[torch.Tensor] = [*self.critic_target.parameters()]
+        replay, log = replay_of(self), TrainLog()
         for step in range(gradient_steps):
-            batch = replay_of(self).sample(batch_size, env=self._vec_normalize_env)
-            discounts = batch.discounts if batch.discounts is not None else self.gamma
-            if self.use_sde:
-                self.actor.reset_noise()
-                head = None
-                mu, log_std, dist_kwargs = self.actor.get_action_dist_params(batch.observations)  # (B, a) each
-            else:
-                head = gaussian_head(self.actor, batch.observations)
-                mu, log_std, dist_kwargs = head.mu, head.log_std, {}
-            actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(mu, log_std, **dist_kwargs)
-            log_prob = log_prob.reshape(-1, 1)  # (B, 1)
-            coef = self._temperature(log_prob, coef_losses)
-            coefs.append(coef.item())
-
-            with torch.no_grad():  # the soft TD target from the target critics
-                next_actions, next_log_prob = self.actor.action_log_prob(batch.next_observations)
-                next_q = torch.cat(self.critic_target(batch.next_observations, next_actions), dim=1)
-                next_q = next_q.min(dim=1, keepdim=True).values - coef * next_log_prob.reshape(-1, 1)
-                target_q = batch.rewards + (1 - batch.dones) * discounts * next_q  # (B, 1)
-            q_losses = [F.mse_loss(q, target_q) for q in self.critic(batch.observations, batch.actions)]
-            critic_loss = cast(torch.Tensor, 0.5 * sum(q_losses))  # a sum of tensors
-            critic_losses.append(critic_loss.item())
-            self._optimize(self.critic, critic_loss)
-
-            min_q_pi = torch.cat(self.critic(batch.observations, actions_pi), dim=1).min(dim=1, keepdim=True).values
-            actor_loss = (coef * log_prob - min_q_pi).mean()
-            if self.policy_penalty > 0 and head is not None:
-                penalty = actor_penalty(head, self.policy_penalty, self.penalty_form)
-                penalties.append(penalty.item())
-                actor_loss = actor_loss + penalty
-            actor_losses.append(actor_loss.item())
-            self._optimize(self.actor, actor_loss)
-
+            self._update(replay.sample(batch_size, env=self._vec_normalize_env), params, log)
             if step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+                self._update_targets(params[1], target)
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/ent_coef", np.mean(coefs))
-        self.logger.record("train/actor_loss", np.mean(actor_losses))
-        self.logger.record("train/critic_loss", np.mean(critic_losses))
-        if coef_losses:
-            self.logger.record("train/ent_coef_loss", np.mean(coef_losses))
-        if penalties:
-            self.logger.record("train/policy_penalty", np.mean(penalties))
+        for key, value in log.means().items():
+            self.logger.record(f"train/{key}", value)
+
+
+class TrainLog:
+    """The losses of one ``train`` call as 0-d tensors, turned into numbers once at its end (no
+    ``.item()`` per step: on a GPU each one would wait for the step's kernels)."""
+
+    def __init__(self) -> None:
+        self.values: dict[str, list[torch.Tensor]] = {}
+
+    def add(self, key: str, value: torch.Tensor) -> None:
+        self.values.setdefault(key, []).append(value.detach().reshape(()))
+
+    def means(self) -> dict[str, float]:
+        """``{key: mean}`` in SB3's order of its records (float64 means, as SB3's ``np.mean``)."""
+        order = ("ent_coef", "actor_loss", "critic_loss", "ent_coef_loss", "policy_penalty")
+        return {k: torch.stack(self.values[k]).double().mean().item() for k in order if k in self.values}

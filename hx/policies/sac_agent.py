@@ -20,6 +20,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 
 from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
+from hx.policies.batched_critic import BatchedCriticPolicy
 from hx.policies.sac_state import replay_of
 from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
 
@@ -68,11 +69,13 @@ class SACSettings(Settings):
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
              train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1, cls: type[SAC] = SAC,
-             normalized_states: bool = False, log: MLflowOutputFormat | None = None, **extra) -> SAC:
+             normalized_states: bool = False, batched_critics: bool = False, log: MLflowOutputFormat | None = None,
+             **extra) -> SAC:
     """An SB3 SAC (or subclass ``cls``, given ``extra`` arguments) on ``env`` with these settings,
     whose logger writes its training diagnostics to ``log`` only (None: nowhere; see
     hx.policies.sb3_logging for who dumps it). With ``normalized_states`` its actor and critics
-    read states through :class:`hx.policies.explore_sac.NormalizedStates` (identity until set).
+    read states through :class:`hx.policies.explore_sac.NormalizedStates` (identity until set); with
+    ``batched_critics`` its twin critics are one :class:`hx.policies.batched_critic.BatchedCritic`.
 
     No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
@@ -86,7 +89,7 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
 
         policy_kwargs["features_extractor_class"] = NormalizedStates
     agent = cls(
-        "MlpPolicy",
+        BatchedCriticPolicy if batched_critics else "MlpPolicy",
         env,
         learning_rate=settings.learning_rate,
         buffer_size=settings.buffer_size,

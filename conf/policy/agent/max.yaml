@@ -4,3 +4,4 @@ normalize_states: true   # the agent reads states normalized with the dynamics m
 policy_penalty: 1.0e-3   # + w * (mean(m^2) + mean(l^2)) in the actor loss; 0: none
 penalty_form: max        # m = tanh(mu), l = MAX's tanh-rescaled log-std (MAX's sac.py); pre_tanh: mu and SB3's clamped log-std
 grad_clip: 5.0           # clip every gradient element of actor and critics to +-5; null: none
+batched_critics: true    # the twin critics as one batched module (the same functions, faster); false: SB3's separate MLPs
