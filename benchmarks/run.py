@@ -14,7 +14,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from benchmarks import (chain_explore, chain_run, ensemble_step, generator_step, imagination, mcts_step,
-                        sac_update, sac_wrapper, scaling)
+                        sac_update, sac_wrapper, scaling, startup)
 from benchmarks.machine import load_average, machine_info
 from benchmarks.table import check_targets, format_table
 from hx.core.utils import resolve_device, seed_everything
@@ -30,6 +30,7 @@ BENCHMARKS = {
     "chain_run": chain_run.run,
     "chain_explore": chain_explore.run,
     "scaling": scaling.run,
+    "startup": startup.run,
 }
 DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"
 
