@@ -263,3 +263,64 @@ def test_final_mean_averages_the_last_evaluations_and_a_budget_labels_the_claim(
     assert "*below the claim's budget (100k of 1M steps)*" in table([v])
     assert "mean of the last 5 logged values of score" in table([v])
     assert "**Below the claim's budget** (100k of 1M steps)" in verdict_words(v, 1)
+
+
+def registry(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "claims.yaml"
+    path.write_text(text)
+    return path
+
+
+PROTOCOL_CLAIM = """
+code: {code}
+claims:
+  - id: acro
+    source: Supplement A.2
+    says: ours beats disagreement
+    env: acrobot
+    metric: score
+    statistic: final
+    best: ours
+    over: [disagreement]
+    context: [random]
+    protocols:
+      scale-free:
+        overrides: [policy/reward_norm=return_std]
+        series: [ours, disagreement]
+"""
+
+
+def test_a_protocol_scores_the_claim_again_on_the_runs_that_carry_its_overrides(tmp_path):
+    from hx.analysis.claims import load_claims
+    from hx.analysis.verdicts import robustness
+
+    faithful, fair = load_claims(registry(tmp_path, PROTOCOL_CLAIM.format(code="null")))
+    assert (faithful.id, fair.id, fair.protocol, fair.protocol_of) == ("acro", "acro@scale-free", "scale-free", "acro")
+    assert fair.label("ours").where == ("policy/reward_norm=return_std",) and fair.label("random").where == ()
+    norm = ["policy/reward_norm=return_std"]
+    runs = (series("ours", [10, 11, 12, 13, 14]) + series("disagreement", [1, 2, 3, 4, 5])  # faithful: holds
+            + series("ours", [5, 6, 7, 8, 9], overrides=norm) + series("disagreement", [6, 7, 8, 9, 10], overrides=norm))
+    verdicts = [check(c, runs) for c in (faithful, fair)]
+    assert [v.verdict for v in verdicts] == [HOLDS, INCONCLUSIVE]
+    assert verdicts[1].scores["ours"].tolist() == [5, 6, 7, 8, 9]  # only the runs with the protocol's override
+    words = robustness(verdicts)
+    assert words["acro"] == words["acro@scale-free"] and words["acro"].startswith("**not robust**")
+    both = runs[:10] + series("ours", [20, 21, 22, 23, 24], overrides=norm) + series("disagreement", [0] * 5,
+                                                                                     overrides=norm)
+    assert robustness([check(c, both) for c in (faithful, fair)])["acro"].startswith("**robust**")
+
+
+def test_a_pinned_claim_counts_clean_runs_of_its_commit_and_says_what_it_set_aside(tmp_path):
+    from hx.analysis.claims import load_claims
+
+    pinned, _ = load_claims(registry(tmp_path, PROTOCOL_CLAIM.format(code=A[:7])))
+    runs = (series("ours", [10, 11, 12, 13, 14]) + series("disagreement", [1, 2, 3, 4, 5])
+            + series("ours", [0, 0, 0], commit=B) + series("disagreement", [9], commit=A + "-dirty"))
+    v = check(pinned, runs)
+    assert v.verdict == HOLDS and v.code.one and v.set_aside == 4
+    assert v.scores["ours"].tolist() == [10, 11, 12, 13, 14]
+    with pytest.raises(ValueError, match=r"code='main' is not allowed: expected a commit of 7 to 40 hex digits"):
+        load_claims(registry(tmp_path, PROTOCOL_CLAIM.format(code="main")))
+    with pytest.raises(KeyError, match="no series 'max'"):
+        load_claims(registry(tmp_path, PROTOCOL_CLAIM.format(code="null").replace("series: [ours, disagreement]",
+                                                                                  "series: [ours, max]")))

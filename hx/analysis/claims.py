@@ -27,11 +27,22 @@ The per-run statistics (:func:`statistic`):
 A claim may say ``budget: "100k of 1M steps"`` where its runs are shorter than the supplement's; the
 page labels it "below the claim's budget" with those words.
 
+A claim may be scored under more than one protocol: ``protocols: {label: {overrides: [...], series:
+[...]}}`` adds, after the claim itself (its runs follow hx's defaults, the published procedure), the
+same claim with id ``<id>@<label>`` whose named series carry those overrides too (the fair protocol of
+the A.2 claims: ``policy/reward_norm=return_std`` on every method with an intrinsic reward). The page
+calls a claim robust only where its protocols agree.
+
+``code: <commit>`` (at the top of the file, or per claim; null: none) pins the claims to one version of
+the code: only clean runs of that commit count, and the page says how many others it set aside.
+
 The verdict on a claim's runs is :mod:`hx.analysis.verdicts`' (the permutation test, the bootstrap
 interval, one code version, Holm's correction over the page).
 """
 from __future__ import annotations
 
+import dataclasses
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,6 +54,8 @@ from hx.analysis.export import ExportedRun, setting_overrides
 
 STATISTICS = ("auc", "reach", "final", "final_mean")
 LAST = 5  # final_mean: the evaluations averaged, unless a claim says `last:`
+FAITHFUL = "faithful"  # the protocol of a claim's own runs: hx's defaults, the published procedure
+HEX = re.compile(r"[0-9a-f]{7,40}")
 
 
 @dataclass(frozen=True)
@@ -82,6 +95,14 @@ class Claim:
     ablations: dict[str, tuple[str, ...]] = field(default_factory=dict)
     last: int = LAST
     budget: str = ""
+    code: str | None = None  # a commit (7+ hex): only runs of that code count; None: every run
+    protocol: str = FAITHFUL  # the protocol its runs follow (``protocols:``); FAITHFUL: the defaults
+    protocol_of: str = ""  # the id of the claim this one scores under another protocol
+
+    def of_code(self, run: ExportedRun) -> bool:
+        """The run is of the claim's pinned code (always, without a pin): that commit, clean."""
+        commit = str(run.identity.get("git_commit", ""))
+        return self.code is None or (commit.startswith(self.code) and not commit.endswith("-dirty"))
 
     @property
     def compared(self) -> list[str]:
@@ -92,10 +113,15 @@ class Claim:
     def higher_is_better(self) -> bool:
         return self.statistic != "reach"
 
-    def runs_of(self, series: Series, runs: list[ExportedRun]) -> list[ExportedRun]:
-        """The runs of one series: this claim's env and scale, the series' method and overrides."""
+    def runs_of(self, series: Series, runs: list[ExportedRun], *, any_code: bool = False) -> list[ExportedRun]:
+        """The runs of one series: this claim's env and scale, the series' method and overrides, and
+        the claim's code (``any_code``: whatever their code)."""
         return [r for r in runs if r.identity.get("env") == self.env and r.identity.get("scale") == self.scale
-                and series.matches(r) and self.metric in r.metrics]
+                and series.matches(r) and self.metric in r.metrics and (any_code or self.of_code(r))]
+
+    def set_aside(self, runs: list[ExportedRun]) -> int:
+        """How many runs of the claim's series are of other code than its pin (not counted)."""
+        return sum(len(self.runs_of(s, runs, any_code=True)) - len(self.runs_of(s, runs)) for s in self.series)
 
     def label(self, name: str) -> Series:
         for s in self.series:
@@ -129,7 +155,7 @@ def _claim(spec: dict[str, Any]) -> Claim:
         raise ValueError(f"claim {spec['id']}: ablations={ablations!r} is not allowed: expected a mapping of "
                          f"label to a non-empty list of overrides")
     _check_options(spec)
-    keys = ("scale", "level", "maximum", "xlabel", "notes", "last", "budget")
+    keys = ("scale", "level", "maximum", "xlabel", "notes", "last", "budget", "code")
     return Claim(id=spec["id"], source=spec["source"], says=spec["says"], env=spec["env"], metric=spec["metric"],
                  statistic=spec["statistic"], series=series, better=better, than=than,
                  context=list(spec.get("context", [])), published=dict(spec.get("published", {})),
@@ -146,15 +172,45 @@ def _check_options(spec: dict[str, Any]) -> None:
                              f"not {spec['statistic']!r}")
         if isinstance(last, bool) or not isinstance(last, int) or last < 1:
             raise ValueError(f"claim {spec['id']}: last={last!r} is not allowed: expected an integer >= 1")
+    if "code" in spec and spec["code"] is not None and not HEX.fullmatch(str(spec["code"])):
+        raise ValueError(f"claim {spec['id']}: code={spec['code']!r} is not allowed: expected a commit of 7 to 40 "
+                         "hex digits, or null for runs of any code")
     if "budget" in spec and not (isinstance(spec["budget"], str) and spec["budget"].strip()):
         raise ValueError(f"claim {spec['id']}: budget={spec['budget']!r} is not allowed: expected a phrase "
                          "such as '100k of 1M steps'")
 
 
+def _protocols(spec: dict[str, Any], claim: Claim) -> list[Claim]:
+    """The claim once more under each of its ``protocols:`` (module docstring): the protocol's
+    overrides added to the series it names, the same comparison, no ablations."""
+    given = spec.get("protocols") or {}
+    if not isinstance(given, dict):
+        raise ValueError(f"claim {claim.id}: protocols={given!r} is not allowed: expected a mapping of label to "
+                         "{overrides: [...], series: [...]}")
+    out = []
+    for label, proto in given.items():
+        overrides, names = (proto or {}).get("overrides"), (proto or {}).get("series")
+        if not (isinstance(overrides, list) and overrides and isinstance(names, list) and names):
+            raise ValueError(f"claim {claim.id}: protocols.{label}={proto!r} is not allowed: expected non-empty "
+                             "lists 'overrides' and 'series'")
+        for name in names:
+            claim.label(name)  # a KeyError naming the claim's series for a misspelled one
+        series = [dataclasses.replace(s, where=s.where + tuple(str(o) for o in overrides)) if s.label in names
+                  else s for s in claim.series]
+        out.append(dataclasses.replace(claim, id=f"{claim.id}@{label}", series=series, ablations={},
+                                       notes=str(proto.get("notes", "")), protocol=str(label), protocol_of=claim.id))
+    return out
+
+
 def load_claims(path: Path) -> list[Claim]:
-    """The ``claims:`` list of a study file."""
+    """The ``claims:`` list of a study file, each claim followed by its other protocols'; a top-level
+    ``code:`` pins every claim that does not set its own."""
     spec = yaml.safe_load(Path(path).read_text())
-    claims = [_claim(c) for c in spec.get("claims", [])]
+    pinned = spec.get("code")
+    claims = []
+    for c in spec.get("claims", []):
+        one = _claim({"code": pinned, **c})
+        claims += [one, *_protocols(c, one)]
     ids = [c.id for c in claims]
     doubled = sorted({i for i in ids if ids.count(i) > 1})
     if doubled:

@@ -12,7 +12,7 @@ from hx.analysis.claims import Claim
 from hx.analysis.equivalence import commit_words
 from hx.analysis.significance import ALPHA, POWER, detectable_effect
 from hx.analysis.verdicts import (CONTRADICTED, HOLDS, INCONCLUSIVE, MAX_SEEDS, MIN_SEEDS, MIXED_CODE, NOT_MEASURED,
-                                  Comparison, Verdict)
+                                  Comparison, Verdict, robustness)
 
 STAT_WORDS = {"auc": "area under the curve (normalized)", "reach": "step first at {level:g} of the maximum",
               "final": "final value", "final_mean": "mean of the last {last} logged values"}
@@ -119,6 +119,16 @@ def undecidable_words(verdict: Verdict) -> str:
             f"spread over seeds, at {larger} or with a longer budget")
 
 
+def code_words(verdict: Verdict) -> str:
+    """The claim's pinned code and the runs of other code it set aside, where it has a pin."""
+    claim = verdict.claim
+    if claim.code is None:
+        return ""
+    aside = (f"; {verdict.set_aside} run(s) of its series at other code are set aside" if verdict.set_aside
+             else "")
+    return f"Pinned to the code of commit `{claim.code[:7]}` (clean runs only){aside}."
+
+
 def verdict_words(verdict: Verdict, tested: int) -> str:
     """The claim's verdict in a sentence: its p and Holm's, what no verdict means, and its labels."""
     claim, v = verdict.claim, verdict
@@ -172,6 +182,12 @@ def seed_table(verdict: Verdict) -> str:
 
 
 def _counts(verdicts: list[Verdict]) -> str:
+    robust = robustness(verdicts)
+    based = {v.claim.protocol_of or v.claim.id for v in verdicts if v.claim.id in robust}
+    robust_bases = {v.claim.protocol_of or v.claim.id for v in verdicts if robust.get(v.claim.id, "").startswith(
+        "**robust**")}
+    protocols = (f" Of the {len(based)} claim(s) scored under a second protocol, {len(robust_bases)} are robust "
+                 "(the same holds or contradicted under each)." if based else "")
     counts = Counter(v.verdict for v in verdicts)
     tested = [v for v in verdicts if v.p is not None]
     survive = Counter(v.verdict for v in verdicts if v.survives)
@@ -180,7 +196,7 @@ def _counts(verdicts: list[Verdict]) -> str:
             f"inconclusive, {counts[MIXED_CODE]} mixed code (no verdict), {counts[NOT_MEASURED]} not measured yet; "
             f"after Holm's correction over the {len(tested)} claims with a p: {survive[HOLDS]} hold, "
             f"{survive[CONTRADICTED]} contradicted. {undecidable} claim(s) are not decidable at their scale "
-            f"(a comparison would take more than {MAX_SEEDS} seeds a side).")
+            f"(a comparison would take more than {MAX_SEEDS} seeds a side)." + protocols)
 
 
 def _rule() -> str:
@@ -203,6 +219,7 @@ def _rule() -> str:
 def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources: str) -> str:
     """The Markdown page: how it was made, the counts, the table, then each claim in a section."""
     tested = sum(1 for v in verdicts if v.p is not None)
+    robust = robustness(verdicts)
     out = [
         "# What hx says about the paper's claims",
         "",
@@ -229,7 +246,8 @@ def page(verdicts: list[Verdict], figures: dict[str, str], dropped: int, sources
             f"Statistic: the {_stat_words(c)} of `{c.metric}` per run (env={c.env}, scale={c.scale}; "
             + (f"runs at commit {commit_words(runs)})." if runs else "no runs yet)."),
             "",
-            verdict_words(v, tested),
+            " ".join(w for w in (verdict_words(v, tested), code_words(v),
+                                 (robust[c.id] + ".") if c.id in robust else "") if w),
             "",
             comparisons_table(v),
             "",

@@ -130,6 +130,7 @@ class Verdict:
     side: str = ""  # the direction ``p`` is of: "as claimed" or "the other way"
     holm: float | None = None
     per_seed: list[SeedRow] = field(default_factory=list)
+    set_aside: int = 0  # runs of its series that are of other code than the claim's pin
 
     @property
     def survives(self) -> bool:
@@ -182,7 +183,29 @@ def check(claim: Claim, runs: list[ExportedRun], records: Sequence[Record] = ())
         for c in comparisons:
             c.verdict = MIXED_CODE
     return Verdict(claim, scores, censored, chosen, comparisons, verdict, code, p, side, None,
-                   seed_rows(claim, runs))
+                   seed_rows(claim, runs), claim.set_aside(runs))
+
+
+def robustness(verdicts: list[Verdict]) -> dict[str, str]:
+    """Of every claim scored under more than one protocol: the words for each of its verdicts'
+    claims - robust only where every protocol gives the same holds (or contradicted)."""
+    groups: dict[str, list[Verdict]] = {}
+    for v in verdicts:
+        groups.setdefault(v.claim.protocol_of or v.claim.id, []).append(v)
+    words = {}
+    for group in groups.values():
+        if len(group) < 2:
+            continue
+        found = {v.verdict for v in group}
+        each = ", ".join(f"{v.claim.protocol}: {v.verdict}" for v in group)
+        if len(found) == 1 and found <= {HOLDS, CONTRADICTED}:
+            text = f"**robust** across protocols ({each})"
+        else:
+            text = f"**not robust**: the protocols do not agree ({each})" if len(found) > 1 else \
+                f"no verdict to be robust ({each})"
+        for v in group:
+            words[v.claim.id] = text
+    return words
 
 
 def correct(verdicts: list[Verdict]) -> None:
