@@ -1,16 +1,29 @@
-"""``sac_update``: gradient steps per second of the exploration SAC's update, against its GEMM floor.
+"""``sac_update``: gradient steps per second of the exploration SAC's update, against its GEMM floors.
 
 The agent is what ``env=antmaze method=ours scale=small`` trains (29-d states, 8-d actions, 256 x 256
-networks, batch 256, MAX's penalty and clipping), on a replay of random transitions. Three optimizer
-settings alternate in the same rounds: torch's default Adam (a Python loop over tensors, what SB3
-builds by default), ``foreach`` and ``fused`` (what hx builds, hx.policies.sac_agent). All three are
-the same algorithm; ``fused_vs_loop`` is the speed-up of hx's setting.
+networks, batch 256, MAX's penalty and clipping), on a replay of random transitions. In the same
+rounds: hx's update as built (``fused``: twin critics batched, hx.policies.batched_critic, fused
+Adam), the same with SB3's separate critic MLPs (``separate``: ``policy.agent.batched_critics=false``)
+and hx's update under torch's default Adam (``loop``: a Python loop over tensors, what SB3 builds by
+default) and ``foreach`` Adam. All compute the same update; ``fused_vs_loop`` is the optimizer's
+share, ``batched_vs_separate`` the batched critics'.
 
-The floor is the update's matrix products alone at this machine's rate on exactly those shapes
-(benchmarks.gemm): the actor's forward and backward on the batch, its forward on the next states,
-the target critics' forward, the critics' forward and backward on the stored actions, and their
-forward and backward on the actor's actions down to those actions (for the actor's loss).
-``update_vs_gemm_floor`` is how far above it one update is (1 = nothing but GEMMs).
+Two floors, each the matrix products alone at this machine's rate on exactly those shapes
+(benchmarks.gemm):
+
+- **separate** (``update_gemms``): the products of SB3's ``SAC.train`` as hx computed it before the
+  critics were batched: the actor's forward and backward on the batch, its forward on the next
+  states, each target critic's forward, each critic's forward and backward on the stored actions,
+  and each critic's forward and backward on the actor's actions down to those actions (for the
+  actor's loss; SB3 also computes the critics' weight gradients there, and discards them), every
+  critic a 2-D product of its own;
+- **batched** (``batched_update_gemms``): the products hx's update computes: the critics as one
+  batched product per layer, and no critic weight gradients in the actor's loss (the critics are
+  frozen there).
+
+``update_vs_gemm_floor`` is hx's update over the separate floor (1 = as fast as today's products
+alone), ``update_vs_batched_floor`` over its own products' floor; ``achieved_gflops`` the rate of
+the products hx's update computes, per second of the whole update.
 """
 from __future__ import annotations
 
@@ -20,8 +33,8 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from benchmarks.gemm import Gemm, GemmRunner, forward_gemms, train_gemms
-from benchmarks.timing import interleaved, inverted, ratio, stats
+from benchmarks.gemm import Gemm, GemmRunner, Shapes, forward_gemms, train_gemms
+from benchmarks.timing import interleaved, inverted, ratio, scaled, stats
 from hx.policies.explore_sac import ExploreSAC
 from hx.policies.imagination_env import ImaginationVecEnv
 from hx.policies.sac_agent import SACSettings, make_sac, real_replay
@@ -36,31 +49,56 @@ class Sizes:
     updates: int  # gradient steps per timed round
     repeats: int
 
+    @property
+    def actor(self) -> Shapes:
+        return [(self.obs_dim, self.hidden), (self.hidden, self.hidden), (self.hidden, 2 * self.act_dim)]  # mu, log_std
+
+    @property
+    def critic(self) -> Shapes:
+        return [(self.obs_dim + self.act_dim, self.hidden), (self.hidden, self.hidden), (self.hidden, 1)]
+
 
 FULL = Sizes(obs_dim=29, act_dim=8, hidden=256, batch=256, updates=50, repeats=7)
 QUICK = Sizes(obs_dim=5, act_dim=2, hidden=16, batch=16, updates=3, repeats=2)
-OPTIMIZERS = {"loop": {"foreach": False, "fused": False}, "foreach": {"foreach": True, "fused": False},
-              "fused": {"foreach": False, "fused": True}}
+CRITICS = 2
+# name: (batched critics, Adam's settings)
+AGENTS = {"fused": (True, {"foreach": False, "fused": True}), "separate": (False, {"foreach": False, "fused": True}),
+          "loop": (True, {"foreach": False, "fused": False}), "foreach": (True, {"foreach": True, "fused": False})}
+
+
+def _actor_gemms(s: Sizes) -> list[Gemm]:
+    return train_gemms(1, s.batch, s.actor) + forward_gemms(1, s.batch, s.actor)  # actor loss; next actions
+
+
+def _down_to_actions(members: int, s: Sizes) -> Gemm:
+    """dX of the critics' first layer: the gradient that reaches the actor's actions."""
+    return Gemm(members, s.batch, s.hidden, s.critic[0][0], transpose_b=True)
 
 
 def update_gemms(s: Sizes) -> list[Gemm]:
-    """The matrix products of one SAC update (module docstring), biases and elementwise work aside."""
-    actor = [(s.obs_dim, s.hidden), (s.hidden, s.hidden), (s.hidden, 2 * s.act_dim)]  # mu and log_std heads as one
-    critic = [(s.obs_dim + s.act_dim, s.hidden), (s.hidden, s.hidden), (s.hidden, 1)]
-    gemms = train_gemms(1, s.batch, actor) + forward_gemms(1, s.batch, actor)  # actor loss; next actions
-    gemms += forward_gemms(2, s.batch, critic)  # target critics
-    gemms += train_gemms(2, s.batch, critic)  # critic loss
-    gemms += [*train_gemms(2, s.batch, critic),
-              Gemm(2, s.batch, s.hidden, critic[0][0], transpose_b=True)]  # Q(s, pi(s))
-    return gemms
+    """The products of one update with SB3's separate critics (module docstring), biases and
+    elementwise work aside."""
+    per_critic = (forward_gemms(1, s.batch, s.critic)  # target critic
+                  + train_gemms(1, s.batch, s.critic)  # critic loss
+                  + train_gemms(1, s.batch, s.critic) + [_down_to_actions(1, s)])  # Q(s, pi(s))
+    return _actor_gemms(s) + per_critic * CRITICS
 
 
-def _agent(s: Sizes, options: dict, device: torch.device):
+def batched_update_gemms(s: Sizes) -> list[Gemm]:
+    """The products of one update of hx's batched critics, frozen in the actor's loss."""
+    frozen_backward = [Gemm(CRITICS, s.batch, o, i, transpose_b=True) for i, o in s.critic[1:]]  # dX only
+    return (_actor_gemms(s) + forward_gemms(CRITICS, s.batch, s.critic)  # target critics
+            + train_gemms(CRITICS, s.batch, s.critic)  # critic loss
+            + forward_gemms(CRITICS, s.batch, s.critic) + frozen_backward + [_down_to_actions(CRITICS, s)])
+
+
+def _agent(s: Sizes, batched: bool, options: dict, device: torch.device):
     box = spaces.Box(-50.0, 50.0, (s.obs_dim,), np.float32)
     env = ImaginationVecEnv(box, spaces.Box(-1.0, 1.0, (s.act_dim,), np.float32), n_actors=8, horizon=5)
     settings = SACSettings(batch_size=s.batch, hidden_sizes=[s.hidden, s.hidden], buffer_size=4096)
     torch.manual_seed(0)
-    agent = make_sac(env, settings, device=device, cls=ExploreSAC, policy_penalty=1e-3, grad_clip=5.0)
+    agent = make_sac(env, settings, device=device, cls=ExploreSAC, policy_penalty=1e-3, grad_clip=5.0,
+                     batched_critics=batched)
     for optimizer in (agent.actor.optimizer, agent.critic.optimizer):
         for group in optimizer.param_groups:
             group.update(options)
@@ -73,21 +111,28 @@ def _agent(s: Sizes, options: dict, device: torch.device):
 
 
 def run(*, quick: bool, device: torch.device) -> dict:
-    """Time rounds of ``updates`` SAC gradient steps under each optimizer setting, alternately."""
+    """Time rounds of ``updates`` SAC gradient steps of every agent and both floors, alternately."""
     s = QUICK if quick else FULL
-    agents = {name: _agent(s, options, device) for name, options in OPTIMIZERS.items()}
+    agents = {name: _agent(s, batched, options, device) for name, (batched, options) in AGENTS.items()}
     fns = {name: (lambda a=a: a.train(gradient_steps=s.updates, batch_size=s.batch)) for name, a in agents.items()}
-    floor = GemmRunner(update_gemms(s), device)
-    fns["gemm_floor"] = lambda: [floor.run() for _ in range(s.updates)]
+    floors = {"gemm_floor": GemmRunner(update_gemms(s), device),
+              "batched_gemm_floor": GemmRunner(batched_update_gemms(s), device)}
+    for name, floor in floors.items():
+        fns[name] = lambda f=floor: [f.run() for _ in range(s.updates)]
     rounds = interleaved(fns, repeats=s.repeats, device=device)
     rate = {name: inverted(stats(samples, "s"), s.updates, "updates/s") for name, samples in rounds.items()}
+    flop = {name: floor.flops for name, floor in floors.items()}
     return {
         "config": {"obs_dim": s.obs_dim, "act_dim": s.act_dim, "hidden": s.hidden, "batch_size": s.batch,
-                   "updates_per_round": s.updates, "gflop_per_update": floor.flops / 1e9},
-        "loop_updates_per_s": rate["loop"],
-        "foreach_updates_per_s": rate["foreach"],
-        "fused_updates_per_s": rate["fused"],
-        "gemm_floor_updates_per_s": rate["gemm_floor"],
+                   "updates_per_round": s.updates, "gflop_per_update": flop["gemm_floor"] / 1e9,
+                   "batched_gflop_per_update": flop["batched_gemm_floor"] / 1e9},
+        **{f"{name}_updates_per_s": rate[name] for name in (*AGENTS, *floors)},
+        "achieved_gflops": scaled(rate["fused"], flop["batched_gemm_floor"] / 1e9, "GFLOP/s"),
+        "gemm_gflops": scaled(rate["gemm_floor"], flop["gemm_floor"] / 1e9, "GFLOP/s"),
+        "batched_gemm_gflops": scaled(rate["batched_gemm_floor"], flop["batched_gemm_floor"] / 1e9, "GFLOP/s"),
         "fused_vs_loop": ratio(rounds["loop"], rounds["fused"]),
+        "batched_vs_separate": ratio(rounds["separate"], rounds["fused"]),
         "update_vs_gemm_floor": ratio(rounds["fused"], rounds["gemm_floor"]),
+        "update_vs_batched_floor": ratio(rounds["fused"], rounds["batched_gemm_floor"]),
+        "separate_vs_gemm_floor": ratio(rounds["separate"], rounds["gemm_floor"]),
     }

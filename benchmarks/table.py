@@ -1,4 +1,4 @@
-"""The targets of issue 7 and the printed table of a results dict."""
+"""The targets of issues 7 and 34 and the printed table of a results dict."""
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -10,6 +10,7 @@ TARGETS: dict[str, tuple[tuple[str, ...], str, float]] = {
     "chain_run_s": (("mcts_step", "chain_run", "wall_s"), "<=", 180.0),
     "reward_wrapper_vs_plain": (("sac_wrapper_overhead", "reward_wrapper_vs_plain"), ">=", 0.9),
     "ours_vs_disagreement_to_full": (("chain_explore", "ours_vs_disagreement_to_full"), "<=", 3.0),
+    "update_vs_gemm_floor": (("sac_update", "update_vs_gemm_floor"), "<=", 1.3),  # issue 34
 }
 
 # (label, path in the results) of the main table's rows.
@@ -32,12 +33,20 @@ ROWS: list[tuple[str, tuple[str, ...]]] = [
     ("SAC, plain", ("sac_wrapper_overhead", "plain_steps_per_s")),
     ("SAC, reward wrapper", ("sac_wrapper_overhead", "wrapped_steps_per_s")),
     ("  reward_wrapper_vs_plain", ("sac_wrapper_overhead", "reward_wrapper_vs_plain")),
-    ("SAC update, fused Adam (hx)", ("sac_update", "fused_updates_per_s")),
+    ("SAC update (hx: batched, fused)", ("sac_update", "fused_updates_per_s")),
+    ("  SB3's separate critics", ("sac_update", "separate_updates_per_s")),
     ("  default Adam (a loop per tensor)", ("sac_update", "loop_updates_per_s")),
     ("  foreach Adam", ("sac_update", "foreach_updates_per_s")),
-    ("  its GEMM floor", ("sac_update", "gemm_floor_updates_per_s")),
+    ("  GEMM floor, separate products", ("sac_update", "gemm_floor_updates_per_s")),
+    ("  GEMM floor, batched products", ("sac_update", "batched_gemm_floor_updates_per_s")),
+    ("  achieved", ("sac_update", "achieved_gflops")),
+    ("  separate products alone", ("sac_update", "gemm_gflops")),
+    ("  batched products alone", ("sac_update", "batched_gemm_gflops")),
     ("  fused_vs_loop", ("sac_update", "fused_vs_loop")),
+    ("  batched_vs_separate", ("sac_update", "batched_vs_separate")),
     ("  update_vs_gemm_floor", ("sac_update", "update_vs_gemm_floor")),
+    ("  update_vs_batched_floor", ("sac_update", "update_vs_batched_floor")),
+    ("  separate_vs_gemm_floor", ("sac_update", "separate_vs_gemm_floor")),
     ("chain action, 25 x 10 rollouts", ("mcts_step", "action_ms")),
     ("chain action, policy=mcts", ("mcts_step", "default_action_ms")),
     ("  tabulate the models", ("mcts_step", "tabulate_ms")),

@@ -23,12 +23,14 @@ SECTIONS = {
     "imagination": ["transitions_per_s", "step_ms", "gemm_floor_step_ms", "imagination_vs_gemm_floor"],
     "sac_wrapper_overhead": ["plain_steps_per_s", "wrapped_steps_per_s", "reward_wrapper_vs_plain"],
     "sac_update": ["loop_updates_per_s", "foreach_updates_per_s", "fused_updates_per_s", "gemm_floor_updates_per_s",
-                   "fused_vs_loop", "update_vs_gemm_floor"],
+                   "separate_updates_per_s", "batched_gemm_floor_updates_per_s", "achieved_gflops", "gemm_gflops",
+                   "batched_gemm_gflops", "fused_vs_loop", "batched_vs_separate", "update_vs_gemm_floor",
+                   "update_vs_batched_floor", "separate_vs_gemm_floor"],
     "chain_explore": ["runs", "ours_wall_s", "disagreement_wall_s", "ours_vs_disagreement_to_full"],
     "scaling": ["ensemble_sizes", "batch_sizes", "rows"],
 }
 TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain",
-           "ours_vs_disagreement_to_full"]
+           "ours_vs_disagreement_to_full", "update_vs_gemm_floor"]
 STAT_KEYS = {"median", "min", "max", "q1", "q3", "n", "unit"}
 
 
@@ -123,7 +125,7 @@ def test_machine_info_and_targets(quick):
 
 def test_the_sac_update_floor_counts_the_updates_matmuls():
     from benchmarks.gemm import flops
-    from benchmarks.sac_update import Sizes, update_gemms
+    from benchmarks.sac_update import Sizes, batched_update_gemms, update_gemms
 
     s = Sizes(obs_dim=4, act_dim=2, hidden=8, batch=10, updates=1, repeats=1)
     actor_fwd = 2 * 10 * (4 * 8 + 8 * 8 + 8 * 4)          # per pass over the batch
@@ -133,3 +135,7 @@ def test_the_sac_update_floor_counts_the_updates_matmuls():
     to_actions = 2 * 2 * 10 * 8 * 6                       # dX of the first critic layer, down to the actions
     expected = (actor_fwd + actor_bwd) + actor_fwd + critic_fwd + (critic_fwd + critic_bwd) * 2 + to_actions
     assert flops(update_gemms(s)) == expected
+    # the batched critics compute the same products but no critic weight gradient in the actor's loss
+    critic_dw = 2 * 2 * 10 * (6 * 8 + 8 * 8 + 8 * 1)
+    assert flops(batched_update_gemms(s)) == expected - critic_dw
+    assert {g.batch for g in batched_update_gemms(s)} == {1, 2} and {g.batch for g in update_gemms(s)} == {1}
