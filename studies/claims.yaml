@@ -1,38 +1,68 @@
 # The supplement's claims, each checked by hx from runs anyone can rebuild (docs/claims.md).
 #
-#   python -m hx.analysis.study run studies/claims.yaml --code 63c0d1d --seeds-first   # the missing runs, 2 at a time
+#   python -m hx.analysis.study run studies/claims.yaml --code COMMIT --seeds-first --only a2_acrobot   # 2 at a time
 #   python -m hx.analysis.study status studies/claims.yaml   # where each job stands, and the time left
 #   hx-report claims --page docs/claims.md                   # the verdicts, from the exports in results/
 #
-# This wave's runs use the code of commit 63c0d1d (`run ... --code 63c0d1d`; the earlier ones ran from a
-# worktree of it too): keep giving it, so that every claim's runs share one procedure. `--seeds-first`
-# (since Table 2's first seed): each group's seed 0, then seed 1, ..., so every claim gets two seeds soonest.
+# The five-seed wave (issue 33): every series of every claim at 5 seeds (the chain at 10), all at one
+# commit, exported to results/claims5/. A claim counts only clean runs of the commit its `code:` names
+# (hx.analysis.claims), so the earlier waves' exports (results/claims/, results/fidelity2/: three seeds,
+# several commits) stay in the repository for the record and are set aside. Give the runner the same
+# `--code` for every group of the wave; a later commit may join only through an equivalence record
+# (`python -m hx.run.equivalence A B --cases env/method ...`, docs/claims_study.md).
 #
-# `groups` are the runs (hx.analysis.study: every combination of a grid is one hx-run job, exported to
-# results/claims/<group>/<job>.json when it finishes). `claims` read every exported run under results/
-# by env, scale and method (and the overrides a series names), so runs of other studies with the same
-# code and defaults count too (studies/fidelity2.yaml's Ant Maze and Acrobot runs of ours, max and
-# disagreement). Order of the groups: the order to run them in.
+# `groups` are the runs (every combination of a grid is one hx-run job, exported to
+# results/claims5/<group>/<job>.json when it finishes); a rerun skips what is exported. The order is the
+# order to run them in: the claims within reach of five seeds first (Acrobot, Figure 2(b), Figure 2(a)).
+# `*_fair` groups are the A.2 claims' second protocol: every method with an intrinsic reward divides it by
+# the running std of its discounted return (policy/reward_norm=return_std, docs/fidelity.md).
 name: claims
-export: results/claims
+export: results/claims5
 common: [scale=small]
 groups:
-  - name: a2_hand            # A.2 Figure 1(c), with max and random for context
-    grid: {env: [hand_block], seed: [0, 1, 2], method: [ours, disagreement, disagreement_diff, max, random]}
-  - name: a2_diff            # A.2 Figure 1(a), (b): the full Disagreement method (ours, max, disagreement: fidelity2)
-    grid: {env: [acrobot, antmaze], seed: [0, 1, 2], method: [disagreement_diff, random]}
-  - name: fig2b              # A.3 Figure 2(b): RND in pure exploration on Ant Maze (ours: fidelity2)
-    grid: {env: [antmaze], seed: [0, 1, 2], method: [rnd]}
-  - name: table2             # Table 2's SAC v1 row: ours and SAC, with and without warm-up
-    grid: {env: [halfcheetah], seed: [0, 1, 2], method: [ours, sac], transfer.warmup: [true, false]}
-    overrides: [experiment=transfer, sac@transfer.agent=sac_v1]
-    minutes: 40              # a transfer on the 2-core CPU (explore 10k steps, then 90k of SAC v1), until one is exported
-  - name: fig2a              # A.3 Figure 2(a): RND's bonus and PSNE (ours and SAC: table2's warm-up cells, the defaults)
-    grid: {env: [halfcheetah], seed: [0, 1, 2], method: [rnd_bonus, psne]}
+  - name: a2_acrobot         # A.2 Figure 1(a), with max and random for context
+    grid: {env: [acrobot], seed: [0, 1, 2, 3, 4], method: [ours, disagreement, disagreement_diff, max, random]}
+    minutes: 6
+  - name: a2_acrobot_fair
+    grid: {env: [acrobot], seed: [0, 1, 2, 3, 4], method: [ours, disagreement, disagreement_diff, max]}
+    overrides: [policy/reward_norm=return_std]
+    minutes: 6
+  - name: fig2b              # A.3 Figure 2(b) (and A.2 Figure 1(b)'s ours and random): pure exploration on Ant Maze
+    grid: {env: [antmaze], seed: [0, 1, 2, 3, 4], method: [ours, rnd, random]}
+    minutes: 15
+  - name: fig2a              # A.3 Figure 2(a): RND's bonus and PSNE (ours and SAC: table2's warm-up cells)
+    grid: {env: [halfcheetah], seed: [0, 1, 2, 3, 4], method: [rnd_bonus, psne]}
     overrides: [experiment=transfer]
+    minutes: 60
+  - name: table2             # Table 2's SAC v1 row: ours and SAC, with and without warm-up
+    grid: {env: [halfcheetah], seed: [0, 1, 2, 3, 4], method: [ours, sac], transfer.warmup: [true, false]}
+    overrides: [experiment=transfer, sac@transfer.agent=sac_v1]
     minutes: 40
+  - name: transfer_task_budget  # the transfer claims' fair protocol: ours trains as many task steps as the baselines
+    grid: {env: [halfcheetah], seed: [0, 1, 2, 3, 4], method: [ours]}
+    overrides: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1, transfer.budget=task]
+    minutes: 45
+  - name: transfer_raw_states   # ours with raw states throughout, as the baselines read them
+    grid: {env: [halfcheetah], seed: [0, 1, 2, 3, 4], method: [ours]}
+    overrides: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1, policy.agent.normalize_states=false]
+    minutes: 40
+  - name: a2_antmaze         # A.2 Figure 1(b) (ours and random: fig2b)
+    grid: {env: [antmaze], seed: [0, 1, 2, 3, 4], method: [disagreement, disagreement_diff, max]}
+    minutes: 15
+  - name: a2_antmaze_fair
+    grid: {env: [antmaze], seed: [0, 1, 2, 3, 4], method: [ours, disagreement, disagreement_diff, max]}
+    overrides: [policy/reward_norm=return_std]
+    minutes: 15
+  - name: a2_hand            # A.2 Figure 1(c), with max and random for context
+    grid: {env: [hand_block], seed: [0, 1, 2, 3, 4], method: [ours, disagreement, disagreement_diff, max, random]}
+    minutes: 15
+  - name: a2_hand_fair
+    grid: {env: [hand_block], seed: [0, 1, 2, 3, 4], method: [ours, disagreement, disagreement_diff, max]}
+    overrides: [policy/reward_norm=return_std]
+    minutes: 15
   - name: chain              # the chain: episodes to full coverage; 10 seeds, as a job takes about a minute
     grid: {env: [chain], seed: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9], method: [ours, max, disagreement]}
+    minutes: 1
 
 claims:
   - id: a2-acrobot
@@ -44,6 +74,10 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max, random]
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [ours, disagreement, disagreement_diff, max]
     notes: |
       **What the margin is made of.** Ours and max visit all 400 angle bins on every seed; neither
       Disagreement variant gets above random actions (the table above). The margin is wide (ours
@@ -62,6 +96,10 @@ claims:
     better: disagreement_diff
     than: disagreement
     context: [random]
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [disagreement_diff, disagreement]
     notes: |
       **A difference that rests on one seed.** The bootstrap interval excludes 0, barely, but the
       permutation p is 0.15: disagreement_diff is behind on seed 0 (0.206 against 0.218), and the
@@ -83,6 +121,10 @@ claims:
       no gradient clipping: [policy.agent.grad_clip=null]
       newest transitions dropped: [policy.real_transitions=whole_rows]
       the authors' generator: [model=generator_authors]
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [ours, disagreement, disagreement_diff, max]
     notes: |
       **What was measured, and why the ordering is not (yet) resolved.** At `scale=small` (10k
       steps, the models and imagination at CPU sizes, docs/fidelity.md) MAX's maze has 7 cells and
@@ -112,6 +154,10 @@ claims:
     statistic: auc
     better: disagreement_diff
     than: disagreement
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [disagreement_diff, disagreement]
     notes: |
       **What was measured.** Three seeds each: the full method is behind its reward alone on average
       (areas 0.845, 0.779, 0.632 against 0.859, 0.873, 0.684), one cell short on two seeds (6 of 7),
@@ -130,6 +176,10 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max]
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [ours, disagreement, disagreement_diff, max]
     notes: |
       **What was measured.** The step at which a run first visits all 7 cells (a run that never does
       counts as 10000, a lower bound): ours 2500, 6500, never; disagreement 3250, 4000, 9000;
@@ -146,6 +196,10 @@ claims:
     best: ours
     over: [disagreement, disagreement_diff]
     context: [max, random]
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [ours, disagreement, disagreement_diff, max]
     notes: |
       **What was measured.** Three seeds of each method at `scale=small` (10k steps, 33 episodes of
       300 steps, commit 63c0d1d). No method saturates: every model-based one ends at 29-34 % of the
@@ -177,6 +231,10 @@ claims:
     statistic: auc
     better: disagreement_diff
     than: disagreement
+    protocols:
+      scale-free:            # every intrinsic reward divided by the running std of its discounted return
+        overrides: [policy/reward_norm=return_std]
+        series: [disagreement_diff, disagreement]
     notes: |
       **What was measured.** Three seeds each (a2-hand's runs). disagreement_diff is ahead of
       disagreement on average (area 0.196 against 0.184; final coverage 0.337 against 0.294) and in
@@ -220,6 +278,13 @@ claims:
       sac: {method: sac, where: [experiment=transfer, transfer.warmup=true, sac@transfer.agent=sac_v1]}
     best: ours
     over: [rnd_bonus, psne, sac]
+    protocols:
+      task-budget:           # ours trains as many task steps as the baselines (transfer.budget=task)
+        overrides: [transfer.budget=task]
+        series: [ours]
+      raw-states:            # ours's agents read raw states, as every baseline's do
+        overrides: [policy.agent.normalize_states=false]
+        series: [ours]
     notes: |
       **What was measured.** The mean of the last five evaluations (80k-100k steps), seeds 0, 1 and
       2: ours (10k steps of exploration, a 5k warm-up with its policy, then SAC v1 on the task)
@@ -322,6 +387,13 @@ claims:
     better: ours (warm-up)
     than: sac (warm-up)
     published: {ours (warm-up): 10999 +- 355, sac (warm-up): 9363 +- 277}
+    protocols:
+      task-budget:           # ours trains as many task steps as the baselines (transfer.budget=task)
+        overrides: [transfer.budget=task]
+        series: [ours (warm-up)]
+      raw-states:            # ours's agents read raw states, as every baseline's do
+        overrides: [policy.agent.normalize_states=false]
+        series: [ours (warm-up)]
     notes: |
       **A comparison of gaits.** Ours with its warm-up scores 1994, 1902 and 1232 on seeds 0-2 (nose
       down, nose down, on its back); SAC with its random warm-up 1192, 1236 and 4705 (on its back,

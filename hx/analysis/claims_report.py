@@ -78,8 +78,12 @@ def cmd_claims(args: argparse.Namespace) -> None:
         fig_dir = page_path.parent / page_path.stem
         fig_dir.mkdir(parents=True, exist_ok=True)
         drawn = [v for v in verdicts if any(v.runs.values())]
+        import matplotlib.pyplot as plt
+
         for v in drawn:
-            figure(v).savefig(fig_dir / f"{v.claim.id}.png", dpi=110)
+            drawing = figure(v)
+            drawing.savefig(fig_dir / f"{v.claim.id}.png", dpi=110)
+            plt.close(drawing)  # one open figure at a time, however many claims
         page_path.write_text(text)
         print(f"hx-report claims: wrote {page_path} and {len(drawn)} figures in {fig_dir}")
 
