@@ -353,3 +353,31 @@ def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
     assert (tmp_path / "rep" / "explore.csv").read_text().startswith("env,method,setting,metric,n,mean")
     assert (tmp_path / "rep" / "explore.png").stat().st_size > 0  # the performance profile
     assert main(["explore", "--uri", uri, "--env", "hand_block", "--out", str(tmp_path / "none")]) == 1
+
+
+# --- settings: a method's runs that differ in an override are never seeds of one -----------------
+def test_the_chain_table_has_a_row_per_setting_and_the_pooling_is_said(tmp_path, capsys):
+    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    root = artifact_root(uri, None)
+    sweep = _sweep(uri, "chain", root)
+    episodes = {("ours", "3"): [6, 8], ("ours", "5"): [4, 4], ("max", None): [5, 7]}  # (method, ensemble size)
+    for (method, size), seeds in episodes.items():
+        for seed, full in enumerate(seeds):
+            size_override = f" model.ensemble_size={size}" if size else ""
+            overrides = f"env=chain method={method}{size_override} seed={seed}"
+            run = _run(uri, f"{method}-chain-s{seed}", {**_tags(method, "chain", "explore", seed),
+                                                        "overrides": overrides}, parent=sweep.run_id)
+            run.log_metrics({"transitions_explored": 1.0}, step=full)
+            run.log_metrics({"final_transitions_explored": 1.0, "episodes_to_full": full}, step=full)
+            run.end()
+    sweep.end()
+    assert main(["chain", "--uri", uri, "--out", str(tmp_path / "c"), "--no-log"]) == 0
+    out = capsys.readouterr().out
+    rows = [line.split()[:3] for line in out.splitlines() if line.startswith(("ours", "max"))]
+    assert rows == [["ours", "model.ensemble_size=3", "2"], ["ours", "model.ensemble_size=5", "2"], ["max", "2", "6"]]
+    assert ("Runs of one method that differ in a setting are rows of their own, labelled by it: "
+            "model.ensemble_size=3; model.ensemble_size=5 (a row without one: the runs of its cell share one "
+            "setting).") in out
+    assert "7 [6-8] (2/2 full)" in out and "4 [4] (2/2 full)" in out  # not 5 [4-8] (4/4 full)
+    records = list((tmp_path / "c" / "chain.csv").read_text().splitlines())
+    assert records[0].startswith("setting,") and sum(line.startswith("model.ensemble_size=") for line in records) == 2

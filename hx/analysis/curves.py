@@ -101,12 +101,19 @@ def _style(by: Sequence[str], values: tuple, styles: dict[str, str]) -> str:
     return styles.setdefault(rest, LINESTYLES[len(styles) % len(LINESTYLES)])
 
 
+def _top(series: dict[tuple, Curve]) -> float | None:
+    """An axis' top above the highest mean + std of ``series`` (8% headroom); None when all are <= 0."""
+    highs = [float(np.nanmax(np.fmax(c.mean, c.mean + np.nan_to_num(c.std)))) for c in series.values()]
+    high = max(highs, default=0.0)
+    return high * 1.08 if high > 0 else None
+
+
 def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = ("method",),
            panel: str | None = "env", title: str | None = None, xlabel: str = "environment steps",
            ylabel: str = "", ylim: tuple[float | None, float | None] | None = None):
     """One panel per panel value: a mean line per label, +- one std shaded; colour by the first of
     ``by`` (the method), line style by the rest (e.g. warm-up: solid, none: dashed; or the setting).
-    ``ylim``: the y-axis' (bottom, top); None in either place leaves that end to the data."""
+    ``ylim``: the y-axis' (bottom, top); a top of None ends the axis 8% above the highest curve."""
     n = max(1, len(curves))
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 3.6), squeeze=False)
     for ax, (panel_value, series) in zip(axes[0], curves.items(), strict=False):  # no curves: one empty panel
@@ -123,7 +130,7 @@ def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = 
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         if ylim is not None:
-            ax.set_ylim(bottom=ylim[0], top=ylim[1])
+            ax.set_ylim(bottom=ylim[0], top=ylim[1] if ylim[1] is not None else _top(series))
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)
     if not curves:
@@ -135,8 +142,8 @@ def figure(curves: dict[str | None, dict[tuple, Curve]], *, by: Sequence[str] = 
     return fig
 
 
-# Coverage is a fraction: the axis starts at 0 and ends where the curves do (a smoke run's 2% is not
-# drawn flat at the foot of a 0-1 axis); a full-coverage curve still ends below the frame.
+# Coverage is a fraction: the axis starts at 0 and ends a little above the highest curve, so that a smoke
+# run's 3% is not drawn flat at the foot of a 0-1 axis.
 COVERAGE_YLIM = (0.0, None)
 
 

@@ -100,15 +100,15 @@ def profile_plot(runs: Sequence, title: str = "Pure exploration: performance pro
                           xlabel="final coverage tau")
 
 
-def _iqm(counts: list[float]) -> tuple[str, dict]:
-    """The IQM cell and its CSV fields: with an interval from MIN_SEEDS_FOR_INTERVAL seeds, else the
-    IQM alone (below 4 seeds the IQM is the mean)."""
-    if len(counts) >= MIN_SEEDS_FOR_INTERVAL:
-        robust = stratified_ci([counts])
+def iqm(tasks: Sequence[Sequence[float]]) -> tuple[str, dict]:
+    """The IQM of the runs of ``tasks`` (per stratum, e.g. env, its runs' scores) as a cell, and its
+    CSV fields: with its stratified bootstrap 95% interval when every stratum has
+    MIN_SEEDS_FOR_INTERVAL runs, else the IQM alone (below 4 runs it is the mean)."""
+    robust = stratified_ci(tasks)
+    if tasks and min(len(t) for t in tasks) >= MIN_SEEDS_FOR_INTERVAL:
         return robust.format(2), {"iqm": robust.point, "iqm_ci_low": robust.low, "iqm_ci_high": robust.high}
-    point = float(stratified_ci([counts]).point)
-    return f"{number_format(point, 2)(point)} (n={len(counts)}, no interval)", {
-        "iqm": point, "iqm_ci_low": "", "iqm_ci_high": ""}
+    return f"{number_format(robust.point, 2)(robust.point)} (n={robust.n}, no interval)", {
+        "iqm": robust.point, "iqm_ci_low": "", "iqm_ci_high": ""}
 
 
 def _notes(ns: list[int], source: str, unfinished: int, pooled: dict[str, list[str]]) -> list[str]:
@@ -143,11 +143,11 @@ def exploration(runs: Sequence, source: str = "", setting_keys: Sequence[str] | 
         assert key is not None  # _finished keeps only runs with one
         counts = [r.data.metrics[key] for r in rs]
         stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
-        iqm, iqm_fields = _iqm(counts)
+        iqm_cell, iqm_fields = iqm([counts])
         seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts, strict=True))
         scales = ",".join(sorted({r.data.tags.get("scale", "?") for r in rs}))
         rows.append([env, method, *([setting.label or "-"] if labelled else []), key[len("final_"):], seeds,
-                     stats.format(2), iqm, coverage.format(3), scales])
+                     stats.format(2), iqm_cell, coverage.format(3), scales])
         records.append({"env": env, "method": method, "setting": setting.label, "metric": key, "n": stats.n,
                         "mean": stats.mean, "std": stats.std, **iqm_fields, "per_seed": seeds,
                         "coverage_mean": coverage.mean, "scale": scales})

@@ -27,7 +27,8 @@ from pathlib import Path
 from collections.abc import Sequence
 
 from hx.analysis import settings, store
-from hx.analysis.selection import Selection, counted, noted, per_setting, pooled_notes, select
+from hx.analysis.selection import (Selection, chain_per_setting, counted, noted, pooled_notes, select,
+                                   table2_per_setting)
 from hx.analysis.store import NoRuns
 
 
@@ -78,12 +79,10 @@ def cmd_table1(args) -> None:
 
 def cmd_table2(args) -> None:
     from hx.analysis.curves import return_curves
-    from hx.analysis.paper_tables import table2
 
     client = store.connect(args.uri)
     selection = select(client, args, "table2", {"kind": "transfer", "env": "halfcheetah"})
-    cell = ("method", "transfer.warmup", "transfer.agent.name")
-    table = noted(per_setting(lambda runs: table2(runs, source=selection.source), selection.runs, cell), selection)
+    table = noted(table2_per_setting(selection.runs, source=selection.source), selection)
     if not any(r["n"] for r in table.records or ()):
         raise NoRuns(f"none of {selection.source} ({len(selection.runs)} runs) is a finished run of a Table 2 cell "
                      "(a transfer run of method ours or sac with final_return)\n" + table.text())
@@ -95,12 +94,10 @@ def cmd_table2(args) -> None:
 
 def cmd_chain(args) -> None:
     from hx.analysis.curves import coverage_curves
-    from hx.analysis.chain_coverage_table import chain
 
     client = store.connect(args.uri)
     selection = select(client, args, "chain", {"kind": "explore", "env": "chain"})
-    table = noted(per_setting(lambda runs: chain(runs, source=selection.source), selection.runs, ("method",)),
-                  selection)
+    table = noted(chain_per_setting(selection.runs, source=selection.source), selection)
     if not table.rows:
         raise NoRuns(f"none of {selection.source} logged final_transitions_explored (a chain explore run)")
     fig = coverage_curves(selection.runs, "transitions_explored", client=client,

@@ -105,14 +105,18 @@ def per_setting(build: Callable[[list], Table], runs: Sequence, cell: Sequence[s
     if len(slices) == 1:
         return build(list(runs))
     tables = {label: build(slices[label]) for label in sorted(slices)}
+    order = [row[0] for row in build(list(runs)).rows]  # the table's own row order (the paper's methods)
     first = next(iter(tables.values()))
-    rows, records, notes = [], [], []
+    labelled, records, notes = [], [], []
     for label, table in tables.items():
-        rows += [[f"{row[0]} {label}".rstrip(), *row[1:]] for row in table.rows]
+        labelled += [(order.index(row[0]) if row[0] in order else len(order), label, row) for row in table.rows]
         records += [{"setting": label, **record} for record in table.records or []]
         notes += [n for n in table.notes if n not in notes]
+    rows = [[f"{row[0]} {label}".rstrip(), *row[1:]] for _, label, row in sorted(labelled, key=lambda t: t[:2])]
+    shown = "; ".join(label for label in tables if label)
+    rest = " (a row without one: the runs of its cell share one setting)" if "" in tables else ""
     notes.insert(0, f"Runs of one {'/'.join(cell)} that differ in a setting are rows of their own, labelled by it: "
-                    + "; ".join(label or "the others" for label in tables) + ".")
+                    f"{shown}{rest}.")
     return Table(first.name, first.title, first.header, rows, notes, records or None)
 
 
@@ -127,3 +131,20 @@ def pooled_notes(runs: Sequence, scope: Sequence[str | None], setting_keys: Sequ
             out.setdefault(key, set()).update(values)
     return [f"Pooled as seeds, as --by asked: {key} = {', '.join(sorted(values))}."
             for key, values in sorted(out.items())]
+
+
+TABLE2_CELL = ("method", "transfer.warmup", "transfer.agent.name")  # what a Table 2 cell is made of
+
+
+def chain_per_setting(runs: Sequence, source: str = "") -> Table:
+    """The chain's table (hx.analysis.chain_coverage_table.chain), a row per method and setting."""
+    from hx.analysis.chain_coverage_table import chain
+
+    return per_setting(lambda rs: chain(rs, source=source), runs, ("method",))
+
+
+def table2_per_setting(runs: Sequence, source: str = "") -> Table:
+    """Table 2 (hx.analysis.paper_tables.table2), its rows once per setting where a cell's runs differ."""
+    from hx.analysis.paper_tables import table2
+
+    return per_setting(lambda rs: table2(rs, source=source), runs, TABLE2_CELL)
