@@ -14,7 +14,9 @@ refusal, run; then again) so that all four see about the same load:
   warm-up round creates that store, so every timed run opens an existing one, as every run but a
   store's first does (MLflow's creation of a store, its schema migrations, costs 4-8 s more).
 
-Each ``*_vs_bare`` is the median of the per-round ratios. ``hx-run`` is run as ``python -m hx.cli``.
+Each ``*_vs_bare`` is the median of the per-round ratios. Beside each wall time, ``*_cpu_s`` is the
+CPU time (user and system) the command used, which other jobs on the machine hardly change where
+they stretch its wall time. ``hx-run`` is run as ``python -m hx.cli``.
 
     python -m benchmarks.startup [--rounds N] [--code DIR]
 
@@ -26,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -53,22 +56,29 @@ def _env(code: Path | None) -> dict[str, str]:
     return env
 
 
-def time_exit(args: list[str], cwd: Path, env: dict[str, str], expect: str | None = None) -> float:
-    """Seconds from exec to exit of ``args``; a refusal (``expect``: a part of its message) must exit
-    with status 2 and say it, anything else with 0."""
-    start = time.perf_counter()
+def children_cpu_s() -> float:
+    """CPU seconds (user and system) of this process's children that have ended so far."""
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
+
+
+def time_exit(args: list[str], cwd: Path, env: dict[str, str], expect: str | None = None) -> tuple[float, float]:
+    """(wall, CPU) seconds from exec to exit of ``args``; a refusal (``expect``: a part of its message)
+    must exit with status 2 and say it, anything else with 0."""
+    cpu, start = children_cpu_s(), time.perf_counter()
     proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
     wall = time.perf_counter() - start
     wanted = 0 if expect is None else 2
     if proc.returncode != wanted or (expect is not None and expect not in proc.stderr):
         raise RuntimeError(f"{' '.join(args)} exited {proc.returncode} (expected {wanted}"
                            f"{f' saying {expect!r}' if expect else ''}):\n{proc.stderr[-3000:]}")
-    return wall
+    return wall, children_cpu_s() - cpu
 
 
-def time_first_progress(args: list[str], cwd: Path, env: dict[str, str]) -> float:
-    """Seconds from exec of ``args`` to the first write of its progress bar on stderr; then it is killed."""
-    start = time.perf_counter()
+def time_first_progress(args: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, float]:
+    """(wall, CPU) seconds from exec of ``args`` to the first write of its progress bar on stderr
+    (the CPU time: until it is killed, at once after that write)."""
+    cpu, start = children_cpu_s(), time.perf_counter()
     proc = subprocess.Popen(args, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     assert proc.stderr is not None
     seen = b""
@@ -80,19 +90,22 @@ def time_first_progress(args: list[str], cwd: Path, env: dict[str, str]) -> floa
                 raise RuntimeError(f"{' '.join(args)} printed no progress line (exit {proc.wait()}):\n"
                                    f"{seen.decode(errors='replace')[-3000:]}")
             seen += chunk
-        return time.perf_counter() - start
+        wall = time.perf_counter() - start
     finally:
         if proc.poll() is None:
             proc.kill()
         proc.wait()
         proc.stderr.close()
+    return wall, children_cpu_s() - cpu
 
 
 def measure(rounds: int, code: Path | None = None) -> dict:
     """The four timings over ``rounds`` interleaved rounds (after one untimed warm-up round)."""
     env = _env(code)
     hx_run = [sys.executable, "-m", "hx.cli"]
-    samples: dict[str, list[float]] = {"bare": [], "refusal": [], "class_refusal": [], "first_progress": []}
+    names = ("bare", "refusal", "class_refusal", "first_progress")
+    samples: dict[str, list[float]] = {name: [] for name in names}
+    cpu: dict[str, list[float]] = {name: [] for name in names}
     with tempfile.TemporaryDirectory(prefix="hx-startup-") as folder:
         tmp = Path(folder)
         store = f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}"
@@ -106,9 +119,11 @@ def measure(rounds: int, code: Path | None = None) -> dict:
                 "first_progress": time_first_progress([*hx_run, *RUN, store, run_dir], tmp, env),
             }
             if i > 0:  # round 0 warms the file cache and creates the store
-                for name, seconds in timed.items():
-                    samples[name].append(seconds)
+                for name, (wall, used) in timed.items():
+                    samples[name].append(wall)
+                    cpu[name].append(used)
     out: dict = {f"{name}_s": stats(values, "s") for name, values in samples.items()}
+    out.update({f"{name}_cpu_s": stats(values, "s") for name, values in cpu.items()})
     for name in ("refusal", "class_refusal", "first_progress"):
         ratios = [t / b for t, b in zip(samples[name], samples["bare"], strict=True)]
         out[f"{name}_vs_bare"] = stats(ratios, "x")
