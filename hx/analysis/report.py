@@ -4,7 +4,7 @@
     hx-report table2 [--parent RUN_ID]                  Table 2 (+ return curves)
     hx-report chain  [--parent RUN_ID]                  episodes to full coverage on the chain (+ curves)
     hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
-    hx-report explore [--parent RUN_ID] [--env ENV]     final count per env and method (pure exploration)
+    hx-report explore [--parent RUN_ID] [--env ENV]     final count per env, method and setting (exploration)
     hx-report lr [--study NAME] [--storage URL]         best learning rates per method (experiment=lr_search)
     hx-report claims [--exports DIR] [--page PATH]      the supplement's claims checked (studies/claims.yaml)
 
@@ -13,11 +13,14 @@ experiment=table2``), else every matching run in the store; curves reads the new
 explore reads every exploration run of the continuous envs (of ``--env`` only, if given).
 Every command counts one run per (method, env, seed, scale and every other override): a rerun's
 duplicate is dropped, and the table's notes say so; the notes name the scales of the runs counted,
-and ``--scale NAME`` (smoke, small, paper) reads only the runs of that scale.
+and ``--scale NAME`` (smoke, small, paper) reads only the runs of that scale. A method's runs that
+differ in an override other than the seed (an ablation: ``reward.space=next_state,output``) are
+never counted as seeds of one: each setting is a row (a curve) of its own, labelled by what differs;
+``--by KEY`` (explore, curves) groups by the settings named and says which others it pools.
 Each command prints its table and writes ``<out>/<name>.md``, ``.csv`` (and ``.png``) to ``--out``
 (default ``reports/<name>``); with a sweep parent run, the files are also logged on it as artifacts
 (under ``report/<name>``). The store: ``--uri``, else ``$MLFLOW_TRACKING_URI``, else ``./mlflow.db``.
-Exit status 1 when the store has no matching runs.
+Exit status 1 when the store has no matching runs, 2 for a ``--by`` that no run has.
 """
 from __future__ import annotations
 
@@ -223,9 +226,9 @@ def parser() -> argparse.ArgumentParser:
         "table1": "Table 1: SAC hyper-parameters per method (from configs; from runs with --parent/--sweep)",
         "table2": "Table 2: HalfCheetah return after transfer, beside the published values",
         "chain": "episodes to full coverage of the chain per method",
-        "curves": "coverage and return curves (mean +- std over seeds) of one sweep",
-        "explore": "final count per env and method of pure-exploration runs (mean +- std, IQM [95% CI] "
-        "over seeds) and a performance profile",
+        "curves": "coverage and return curves (mean +- std over seeds) of one sweep, a curve per method and setting",
+        "explore": "final count per env, method and setting of pure-exploration runs (mean +- std, IQM; its 95% CI "
+        "from 5 seeds) and a performance profile",
     }
     for name, command in (("table1", cmd_table1), ("table2", cmd_table2), ("chain", cmd_chain), ("curves", cmd_curves),
                           ("explore", cmd_explore)):
