@@ -86,6 +86,17 @@ def test_a_refusal_only_the_classes_make_imports_torch_but_not_the_store_nor_dyn
     assert not ({"torch._dynamo", "matplotlib"} | STORE) & set(loaded), loaded
 
 
+def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(tmp_path):
+    """The reused run's lookup (hx.run.store_checks) refuses a missing SQLite store itself: MLflow
+    would create an empty store to look the run up in."""
+    code, loaded, said = probe(tmp_path, "env=acrobot", "method=ours", "experiment=transfer", "scale=smoke",
+                               "experiment.explore_run_id=abc123", *_store(tmp_path))
+    assert code == 2, said
+    assert "experiment.explore_run_id='abc123' is not allowed" in said and "there is no store there" in said, said
+    assert not STORE & set(loaded), loaded
+    assert not (tmp_path / "mlflow.db").exists()
+
+
 @pytest.mark.parametrize("prog, module", [("hx-run", "hx.cli.main"), ("hx-report", "hx.analysis.report")])
 def test_help_pages_import_neither_torch_nor_mlflow(tmp_path, prog, module):
     code, loaded, said = probe(tmp_path, "--help", prog=prog, module=module)

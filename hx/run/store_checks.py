@@ -3,6 +3,7 @@ writable, and an earlier run a job reuses exists with what it needs. Called by h
 the run lifecycle before any run is opened or any compute starts."""
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from hydra.utils import get_class
@@ -122,6 +123,11 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     run_id = OmegaConf.select(cfg, key) if key else None
     if not run_id:
         return
+    # A SQLite store that is not there holds no run: refused without MLflow, which would create an
+    # empty store to look the run up in (and import its SQL store, about 2.5 s).
+    if uri.startswith("sqlite:///") and not Path(uri[len("sqlite:///"):]).is_file():
+        refuse(key, run_id, f"expected the id of an exploration run in the store at {uri}; there is no store "
+                           "there (no such file)")
     from mlflow.tracking import MlflowClient
 
     from hx.store.tracking import retry_locked
