@@ -11,6 +11,7 @@ TARGETS: dict[str, tuple[tuple[str, ...], str, float]] = {
     "reward_wrapper_vs_plain": (("sac_wrapper_overhead", "reward_wrapper_vs_plain"), ">=", 0.9),
     "ours_vs_disagreement_to_full": (("chain_explore", "ours_vs_disagreement_to_full"), "<=", 3.0),
     "update_vs_gemm_floor": (("sac_update", "update_vs_gemm_floor"), "<=", 1.3),  # issue 34
+    "startup_refusal_s": (("startup", "refusal_s"), "<=", 1.5),  # issue 34, on the idle machine
 }
 
 # (label, path in the results) of the main table's rows.
@@ -54,6 +55,15 @@ ROWS: list[tuple[str, tuple[str, ...]]] = [
     ("chain to full coverage, ours", ("chain_explore", "ours_wall_s")),
     ("  disagreement (same rounds)", ("chain_explore", "disagreement_wall_s")),
     ("  ours_vs_disagreement_to_full", ("chain_explore", "ours_vs_disagreement_to_full")),
+    ("startup: python -c pass", ("startup", "bare_s")),
+    ("  hx-run refusal (seed=abc)", ("startup", "refusal_s")),
+    ("  its CPU time", ("startup", "refusal_cpu_s")),
+    ("  refusal_vs_bare", ("startup", "refusal_vs_bare")),
+    ("  class refusal (method=icm)", ("startup", "class_refusal_s")),
+    ("  its CPU time", ("startup", "class_refusal_cpu_s")),
+    ("  smoke run, first progress line", ("startup", "first_progress_s")),
+    ("  its CPU time", ("startup", "first_progress_cpu_s")),
+    ("  first_progress_vs_bare", ("startup", "first_progress_vs_bare")),
 ]
 
 

@@ -30,7 +30,7 @@ SECTIONS = {
     "scaling": ["ensemble_sizes", "batch_sizes", "rows"],
 }
 TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain",
-           "ours_vs_disagreement_to_full", "update_vs_gemm_floor"]
+           "ours_vs_disagreement_to_full", "update_vs_gemm_floor", "startup_refusal_s"]
 STAT_KEYS = {"median", "min", "max", "q1", "q3", "n", "unit"}
 
 

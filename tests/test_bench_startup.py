@@ -60,3 +60,4 @@ def test_the_suite_writes_the_startup_section(tmp_path):
         assert math.isfinite(s["median"]) and s["median"] > 0 and s["min"] <= s["median"] <= s["max"], name
     assert section["refusal_s"]["median"] > section["bare_s"]["median"]  # hx-run does more than python -c pass
     assert section["commands"]["refusal"] == "hx-run env=chain scale=smoke method=ours seed=abc"
+    assert "hx-run refusal (seed=abc)" in proc.stdout and "startup_refusal_s" in proc.stdout  # the printed table
