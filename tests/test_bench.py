@@ -28,6 +28,8 @@ SECTIONS = {
                    "update_vs_batched_floor", "separate_vs_gemm_floor"],
     "chain_explore": ["runs", "ours_wall_s", "disagreement_wall_s", "ours_vs_disagreement_to_full"],
     "scaling": ["ensemble_sizes", "batch_sizes", "rows"],
+    "startup": ["bare_s", "refusal_s", "class_refusal_s", "first_progress_s", "refusal_cpu_s", "refusal_vs_bare",
+                "first_progress_vs_bare", "commands"],
 }
 TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain",
            "ours_vs_disagreement_to_full", "update_vs_gemm_floor", "startup_refusal_s"]
