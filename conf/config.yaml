@@ -27,6 +27,11 @@ dry_run: false
 rerun: false
 # auto: CUDA when available, else CPU. Or cpu, cuda, cuda:1.
 device: auto
+# torch's threads on the CPU for this job (null: torch's own default, one per core). 1: a sweep's jobs
+# and a study's parallel runs do not fight over the cores, and the small networks here gain little from
+# more. The thread count is part of what makes a run reproducible: the same seed, thread count, device
+# and package versions give the same numbers (docs/reliability.md); it is recorded as runtime.torch_threads.
+threads: 1
 
 # Resume after a kill: rerun the same command with the same output directory (hydra.run.dir=...;
 # a sweep's jobs keep theirs). A checkpoint is written at the first episode end after every

@@ -27,7 +27,7 @@ D = TypeVar("D", bound=Declared)
 class TopLevel(Declared):
     """The top-level keys of a job's config."""
 
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"seed": Int(0)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"seed": Int(0), "threads": Int(1, optional=True)}
 
 
 def validate(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
@@ -49,7 +49,7 @@ def check_values(cfg: DictConfig) -> None:
     from hx.core.checkpoint import Checkpoints
     from hx.run.store_checks import check_tracking
 
-    TopLevel.check_params({"seed": cfg.get("seed")})
+    TopLevel.check_params({"seed": cfg.get("seed"), "threads": cfg.get("threads")})
     device = str(cfg.get("device", "auto"))
     if not (device in ("auto", "cpu") or device.startswith("cuda")):
         refuse("device", device, "expected auto, cpu, cuda or cuda:N")

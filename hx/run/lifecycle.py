@@ -100,6 +100,15 @@ def report_finished(done, uri: str, job: Job) -> float | None:
     return float(result) if result not in (None, "None") else None
 
 
+def set_threads(threads: int | None) -> None:
+    """Give torch ``threads`` intra-op threads for this job (``threads: null``: leave torch's default)."""
+    if threads is None:
+        return
+    import torch
+
+    torch.set_num_threads(int(threads))
+
+
 def run_tracked(cfg: DictConfig, job: Job) -> float | None:
     """Run the experiment ``experiment._target_`` names (its class's
     :meth:`hx.experiments.base.Experiment.run`) inside the job's MLflow run and close the run with the
@@ -118,6 +127,7 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
         if done.data.tags.get("overrides") == " ".join(job.overrides):  # the same command: done already
             return report_finished(done, uri, job)
         resume = Resume(None, resume.checkpoints)  # other overrides into this directory: a new run
+    set_threads(cfg.get("threads"))  # before the run records runtime.torch_threads
     run = open_run(cfg, job, uri, resume, commit)
     start = time.time()
     try:

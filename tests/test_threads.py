@@ -1,0 +1,51 @@
+"""threads: torch's thread count comes from the config (default 1), is recorded, and makes runs repeat."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+from store_template import seed_store
+
+
+def chain_run(tmp_path, name: str, omp: str | None, *overrides: str) -> dict:
+    """A chain smoke job as a user starts it, with OMP_NUM_THREADS as given (None: unset); its metrics
+    (every history) and its runtime params."""
+    where = tmp_path / name
+    where.mkdir()
+    uri = f"sqlite:///{seed_store(where / 'mlflow.db', cwd=where)}"
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env.update({"MLFLOW_TRACKING_URI": "", **({"OMP_NUM_THREADS": omp} if omp is not None else {})})
+    proc = subprocess.run([sys.executable, "-m", "hx.cli", "env=chain", "method=ours", "scale=smoke", "seed=3",
+                           f"hydra.run.dir={where / 'run'}", f"tracking.uri={uri}", *overrides],
+                          cwd=where, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    client = MlflowClient(uri)
+    (run,) = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
+    histories = {key: [(m.step, m.value) for m in client.get_metric_history(run.info.run_id, key)]
+                 for key in run.data.metrics}
+    return {"metrics": histories, "params": run.data.params}
+
+
+@pytest.mark.slow
+def test_the_configured_thread_count_wins_over_the_environment_and_the_runs_repeat(tmp_path):
+    unset = chain_run(tmp_path, "unset", None)
+    two = chain_run(tmp_path, "omp2", "2")
+    assert unset["params"]["threads"] == "1"
+    assert unset["params"]["runtime.torch_threads"] == two["params"]["runtime.torch_threads"] == "1"
+    assert two["params"]["runtime.OMP_NUM_THREADS"] == "2"  # what the environment said, recorded beside
+    assert unset["metrics"] == two["metrics"]  # every metric history, bit for bit
+    default = chain_run(tmp_path, "torch_default", "2", "threads=null")
+    assert default["params"]["runtime.torch_threads"] == "2"  # null leaves torch's own choice
+
+
+def test_a_bad_thread_count_is_refused_with_its_key(compose_cfg):
+    from hx.cli.validation import validate
+    from hx.core.config import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        validate(compose_cfg(["threads=0"]))
+    assert "threads=0" in str(err.value) and ">= 1" in str(err.value)
