@@ -10,7 +10,8 @@ Modules, one benchmark each:
 - :mod:`benchmarks.mcts_step`: one chain action (MCTS) and a whole 30-episode chain run;
 - :mod:`benchmarks.imagination`: imagined transitions per second of the model-backed VecEnv;
 - :mod:`benchmarks.sac_wrapper`: SB3 SAC steps per second behind hx's reward wrapper vs plain;
-- :mod:`benchmarks.scaling`: generator step and variance reward vs ensemble and batch size.
+- :mod:`benchmarks.scaling`: generator step and variance reward vs ensemble and batch size;
+- :mod:`benchmarks.startup`: hx-run's refusals and a smoke run's first progress line vs ``python -c pass``.
 
 Shared pieces: :mod:`benchmarks.timing` (repeated, interleaved timing and its statistics),
 :mod:`benchmarks.gemm` (the FLOPs and measured matmul rate of an ensemble MLP),
