@@ -41,7 +41,7 @@ def test_hx_report_help_and_every_subcommands_help_exit_0(tmp_path):
         assert proc.returncode == 0, (name, proc.stderr)
         assert proc.stdout.startswith(f"usage: hx-report {name}") and not proc.stderr
         if name == "explore":
-            assert "[95%" in proc.stdout and "%%" not in proc.stdout
+            assert "95% CI" in proc.stdout and "%%" not in proc.stdout  # argparse escapes its % signs
 
 
 def test_a_sweep_preset_without_m_is_refused_with_the_command_that_runs_it(hx_run, tmp_path):
