@@ -299,7 +299,8 @@ def test_a_protocol_scores_the_claim_again_on_the_runs_that_carry_its_overrides(
     assert fair.label("ours").where == ("policy/reward_norm=return_std",) and fair.label("random").where == ()
     norm = ["policy/reward_norm=return_std"]
     runs = (series("ours", [10, 11, 12, 13, 14]) + series("disagreement", [1, 2, 3, 4, 5])  # faithful: holds
-            + series("ours", [5, 6, 7, 8, 9], overrides=norm) + series("disagreement", [6, 7, 8, 9, 10], overrides=norm))
+            + series("ours", [5, 6, 7, 8, 9], overrides=norm)
+            + series("disagreement", [6, 7, 8, 9, 10], overrides=norm))
     verdicts = [check(c, runs) for c in (faithful, fair)]
     assert [v.verdict for v in verdicts] == [HOLDS, INCONCLUSIVE]
     assert verdicts[1].scores["ours"].tolist() == [5, 6, 7, 8, 9]  # only the runs with the protocol's override
