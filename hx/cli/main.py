@@ -8,6 +8,7 @@ import hydra
 from omegaconf import DictConfig
 
 from hx import config_dir
+from hx.core import searchpath
 
 if TYPE_CHECKING:
     from hx.run.job import Job
@@ -92,11 +93,11 @@ def main() -> None:
     if "--help" in args or "-h" in args:  # hx's own page: one line per option, internal groups hidden
         from hx.cli.help import text
 
-        print(text(config_dir()))
+        print(text(config_dir(), searchpath.searched(args)))
         return
     from hx.cli.overrides import unknown_key_message
 
-    problem = unknown_key_message(args, config_dir())
+    problem = searchpath.environment_problem() or unknown_key_message(args, config_dir())
     if problem:
         print(f"hx-run: invalid configuration\n{problem}", file=sys.stderr)
         raise SystemExit(2)

@@ -10,6 +10,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from hx.core.searchpath import from_environment
+
 _ABSENT = object()
 
 
@@ -87,6 +89,7 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
         return None
     conf = Path(conf_dir)
     extra, opaque = _search_dirs(parsed)
+    extra = [*from_environment(), *extra]  # HX_CONFIG_PATH's directories are searched too
     confs = [conf, *extra]
     groups = {p.name for c in confs if c.is_dir() for p in c.iterdir() if p.is_dir()}
     additions = [o for o in parsed if o.type == OverrideType.ADD and not o.key_or_group.startswith("hydra")

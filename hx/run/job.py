@@ -8,7 +8,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hx.core import searchpath as user_dirs
 from hx.core.paths import hx_dir
+
+#: Groups the run's name already says (env, experiment) or that name no option (its seed, its scale).
+NAMED_GROUPS = ("env", "method", "experiment", "scale")
 
 
 def _only_hydras(path: Path) -> bool:
@@ -54,12 +58,15 @@ class Job:
     Attributes:
         launch_dir: where hx-run was started (relative paths and the default store resolve there).
         out_dir: the job's output directory; rerunning with it resumes the job.
-        overrides: the job's own command-line overrides (a sweep job: its combination).
+        overrides: the job's own command-line overrides (a sweep job: its combination), led by
+            ``hydra.searchpath=[...]`` when the user's config directories were searched (given on
+            the command line or by ``HX_CONFIG_PATH``): what reruns it, recorded with its run.
         sweep_dir: the sweep's directory in a multirun, else None.
         number: the job's number in its sweep (0 for a single run).
         choices: the option picked in each config group (method, env, model, ...).
         sweep_params: the keys a sweep preset sweeps (``hydra.sweeper.params``; hx-run without ``-m``
             refuses such a preset).
+        searchpath: the user's config directories searched beyond hx's ``conf/`` (``file://...``).
     """
 
     launch_dir: Path
@@ -69,6 +76,7 @@ class Job:
     number: int = 0
     choices: Mapping[str, str] = field(default_factory=dict, hash=False)
     sweep_params: tuple[str, ...] = ()
+    searchpath: tuple[str, ...] = ()
 
     @classmethod
     def current(cls) -> Job:
@@ -80,14 +88,19 @@ class Job:
             return cls(Path.cwd(), Path.cwd())
         hydra_cfg = HydraConfig.get()
         multirun = hydra_cfg.mode == RunMode.MULTIRUN
+        sources = hydra_cfg.runtime.config_sources
+        searched = tuple(user_dirs.unique(f"{s.schema}://{s.path}" for s in sources
+                                          if s.provider in (user_dirs.PROVIDER, user_dirs.COMMAND_LINE)))
+        recorded = user_dirs.override(searched)
         return cls(
             launch_dir=Path(hydra_cfg.runtime.cwd),
             out_dir=Path(hydra_cfg.runtime.output_dir),
-            overrides=tuple(hydra_cfg.overrides.task),
+            overrides=(*([recorded] if recorded else []), *hydra_cfg.overrides.task),
             sweep_dir=Path(hydra_cfg.sweep.dir) if multirun else None,
             number=int(hydra_cfg.job.num) if multirun else 0,
             choices={k: v for k, v in hydra_cfg.runtime.choices.items() if not k.startswith("hydra")},
             sweep_params=tuple(hydra_cfg.sweeper.get("params") or {}),
+            searchpath=searched,
         )
 
     @property
@@ -99,3 +112,36 @@ class Job:
         """The command that resumes this job where it stopped (its checkpoint, its MLflow run)."""
         words = ["hx-run", *self.overrides, f"hydra.run.dir={self.out_dir}"]
         return " ".join(shlex.quote(w) for w in words)
+
+    def departures(self) -> list[str]:
+        """The options this job's command picks that its method's preset does not: ``reward=maxmin``
+        for ``method=disagreement reward=maxmin`` (the preset picks reward=variance), in the order
+        typed. Groups the run's name already says (:data:`NAMED_GROUPS`) and Hydra's are left out."""
+        preset = self._preset_choices()
+        out = []
+        for word in self.overrides:
+            group, _, option = word.partition("=")
+            if group in self.choices and group not in NAMED_GROUPS and preset.get(group) != option:
+                out.append(f"{group}={option}")
+        return out
+
+    def _preset_choices(self) -> dict[str, str]:
+        """The options the method's preset file picks (its ``override /group: option`` defaults),
+        read from hx's config tree or the user's directories, wherever the method is."""
+        from omegaconf import OmegaConf
+
+        from hx import config_dir
+
+        method = self.choices.get("method")
+        dirs = [Path(config_dir()), *(Path(e.removeprefix("file://")) for e in self.searchpath
+                                      if e.startswith("file://"))]
+        found = next((d / "method" / f"{method}.yaml" for d in dirs if (d / "method" / f"{method}.yaml").is_file()),
+                     None)
+        if method is None or found is None:
+            return {}
+        defaults = OmegaConf.to_container(OmegaConf.load(found)).get("defaults") or []  # type: ignore[union-attr]
+        picked = {}
+        for entry in defaults:
+            for key, option in (entry.items() if isinstance(entry, dict) else ()):
+                picked[str(key).removeprefix("override ").strip().lstrip("/")] = str(option)
+        return picked

@@ -53,10 +53,12 @@ def resumed_commits(run: tracking.Run, commit: str) -> str:
     return " ".join(commits if commits and commits[-1] == commit else [*commits, commit])
 
 
-def run_name(cfg: DictConfig, resume: Resume) -> str:
-    """``<method>-<env>-s<seed>-<experiment>``, and ``-resumed`` once a job was continued, so that
-    explore runs, transfers and resumed runs of one method are told apart in the runs table."""
-    name = f"{cfg.method.name}-{cfg.env.name}-s{cfg.seed}-{cfg.experiment.name}"
+def run_name(cfg: DictConfig, resume: Resume, job: Job | None = None) -> str:
+    """``<method>[+group=option...]-<env>-s<seed>-<experiment>``, and ``-resumed`` once a job was
+    continued, so that explore runs, transfers, resumed runs and the options a command picks beyond
+    its method's preset (:meth:`Job.departures`: ``disagreement+reward=maxmin``) are told apart."""
+    method = "+".join([cfg.method.name, *(job.departures() if job is not None else [])])
+    name = f"{method}-{cfg.env.name}-s{cfg.seed}-{cfg.experiment.name}"
     return f"{name}-resumed" if resume.run_id else name
 
 
@@ -65,7 +67,7 @@ def open_run(cfg: DictConfig, job: Job, uri: str, resume: Resume, commit: str) -
     run = tracking.Run(
         uri,
         cfg.tracking.experiment,
-        run_name=run_name(cfg, resume),
+        run_name=run_name(cfg, resume, job),
         tags=_tags(cfg, job, commit),
         parent_run_id=sweep_parent.parent_run_id(job.sweep_dir),
         artifact_location=tracking.artifact_root(uri, cfg.tracking.artifact_root),
