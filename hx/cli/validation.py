@@ -127,11 +127,44 @@ def _check_env(cfg: DictConfig) -> None:
 def _declared(node: DictConfig, group: str, base: type[D]) -> type[D]:
     """The class a group's ``_target_`` names; it must subclass the group's base class, which
     declares the group's contract (hx.core.params.Declared)."""
-    cls = get_class(node._target_)
+    cls = _importable(f"{group}._target_", str(node._target_))
     if not (isinstance(cls, type) and issubclass(cls, base)):
         refuse(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "
                                                     f"hx's {group} base class)")
     return cls
+
+
+def _importable(key: str, target: str) -> object:
+    """What ``target`` (``module.Name``) names, imported; a module that cannot be imported is refused
+    with its name and the PYTHONPATH it was looked for on (a user's option whose module is not on it),
+    instead of Hydra's traceback."""
+    import importlib
+    import os
+
+    module, _, name = target.rpartition(".")
+    try:
+        found = importlib.import_module(module) if module else None
+    except ModuleNotFoundError as err:
+        missing = err.name or module
+        if not (module == missing or module.startswith(f"{missing}.")):  # found; a module it imports is not
+            refuse(key, target, f"its module {module!r} failed to import: {type(err).__name__}: {err}")
+        top = missing.split(".")[0]
+        where = f"PYTHONPATH={os.environ.get('PYTHONPATH') or '(unset)'}"
+        why = (f"there is no module {missing!r} in the package {top!r}" if missing != top and _finds(top) else
+               f"no module {missing!r} is found on the import path; put the directory that holds {top}.py (or "
+               f"the package {top}/) on PYTHONPATH ({where})")
+        refuse(key, target, f"its module {module!r} cannot be imported: {why}")
+    except Exception as err:  # the module's own code failed (an import inside it, a syntax error)
+        refuse(key, target, f"its module {module!r} failed to import: {type(err).__name__}: {err}")
+    if found is None or not hasattr(found, name):
+        refuse(key, target, f"expected module.ClassName, and {module or '(no module)'!r} has no {name!r}")
+    return get_class(target)
+
+
+def _finds(package: str) -> bool:
+    from importlib.util import find_spec
+
+    return find_spec(package) is not None
 
 
 def _check_policy(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
