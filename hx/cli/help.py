@@ -4,6 +4,7 @@ option file appears here without an edit."""
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from pathlib import Path
 
 from hx.cli.overrides import group_options
@@ -30,6 +31,8 @@ Examples:
   hx-run env=chain method=max seed=3 scale=smoke
   hx-run -m env=chain method=ours,max,disagreement,random seed=0,1,2
   hx-run env=antmaze method=max scale=small
+Your own options: a config directory (<group>/<option>.yaml) named in HX_CONFIG_PATH, or
+hydra.searchpath=[file://DIR] per command, and their modules on PYTHONPATH (docs/architecture.md).
 Results go to the MLflow store (tracking.uri; default ./mlflow.db); each run prints the command
 that opens it in the MLflow UI, its output directory and how to resume it."""
 
@@ -57,16 +60,23 @@ def describe(path: Path) -> str:
     return joined
 
 
-def text(conf_dir: str | Path) -> str:
-    """The whole help page for the config tree at ``conf_dir``."""
+def text(conf_dir: str | Path, user_dirs: Sequence[Path] = ()) -> str:
+    """The whole help page for the config tree at ``conf_dir``, with the options found in the user's
+    config directories ``user_dirs`` (``HX_CONFIG_PATH``, ``hydra.searchpath``) beside hx's own, each
+    marked with the directory it comes from."""
     conf = Path(conf_dir)
+    dirs = [conf, *(Path(d) for d in user_dirs)]
     lines = [HEADER, "", "== Configuration groups (group=option) =="]
+    if user_dirs:
+        lines.append(f"(with your config directories: {', '.join(str(d) for d in user_dirs)})")
     for group in GROUPS:
-        options = group_options(group, [conf])
+        options = group_options(group, dirs)
         lines.append(f"{group}: {', '.join(options)}")
         width = max(len(o) for o in options)
         for option in options:
-            lines.append(f"  {option:<{width}}  {describe(conf / group / f'{option}.yaml')}")
+            source = next(d for d in dirs if (d / group / f"{option}.yaml").is_file())
+            mark = "" if source == conf else f"  [from {source}]"
+            lines.append(f"  {option:<{width}}  {describe(source / group / f'{option}.yaml')}{mark}")
         lines.append("")
     lines.append(FOOTER)
     return "\n".join(lines)
