@@ -139,7 +139,8 @@ class Job:
                      None)
         if method is None or found is None:
             return {}
-        defaults = OmegaConf.to_container(OmegaConf.load(found)).get("defaults") or []  # type: ignore[union-attr]
+        loaded = OmegaConf.to_container(OmegaConf.load(found))
+        defaults = (loaded.get("defaults") if isinstance(loaded, dict) else None) or []
         picked = {}
         for entry in defaults:
             for key, option in (entry.items() if isinstance(entry, dict) else ()):
