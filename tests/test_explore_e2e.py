@@ -31,7 +31,7 @@ def test_smoke_run_logs_metrics_tags_and_artifacts(hx_run):
     assert (tags["method"], tags["env"], tags["model"], tags["reward"], tags["policy"]) == (
         "ours", "chain", "ensemble", "jsd", "mcts")
     assert (tags["seed"], tags["scale"]) == ("3", "smoke")
-    assert tags["mlflow.runName"] == "ours-chain-s3-explore"
+    assert tags["mlflow.runName"] == "ours+model=ensemble+reward=jsd-chain-s3-explore"  # beyond the preset
     assert "git_commit" in tags
     # MLflow's standard source and user tags, and the settings that change numbers.
     assert tags["mlflow.source.name"] == "hx-run" and tags["mlflow.source.type"] == "LOCAL"
