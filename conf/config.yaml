@@ -39,6 +39,9 @@ threads: 1
 checkpoint:
   every: 2000
   keep: 2
+  # After a Ctrl-C, the seconds a run waits for its next episode end to save there; past that it
+  # stops without saving and the rerun continues from its last checkpoint (null: wait however long).
+  stop_wait_s: 10
 
 tracking:
   # null: sqlite:///<absolute launch directory>/mlflow.db, unless MLFLOW_TRACKING_URI is set.

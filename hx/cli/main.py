@@ -1,7 +1,9 @@
 """`hx-run`: compose the config tree, validate it, dispatch to an experiment, log to MLflow."""
 from __future__ import annotations
 
+import signal
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import hydra
@@ -42,11 +44,15 @@ def _run(cfg: DictConfig) -> float | None:
         except Diverged as err:
             log.error(f"hx-run: {err}\n[hx] the MLflow run is marked FAILED")
             raise SystemExit(1) from None
+    from hx.run.sweep_state import SweepStopped
+
     try:
         return _validate_and_run(cfg, job)
     except Preempted as err:  # the whole process is being stopped: so is the sweep
-        raise SystemExit(128 + err.signum) from None
-    except (KeyboardInterrupt, GeneratorExit, SystemExit):  # SystemExit: e.g. submitit requeueing the job
+        raise SweepStopped(err.signum) from None
+    except KeyboardInterrupt:  # in the job's start-up: the sweep stops all the same
+        raise SweepStopped(signal.SIGINT) from None
+    except (SweepStopped, GeneratorExit, SystemExit):  # SystemExit: e.g. submitit requeueing the job
         raise
     except BaseException as err:  # the other jobs still run
         from hx.run.failures import record_failure, report_job_failure
@@ -101,7 +107,18 @@ def main() -> None:
     if problem:
         print(f"hx-run: invalid configuration\n{problem}", file=sys.stderr)
         raise SystemExit(2)
-    hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
+    from hx.run.sweep_state import SweepStopped, continued
+
+    typed, (args, found) = list(args), continued(args, Path.cwd())  # the same command continues a stopped sweep
+    if found is not None:
+        sys.argv[1:] = args
+        print(f"[hx] continuing the stopped sweep in {found} (the same overrides; rerun=true starts a new sweep)")
+    try:
+        hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
+    except (KeyboardInterrupt, SweepStopped) as err:  # a Ctrl-C anywhere: one line, the parent run closed
+        from hx.run.sweep_parent import stop
+
+        raise SystemExit(stop(err, typed)) from None
     if ("--cfg" in args or "-c" in args) and "--resolve" not in args:
         print("[hx] ${...} interpolations are shown as written; add --resolve for their values", file=sys.stderr)
 

@@ -1,7 +1,7 @@
 """Checkpoints: what a run needs to continue exactly after a kill, written atomically, read safely.
 
 A checkpoint is one ``torch.save`` of a nested dict of tensors, numbers, strings, lists, tuples and
-dicts (numpy arrays become tensors on the way, see :func:`to_safe`), so it loads with
+dicts (numpy arrays become tensors on the way, :mod:`hx.core.safe_values`), so it loads with
 ``torch.load(weights_only=True)``: nothing in it can run code. Each is written to a temporary file
 in the same directory and renamed into place, so a file named ``step-<n>.pt`` is always whole;
 the newest ``keep`` stay. At resume the newest that loads is used; one that does not load is
@@ -10,7 +10,10 @@ reported (logged, and returned in ``Checkpoints.rejected``) and the one before i
 Loops save at their natural boundaries (the end of an episode) once ``every`` env steps have passed
 since the last save, and at once when a SIGTERM or SIGUSR1 (Slurm's and submitit's preemption
 signals) or a SIGINT (Ctrl-C) arrived: then they raise :class:`Preempted`, and rerunning the same
-command resumes. A second Ctrl-C before that boundary interrupts at once (KeyboardInterrupt).
+command resumes. After a Ctrl-C a loop waits at most ``stop_wait_s`` seconds for that boundary (a
+short run may never reach an episode end); past that it stops without saving (:class:`Preempted`
+with ``saved=False``) and the rerun continues from the last checkpoint, or from the start. A second
+Ctrl-C before that boundary interrupts at once (KeyboardInterrupt).
 """
 from __future__ import annotations
 
@@ -22,10 +25,11 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from hx.core.console import get as _get_log
 from hx.core.params import Declared, Int, Rule
+from hx.core.safe_values import from_safe, to_safe
 
 # numpy, torch and hx.core.rng_state (which imports torch) are imported by the functions that save
 # and load: validation reads ``Checkpoints``' rules and ``hx-run`` catches ``Preempted`` without them
@@ -36,14 +40,23 @@ log = _get_log(__name__)
 FILE = re.compile(r"^step-(\d+)\.pt$")
 STOP_SIGNALS = ("SIGTERM", "SIGUSR1", "SIGINT")  # SIGINT: Ctrl-C
 HANDOFF_S = 60  # seconds a submitit job waits for an episode end before it requeues anyway
+STOP_WAIT_S = 10  # seconds a Ctrl-C'd loop waits for its next episode end (checkpoint.stop_wait_s)
 
 
 class Preempted(BaseException):
-    """Raised by a loop after it saved a checkpoint because a stop signal arrived."""
+    """Raised by a loop after a stop signal: after it saved a checkpoint at env step ``step``, or
+    (``saved=False``) without one, ``why``; the rerun then continues from env step ``step`` (the
+    last checkpoint's; 0: the start)."""
 
-    def __init__(self, signum: int, step: int) -> None:
-        super().__init__(f"stopped by {signal.Signals(signum).name} at env step {step}; checkpoint saved")
-        self.signum, self.step = signum, step
+    def __init__(self, signum: int, step: int, saved: bool = True, why: str = "") -> None:
+        name = signal.Signals(signum).name
+        if saved:
+            message = f"stopped by {name} at env step {step}; checkpoint saved"
+        else:
+            since = f"its last checkpoint (env step {step})" if step else "the start"
+            message = f"stopped by {name} without a checkpoint ({why}); a rerun continues from {since}"
+        super().__init__(message)
+        self.signum, self.step, self.saved = signum, step, saved
 
 
 def _submitit_role(handler) -> str | None:
@@ -55,39 +68,6 @@ def _submitit_role(handler) -> str | None:
     return "requeue" if handler.__name__ == "checkpoint_and_try_requeue" else "bypass"
 
 
-# ---- values a weights-only unpickler accepts -------------------------------------------------
-def to_safe(value: Any) -> Any:
-    """``value`` with every numpy array (and numpy scalar) turned into something weights-only
-    loading accepts: arrays become ``{"__ndarray__": tensor, "dtype": str}``."""
-    import numpy as np
-    import torch
-
-    if isinstance(value, np.ndarray):
-        dtype = str(value.dtype)
-        data = value.astype(np.int64) if value.dtype == np.uint32 else value
-        return {"__ndarray__": torch.from_numpy(np.ascontiguousarray(data)).clone(), "dtype": dtype}
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, dict):
-        return {k: to_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        items = [to_safe(v) for v in value]
-        return items if isinstance(value, list) else tuple(items)
-    return value
-
-
-def from_safe(value: Any) -> Any:
-    """The inverse of :func:`to_safe`."""
-    if isinstance(value, dict):
-        if "__ndarray__" in value:
-            return value["__ndarray__"].numpy().astype(value["dtype"])
-        return {k: from_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        items = [from_safe(v) for v in value]
-        return items if isinstance(value, list) else tuple(items)
-    return value
-
-
 # ---- the files -------------------------------------------------------------------------------
 class Checkpoints(Declared):
     """The checkpoints of one run in ``directory``.
@@ -96,15 +76,19 @@ class Checkpoints(Declared):
         directory: where ``step-<n>.pt`` files go (``<run output dir>/hx/checkpoints``).
         every: env steps between saves (0: only on a stop signal).
         keep: how many of the newest files stay (>= 1).
+        stop_wait_s: after a Ctrl-C, the seconds to wait for the loop's next boundary before
+            stopping without a checkpoint (None: wait for the boundary however long).
     """
 
     GROUP = "checkpoint"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"every": Int(0), "keep": Int(1)}
+    PARAMS: ClassVar[Mapping[str, Rule]] = {"every": Int(0), "keep": Int(1), "stop_wait_s": Int(1, optional=True)}
 
-    def __init__(self, directory: str | os.PathLike, every: int, keep: int = 2) -> None:
-        self.check_params({"every": every, "keep": keep})
+    def __init__(self, directory: str | os.PathLike, every: int, keep: int = 2,
+                 stop_wait_s: int | None = STOP_WAIT_S) -> None:
+        self.check_params({"every": every, "keep": keep, "stop_wait_s": stop_wait_s})
         self.directory = Path(directory)
         self.every, self.keep = int(every), int(keep)
+        self.stop_wait_s = None if stop_wait_s is None else int(stop_wait_s)
         self.last_saved = 0
         self.header: dict = {}  # saved with every checkpoint: the MLflow run id and the config
         self.stop_signal: int | None = None
@@ -163,10 +147,24 @@ class Checkpoints(Declared):
 
     def _on_signal(self, signum, frame) -> None:
         if signum == signal.SIGINT and self.stop_signal == signal.SIGINT:  # Ctrl-C twice: stop now
+            if self._handoff is None:
+                signal.alarm(0)  # the wait is over
             raise KeyboardInterrupt
+        first = self.stop_signal is None
         self.stop_signal = signum
-        log.warning(f"[hx] {signal.Signals(signum).name}: saving a checkpoint at the next episode end, then "
+        waits = signum == signal.SIGINT and self.stop_wait_s is not None and self._handoff is None
+        if waits and first:  # a person waits: stop within stop_wait_s, saved or not
+            signal.signal(signal.SIGALRM, self._give_up)
+            signal.alarm(int(self.stop_wait_s or 1))
+        within = f" (waiting {self.stop_wait_s} s at most: then without one)" if waits else ""
+        log.warning(f"[hx] {signal.Signals(signum).name}: saving a checkpoint at the next episode end{within}, then "
                     "stopping; rerun the same command to resume")
+
+    def _give_up(self, signum, frame) -> None:
+        """No boundary came within ``stop_wait_s`` of the Ctrl-C: stop here, without a checkpoint."""
+        signal.alarm(0)
+        raise Preempted(self.stop_signal or signal.SIGINT, self.last_saved, saved=False,
+                        why=f"no episode end came within {self.stop_wait_s} s")
 
     # -- saving
     def due(self, step: int) -> bool:
@@ -181,6 +179,8 @@ class Checkpoints(Declared):
         :class:`Preempted`."""
         if not self.due(step):
             return
+        if self.stop_signal is not None and self._handoff is None and sys.platform != "win32":
+            signal.alarm(0)  # the boundary came: no giving up while the checkpoint is written
         from hx.core.rng_state import global_rng_state
 
         self.save(step, {**self.header, "rng": global_rng_state(), "experiment": state_fn()})

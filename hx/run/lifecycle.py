@@ -19,6 +19,7 @@ from hx.core.checkpoint import Preempted, Resume
 from hx.run.job import Job
 from hx.core.console import get as get_log
 from hx.run.resume import begin, prepare
+from hx.run.sweep_state import SweepStopped
 from hx.run.store_checks import check_store_references
 
 log = get_log(__name__)
@@ -102,6 +103,17 @@ def report_finished(done, uri: str, job: Job) -> float | None:
     return float(result) if result not in (None, "None") else None
 
 
+def stopped(run: tracking.Run, job: Job, why: str) -> None:
+    """Close a job's run KILLED after a stop signal, and say so: a single run with the command that
+    resumes it, a sweep's job without (the sweep's own line gives the command that continues it)."""
+    run.set_tag("hx.preempted", why)
+    run.end("KILLED")
+    if job.sweep_dir is None:
+        log.warning(f"[hx] {why}. Resume with: {job.rerun_command()}")
+    else:
+        log.warning(f"[hx] job #{job.number}: {why}")
+
+
 def set_threads(threads: int | None) -> None:
     """Give torch ``threads`` intra-op threads for this job (``threads: null``: leave torch's default)."""
     if threads is None:
@@ -130,21 +142,26 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
             return report_finished(done, uri, job)
         resume = Resume(None, resume.checkpoints)  # other overrides into this directory: a new run
     set_threads(cfg.get("threads"))  # before the run records runtime.torch_threads
-    run = open_run(cfg, job, uri, resume, commit)
+    stops = resume.checkpoints
+    stops.install_signal_handlers()  # first: a Ctrl-C while the run opens stops it once it is open
+    try:
+        run = open_run(cfg, job, uri, resume, commit)
+    except BaseException:
+        stops.restore_signal_handlers()
+        raise
     start = time.time()
     try:
+        if stops.stop_signal is not None:  # it came while the run opened: stop before any step
+            raise Preempted(stops.stop_signal, resume.step or 0, saved=False, why="it came before the first step")
         result = experiment(cfg, run, job.out_dir, resume)
     except (Preempted, SystemExit) as err:  # SystemExit: submitit requeues the job after our checkpoint
         why = str(err) if isinstance(err, Preempted) else f"exit {err.code} after the checkpoint (submitit requeues)"
-        run.set_tag("hx.preempted", why)
-        run.end("KILLED")
-        log.warning(f"[hx] {why}. Resume with: {job.rerun_command()}")
+        stopped(run, job, why)
         raise
     except KeyboardInterrupt:  # a second Ctrl-C before the checkpoint: stopped, not failed
-        run.set_tag("hx.preempted", "interrupted (Ctrl-C twice) before its checkpoint")
-        run.end("KILLED")
-        log.warning(f"[hx] interrupted before its checkpoint; resume from the last one with: {job.rerun_command()}")
-        raise SystemExit(128 + signal.SIGINT) from None
+        why = "interrupted (Ctrl-C twice) before its checkpoint; a rerun continues from the last one"
+        stopped(run, job, why)
+        raise Preempted(signal.SIGINT, stops.last_saved, saved=False, why="Ctrl-C twice") from None
     except BaseException as err:
         run.set_tag("error", f"{type(err).__name__}: {err}"[:5000])
         error_file = job.hx_dir / ERROR_FILE
@@ -164,4 +181,6 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
         f"[hx] open it: {tracking.ui_hint(run.uri, run.experiment_id, run.run_id)}\n"
         f"[hx] runs table: {tracking.ui_link(run.uri, run.experiment_id)}; files in {job.out_dir}"
     )
+    if stops.stop_signal is not None and job.sweep_dir is not None:  # it finished before it could stop
+        raise SweepStopped(stops.stop_signal)  # the sweep starts no further job
     return result

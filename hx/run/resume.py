@@ -15,7 +15,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.core.checkpoint import Checkpoints, Resume
+from hx.core.checkpoint import STOP_WAIT_S, Checkpoints, Resume
 from hx.core.config import ConfigError, values
 from hx.core.paths import hx_dir
 
@@ -23,7 +23,7 @@ RUN_ID_FILE = "mlflow_run_id"
 #: Keys that do not change what a run computes: a resume may change them (a longer retry window
 #: for a server being moved, checkpoints kept more or less often).
 RESUME_MAY_CHANGE = ("tracking.retry_timeout_s", "tracking.startup_wait_s", "checkpoint.every", "checkpoint.keep",
-                     "rerun")
+                     "checkpoint.stop_wait_s", "rerun")
 
 
 def _diff(saved: dict, current: dict, prefix: str = "") -> list[str]:
@@ -87,7 +87,7 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status, overrides: tuple[str, ..
     """Read the output directory: which MLflow run to continue, and from which checkpoint.
 
     Args:
-        cfg: the job's config (``checkpoint.every``, ``checkpoint.keep``).
+        cfg: the job's config (``checkpoint.every``, ``checkpoint.keep``, ``checkpoint.stop_wait_s``).
         out_dir: the job's output directory.
         run_status: ``run_id -> status or None`` (None: no such run in the store).
         overrides: the job's command-line overrides, and
@@ -95,7 +95,8 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status, overrides: tuple[str, ..
             configuration says whether other overrides or other code made the difference.
     """
     files = hx_dir(out_dir)
-    checkpoints = Checkpoints(files / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep)
+    checkpoints = Checkpoints(files / "checkpoints", every=cfg.checkpoint.every, keep=cfg.checkpoint.keep,
+                              stop_wait_s=cfg.checkpoint.get("stop_wait_s", STOP_WAIT_S))
     id_file = files / RUN_ID_FILE
     run_id = id_file.read_text().strip() if id_file.is_file() else None
     status = run_status(run_id) if run_id else None
@@ -118,10 +119,11 @@ def prepare(cfg: DictConfig, out_dir: Path, run_status, overrides: tuple[str, ..
 
 def begin(resume: Resume, cfg: DictConfig, run_id: str, out_dir: Path, commit: str = "unknown") -> None:
     """Record the run's id in its output directory and give the checkpoints their header (the run's
-    id, its resolved config and the commit of the code that writes them)."""
+    id, its resolved config and the commit of the code that writes them). The stop signals' handlers
+    are installed before the run opens (:func:`hx.run.lifecycle.run_tracked`), so that a Ctrl-C while
+    it opens cannot leave a run half made."""
     files = hx_dir(out_dir)
     files.mkdir(parents=True, exist_ok=True)
     (files / RUN_ID_FILE).write_text(run_id)
     resume.checkpoints.header = {"run_id": run_id, "config": OmegaConf.to_container(cfg, resolve=True),
                                  "commit": commit}
-    resume.checkpoints.install_signal_handlers()

@@ -6,20 +6,53 @@ Slurm nodes sharing the file system, Ray actors). Rerunning a sweep with its ``h
 reopens that parent (its unfinished jobs resume, its finished ones are reported); a finished sweep
 rerun with the same overrides launches nothing. ``rerun=true`` starts a new parent. A sweep ends
 with its summary: the table ``hx-report`` prints for it, on the console and logged on the parent run.
+
+A stop signal (Ctrl-C) stops the whole sweep: the running job stops (:mod:`hx.core.checkpoint`), no
+further job starts, and :func:`stop` ends the parent KILLED with the command that continues it - the
+same command (:mod:`hx.run.sweep_state` finds the stopped sweep's directory from its overrides).
 """
 from __future__ import annotations
 
 import os
+import shlex
+import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, read_write
 
+from hx.run import sweep_state
+from hx.run.sweep_state import SweepStopped
 from hx.store.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, run_status, set_retry_timeout, ui_hint
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
+STOPPED_TAG = "hx.preempted"  # on a stopped parent, as on a stopped job: why, and the command that continues it
+
+
+_active: dict[str, Any] = {}  # the sweep this process runs: its callback, directory and launch directory
+
+
+@contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C while the parent run is made and its id written (a run made but not recorded
+    would be left RUNNING beside the one a rerun makes); it interrupts once that is done."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    before = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+    if held:
+        raise KeyboardInterrupt
 
 
 class SweepParentRun(Callback):
@@ -36,6 +69,7 @@ class SweepParentRun(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         set_retry_timeout(config.tracking.get("retry_timeout_s", RETRY_TIMEOUT_S))
         sweep_dir = Path(config.hydra.sweep.dir)
+        _active.update(callback=self, sweep_dir=sweep_dir, launch_dir=config.hydra.runtime.cwd)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         # Pin the directory: a job requeued hours later by submitit must find its checkpoints in
         # the same place, not in a new ${now:...}.
@@ -52,18 +86,22 @@ class SweepParentRun(Callback):
         previous = parent_run_id(sweep_dir)
         status = run_status(uri, previous) if previous and not config.get("rerun") else None
         if previous is not None and status is not None:
-            self._reopen(uri, config, previous, status, overrides)
+            with _sigint_deferred():
+                self._reopen(uri, config, previous, status, overrides)
+                sweep_state.write(sweep_dir, overrides, "RUNNING")
             return
-        run = Run(
-            uri,
-            config.tracking.experiment,
-            run_name=f"{name} {sweep_dir.name}",
-            tags={"hx.sweep": "true", "hx.sweep_name": name, "hx.sweep_dir": str(sweep_dir.resolve()),
-                  "overrides": " ".join(overrides)},
-            artifact_location=artifact_root(uri, config.tracking.artifact_root),
-        )
-        (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)
-        self._run = run
+        with _sigint_deferred():
+            run = Run(
+                uri,
+                config.tracking.experiment,
+                run_name=f"{name} {sweep_dir.name}",
+                tags={"hx.sweep": "true", "hx.sweep_name": name, "hx.sweep_dir": str(sweep_dir.resolve()),
+                      "overrides": " ".join(overrides)},
+                artifact_location=artifact_root(uri, config.tracking.artifact_root),
+            )
+            (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)
+            self._run = run
+            sweep_state.write(sweep_dir, overrides, "RUNNING")
         print(f"[hx] sweep parent run {run.run_id} in {uri}")
 
     def _reopen(self, uri: str, config: DictConfig, parent: str, status: str, overrides: list[str]) -> None:
@@ -101,11 +139,13 @@ class SweepParentRun(Callback):
             remove_unused(config.hydra.sweep.dir, config.hydra.runtime.cwd, also=(JOBS_FILE,))  # a dry run makes none
         failures = read_failures(config.hydra.sweep.dir)
         run = getattr(self, "_run", None)
+        _active.clear()
         if run is not None:
             if failures:
                 run.set_tag("hx.failed_jobs", ", ".join(f"#{f['job']}" for f in failures))
             print_summary(run.uri, run.run_id, config)
             run.end("FAILED" if failures else "FINISHED")
+            sweep_state.set_status(config.hydra.sweep.dir, "FAILED" if failures else "FINISHED")
             print(f"[hx] sweep finished; runs table: {ui_hint(run.uri, run.experiment_id)}\n"
                   f"[hx] jobs' output directories: {config.hydra.sweep.dir}/<job number>; rerun the same "
                   f"command with hydra.sweep.dir={config.hydra.sweep.dir} to resume unfinished jobs")
@@ -130,6 +170,38 @@ def print_summary(uri: str, parent: str, config: DictConfig, log: bool = True) -
         print("[hx] no sweep summary: no hx-report table reads this sweep's runs (none finished?)")
     else:
         print(f"[hx] the sweep's summary above is `hx-report {name} --parent {parent} --uri {uri}`")
+
+
+def stop(err: BaseException, args: list[str]) -> int:
+    """After a stop signal (``err``: :class:`SweepStopped` or KeyboardInterrupt) reached hx-run: end
+    the sweep's parent run KILLED with the command that continues it (``hx-run`` and ``args``, the
+    words the user typed), print one line saying so, and return the exit status (128 + signal).
+    Without an open parent (stopped during start-up) nothing was logged, and an output directory in
+    which nothing ran is removed."""
+    from hx.run.job import remove_unused
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C more must not cut this short
+    signum = err.signum if isinstance(err, SweepStopped) else signal.SIGINT
+    name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+    callback, sweep_dir, launch_dir = (_active.get(k) for k in ("callback", "sweep_dir", "launch_dir"))
+    run = getattr(callback, "_run", None)
+    _active.clear()
+    if run is None:
+        if sweep_dir is not None:
+            remove_unused(sweep_dir, launch_dir or Path.cwd())
+        print(f"[hx] interrupted ({name}) before any run was opened; nothing was logged", file=sys.stderr)
+        return 128 + signum
+    command = shlex.join(["hx-run", *args])
+    try:
+        run.set_tag(STOPPED_TAG, f"stopped by {name}; continue with: {command}")
+        run.end("KILLED")
+    except Exception as problem:  # the store is away: the rerun reopens the parent all the same
+        print(f"[hx] the parent run could not be marked KILLED ({type(problem).__name__}: {problem})", file=sys.stderr)
+    if sweep_dir is not None:
+        sweep_state.set_status(sweep_dir, "KILLED")
+    print(f"[hx] sweep stopped ({name}): parent run {run.run_id} is KILLED and no further job starts; the same "
+          f"command continues it (finished jobs are reported, the stopped one resumes): {command}", file=sys.stderr)
+    return 128 + signum
 
 
 def parent_run_id(sweep_dir: str | os.PathLike | None) -> str | None:
