@@ -1,6 +1,6 @@
 """``imagination``: imagined transitions per second of hx's model-backed SB3 VecEnv.
 
-:class:`~hx.policies.imagination_env.ImaginationVecEnv` at paper scale (``scale.imagination``:
+:class:`~hx.sb3.imagination_env.ImaginationVecEnv` at paper scale (``scale.imagination``:
 128 actors) in the paper-scale static ensemble of :mod:`benchmarks.ensemble_step` (E=32 x 4 x 512)
 with the variance reward, stepped with random actions through whole imagined episodes (50 steps,
 the last one resetting to real states) exactly as SB3 steps it. Reference, in alternating rounds:
@@ -18,7 +18,7 @@ from benchmarks.ensemble_step import PAPER, SMOKE
 from benchmarks.gemm import GemmRunner, forward_gemms
 from benchmarks.timing import interleaved, inverted, ratio, scaled, stats
 from hx.core.config import build
-from hx.policies.imagination_env import ImaginationVecEnv
+from hx.sb3.imagination_env import ImaginationVecEnv
 
 
 @dataclass(frozen=True)

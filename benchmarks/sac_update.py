@@ -2,7 +2,7 @@
 
 The agent is what ``env=antmaze method=ours scale=small`` trains (29-d states, 8-d actions, 256 x 256
 networks, batch 256, MAX's penalty and clipping), on a replay of random transitions. In the same
-rounds: hx's update as built (``fused``: twin critics batched, hx.policies.batched_critic, fused
+rounds: hx's update as built (``fused``: twin critics batched, hx.sb3.batched_critic, fused
 Adam), the same with SB3's separate critic MLPs (``separate``: ``policy.agent.batched_critics=false``)
 and hx's update under torch's default Adam (``loop``: a Python loop over tensors, what SB3 builds by
 default) and ``foreach`` Adam. All compute the same update; ``fused_vs_loop`` is the optimizer's
@@ -35,9 +35,9 @@ from gymnasium import spaces
 
 from benchmarks.gemm import Gemm, GemmRunner, Shapes, forward_gemms, train_gemms
 from benchmarks.timing import interleaved, inverted, ratio, scaled, stats
-from hx.policies.explore_sac import ExploreSAC
-from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, make_sac, real_replay
+from hx.sb3.explore_sac import ExploreSAC
+from hx.sb3.imagination_env import ImaginationVecEnv
+from hx.sb3.sac_agent import SACSettings, make_sac, real_replay
 
 
 @dataclass(frozen=True)

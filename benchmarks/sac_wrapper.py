@@ -1,9 +1,9 @@
 """``sac_wrapper_overhead``: SB3 SAC env steps per second behind hx's reward wrapper vs plain SAC.
 
-Both agents are SB3 SACs built by hx (:func:`~hx.policies.sac_agent.make_sac`, the exploration
+Both agents are SB3 SACs built by hx (:func:`~hx.sb3.sac_agent.make_sac`, the exploration
 methods' ``sac=exp`` set: batch 4096, 256 x 256) on HalfCheetah, trained by SB3's own ``learn`` with
 one update per env step; one steps the env as it is, the other steps it behind
-:class:`~hx.policies.reward_wrapper.IntrinsicRewardWrapper`, whose reward is the variance of the
+:class:`~hx.sb3.reward_wrapper.IntrinsicRewardWrapper`, whose reward is the variance of the
 paper-scale static ensemble (E=32 x 4 x 512) at every transition, as ``policy=sac_reward`` runs it.
 Rounds of ``steps`` env steps alternate between the two; ``reward_wrapper_vs_plain`` is the ratio of
 their rates (1 = no overhead).
@@ -18,8 +18,8 @@ from benchmarks.builders import build_model, compose_config, env_dims, make_env,
 from benchmarks.ensemble_step import PAPER, SMOKE
 from benchmarks.timing import interleaved, inverted, ratio, stats
 from hx.core.config import build
-from hx.policies.reward_wrapper import IntrinsicRewardWrapper
-from hx.policies.sac_agent import SACSettings, make_sac
+from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
+from hx.sb3.sac_agent import SACSettings, make_sac
 
 
 @dataclass(frozen=True)

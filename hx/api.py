@@ -145,16 +145,15 @@ def make_env(run_id: str, uri: str | None = None, **kwargs: Any):
 
 def load_policy(run_id: str, uri: str | None = None, device: str = "cpu"):
     """The run's trained SB3 agent: a transfer's task policy (``task_policy.zip``), else the
-    exploration policy (``policy.zip``), loaded with ``SAC.load``; hx's envs are registered, so
-    ``gymnasium.make("hx/...")`` works after it (or use :func:`make_env`). A run whose policy has no
-    weights (MCTS on the chain, random actions) logged none: FileNotFoundError."""
-    from stable_baselines3 import SAC
-
+    exploration policy (``policy.zip``), loaded with SB3's ``SAC.load`` (:func:`hx.sb3.sac_agent.load_sac`);
+    hx's envs are registered, so ``gymnasium.make("hx/...")`` works after it (or use :func:`make_env`).
+    A run whose policy has no weights (MCTS on the chain, random actions) logged none: FileNotFoundError."""
     import hx.envs  # noqa: F401 - registers hx/<Name>-v0
+    from hx.sb3.sac_agent import load_sac
 
     client = _client(uri)
     with tempfile.TemporaryDirectory() as tmp:
-        return SAC.load(_download(client, run_id, POLICIES, tmp), device=device)
+        return load_sac(_download(client, run_id, POLICIES, tmp), device=device)
 
 
 def load_learners(run_id: str, uri: str | None = None, device: str = "cpu") -> dict[str, Any]:

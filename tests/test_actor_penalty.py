@@ -1,4 +1,4 @@
-"""MAX's actor penalty as MAX's sac.py computes it (hx.policies.actor_penalty), and the old form one
+"""MAX's actor penalty as MAX's sac.py computes it (hx.sb3.actor_penalty), and the old form one
 override away (``policy.agent.penalty_form``)."""
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ from gymnasium import spaces
 
 from hx.cli.validation import validate
 from hx.core.params import ConfigError
-from hx.policies.actor_penalty import GaussianHead, actor_penalty, gaussian_head, max_log_std
-from hx.policies.explore_sac import AgentTerms, ExploreSAC
-from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, make_sac
+from hx.sb3.actor_penalty import GaussianHead, actor_penalty, gaussian_head, max_log_std
+from hx.sb3.explore_sac import AgentTerms, ExploreSAC
+from hx.sb3.imagination_env import ImaginationVecEnv
+from hx.sb3.sac_agent import SACSettings, make_sac
 
 
 def head(mu, raw):

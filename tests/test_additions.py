@@ -25,7 +25,7 @@ def _refused(proc) -> list[str]:
     (False, ("+sed=3",), "+sed=3 is not allowed: nothing reads a new key 'sed' in the top level; did you mean seed=3?"),
     (True, ("method=ours,disagreement", "+policy.agent.grad_clp=1,2"),  # a sweep: refused before its first job
      "+policy.agent.grad_clp=1,2 is not allowed: nothing reads a new key 'grad_clp' in policy.agent "
-     "(hx.policies.explore_sac.AgentTerms); did you mean policy.agent.grad_clip=1,2?"),
+     "(hx.sb3.explore_sac.AgentTerms); did you mean policy.agent.grad_clip=1,2?"),
 ])
 def test_an_addition_nothing_reads_is_refused_before_any_run(hx_run, tmp_path, multirun, overrides, expected):
     lines = _refused(hx_run("env=acrobot", *overrides, "scale=smoke", multirun=multirun, check=False))

@@ -1,4 +1,4 @@
-"""Training diagnostics (hx.policies.sb3_logging) and videos (hx.experiments.video): the SB3 -> MLflow
+"""Training diagnostics (hx.sb3.logger) and videos (hx.experiments.video): the SB3 -> MLflow
 writer's names, steps and throttle, the keys' start-up checks, and one smoke transfer whose run holds
 both stages' SAC metrics and a video of each policy."""
 from __future__ import annotations
@@ -11,9 +11,9 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hx.core.config import ConfigError
-from hx.policies.sac_agent import SACSettings, make_sac
+from hx.sb3.sac_agent import SACSettings, make_sac
 from hx.policies.sac_reward import RewardMeans
-from hx.policies.sb3_logging import DumpWhenDue, MLflowOutputFormat, TrainLog
+from hx.sb3.logger import DumpWhenDue, MLflowOutputFormat, TrainLog
 from hx.cli.validation import validate
 from store_template import seed_store
 

@@ -1,4 +1,4 @@
-"""The exploration agent as MAX trains it (hx.policies.explore_sac): what it reads, and how it learns."""
+"""The exploration agent as MAX trains it (hx.sb3.explore_sac): what it reads, and how it learns."""
 from __future__ import annotations
 
 import copy
@@ -11,12 +11,12 @@ from stable_baselines3 import SAC
 
 from hx.models.ensemble import Ensemble
 from hx.core.params import ConfigError
-from hx.policies.explore_sac import (AgentTerms, ExploreSAC, NormalizedStates, set_state_normalization,
+from hx.sb3.explore_sac import (AgentTerms, ExploreSAC, NormalizedStates, set_state_normalization,
                                      state_normalization)
-from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, make_sac, real_replay
+from hx.sb3.imagination_env import ImaginationVecEnv
+from hx.sb3.sac_agent import SACSettings, make_sac, real_replay
 from hx.policies.sac_imagination import ImaginationSAC
-from hx.policies.warm_start import init_actor_from
+from hx.sb3.warm_start import init_actor_from
 from hx.rewards import Variance
 
 import toy

@@ -15,7 +15,10 @@ DOC = ROOT / "docs" / "architecture.md"
 SECTION = "## Layers and what each may import"
 #: Whatever the table says, these never import those (issue 24): a planner knows nothing of runs.
 NEVER = {"hx.policies": ("hx.run", "hx.store", "hx.cli"), "hx.models": ("hx.run", "hx.store", "hx.cli"),
-         "hx.rewards": ("hx.run", "hx.store", "hx.cli"), "hx.envs": ("hx.run", "hx.store", "hx.cli")}
+         "hx.rewards": ("hx.run", "hx.store", "hx.cli"), "hx.envs": ("hx.run", "hx.store", "hx.cli"),
+         "hx.sb3": ("hx.run", "hx.store", "hx.cli")}
+#: The packages that may import Stable-Baselines3 (issue 36): the adapter, and the task agents, SAC subclasses.
+SB3_IMPORTERS = ("hx.sb3", "hx.task_agents")
 
 
 @dataclass(frozen=True)
@@ -169,3 +172,24 @@ def test_hydra_s_job_is_read_once_and_handed_down():
             ):
                 callers.add(module_name(path))
     assert readers == {"hx.run.job"} and callers == {"hx.cli.main"}, (readers, callers)
+
+
+def sb3_imports(source: str) -> list[int]:
+    """The lines of ``source`` that import ``stable_baselines3`` (or a module of it), at any depth."""
+    lines = []
+    for node in ast.walk(ast.parse(source)):
+        names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+            [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else []
+        if any(n == "stable_baselines3" or n.startswith("stable_baselines3.") for n in names):
+            lines.append(node.lineno)
+    return lines
+
+
+def test_stable_baselines3_is_reached_through_the_adapter_alone():
+    """Only the adapter (hx.sb3) and the task agents import stable_baselines3; the policies, the
+    experiments, the API and the CLI import SB3's classes from the adapter."""
+    found = [f"{module_name(p)}:{line}" for p in sources() for line in sb3_imports(p.read_text())
+             if not module_name(p).startswith(SB3_IMPORTERS)]
+    assert not found, found
+    assert sb3_imports("def f():\n    from stable_baselines3.common.callbacks import BaseCallback\n") == [2]
+    assert sb3_imports("import stable_baselines3 as sb3\nfrom hx.sb3.sac_agent import SAC\n") == [1]

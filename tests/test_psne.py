@@ -8,7 +8,7 @@ import torch
 
 import hx.envs  # noqa: F401
 from hx.task_agents.psne import PSNESAC
-from hx.policies.sac_agent import SACSettings, make_sac
+from hx.sb3.sac_agent import SACSettings, make_sac
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
 

@@ -9,7 +9,7 @@ from gymnasium import spaces
 from hx.cli.validation import validate
 from hx.core.config import ConfigError
 from hx.policies.disagreement_diff import DifferentiableDisagreement
-from hx.policies.imagination_env import ImaginationVecEnv
+from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.policies.sac_imagination import ImaginationSAC
 from hx.rewards import Variance
 from hx.rewards.normalization import START_COUNT, RewardNorm, ReturnNormalizer, discounted_returns

@@ -1,4 +1,4 @@
-"""The exploration agent's update (hx.policies.explore_sac) computes what SB3's ``SAC.train`` computes
+"""The exploration agent's update (hx.sb3.explore_sac) computes what SB3's ``SAC.train`` computes
 (plus MAX's two terms), with SB3's separate critics and with hx's batched ones; and the batched agent
 saves and loads as an SB3 model."""
 from __future__ import annotations
@@ -13,11 +13,11 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.policies import ContinuousCritic
 
-from hx.policies.batched_critic import BatchedCritic, BatchedCriticPolicy
-from hx.policies.explore_sac import AgentTerms, ExploreSAC
-from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.sac_agent import SACSettings, make_sac, real_replay, save_agent
-from hx.policies.sac_state import agent_state, load_agent_state
+from hx.sb3.batched_critic import BatchedCritic, BatchedCriticPolicy
+from hx.sb3.explore_sac import AgentTerms, ExploreSAC
+from hx.sb3.imagination_env import ImaginationVecEnv
+from hx.sb3.sac_agent import SACSettings, make_sac, real_replay, save_agent
+from hx.sb3.sac_state import agent_state, load_agent_state
 
 OBS, ACT, N = 4, 2, 160
 ATOL = 1e-5

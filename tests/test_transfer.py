@@ -13,8 +13,9 @@ import hx.envs  # noqa: F401
 from hx.core.config import ConfigError
 from hx.run.job import Job
 from hx.run.lifecycle import run_tracked
-from hx.policies.sac_agent import SACSettings, make_sac
-from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
+from hx.sb3.sac_agent import SACSettings, make_sac
+from hx.sb3.eval_callback import evaluate
+from hx.sb3.warm_start import init_actor_from, roll_into_buffer
 from hx.cli.validation import validate
 from store_template import seed_store
 
@@ -184,7 +185,7 @@ def test_the_task_agents_buffer_before_training_holds_exactly_the_warm_up(transf
         return original(self, *args, **kwargs)
 
     seen_source = {}
-    from hx.policies import warm_start
+    from hx.sb3 import warm_start
 
     original_init = warm_start.init_actor_from
 

@@ -1,5 +1,5 @@
 # SAC hyper-parameters of the exploration policies (Shyam et al. 2019): Table 1's columns ours, MAX,
-# Disagreement, ICM, and Table 2's "exp" row. hx.policies.sac_agent.SACSettings.
+# Disagreement, ICM, and Table 2's "exp" row. hx.sb3.sac_agent.SACSettings.
 name: exp
 learning_rate: 1.0e-3
 batch_size: 4096

@@ -1,5 +1,5 @@
 # SAC v1's HalfCheetah hyper-parameters (Haarnoja et al. 2018): Table 1's SAC-baseline column and
-# Table 2's "SAC v1" row. SB3's SAC is v2 (no value network). hx.policies.sac_agent.SACSettings.
+# Table 2's "SAC v1" row. SB3's SAC is v2 (no value network). hx.sb3.sac_agent.SACSettings.
 name: sac_v1
 learning_rate: 3.0e-4
 batch_size: 256

@@ -63,11 +63,11 @@ def check_values(cfg: DictConfig) -> None:
 
 
 def check_classes(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
-    """What each option's class declares: ``sac.*`` (:class:`hx.policies.sac_agent.SACSettings`), the
+    """What each option's class declares: ``sac.*`` (:class:`hx.sb3.sac_agent.SACSettings`), the
     experiment's checks, the task agent, the policy, the model and the reward, and what each needs
     of the others. Resolving a class imports its module, and with it torch."""
     from hx.experiments.base import Experiment
-    from hx.policies.sac_agent import SACSettings
+    from hx.sb3.sac_agent import SACSettings
     from hx.rewards.base import IntrinsicReward
 
     if cfg.get("sac") is not None:  # the sac group (Table 1's rows) by its own rules, named as the user sets it

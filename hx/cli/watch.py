@@ -2,9 +2,9 @@
 
 The run's own ``config.yaml`` artifact rebuilds its env (``env.id`` and its keyword arguments) and
 the env's exploration metric; the policy is the run's ``task_policy.zip`` (a transfer) or
-``policy.zip`` (an exploration run), loaded with SB3's ``SAC.load``. Each episode prints its return
-and the metric's final values; ``--video PATH`` records the episodes as one mp4 (gymnasium's
-RecordVideo, which needs moviepy: ``pip install 'hx[video]'``).
+``policy.zip`` (an exploration run), loaded with SB3's ``SAC.load`` (``hx.sb3.sac_agent.load_sac``).
+Each episode prints its return and the metric's final values; ``--video PATH`` records the episodes
+as one mp4 (gymnasium's RecordVideo, which needs moviepy: ``pip install 'hx[video]'``).
 
     hx-watch 3f2a... --episodes 3 --uri sqlite:///$PWD/mlflow.db --video acrobot.mp4
 """
@@ -45,10 +45,10 @@ def watch(run_id: str, uri: str, episodes: int = 3, video: Path | None = None, s
     from hydra.utils import instantiate
     from mlflow.tracking import MlflowClient
     from omegaconf import OmegaConf
-    from stable_baselines3 import SAC
 
     import hx.envs  # noqa: F401 - registers hx/<Name>-v0
     from hx.core.config import env_kwargs, is_set
+    from hx.sb3.sac_agent import load_sac
 
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")  # two small files: no bars
     if video is not None:
@@ -63,7 +63,7 @@ def watch(run_id: str, uri: str, episodes: int = 3, video: Path | None = None, s
     with tempfile.TemporaryDirectory() as tmp:
         config, policy_zip = _artifacts(client, run_id, Path(tmp))
         cfg = OmegaConf.load(config)
-        agent = SAC.load(policy_zip, device="cpu")
+        agent = load_sac(policy_zip, device="cpu")
         render: dict[str, Any] = {"render_mode": "rgb_array"} if video else {}
         env = gym.make(cfg.env.id, **env_kwargs(cfg.env), **render)
         if video is not None:

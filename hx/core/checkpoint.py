@@ -17,7 +17,7 @@ Ctrl-C before that boundary interrupts at once (KeyboardInterrupt).
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 import os
 import re
 import signal
@@ -41,6 +41,12 @@ FILE = re.compile(r"^step-(\d+)\.pt$")
 STOP_SIGNALS = ("SIGTERM", "SIGUSR1", "SIGINT")  # SIGINT: Ctrl-C
 HANDOFF_S = 60  # seconds a submitit job waits for an episode end before it requeues anyway
 STOP_WAIT_S = 10  # seconds a Ctrl-C'd loop waits for its next episode end (checkpoint.stop_wait_s)
+
+#: What a loop that hx does not run itself (SB3's ``learn``, driven by a policy) is handed to checkpoint:
+#: ``hook(step, state)`` at an episode boundary, with the job's env step and a function returning what
+#: to save; the hook saves when due and may then stop the run (the job passes
+#: :meth:`Checkpoints.at_boundary`). Whoever calls it knows nothing of runs or signals.
+CheckpointHook = Callable[[int, Callable[[], dict]], None]
 
 
 class Preempted(BaseException):

@@ -1,7 +1,7 @@
 """Where logged metrics go, as the layers below the run see it: anything with ``log_metrics``.
 
 The job's MLflow run (:class:`hx.store.tracking.Run`) is one, a test's recorder another; code that
-writes metrics (SB3's output format, :mod:`hx.policies.sb3_logging`) takes a :class:`MetricSink`
+writes metrics (SB3's output format, :mod:`hx.sb3.logger`) takes a :class:`MetricSink`
 and imports nothing of the store.
 """
 from __future__ import annotations

@@ -44,7 +44,7 @@ class Experiment(Declared):
         diagnostics keys are declared by the classes that take them."""
         from hx.envs import env_class
         from hx.experiments.video import Videos
-        from hx.policies.sb3_logging import TrainLog
+        from hx.sb3.logger import TrainLog
 
         exp = values(cfg.experiment)
         cls.check_params(exp)

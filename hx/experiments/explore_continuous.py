@@ -27,7 +27,7 @@ from hx.experiments.explore import Explore
 from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
-from hx.policies.sb3_logging import DEFAULT_EVERY, TrainLog
+from hx.sb3.logger import DEFAULT_EVERY, TrainLog
 from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
 from hx.core.utils import flat_dim, resolve_device, seed_everything
@@ -78,7 +78,7 @@ def explore(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, 
     """Build env, metric, model, reward and policy from the config and explore for ``steps``.
 
     With ``resume``, the loop checkpoints at episode ends when due (hx's own loop, :func:`drive`, or
-    SB3's ``learn`` through hx.policies.learn_checkpoint) and continues from the checkpoint it is given."""
+    SB3's ``learn`` through hx.sb3.checkpoint_callback) and continues from the checkpoint it is given."""
     device = resolve_device(cfg.device)
     env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
     metric = build(cfg.env.metric)

@@ -13,7 +13,7 @@ steps; docs/diagnostics.md); with ``experiment.video``, an episode of each polic
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 import tempfile
 from pathlib import Path
 from typing import Any, ClassVar
@@ -22,22 +22,20 @@ import gymnasium as gym
 import numpy as np
 import torch
 from omegaconf import DictConfig
-from stable_baselines3 import SAC
-from stable_baselines3.common.callbacks import BaseCallback
-from tqdm.auto import tqdm
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
-from hx.envs.coverage import BinCoverage
 from hx.core.rng_state import set_env_rng_state
 from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set, values
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.video import Videos, videos_for
-from hx.policies.learn_checkpoint import LearnCheckpoints
-from hx.policies.explore_sac import set_state_normalization, state_normalization
-from hx.policies.sac_agent import SACSettings, make_sac
-from hx.policies.sac_state import load_agent_state
-from hx.policies.sb3_logging import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
-from hx.policies.warm_start import evaluate, init_actor_from, roll_into_buffer
+from hx.sb3.checkpoint_callback import LearnCheckpoints
+from hx.sb3.eval_callback import EvalCallback
+from hx.sb3.explore_sac import set_state_normalization, state_normalization
+from hx.sb3.logger import DEFAULT_EVERY, DumpWhenDue, TrainLog, sb3_logger
+from hx.sb3.progress_callback import ProgressBar
+from hx.sb3.sac_agent import SAC, SACSettings, learn, load_sac, make_sac
+from hx.sb3.sac_state import load_agent_state
+from hx.sb3.warm_start import init_actor_from, roll_into_buffer
 from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
 from hx.core.utils import flat_dim, resolve_device, seed_everything
@@ -49,52 +47,13 @@ EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001
 BUDGETS = ("total", "task")  # what transfer.total_steps counts: every env step, or the task stage's
 
 
-class Evaluations(BaseCallback):
-    """Evaluate every ``every`` env steps (counted from the run's start), log, keep the curve.
-
-    With ``metric`` (a fresh env metric per evaluation), its env-specific values over the evaluation
-    episodes are logged beside the return as ``eval/<name>``: HalfCheetah's ``eval/upside_down``,
-    the share of those steps the cheetah spent on its back."""
-
-    def __init__(self, env: gym.Env, *, every: int, episodes: int, offset: int, total: int, seed: int,
-                 mlflow_run: Run, metric: Callable[[], BinCoverage] | None = None) -> None:
-        super().__init__()
-        self.env, self.every, self.episodes, self.metric = env, every, episodes, metric
-        self.offset, self.total, self.seed, self.mlflow_run = offset, total, seed, mlflow_run
-        self.steps: list[int] = []
-        self.returns: list[float] = []
-        self.bar = tqdm(total=total, initial=offset, unit="step", desc="transfer", dynamic_ncols=True,
-                        mininterval=1.0)
-
-    def evaluate_now(self, step: int) -> None:
-        metric = self.metric() if self.metric is not None else None
-        mean = float(np.mean(evaluate(self.model, self.env, self.episodes, self.seed + EVAL_SEED_OFFSET,
-                                      observe=metric.update if metric is not None else None)))
-        self.steps.append(step)
-        self.returns.append(mean)
-        extra = metric.extra_values() if metric is not None else {}
-        self.mlflow_run.log_metrics({"eval/return": mean, **{f"eval/{k}": float(v) for k, v in extra.items()}},
-                                    step=step)
-        self.bar.set_postfix(eval_return=f"{mean:.1f}")
-
-    def _on_step(self) -> bool:
-        step = self.offset + self.num_timesteps
-        self.bar.update(1)
-        if step % self.every == 0 or step == self.total:
-            self.evaluate_now(step)
-        return True
-
-    def close(self) -> None:
-        self.bar.close()
-
-
 def load_exploration(mlflow_run: Run, run_id: str, device) -> tuple[SAC, int]:
     """The policy of an earlier exploration run (its ``policy.zip``) and its number of env steps;
-    the run was checked at start-up (:func:`hx.cli.validation.check_store_references`)."""
+    the run was checked at start-up (:func:`hx.run.store_checks.check_store_references`)."""
     with tempfile.TemporaryDirectory() as tmp:
         policy = Path(mlflow_run.client.download_artifacts(run_id, "policy.zip", tmp))
         buffer = Path(mlflow_run.client.download_artifacts(run_id, "buffer.npz", tmp))
-        agent = SAC.load(policy, device=device)
+        agent = load_sac(policy, device=device)
         steps = int(np.load(buffer)["obs"].shape[0])
     return agent, steps
 
@@ -103,7 +62,7 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     """Explore (unless the method has no exploration policy), transfer, train, evaluate.
 
     Both stages checkpoint (exploration as pure exploration does; the task training inside SB3's
-    ``learn``, hx.policies.learn_checkpoint); a resumed run continues the stage it was stopped in."""
+    ``learn``, hx.sb3.checkpoint_callback); a resumed run continues the stage it was stopped in."""
     videos = videos_for(cfg, mlflow_run, out_dir)  # renders a frame before seeding: a machine that cannot fails here
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
@@ -120,7 +79,7 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     if training is None:
         env.action_space.seed(cfg.seed)
     random_warmup = tr.warmup_steps if (tr.warmup and not is_set(cfg.policy)) else 0
-    evaluations: Evaluations | None = None
+    evaluations: EvalCallback | None = None
     checkpointing = None
     if resume is not None:
         def snapshot() -> dict:  # called inside learn, once the evaluations exist
@@ -152,9 +111,11 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
         raise ConfigError(f"transfer.total_steps={tr.total_steps} is not allowed: exploration ({explored}) "
                           f"and warm-up ({warmed}) steps leave none to train (transfer.budget={tr.budget})")
 
-    evaluations = Evaluations(make_env(), every=tr.eval_every, episodes=tr.eval_episodes, offset=offset,
-                              total=end, seed=cfg.seed, mlflow_run=mlflow_run,
-                              metric=lambda: build(cfg.env.metric))
+    progress = ProgressBar(end, initial=offset, desc="transfer")
+    evaluations = EvalCallback(make_env(), every=tr.eval_every, episodes=tr.eval_episodes,
+                               seed=cfg.seed + EVAL_SEED_OFFSET, sink=mlflow_run, offset=offset, total=end,
+                               metric=lambda: build(cfg.env.metric),
+                               on_result=lambda mean: progress.show(eval_return=f"{mean:.1f}"))
     evaluations.init_callback(agent)
     if training is None:
         evaluations.evaluate_now(offset)  # the transferred policy before any task training
@@ -164,13 +125,12 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     else:
         assert resume is not None  # training is the resumed checkpoint's
         _restore_training(training, agent, task, evaluations, env, resume)
-    callbacks = [evaluations, DumpWhenDue(task_log)] + ([checkpointing] if checkpointing is not None else [])
+        progress.advance(agent.num_timesteps)
+    callbacks = [progress, evaluations, DumpWhenDue(task_log)] + ([checkpointing] if checkpointing is not None else [])
     try:
-        agent.learn(total_timesteps=remaining - agent.num_timesteps, callback=callbacks,
-                    reset_num_timesteps=training is None,
-                    log_interval=None)  # type: ignore[arg-type]  # None: no episode-count dumps (DumpWhenDue's)
+        learn(agent, remaining - agent.num_timesteps, callbacks, reset=training is None)
     finally:
-        evaluations.close()
+        progress.close()
 
     return _report(cfg, mlflow_run, out_dir, agent, evaluations, videos,
                    explored=explored, warmed=warmed, random_warmup=random_warmup, end=end)
@@ -210,19 +170,18 @@ def _task_env(env: gym.Env, cfg: DictConfig, task: Any, settings: SACSettings, d
     return env
 
 
-def _restore_training(training: dict, agent: Any, task: Any, evaluations: Evaluations, env: gym.Env,
+def _restore_training(training: dict, agent: Any, task: Any, evaluations: EvalCallback, env: gym.Env,
                       resume: Resume) -> None:
     """A resumed task stage: the agent, the task agent, the evaluations so far and the RNG states."""
     load_agent_state(agent, training["agent"])
     task.set_state(training["task"]["task_agent"])
     done = training["task"]["evaluations"]
     evaluations.steps, evaluations.returns = list(done["steps"]), list(done["returns"])
-    evaluations.bar.update(agent.num_timesteps)
     set_env_rng_state(env, training["env"])
     resume.restore_rng()
 
 
-def _report(cfg: DictConfig, mlflow_run: Run, out_dir: Path, agent: Any, evaluations: Evaluations,
+def _report(cfg: DictConfig, mlflow_run: Run, out_dir: Path, agent: Any, evaluations: EvalCallback,
             videos: Videos | None, *, explored: int, warmed: int, random_warmup: int, end: int) -> float:
     """Log the final and best returns, save the task policy and its returns' figure (and video); the final return."""
     from hx.experiments.plots import coverage_figure, save_figure  # matplotlib: here

@@ -145,7 +145,7 @@ class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
     def state_statistics(self) -> tuple[torch.Tensor, torch.Tensor]:
         """The (d,) mean and std of the states the model was last fit on: the state part of its input
         normalizer (mean 0, std 1 before the first fit or with ``normalize=false``). MAX normalizes
-        its exploration agent's states with these (hx.policies.explore_sac)."""
+        its exploration agent's states with these (hx.sb3.explore_sac)."""
         return self.input_norm.mean[: self.obs_dim].clone(), self.input_norm.std[: self.obs_dim].clone()
 
     def set_input_domain(self, obs: torch.Tensor, act: torch.Tensor) -> None:

@@ -16,17 +16,11 @@ import gymnasium as gym
 import numpy as np
 
 from hx.core.buffer import TransitionBuffer
+from hx.core.checkpoint import CheckpointHook
 from hx.core.params import Declared, refuse
-from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
 if TYPE_CHECKING:
     from hx.rewards.base import IntrinsicReward
-
-#: What a policy that drives the env (:meth:`ExplorationPolicy.run`) is handed to checkpoint its loop:
-#: ``hook(step, state)`` at an episode boundary, with the job's env step and a function returning what
-#: to save; the hook saves when due and may then stop the run (the job passes its checkpoints'
-#: :meth:`hx.core.checkpoint.Checkpoints.at_boundary`). A policy knows nothing of runs or signals.
-CheckpointHook = Callable[[int, Callable[[], dict]], None]
 
 
 class Policy(Declared):
@@ -34,7 +28,10 @@ class Policy(Declared):
 
     Attributes:
         families: the env families it handles: ``"discrete"`` (finite states, discrete actions:
-            the chain) and/or ``"continuous"`` (Box actions).
+            the chain) and/or ``"continuous"`` (Box actions). Each base states its own
+            (:class:`ExplorationPolicy` continuous, :class:`hx.policies.finite.FinitePolicy`
+            discrete) and a policy built on SB3's SAC says so (``hx.sb3.sac_agent.SAC_FAMILIES``);
+            this class states none, so a policy that states no family is refused on every env.
         family_reason: why it handles only those, said when an env of another family is picked.
         needs_model: it plans or trains in a learned dynamics model.
         needs_reward: it maximizes an intrinsic reward.
@@ -46,8 +43,8 @@ class Policy(Declared):
     """
 
     GROUP = "policy"
-    families: ClassVar[tuple[str, ...]] = SAC_FAMILIES
-    family_reason: ClassVar[str] = f"trains SAC: {SAC_NEEDS}"
+    families: ClassVar[tuple[str, ...]] = ()
+    family_reason: ClassVar[str] = "states no env family it handles (Policy.families)"
     needs_model: ClassVar[bool] = False
     needs_reward: ClassVar[bool] = False
     needs_reason: ClassVar[str] = ""
@@ -83,6 +80,8 @@ class ExplorationPolicy(Policy):
             instead of answering :meth:`act` in hx's loop.
     """
 
+    families: ClassVar[tuple[str, ...]] = ("continuous",)
+    family_reason: ClassVar[str] = "acts with continuous (Box) actions"
     retrain_each_episode: bool = False  # an instance may set it (policy.retrain_each_episode)
     drives_env: ClassVar[bool] = False
     transferable = True

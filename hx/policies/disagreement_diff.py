@@ -34,11 +34,11 @@ from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, refuse
 from hx.policies.base import ExplorationPolicy
-from hx.policies.imagination_env import ImaginationVecEnv
-from hx.policies.explore_sac import set_state_normalization
-from hx.policies.sac_agent import SACSettings, make_sac, save_agent
-from hx.policies.sac_state import agent_state, load_agent_state
-from hx.policies.sb3_logging import TrainLog
+from hx.sb3.imagination_env import ImaginationVecEnv
+from hx.sb3.explore_sac import set_state_normalization
+from hx.sb3.sac_agent import SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, make_sac, save_agent
+from hx.sb3.sac_state import agent_state, load_agent_state
+from hx.sb3.logger import TrainLog
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import RewardNorm
 
@@ -64,7 +64,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
         horizon: imagined steps per start state; the rewards along the trajectory are summed.
         entropy_coef: weight of ``log pi(a|s)`` in the loss (a bonus on entropy); 0 disables it.
         normalize_states: the actor reads states normalized with the model's normalizer, as it is at
-            each refit (as MAX's agents do, hx.policies.explore_sac); False: raw states.
+            each refit (as MAX's agents do, hx.sb3.explore_sac); False: raw states.
         start: ``"buffer"`` (the default, Pathak et al.'s: the objective is taken at states of the
             collected data): every gradient step's start states are drawn from the whole buffer;
             ``"current"``: all ``batch_size`` rows start at the real state the actor acts from next,
@@ -83,6 +83,7 @@ class DifferentiableDisagreement(ExplorationPolicy):
             end of each update, step = real env steps); None: nowhere.
     """
 
+    families, family_reason = SAC_FAMILIES, SAC_POLICY_REASON
     needs_model = needs_reward = True
     needs_reason = "differentiates an intrinsic reward through a learned model"
     PARAMS: ClassVar[Mapping[str, Rule]] = {

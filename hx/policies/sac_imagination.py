@@ -11,7 +11,7 @@ After every refit of the dynamics model and at every real episode start, as MAX'
    imagined step, ``resample=step``; the first ``random_episodes`` of a fresh agent act randomly),
    with ``updates_per_episode`` gradient steps after each;
 then the real env is stepped with the agent's deterministic action (``deterministic``) until the
-next retraining. The agent is MAX's (``agent``, hx.policies.explore_sac): it reads states normalized
+next retraining. The agent is MAX's (``agent``, hx.sb3.explore_sac): it reads states normalized
 with the model's normalizer as it is at this retraining, and its actor loss and gradients carry
 MAX's penalty and clipping.
 """
@@ -24,18 +24,18 @@ from typing import ClassVar
 import numpy as np
 import torch
 from gymnasium import spaces
-from stable_baselines3 import SAC
 
 from hx.core.buffer import TransitionBuffer
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.core.params import Declared, Flag, Int, OneOf, Rule
 from hx.policies.base import ExplorationPolicy
-from hx.policies.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
-from hx.policies.explore_sac import AgentTerms, set_state_normalization
-from hx.policies.sac_agent import SACSettings, add_transitions, make_sac, real_replay, save_agent
-from hx.policies.sac_state import agent_state, load_agent_state, replay_of
-from hx.policies.sb3_logging import TrainLog
+from hx.sb3.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
+from hx.sb3.explore_sac import AgentTerms, set_state_normalization
+from hx.sb3.sac_agent import (SAC, SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, add_transitions, make_sac, real_replay,
+                              save_agent)
+from hx.sb3.sac_state import agent_state, load_agent_state, replay_of
+from hx.sb3.logger import TrainLog
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import RewardNorm, discounted_returns
 
@@ -88,6 +88,7 @@ class ImaginationSAC(ExplorationPolicy):
             retraining, step = real env steps); None: nowhere.
     """
 
+    families, family_reason = SAC_FAMILIES, SAC_POLICY_REASON
     needs_model = needs_reward = True
     needs_reason = ("trains SAC in a learned model on an intrinsic reward; use policy=sac_reward for a "
                     "reward without a model (rnd)")

@@ -8,19 +8,18 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3 import SAC
-from stable_baselines3.common.callbacks import BaseCallback
 
 from hx.core.buffer import TransitionBuffer
 from hx.models.base import DynamicsModel
 from hx.core.params import Declared, Int, Rule, refuse
-from hx.policies.base import CheckpointHook, ExplorationPolicy
-from hx.policies.learn_checkpoint import LearnCheckpoints
-from hx.policies.reward_wrapper import IntrinsicRewardWrapper
-from hx.policies.explore_sac import AgentTerms, set_state_normalization
-from hx.policies.sac_agent import SACSettings, make_sac, save_agent
-from hx.policies.sac_state import load_agent_state
-from hx.policies.sb3_logging import DumpWhenDue, TrainLog
+from hx.core.checkpoint import CheckpointHook
+from hx.policies.base import ExplorationPolicy
+from hx.sb3.checkpoint_callback import LearnCheckpoints
+from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
+from hx.sb3.explore_sac import AgentTerms, set_state_normalization
+from hx.sb3.sac_agent import SAC, SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, learn, make_sac, save_agent
+from hx.sb3.sac_state import load_agent_state
+from hx.sb3.logger import DumpWhenDue, TrainLog
 from hx.rewards.base import IntrinsicReward
 
 
@@ -63,6 +62,7 @@ class RewardSAC(ExplorationPolicy):
         train_log: where SAC's training diagnostics go (``sac/explore/*``, step = env steps); None: nowhere.
     """
 
+    families, family_reason = SAC_FAMILIES, SAC_POLICY_REASON
     drives_env = True
     needs_reward = True
     needs_reason = "replaces the env's reward by an intrinsic reward; pick one (reward=variance|jrd|icm|rnd)"
@@ -134,11 +134,10 @@ class RewardSAC(ExplorationPolicy):
             assert vec_env is not None  # make_sac built the agent on the env
             vec_env.seed(self.seed)
         done = agent.num_timesteps
-        callbacks: list[BaseCallback] = [] if callback is None else [callback]
+        callbacks: list[LearnCheckpoints | DumpWhenDue] = [] if callback is None else [callback]
         if self.log is not None:  # dumps SB3's losses every experiment.train_log_every env steps
             callbacks.append(DumpWhenDue(self.log))
-        agent.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resumed is None,
-                    log_interval=None)  # type: ignore[arg-type]  # None: no episode-count dumps (DumpWhenDue's)
+        learn(agent, steps - done, callbacks, reset=resumed is None)
 
     def update(self, buffer: TransitionBuffer, state: np.ndarray) -> dict[str, float] | None:
         """No retraining here (SB3 trains as it steps): after each refit the agent's state

@@ -8,7 +8,7 @@ import gymnasium as gym
 from stable_baselines3 import SAC
 
 from hx.core.params import Declared, Rule, refuse
-from hx.policies.sac_agent import SAC_FAMILIES, SAC_NEEDS
+from hx.sb3.sac_agent import SAC_FAMILIES, SAC_NEEDS
 
 if TYPE_CHECKING:
     from hx.rewards.base import IntrinsicReward

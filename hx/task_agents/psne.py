@@ -17,7 +17,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.sac.policies import Actor
 
 from hx.core.params import Int, Num
-from hx.policies.sac_state import replay_of
+from hx.sb3.sac_state import replay_of
 from hx.task_agents.base import TaskAgent
 
 #: PSNE's parameters, one rule each (checked by PSNE from the config and by PSNESAC when built).
@@ -49,7 +49,7 @@ class PSNESAC(SAC):
         self.last_distance = float("nan")
 
     def extra_state(self) -> dict:
-        """The noise scale and the current perturbed actor (checkpoints, hx.policies.sac_state)."""
+        """The noise scale and the current perturbed actor (checkpoints, hx.sb3.sac_state)."""
         perturbed = None if self.perturbed is None else self.perturbed.state_dict()
         return {"noise_std": self.noise_std, "last_distance": self.last_distance, "perturbed": perturbed}
 
@@ -90,7 +90,7 @@ class PSNESAC(SAC):
             self.noise_std /= self.adaptation
         else:
             self.noise_std *= self.adaptation
-        self.logger.record("psne/noise_std", self.noise_std)  # to MLflow when due (hx.policies.sb3_logging)
+        self.logger.record("psne/noise_std", self.noise_std)  # to MLflow when due (hx.sb3.logger)
         self.logger.record("psne/action_distance", self.last_distance)
 
     def _sample_action(self, learning_starts: int, action_noise=None, n_envs: int = 1):

@@ -1,4 +1,4 @@
-# The exploration agent as MAX trains it ([max] sac.py; hx.policies.explore_sac, docs/fidelity.md).
+# The exploration agent as MAX trains it ([max] sac.py; hx.sb3.explore_sac, docs/fidelity.md).
 # policy/agent=sb3 switches all three off (SB3's SAC as it is).
 normalize_states: true   # the agent reads states normalized with the dynamics model's normalizer
 policy_penalty: 1.0e-3   # + w * (mean(m^2) + mean(l^2)) in the actor loss; 0: none

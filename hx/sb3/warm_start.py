@@ -1,15 +1,11 @@
-"""A task agent's warm start from an exploration policy [supp A.4]: copy the actor, warm up the buffer;
-and the evaluation of the agent's deterministic policy."""
+"""A task agent's warm start from an exploration policy [supp A.4]: copy the actor, warm up the buffer."""
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3 import SAC
-from stable_baselines3.common.base_class import BaseAlgorithm
 
-from hx.policies.sac_state import replay_of
+from hx.sb3.sac_state import replay_of
 
 
 def init_actor_from(task: SAC, source: SAC) -> None:
@@ -55,24 +51,3 @@ def roll_into_buffer(source: SAC, env: gym.Env, agent: SAC, steps: int, seed: in
             obs, _ = env.reset()
     return returns
 
-
-def evaluate(agent: BaseAlgorithm, env: gym.Env, episodes: int, seed: int,
-             observe: Callable[[np.ndarray], None] | None = None) -> list[float]:
-    """Returns of ``episodes`` episodes of ``agent``'s deterministic policy, reset with seeds
-    ``seed, seed + 1, ...`` (the same episodes at every evaluation). ``observe`` is given every
-    observation the episodes pass through (e.g. an env metric's ``update``)."""
-    returns = []
-    for episode in range(episodes):
-        obs, _ = env.reset(seed=seed + episode)
-        total, done = 0.0, False
-        while not done:
-            if observe is not None:
-                observe(obs)
-            action, _ = agent.predict(obs, deterministic=True)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            total += float(reward)
-            done = terminated or truncated
-        if observe is not None:
-            observe(obs)
-        returns.append(total)
-    return returns

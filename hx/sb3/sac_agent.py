@@ -9,25 +9,27 @@ reward it hands to SB3 by ``reward_scale`` and SB3's ``ent_coef`` is ``alpha``.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 import torch
-from stable_baselines3 import SAC
+from stable_baselines3 import SAC  # also the type hx's policies, experiments and entry points name
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 
 from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
-from hx.policies.batched_critic import BatchedCriticPolicy
-from hx.policies.sac_state import replay_of
-from hx.policies.sb3_logging import MLflowOutputFormat, sb3_logger
+from hx.sb3.batched_critic import BatchedCriticPolicy
+from hx.sb3.sac_state import replay_of
+from hx.sb3.logger import MLflowOutputFormat, sb3_logger
 
 
 # The one statement of SB3's SAC's requirement on the env; policies, task agents and the transfer read it.
 SAC_FAMILIES = ("continuous",)
 SAC_NEEDS = "SB3's SAC needs continuous (Box) actions"
+SAC_POLICY_REASON = f"trains SAC: {SAC_NEEDS}"  # a SAC-based policy's family_reason (hx.policies.base.Policy)
 
 
 @dataclass
@@ -73,9 +75,9 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
              **extra) -> SAC:
     """An SB3 SAC (or subclass ``cls``, given ``extra`` arguments) on ``env`` with these settings,
     whose logger writes its training diagnostics to ``log`` only (None: nowhere; see
-    hx.policies.sb3_logging for who dumps it). With ``normalized_states`` its actor and critics
-    read states through :class:`hx.policies.explore_sac.NormalizedStates` (identity until set); with
-    ``batched_critics`` its twin critics are one :class:`hx.policies.batched_critic.BatchedCritic`.
+    hx.sb3.logger for who dumps it). With ``normalized_states`` its actor and critics
+    read states through :class:`hx.sb3.explore_sac.NormalizedStates` (identity until set); with
+    ``batched_critics`` its twin critics are one :class:`hx.sb3.batched_critic.BatchedCritic`.
 
     No ``seed`` is passed to SB3 on purpose: SB3 would reseed torch's global RNG at every agent
     built, which replays the dynamics model's random draws whenever a fresh agent is made. hx seeds
@@ -85,7 +87,7 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
     # over all tensors instead of a Python loop per tensor (make bench: sac_update).
     policy_kwargs: dict = {"net_arch": list(settings.hidden_sizes), "optimizer_kwargs": {"fused": True}}
     if normalized_states:
-        from hx.policies.explore_sac import NormalizedStates  # explore_sac builds on this module
+        from hx.sb3.explore_sac import NormalizedStates  # explore_sac builds on this module
 
         policy_kwargs["features_extractor_class"] = NormalizedStates
     agent = cls(
@@ -109,6 +111,14 @@ def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning
     return agent
 
 
+def learn(agent: SAC, steps: int, callbacks: Sequence[BaseCallback], *, reset: bool) -> None:
+    """SB3's ``learn`` for ``steps`` more env steps, calling ``callbacks`` in order; ``reset``: the
+    agent's step count starts afresh (False: a resumed agent continues its own). The logger is
+    dumped by a callback (:class:`hx.sb3.logger.DumpWhenDue`), never by SB3's count of episodes."""
+    agent.learn(total_timesteps=steps, callback=list(callbacks), reset_num_timesteps=reset,
+                log_interval=None)  # type: ignore[arg-type]  # None: no episode-count dumps
+
+
 def save_agent(agent: SAC | None, path) -> Path | None:
     """Save an SB3 agent as a zip (loadable with ``stable_baselines3.SAC.load``); the path written,
     or None when there is no agent yet."""
@@ -116,6 +126,30 @@ def save_agent(agent: SAC | None, path) -> Path | None:
         return None
     agent.save(path)
     return Path(str(path) if str(path).endswith(".zip") else f"{path}.zip")
+
+
+#: Where the classes SB3 pickles into a saved agent (its policy class, the policy's features
+#: extractor) lived before the adapter had a package of its own: agents saved then name these modules.
+MOVED_MODULES = {"hx.policies.batched_critic": "hx.sb3.batched_critic", "hx.policies.explore_sac": "hx.sb3.explore_sac"}
+
+
+def load_sac(path: str | Path, device: torch.device | str = "cpu") -> SAC:
+    """The SB3 SAC saved at ``path`` (a ``policy.zip`` or ``task_policy.zip``), on ``device``.
+
+    An agent saved by an earlier hx names its policy's classes by the modules they had then
+    (:data:`MOVED_MODULES`); those names are made to resolve to the modules of now while it loads.
+    """
+    import importlib
+    import sys
+
+    added = [old for old in MOVED_MODULES if old not in sys.modules]
+    for old in added:
+        sys.modules[old] = importlib.import_module(MOVED_MODULES[old])
+    try:
+        return SAC.load(path, device=device)
+    finally:
+        for old in added:
+            del sys.modules[old]
 
 
 def real_replay(agent: SAC, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,

@@ -19,9 +19,9 @@ import gymnasium as gym
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
+from hx.core.checkpoint import CheckpointHook
 from hx.core.rng_state import env_rng_state
-from hx.policies.base import CheckpointHook
-from hx.policies.sac_state import agent_state
+from hx.sb3.sac_state import agent_state
 
 
 class EpisodeEnds(gym.Wrapper):
@@ -45,7 +45,7 @@ class LearnCheckpoints(BaseCallback):
 
     Args:
         checkpoint: called at each such boundary with the run's env step and the state; it saves
-            when due (:data:`hx.policies.base.CheckpointHook`).
+            when due (:data:`hx.core.checkpoint.CheckpointHook`).
         snapshot: the caller's state at an episode end (e.g. the exploration recorder's), or None.
         step: env steps of the whole run at the moment (default: the agent's ``num_timesteps``).
     """
@@ -75,7 +75,7 @@ class LearnCheckpoints(BaseCallback):
             return  # no episode ended right before this rollout
         steps, state = pending
         agent = self.model
-        assert isinstance(agent, SAC)  # the SAC-based policies' learn (hx.policies.sac_reward)
+        assert isinstance(agent, SAC)  # the hook checkpoints SAC agents (sac_state)
         self.checkpoint(self.to_run_step(steps), lambda: {**state, "agent": agent_state(agent)})
 
     def _on_step(self) -> bool:

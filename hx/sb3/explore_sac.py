@@ -14,7 +14,7 @@ MAX's exploration SAC ([max] ``sac.py``) differs from SB3's in three ways that h
    with away from saturation. By default (``penalty_form=max``) ``m = tanh(mu)`` and ``l`` is MAX's
    tanh-rescaled log-std of the actor's raw output, as MAX's ``sac.py`` computes them;
    ``penalty_form=pre_tanh`` penalizes the pre-tanh mean and SB3's clamped log-std instead
-   (hx.policies.actor_penalty).
+   (hx.sb3.actor_penalty).
 3. **Gradient values clipped** at ``grad_clip`` (MAX: 5) on the actor and the critics before each
    optimizer step.
 
@@ -22,7 +22,7 @@ MAX's agent is SAC v1 (a state-value network and its target); SB3's is SAC v2 (t
 value network). :class:`ExploreSAC` keeps SB3's update otherwise: with the penalty 0 and no clipping
 it computes what ``SAC.train`` computes, to floating-point rounding (tests/test_sac_update_equality.py),
 and it keeps SB3's replay, logger and save format. It computes it with fewer, larger operations: the
-twin critics and their targets batched (``batched_critics``, hx.policies.batched_critic), the
+twin critics and their targets batched (``batched_critics``, hx.sb3.batched_critic), the
 critics frozen where the actor's loss is differentiated (SB3 computes their weight gradients there
 and discards them), the actor's squashed sample without a ``Normal`` object, the clipping and the
 target update as foreach kernels, and the losses read once per ``train`` instead of once per step.
@@ -42,9 +42,9 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.utils import polyak_update
 
 from hx.core.params import Flag, Num, OneOf, Rule, Settings
-from hx.policies.actor_penalty import PENALTY_FORMS, GaussianHead, actor_penalty, gaussian_head, squashed_sample
-from hx.policies.batched_critic import stacked_q
-from hx.policies.sac_state import replay_of
+from hx.sb3.actor_penalty import PENALTY_FORMS, GaussianHead, actor_penalty, gaussian_head, squashed_sample
+from hx.sb3.batched_critic import stacked_q
+from hx.sb3.sac_state import replay_of
 
 
 @dataclass
@@ -62,7 +62,7 @@ class AgentTerms(Settings):
         grad_clip: clip every gradient element of actor and critics to ``[-grad_clip, grad_clip]``
             (MAX: 5); None: no clipping.
         batched_critics: the twin critics and their targets as one batched module
-            (hx.policies.batched_critic: the same functions, fewer and larger products); False:
+            (hx.sb3.batched_critic: the same functions, fewer and larger products); False:
             SB3's separate critic MLPs. Not a term of MAX's: how the update is computed.
     """
 
@@ -83,7 +83,7 @@ class AgentTerms(Settings):
         return cls(normalize_states=False, policy_penalty=0.0, grad_clip=None)
 
     def sac_kwargs(self) -> dict[str, Any]:
-        """Arguments of :func:`hx.policies.sac_agent.make_sac` that build this agent."""
+        """Arguments of :func:`hx.sb3.sac_agent.make_sac` that build this agent."""
         return {"cls": ExploreSAC, "normalized_states": self.normalize_states, "batched_critics": self.batched_critics,
                 "policy_penalty": self.policy_penalty, "penalty_form": self.penalty_form, "grad_clip": self.grad_clip}
 
@@ -143,7 +143,7 @@ class ExploreSAC(SAC):
 
     Args:
         policy_penalty: weight of the actor penalty in the actor's loss.
-        penalty_form: ``"max"`` or ``"pre_tanh"`` (:class:`AgentTerms`, hx.policies.actor_penalty).
+        penalty_form: ``"max"`` or ``"pre_tanh"`` (:class:`AgentTerms`, hx.sb3.actor_penalty).
         grad_clip: clip value of every gradient element of actor and critics; None: none.
         *args, **kwargs: SB3's SAC arguments.
 
@@ -180,7 +180,7 @@ class ExploreSAC(SAC):
         head = gaussian_head(self.actor, obs)
         return (head, *squashed_sample(head))
 
-    def _temperature(self, log_prob: torch.Tensor, log: TrainLog) -> torch.Tensor:
+    def _temperature(self, log_prob: torch.Tensor, log: LossLog) -> torch.Tensor:
         """The entropy coefficient for this step; when it is learned, one step of its optimizer."""
         if self.ent_coef_optimizer is None or self.log_ent_coef is None:
             return self.ent_coef_tensor
@@ -192,7 +192,7 @@ class ExploreSAC(SAC):
         self.ent_coef_optimizer.step()
         return coef
 
-    def _update(self, batch: ReplayBufferSamples, params: Params, log: TrainLog) -> None:
+    def _update(self, batch: ReplayBufferSamples, params: Params, log: LossLog) -> None:
         """One SAC update on ``batch``: what SB3's ``SAC.train`` computes per step, plus the two terms."""
         discounts = batch.discounts if batch.discounts is not None else self.gamma
         if self.use_sde:
@@ -238,7 +238,7 @@ class ExploreSAC(SAC):
         self._update_learning_rate(optimizers)
         params: Params = ([*self.actor.parameters()], [*self.critic.parameters()])  # (actor's, critics')
         target: list[torch.Tensor] = [*self.critic_target.parameters()]
-        replay, log = replay_of(self), TrainLog()
+        replay, log = replay_of(self), LossLog()
         for step in range(gradient_steps):
             self._update(replay.sample(batch_size, env=self._vec_normalize_env), params, log)
             if step % self.target_update_interval == 0:
@@ -249,7 +249,7 @@ class ExploreSAC(SAC):
             self.logger.record(f"train/{key}", value)
 
 
-class TrainLog:
+class LossLog:
     """The losses of one ``train`` call as 0-d tensors, turned into numbers once at its end (no
     ``.item()`` per step: on a GPU each one would wait for the step's kernels)."""
 
