@@ -216,7 +216,8 @@ def test_a_run_is_named_by_the_options_its_command_picks_beyond_the_methods_pres
     from hx.run.job import Job
 
     def named(*words: str) -> list[str]:
-        choices = dict(w.split("=", 1) for w in words if "." not in w.split("=", 1)[0])
+        groups = ("env", "method", "experiment", "scale", "model", "reward", "policy")  # Hydra's choices
+        choices = dict(w.split("=", 1) for w in words if w.split("=", 1)[0] in groups)
         return Job(Path("."), Path("."), overrides=words, choices=choices).departures()
 
     assert named("env=acrobot", "method=disagreement", "reward=maxmin", "seed=1") == ["reward=maxmin"]

@@ -41,7 +41,7 @@ def remove_unused(directory: str | Path, launch_dir: str | Path, also: tuple[str
         if _only_hydras(child):  # a sweep's job directory
             shutil.rmtree(child)
     if not [p for p in directory.iterdir() if p.name != "multirun.yaml"]:  # a sweep's, all of whose jobs went
-        (directory / "multirun.yaml").unlink()
+        (directory / "multirun.yaml").unlink(missing_ok=True)  # a sweep stopped before Hydra wrote it has none
     if not _only_hydras(directory):
         return
     shutil.rmtree(directory)
