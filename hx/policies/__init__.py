@@ -1,5 +1,6 @@
 """Policy optimizers: MCTS in a tabulated model for finite envs (hx.policies.finite), SAC-based
-policies for continuous ones (hx.policies.base), and the random baseline of both."""
+policies for continuous ones (hx.policies.base), built on the SB3 adapter (hx.sb3), and the random
+baseline of both."""
 from __future__ import annotations
 
 from hx.policies.finite import FinitePolicy
