@@ -43,7 +43,7 @@ def task_overrides(args: list[str]) -> list[str]:
 
 def write(sweep_dir: str | os.PathLike, overrides: list[str], status: str) -> None:
     """Record the sweep's overrides and state (and, while RUNNING, which process runs it)."""
-    state = {"overrides": list(overrides), "status": status}
+    state: dict[str, object] = {"overrides": list(overrides), "status": status}
     if status == "RUNNING":
         state.update(pid=os.getpid(), host=socket.gethostname())
     path = Path(sweep_dir) / STATE_FILE
