@@ -66,6 +66,7 @@ groups:
 
 claims:
   - id: a2-acrobot
+    code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(a)
     says: on Acrobot ours is the most sample-efficient of ours, disagreement (reward only) and disagreement_diff (the full method)
     env: acrobot
@@ -88,6 +89,7 @@ claims:
       "Acrobot", shows it and shows the same reward in the models' normalized output space,
       `reward.space=output`, reaching all 400 bins on seed 0).
   - id: a2-acrobot-diff
+    code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(a)
     says: on Acrobot the full Disagreement method improves on its reward alone
     env: acrobot
