@@ -325,3 +325,21 @@ def test_a_pinned_claim_counts_clean_runs_of_its_commit_and_says_what_it_set_asi
     with pytest.raises(KeyError, match="no series 'max'"):
         load_claims(registry(tmp_path, PROTOCOL_CLAIM.format(code="null").replace("series: [ours, disagreement]",
                                                                                   "series: [ours, max]")))
+
+
+def test_the_same_job_at_another_commit_is_another_run_and_at_the_same_commit_counts_once(tmp_path):
+    from hx.analysis.claims_report import gather
+    from hx.analysis.export import FORMAT
+
+    def write(folder: str, commit: str) -> None:
+        r = run("ours", 0, 1.0, commit=commit)
+        path = tmp_path / folder / "acrobot-ours-s0.json"
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps({"format": FORMAT, "job": r.job, "overrides": r.overrides, "identity": r.identity,
+                                    "metrics": {k: [list(p) for p in v] for k, v in r.metrics.items()}}))
+
+    write("old", A)
+    write("new", B)
+    write("again", B)  # the same job and commit exported twice
+    kept, dropped, _ = gather([tmp_path], None, "hx")
+    assert sorted(r.identity["git_commit"] for r in kept) == [A, B] and dropped == 1

@@ -5,7 +5,8 @@
 Runs come from the exported files under ``--exports`` (every ``*.json`` below it, hx.analysis.export,
 but the equivalence records of its ``equivalence/`` folder, hx.analysis.equivalence) and, with
 ``--uri``, from an MLflow store too; a run that appears twice (the same env, method, seed,
-scale and overrides) counts once, and the report says how many it dropped. The table goes to the
+scale, overrides and commit) counts once, and the report says how many it dropped; the same job at
+another commit is another run (a claim's ``code:`` picks between them). The table goes to the
 console; ``--page`` writes the page and one figure per claim beside it (``<page stem>/<claim>.png``).
 """
 from __future__ import annotations
@@ -36,7 +37,11 @@ def gather(exports: list[Path], uri: str | None, experiment: str) -> tuple[list[
         found = from_store(MlflowClient(tracking_uri=uri), experiment)
         runs += found
         words.append(f"{len(found)} runs of the store {uri}")
-    kept, dropped = dedupe(runs)
+    kept, dropped = [], []
+    for commit in dict.fromkeys(str(r.identity.get("git_commit", "")) for r in runs):  # a rerun at other code
+        one, twice = dedupe([r for r in runs if str(r.identity.get("git_commit", "")) == commit])  # is another run
+        kept += one
+        dropped += twice
     return kept, len(dropped), " and ".join(words) or "no runs"
 
 
