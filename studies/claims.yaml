@@ -80,6 +80,10 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
+      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
+      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
+      which the table above no longer shows.
+
       **What the margin is made of.** Ours and max visit all 400 angle bins on every seed; neither
       Disagreement variant gets above random actions (the table above). The margin is wide (ours
       0.900-0.909 per seed, the others 0.244 and 0.320 at best), but three seeds a side cannot give
@@ -103,6 +107,10 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [disagreement_diff, disagreement]
     notes: |
+      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
+      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
+      which the table above no longer shows.
+
       **A difference that rests on one seed.** The bootstrap interval excludes 0, barely, but the
       permutation p is 0.15: disagreement_diff is behind on seed 0 (0.206 against 0.218), and the
       gap comes from disagreement's seed 2 (0.0542, the arm barely moving). disagreement_diff is
