@@ -92,8 +92,11 @@ def hedges_correction(df: int) -> float:
 
 
 def hedges_g(a: np.ndarray, b: np.ndarray) -> float:
-    """(mean(a) - mean(b)) / pooled std, times J(n+m-2); NaN when it is undefined (fewer than 3
-    values, or no spread and no difference), +-inf for a difference with no spread."""
+    """(mean(a) - mean(b)) / pooled std, times J(n+m-2); NaN when it is undefined (fewer than 4
+    values: J needs 2 degrees of freedom; or no spread and no difference), +-inf for a difference
+    with no spread."""
+    if a.size + b.size - 2 < 2:
+        return float("nan")
     s = pooled_std(a, b)
     diff = float(a.mean() - b.mean()) if a.size and b.size else float("nan")
     if math.isnan(s) or (s == 0 and diff == 0):
