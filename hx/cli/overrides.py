@@ -10,7 +10,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from hx.core.searchpath import from_environment
+from hx.core.searchpath import file_entries, from_environment
 
 _ABSENT = object()
 
@@ -34,23 +34,6 @@ def group_options(name: str, confs: list[Path] | None = None) -> list[str]:
 
         confs = [Path(config_dir())]
     return sorted({p.stem for conf in confs for p in (conf / name).glob("*.yaml")})
-
-
-def _search_dirs(parsed) -> tuple[list[Path], bool]:
-    """The extra config directories a ``hydra.searchpath=[file://...]`` override adds, and whether it
-    adds any this check cannot list (``pkg://``: then an unknown option is left to Hydra)."""
-    dirs, opaque = [], False
-    for override in parsed:
-        if override.key_or_group != "hydra.searchpath":
-            continue
-        value = override.value()
-        for entry in value if isinstance(value, list) else [value]:
-            entry = str(entry)
-            if entry.startswith("file://"):
-                dirs.append(Path(entry[len("file://"):]))
-            else:
-                opaque = True
-    return dirs, opaque
 
 
 def _unknown_option(name: str, values: list[str], confs: list[Path]) -> str | None:
@@ -88,7 +71,7 @@ def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     except Exception:  # a syntax error: Hydra's own message says it best
         return None
     conf = Path(conf_dir)
-    extra, opaque = _search_dirs(parsed)
+    extra, opaque = file_entries(parsed)
     extra = [*from_environment(), *extra]  # HX_CONFIG_PATH's directories are searched too
     confs = [conf, *extra]
     groups = {p.name for c in confs if c.is_dir() for p in c.iterdir() if p.is_dir()}

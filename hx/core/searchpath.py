@@ -58,13 +58,23 @@ def from_args(args: Sequence[str]) -> list[Path]:
         parsed = OverridesParser.create().parse_overrides(words)
     except Exception:  # a syntax error: Hydra's own message says it when the command runs
         return []
-    found = []
+    return file_entries(parsed)[0]
+
+
+def file_entries(parsed: Iterable) -> tuple[list[Path], bool]:
+    """Of parsed Hydra overrides: the ``file://`` directories their ``hydra.searchpath`` adds, and
+    whether it adds any other kind of entry (``pkg://``), which no directory listing can show."""
+    dirs, opaque = [], False
     for word in parsed:
+        if word.key_or_group != "hydra.searchpath":
+            continue
         value = word.value()
         for entry in value if isinstance(value, list) else [value]:
             if str(entry).startswith("file://"):
-                found.append(Path(str(entry).removeprefix("file://")))
-    return found
+                dirs.append(Path(str(entry).removeprefix("file://")))
+            else:
+                opaque = True
+    return dirs, opaque
 
 
 def searched(args: Sequence[str] = ()) -> list[Path]:
