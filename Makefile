@@ -37,7 +37,7 @@ test-fast: install
 bench: install
 	$(BIN)/python -m benchmarks.run $(ARGS)
 
-# ruff over the code (pycodestyle, pyflakes, bugbear, pyupgrade, ruff's rules, a complexity bound:
+# ruff over the code (pycodestyle, pyflakes, bugbear, pyupgrade, ruff's rules, import order, a complexity bound:
 # [tool.ruff.lint]) and mypy over hx/ ([tool.mypy]); both from the dev extra. CI runs it first.
 lint: install
 	$(BIN)/ruff check hx benchmarks hydra_plugins tests

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "LD_PRELOAD")  # recorded when set, with MALLOC_*
 
 

@@ -20,9 +20,9 @@ from benchmarks.ensemble_step import PAPER, fit_bench
 from benchmarks.generator_probe import shipped_chain_generator
 from benchmarks.generator_step import GENERATOR
 from hx.core.config import build
+from hx.core.utils import resolve_device
 from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
-from hx.core.utils import resolve_device
 
 STEPS = 4
 

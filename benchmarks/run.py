@@ -13,8 +13,18 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from benchmarks import (chain_explore, chain_run, ensemble_step, generator_step, imagination, mcts_step,
-                        sac_update, sac_wrapper, scaling, startup)
+from benchmarks import (
+    chain_explore,
+    chain_run,
+    ensemble_step,
+    generator_step,
+    imagination,
+    mcts_step,
+    sac_update,
+    sac_wrapper,
+    scaling,
+    startup,
+)
 from benchmarks.machine import load_average, machine_info
 from benchmarks.table import check_targets, format_table
 from hx.core.utils import resolve_device, seed_everything

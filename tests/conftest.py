@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
+from store_template import seed_store
 
 from hx import config_dir
-from store_template import seed_store
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 from mlflow.tracking import MlflowClient
-
 from store_template import seed_store
 
 # Long enough that the kill lands before the end, short enough for the suite: checkpoints at every

@@ -9,11 +9,11 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hx.analysis import chain_coverage_table, paper, paper_tables, store
-from hx.analysis.robust import stratified_ci
 from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
 from hx.analysis.curves import coverage_curves, return_curves, save
 from hx.analysis.exploration import exploration
 from hx.analysis.report import main
+from hx.analysis.robust import stratified_ci
 from hx.store.tracking import Run, artifact_root, flatten
 
 SAC_V1 = {"name": "sac_v1", "learning_rate": 3e-4, "batch_size": 256, "alpha": 1.0, "hidden_sizes": [256, 256],

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from hx import config_dir
-from hx.core.config import ConfigError
 from hx.cli.validation import validate
+from hx.core.config import ConfigError
 
 METHODS = ["ours", "max", "disagreement", "random"]
 SCALES = ["paper", "small", "smoke"]

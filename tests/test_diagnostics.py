@@ -9,13 +9,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
+from hx.cli.validation import validate
 from hx.core.config import ConfigError
-from hx.sb3.sac_agent import SACSettings, make_sac
 from hx.policies.sac_reward import RewardMeans
 from hx.sb3.logger import DumpWhenDue, MLflowOutputFormat, TrainLog
-from hx.cli.validation import validate
-from store_template import seed_store
+from hx.sb3.sac_agent import SACSettings, make_sac
 
 HAS_MOVIEPY = importlib.util.find_spec("moviepy") is not None
 

@@ -4,13 +4,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+import toy
 from gymnasium import spaces
 
+from hx.cli.validation import validate
 from hx.policies.disagreement_diff import DifferentiableDisagreement
 from hx.rewards import Variance
-from hx.cli.validation import validate
-
-import toy
 
 OBS, ACT = toy.OBS, toy.ACT
 SAC = {"hidden_sizes": [32, 32], "learning_rate": 1e-3, "batch_size": 64, "buffer_size": 100}

@@ -11,10 +11,10 @@ from datetime import datetime
 from pathlib import Path
 
 import pytest
+from store_template import seed_store
 
 from hx.run import equivalence
 from hx.run.run_diff import EXCLUDED_PARAMS, EXCLUDED_TAGS, LoggedRun, differences
-from store_template import seed_store
 
 REPO = Path(__file__).resolve().parent.parent
 HEX40 = "0123456789abcdef" * 2 + "01234567"

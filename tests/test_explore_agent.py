@@ -6,20 +6,18 @@ import copy
 import numpy as np
 import pytest
 import torch
+import toy
 from gymnasium import spaces
 from stable_baselines3 import SAC
 
-from hx.models.ensemble import Ensemble
 from hx.core.params import ConfigError
-from hx.sb3.explore_sac import (AgentTerms, ExploreSAC, NormalizedStates, set_state_normalization,
-                                     state_normalization)
+from hx.models.ensemble import Ensemble
+from hx.policies.sac_imagination import ImaginationSAC
+from hx.rewards import Variance
+from hx.sb3.explore_sac import AgentTerms, ExploreSAC, NormalizedStates, set_state_normalization, state_normalization
 from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.sb3.sac_agent import SACSettings, make_sac, real_replay
-from hx.policies.sac_imagination import ImaginationSAC
 from hx.sb3.warm_start import init_actor_from
-from hx.rewards import Variance
-
-import toy
 
 OBS, ACT = toy.OBS, toy.ACT
 SCALE, SHIFT = torch.tensor([5.0, 0.5, 2.0]), torch.tensor([3.0, -1.0, 10.0])  # far from N(0, 1) on purpose

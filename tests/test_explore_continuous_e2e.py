@@ -6,12 +6,12 @@ import importlib.util
 import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
+from hx.cli.validation import validate
 from hx.core.config import ConfigError
 from hx.run.job import Job
 from hx.run.lifecycle import run_tracked
-from hx.cli.validation import validate
-from store_template import seed_store
 
 ENVS = ["acrobot", "antmaze", "hand_block", "halfcheetah"]
 METHODS = ["ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "random"]

@@ -12,12 +12,12 @@ import pytest
 import torch
 import torch.nn.functional as F
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
+from hx.cli.validation import validate
 from hx.core.config import ConfigError
 from hx.models import Generator, ensemble_forward
 from hx.models.svgd import paired_direction, svgd_direction
-from hx.cli.validation import validate
-from store_template import seed_store
 
 AUTHORS = dict(z_dim=32, generator_hidden=[16], z_sharing="shared", generator_activation="leaky_relu",
                generator_bias=False, generator_init="orthogonal", activation="leaky_relu", svgd="paired",

@@ -12,12 +12,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from mlflow.tracking import MlflowClient
 
+from hx.cli.validation import validate
 from hx.core.config import ConfigError
 from hx.envs import GRID_ID
 from hx.envs.coverage import TabularCoverage
 from hx.envs.finite import FiniteEnv, episode_horizon
 from hx.envs.grid import MOVES, GridEnv
-from hx.cli.validation import validate
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "hx" / "experiments"
 

@@ -12,12 +12,13 @@ from omegaconf import OmegaConf
 
 optuna = pytest.importorskip("optuna")
 
+from store_template import seed_store  # noqa: E402
+
 from hx.core.params import ConfigError  # noqa: E402
 from hx.tune import study as st  # noqa: E402
 from hx.tune.plan import make_plan  # noqa: E402
 from hx.tune.score import objective  # noqa: E402
 from hx.tune.space import parse_space  # noqa: E402
-from store_template import seed_store  # noqa: E402
 
 # The chain at its smallest: one 19-step episode per job, the fastest model-based methods.
 SMALL = ("experiment=lr_search", "scale=smoke", "env=chain", "env.n_states=10", "experiment.episodes=1",

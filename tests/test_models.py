@@ -7,11 +7,19 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from hx.models import (Ensemble, FitSchedule, Generator, IndexSampler, MaxEnsemble, Prediction,
-                       Standardizer, ensemble_forward)
+from hx.core.params import ConfigError
+from hx.models import (
+    Ensemble,
+    FitSchedule,
+    Generator,
+    IndexSampler,
+    MaxEnsemble,
+    Prediction,
+    Standardizer,
+    ensemble_forward,
+)
 from hx.models.generator import DEFAULT_LIKELIHOOD_SCALE, DEFAULT_REPULSION
 from hx.models.sampled_models import bounded_logvar
-from hx.core.params import ConfigError
 from hx.models.svgd import paired_direction, pairwise_sq_dists, svgd_direction, svgd_from_score
 
 FAMILIES = [Ensemble, MaxEnsemble, Generator]

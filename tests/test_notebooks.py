@@ -19,9 +19,9 @@ import pytest
 from jupyter_client.kernelspec import KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
 from nbclient import NotebookClient
+from store_template import seed_store
 
 from hx.analysis import paper
-from store_template import seed_store
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "analysis"

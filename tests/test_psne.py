@@ -7,8 +7,8 @@ import pytest
 import torch
 
 import hx.envs  # noqa: F401
-from hx.task_agents.psne import PSNESAC
 from hx.sb3.sac_agent import SACSettings, make_sac
+from hx.task_agents.psne import PSNESAC
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
 

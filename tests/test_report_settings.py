@@ -15,7 +15,6 @@ from pathlib import Path
 
 import pytest
 from mlflow.tracking import MlflowClient
-
 from store_template import seed_store
 
 pytestmark = pytest.mark.slow  # starts a real sweep (tests/conftest.py)

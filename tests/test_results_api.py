@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import torch
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
 from hx import api
 from hx.models.artifact import MODEL_FILE, load_learners, predict, save_learners
-from store_template import seed_store
 
 
 def _hx_run(tmp, *args: str, run_dir: str = "run") -> subprocess.CompletedProcess:

@@ -5,9 +5,17 @@ from __future__ import annotations
 import signal
 
 from mlflow.tracking import MlflowClient
-
-from resume_support import (CASES, _histories, _only_run, _run, _start_and_wait_for_checkpoint,
-                            diverged_fit, same_seed_twice, sigkill_then_rerun, stop_with)
+from resume_support import (
+    CASES,
+    _histories,
+    _only_run,
+    _run,
+    _start_and_wait_for_checkpoint,
+    diverged_fit,
+    same_seed_twice,
+    sigkill_then_rerun,
+    stop_with,
+)
 
 
 def test_sigkill_after_a_checkpoint_then_rerun_resumes_into_the_same_run(tmp_path, reference):

@@ -4,17 +4,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+import toy
 from gymnasium import spaces
 
 from hx.cli.validation import validate
 from hx.core.config import ConfigError
 from hx.policies.disagreement_diff import DifferentiableDisagreement
-from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.policies.sac_imagination import ImaginationSAC
 from hx.rewards import Variance
-from hx.rewards.normalization import START_COUNT, RewardNorm, ReturnNormalizer, discounted_returns
-
-import toy
+from hx.rewards.normalization import START_COUNT, ReturnNormalizer, RewardNorm, discounted_returns
+from hx.sb3.imagination_env import ImaginationVecEnv
 
 
 def box(dim):

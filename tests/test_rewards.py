@@ -1,6 +1,7 @@
 """Intrinsic rewards (hx.rewards): zero on agreement, monotone in spread, JRD vs Monte Carlo."""
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -9,7 +10,6 @@ import torch
 
 from hx.models.prediction import Prediction
 from hx.rewards import JRD, JSD, Variance
-import itertools
 
 E, B, D = 5, 4, 3
 

@@ -199,8 +199,8 @@ def test_the_rnd_bonus_adds_the_weighted_novelty_to_the_task_reward_and_refits_a
     import gymnasium as gym
 
     import hx.envs  # noqa: F401
-    from hx.task_agents.rnd_bonus import RNDBonus
     from hx.rewards.rnd import RND
+    from hx.task_agents.rnd_bonus import RNDBonus
 
     torch.manual_seed(0)
     env = gym.make("hx/HalfCheetah-v0", max_episode_steps=50)

@@ -5,18 +5,17 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+import toy
 from gymnasium import spaces
 
 from hx.core.buffer import TransitionBuffer
 from hx.models.ensemble import Ensemble
 from hx.models.max_ensemble import MaxEnsemble
+from hx.policies.sac_imagination import ImaginationSAC
+from hx.rewards import JRD, Variance
 from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
 from hx.sb3.sac_agent import SACSettings, add_transitions, make_sac
-from hx.policies.sac_imagination import ImaginationSAC
-from hx.rewards import JRD, Variance
-
-import toy
 
 OBS, ACT = toy.OBS, toy.ACT
 

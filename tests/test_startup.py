@@ -15,10 +15,9 @@ from pathlib import Path
 
 import pytest
 import torch
+from store_template import seed_store
 
 from hx.core.adam import EagerAdam, EagerAdamW, unwrapped
-
-from store_template import seed_store
 
 HEAVY = ("torch", "torch._dynamo", "mlflow", "mlflow.store.tracking.sqlalchemy_store", "sqlalchemy", "matplotlib",
          "stable_baselines3")

@@ -5,7 +5,6 @@ import os
 import sqlite3
 
 from mlflow.tracking import MlflowClient
-
 from store_template import seed_store
 
 

@@ -7,7 +7,6 @@ import sys
 
 import pytest
 from mlflow.tracking import MlflowClient
-
 from store_template import seed_store
 
 

@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 import torch
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
 import hx.envs  # noqa: F401
+from hx.cli.validation import validate
 from hx.core.config import ConfigError
 from hx.run.job import Job
 from hx.run.lifecycle import run_tracked
-from hx.sb3.sac_agent import SACSettings, make_sac
 from hx.sb3.eval_callback import evaluate
+from hx.sb3.sac_agent import SACSettings, make_sac
 from hx.sb3.warm_start import init_actor_from, roll_into_buffer
-from hx.cli.validation import validate
-from store_template import seed_store
 
 SMALL = SACSettings(batch_size=16, hidden_sizes=[16, 16], buffer_size=500)
 

@@ -17,9 +17,9 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
+from store_template import seed_store
 
 from hx.core import searchpath
-from store_template import seed_store
 
 MODULE = '''
 """A user's reward, outside hx."""

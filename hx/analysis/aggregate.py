@@ -7,8 +7,8 @@ reading of the paper's "mean +- std over 3 trials"; with one value it is undefin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -2,9 +2,9 @@
 the seeds that never got there stopped), and the final transitions explored with its IQM."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from statistics import median
-from collections.abc import Sequence
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, summarize

@@ -11,8 +11,18 @@ import numpy as np
 from hx.analysis.claims import Claim
 from hx.analysis.equivalence import commit_words
 from hx.analysis.significance import ALPHA, POWER, detectable_effect
-from hx.analysis.verdicts import (CONTRADICTED, HOLDS, INCONCLUSIVE, MAX_SEEDS, MIN_SEEDS, MIXED_CODE, NOT_MEASURED,
-                                  Comparison, Verdict, robustness)
+from hx.analysis.verdicts import (
+    CONTRADICTED,
+    HOLDS,
+    INCONCLUSIVE,
+    MAX_SEEDS,
+    MIN_SEEDS,
+    MIXED_CODE,
+    NOT_MEASURED,
+    Comparison,
+    Verdict,
+    robustness,
+)
 
 STAT_WORDS = {"auc": "area under the curve (normalized)", "reach": "step first at {level:g} of the maximum",
               "final": "final value", "final_mean": "mean of the last {last} logged values"}

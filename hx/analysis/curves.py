@@ -12,8 +12,8 @@ from __future__ import annotations
 import csv
 import io
 import zlib
-from pathlib import Path
 from collections.abc import Sequence
+from pathlib import Path
 
 import matplotlib
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize

@@ -26,12 +26,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from collections.abc import Sequence
+from pathlib import Path
 
 from hx.analysis import settings, store
-from hx.analysis.selection import (Selection, chain_per_setting, counted, noted, pooled_notes, select,
-                                   table2_per_setting)
+from hx.analysis.selection import Selection, chain_per_setting, counted, noted, pooled_notes, select, table2_per_setting
 from hx.analysis.store import NoRuns
 
 

@@ -17,8 +17,8 @@ Numpy only (hx's core install has no scipy); the resampling is batched, not a Py
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 

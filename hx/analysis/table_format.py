@@ -5,7 +5,8 @@ from __future__ import annotations
 import csv
 import io
 import math
-from dataclasses import dataclass, field as dc_field
+from dataclasses import dataclass
+from dataclasses import field as dc_field
 
 METHOD_ORDER = ("ours", "max", "disagreement", "disagreement_diff", "icm", "rnd", "rnd_bonus", "psne", "sac", "random")
 

@@ -30,8 +30,7 @@ from hx.analysis.claims import Claim, SeedRow, seed_rows, statistic
 from hx.analysis.equivalence import CodeVersion, Record, code_version
 from hx.analysis.export import ExportedRun
 from hx.analysis.robust import CONFIDENCE, REPS
-from hx.analysis.significance import (ALPHA, hedges_g, holm, permutation_p, pooled_std,
-                                      seeds_for_power)
+from hx.analysis.significance import ALPHA, hedges_g, holm, permutation_p, pooled_std, seeds_for_power
 
 HOLDS, CONTRADICTED, INCONCLUSIVE, NOT_MEASURED = "holds", "contradicted", "inconclusive", "not measured"
 MIXED_CODE = "mixed code"

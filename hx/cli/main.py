@@ -20,10 +20,10 @@ def _run(cfg: DictConfig) -> float | None:
     """Validate and run one job. In a multirun a failing job is recorded and the sweep goes on
     (hx.run.failures); the sweep's end reports every failed job and exits non-zero."""
     from hx.core.checkpoint import Preempted
-    from hx.core.nonfinite import Diverged
     from hx.core.config import ConfigError
-    from hx.run.job import Job, remove_unused
     from hx.core.console import get as get_log
+    from hx.core.nonfinite import Diverged
+    from hx.run.job import Job, remove_unused
 
     log = get_log("hx.cli")
     job = Job.current()  # the one reading of Hydra's job; handed down from here

@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, ClassVar, TypeVar
 from hydra.utils import get_class
 from omegaconf import DictConfig
 
-from hx.core.config import ConfigError, env_kwargs, is_set, values
 from hx.cli.overrides import group_options
+from hx.core.config import ConfigError, env_kwargs, is_set, values
 from hx.core.params import Declared, Int, Rule, refuse
 
 if TYPE_CHECKING:
@@ -67,8 +67,8 @@ def check_classes(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
     experiment's checks, the task agent, the policy, the model and the reward, and what each needs
     of the others. Resolving a class imports its module, and with it torch."""
     from hx.experiments.base import Experiment
-    from hx.sb3.sac_agent import SACSettings
     from hx.rewards.base import IntrinsicReward
+    from hx.sb3.sac_agent import SACSettings
 
     if cfg.get("sac") is not None:  # the sac group (Table 1's rows) by its own rules, named as the user sets it
         SACSettings.check_params(values(cfg.sac))

@@ -17,12 +17,12 @@ Ctrl-C before that boundary interrupts at once (KeyboardInterrupt).
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
 import os
 import re
 import signal
 import sys
 import tempfile
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, NoReturn
 
 
-
 class ConfigError(ValueError):
     """A config value that cannot work, with the key, the value and what is allowed; ``key`` is the
     config key at fault when the error came from :func:`refuse` (None otherwise)."""

@@ -10,8 +10,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from hx.envs.finite import FiniteEnv
 from hx.core.params import Int, Rule
+from hx.envs.finite import FiniteEnv
 
 #: Reward for arriving in state 0 (the near, small reward of NChain).
 SMALL_REWARD = 0.001

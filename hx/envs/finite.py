@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 import gymnasium
 import numpy as np
 
-from hx.envs.coverage import TabularCoverage
 from hx.core.params import Declared
+from hx.envs.coverage import TabularCoverage
 
 if TYPE_CHECKING:
     import torch

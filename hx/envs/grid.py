@@ -11,8 +11,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from hx.envs.finite import FiniteEnv
 from hx.core.params import Int, Rule
+from hx.envs.finite import FiniteEnv
 
 #: The four moves as (dx, dy): up, down, left, right.
 MOVES = np.array([[0, 1], [0, -1], [-1, 0], [1, 0]], dtype=np.int64)  # (4, 2)

@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING, ClassVar
 from omegaconf import DictConfig
 
 from hx.core.config import values
-
 from hx.core.params import Declared, Int, Rule, refuse
 
 if TYPE_CHECKING:

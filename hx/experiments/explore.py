@@ -14,8 +14,8 @@ from typing import ClassVar
 from omegaconf import DictConfig
 
 from hx.core.config import is_set
-from hx.experiments.base import Steps
 from hx.core.params import Flag, Int, Rule, refuse
+from hx.experiments.base import Steps
 
 
 class Explore(Steps):

@@ -18,9 +18,12 @@ from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.core.buffer import TransitionBuffer
-from hx.core.nonfinite import Diverged
-from hx.core.rng_state import env_rng_state, set_env_rng_state
+from hx.core.checkpoint import Resume
 from hx.core.config import build, build_with, env_kwargs, is_set
+from hx.core.nonfinite import Diverged
+from hx.core.paths import hx_dir
+from hx.core.rng_state import env_rng_state, set_env_rng_state
+from hx.core.utils import flat_dim, resolve_device, seed_everything
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
 from hx.experiments.explore import Explore
@@ -28,10 +31,7 @@ from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.sb3.logger import DEFAULT_EVERY, TrainLog
-from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
-from hx.core.utils import flat_dim, resolve_device, seed_everything
-from hx.core.paths import hx_dir
 
 
 def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, start: int = 0,

@@ -20,22 +20,22 @@ from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
 from hx.core.buffer import TransitionBuffer
+from hx.core.checkpoint import Resume
 from hx.core.config import build, build_with, env_kwargs, is_set
 from hx.core.nonfinite import Diverged
+from hx.core.params import refuse
+from hx.core.paths import hx_dir
+from hx.core.rng_state import env_rng_state, set_env_rng_state
+from hx.core.utils import flat_dim, resolve_device, seed_everything
 from hx.envs import env_class  # importing hx.envs registers the hx/ envs
 from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, finite_env, one_hot_actions
 from hx.envs.finite import n_actions as n_actions_of
 from hx.experiments.explore import Explore
 from hx.experiments.recorder import Refits, learners_of
-from hx.core.paths import hx_dir
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
-from hx.core.params import refuse
 from hx.policies.finite import FinitePolicy
 from hx.policies.model_table import all_inputs
-from hx.core.checkpoint import Resume
-from hx.core.rng_state import env_rng_state, set_env_rng_state
 from hx.store.tracking import Run
-from hx.core.utils import flat_dim, resolve_device, seed_everything
 
 
 @dataclass

@@ -13,8 +13,8 @@ steps; docs/diagnostics.md); with ``experiment.video``, an episode of each polic
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -24,8 +24,13 @@ import torch
 from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
-from hx.core.rng_state import set_env_rng_state
+from hx.core.checkpoint import Resume
 from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set, values
+from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
+from hx.core.paths import hx_dir
+from hx.core.rng_state import set_env_rng_state
+from hx.core.utils import flat_dim, resolve_device, seed_everything
+from hx.experiments.base import Steps
 from hx.experiments.explore_continuous import explore, save_exploration
 from hx.experiments.video import Videos, videos_for
 from hx.sb3.checkpoint_callback import LearnCheckpoints
@@ -36,12 +41,7 @@ from hx.sb3.progress_callback import ProgressBar
 from hx.sb3.sac_agent import SAC, SACSettings, learn, load_sac, make_sac
 from hx.sb3.sac_state import load_agent_state
 from hx.sb3.warm_start import init_actor_from, roll_into_buffer
-from hx.core.checkpoint import Resume
 from hx.store.tracking import Run
-from hx.core.utils import flat_dim, resolve_device, seed_everything
-from hx.core.paths import hx_dir
-from hx.experiments.base import Steps
-from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
 BUDGETS = ("total", "task")  # what transfer.total_steps counts: every env step, or the task stage's

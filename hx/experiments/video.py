@@ -32,8 +32,8 @@ from omegaconf import DictConfig
 from hx.core.config import env_kwargs
 from hx.core.env_tree import envs_within
 from hx.core.params import Declared, Flag, Int, Rule, refuse
-from hx.store.tracking import Run
 from hx.core.paths import hx_dir
+from hx.store.tracking import Run
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
 MOVIEPY_HINT = (

@@ -2,21 +2,20 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import ClassVar
 
 import torch
 from torch import nn
 
+from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, Sizes
+from hx.core.utils import make_adam, resolve_device
 from hx.models.fitted_state import FittedState
 from hx.models.layers import ACTIVATIONS, INITS
 from hx.models.minibatch_indices import IndexSampler
 from hx.models.normalizer import Standardizer
 from hx.models.sampled_models import SampledModels
 from hx.models.schedule import FitSchedule, Refitted
-from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, Sizes
-from hx.core.utils import make_adam, resolve_device
 
 TARGETS = ("delta", "next_state")
 

@@ -14,13 +14,19 @@ from typing import ClassVar
 import torch
 from torch import nn
 
-from hx.models.base import DynamicsModel
-from hx.models.layers import (ensemble_forward, get_activation, init_linear_, init_orthogonal_, layer_dims,
-                              make_ensemble_params)
-from hx.models.sampled_models import SampledModels
-from hx.models.generator_steps import SVGDSteps
-from hx.models.svgd import BANDWIDTHS, KERNELS
 from hx.core.params import Flag, Int, Num, OneOf, Rule, Sizes, refuse
+from hx.models.base import DynamicsModel
+from hx.models.generator_steps import SVGDSteps
+from hx.models.layers import (
+    ensemble_forward,
+    get_activation,
+    init_linear_,
+    init_orthogonal_,
+    layer_dims,
+    make_ensemble_params,
+)
+from hx.models.sampled_models import SampledModels
+from hx.models.svgd import BANDWIDTHS, KERNELS
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
 # (x in [-2,-1] U [1,2], y = sin x, target net 1-64-64-1 ReLU, m=16, batch 64, lr 3e-3, 500 steps,

@@ -6,13 +6,13 @@ weights that the generator produces.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 
 import torch
 import torch.nn.functional as F
 from torch import nn
-import itertools
 
 Weights = Sequence[tuple[torch.Tensor, torch.Tensor | None]]
 

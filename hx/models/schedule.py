@@ -10,8 +10,8 @@ from typing import ClassVar
 
 import torch
 
-from hx.models.minibatch_indices import IndexSampler
 from hx.core.params import ConfigError, Declared, Flag, Int, Num, Rule, fail
+from hx.models.minibatch_indices import IndexSampler
 
 
 @dataclass

@@ -30,17 +30,17 @@ import torch
 from gymnasium import spaces
 
 from hx.core.buffer import TransitionBuffer
+from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, refuse
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, refuse
 from hx.policies.base import ExplorationPolicy
-from hx.sb3.imagination_env import ImaginationVecEnv
-from hx.sb3.explore_sac import set_state_normalization
-from hx.sb3.sac_agent import SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, make_sac, save_agent
-from hx.sb3.sac_state import agent_state, load_agent_state
-from hx.sb3.logger import TrainLog
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import RewardNorm
+from hx.sb3.explore_sac import set_state_normalization
+from hx.sb3.imagination_env import ImaginationVecEnv
+from hx.sb3.logger import TrainLog
+from hx.sb3.sac_agent import SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, make_sac, save_agent
+from hx.sb3.sac_state import agent_state, load_agent_state
 
 # The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
 # so it is much smaller than Table 1's alpha = 0.02: enough to keep log_std off its floor, small

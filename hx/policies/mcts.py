@@ -7,14 +7,14 @@ taken, and the tree is discarded.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
 import math
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
 
-from hx.core.rng_state import generator_state, set_generator_state
 from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule
+from hx.core.rng_state import generator_state, set_generator_state
 from hx.policies.model_table import ModelTable, TablePlanner
 from hx.policies.table_values import horizon_values
 

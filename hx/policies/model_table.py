@@ -10,9 +10,9 @@ finite envs that plan in the models (MCTS).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
-from collections.abc import Callable
 
 import torch
 

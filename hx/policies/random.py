@@ -7,8 +7,8 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from hx.core.rng_state import generator_state, set_generator_state
 from hx.core.params import Int, Rule
+from hx.core.rng_state import generator_state, set_generator_state
 from hx.policies.base import ExplorationPolicy
 from hx.policies.finite import FinitePolicy
 

@@ -26,18 +26,26 @@ import torch
 from gymnasium import spaces
 
 from hx.core.buffer import TransitionBuffer
+from hx.core.params import Declared, Flag, Int, OneOf, Rule
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
-from hx.core.params import Declared, Flag, Int, OneOf, Rule
 from hx.policies.base import ExplorationPolicy
-from hx.sb3.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
-from hx.sb3.explore_sac import AgentTerms, set_state_normalization
-from hx.sb3.sac_agent import (SAC, SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, add_transitions, make_sac, real_replay,
-                              save_agent)
-from hx.sb3.sac_state import agent_state, load_agent_state, replay_of
-from hx.sb3.logger import TrainLog
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import RewardNorm, discounted_returns
+from hx.sb3.explore_sac import AgentTerms, set_state_normalization
+from hx.sb3.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
+from hx.sb3.logger import TrainLog
+from hx.sb3.sac_agent import (
+    SAC,
+    SAC_FAMILIES,
+    SAC_POLICY_REASON,
+    SACSettings,
+    add_transitions,
+    make_sac,
+    real_replay,
+    save_agent,
+)
+from hx.sb3.sac_state import agent_state, load_agent_state, replay_of
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
 STARTS = ("current", "buffer")

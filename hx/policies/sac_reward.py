@@ -10,17 +10,17 @@ import numpy as np
 import torch
 
 from hx.core.buffer import TransitionBuffer
-from hx.models.base import DynamicsModel
-from hx.core.params import Declared, Int, Rule, refuse
 from hx.core.checkpoint import CheckpointHook
+from hx.core.params import Declared, Int, Rule, refuse
+from hx.models.base import DynamicsModel
 from hx.policies.base import ExplorationPolicy
+from hx.rewards.base import IntrinsicReward
 from hx.sb3.checkpoint_callback import LearnCheckpoints
-from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
 from hx.sb3.explore_sac import AgentTerms, set_state_normalization
+from hx.sb3.logger import DumpWhenDue, TrainLog
+from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
 from hx.sb3.sac_agent import SAC, SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, learn, make_sac, save_agent
 from hx.sb3.sac_state import load_agent_state
-from hx.sb3.logger import DumpWhenDue, TrainLog
-from hx.rewards.base import IntrinsicReward
 
 
 class RewardMeans(gym.Wrapper):

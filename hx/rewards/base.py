@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import torch
 
-from hx.models.prediction import Prediction
 from hx.core.params import Declared
+from hx.models.prediction import Prediction
 
 
 class IntrinsicReward(Declared):

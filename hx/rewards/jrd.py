@@ -1,15 +1,15 @@
 """Jensen-Renyi divergence (order 2) of a uniform mixture of diagonal Gaussians (MAX) [max]."""
 from __future__ import annotations
 
-from collections.abc import Mapping
 import math
+from collections.abc import Mapping
 from typing import ClassVar
 
 import torch
 
+from hx.core.params import Num, Rule
 from hx.models.prediction import Prediction
 from hx.models.sampled_models import LOGVAR_MAX
-from hx.core.params import Num, Rule
 from hx.rewards.base import IntrinsicReward
 
 

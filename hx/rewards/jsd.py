@@ -1,14 +1,14 @@
 """Jensen-Shannon divergence of categorical next-state predictions (MAX on the chain) [supp]."""
 from __future__ import annotations
 
-from collections.abc import Mapping
 import math
+from collections.abc import Mapping
 from typing import ClassVar
 
 import torch
 
-from hx.models.prediction import Prediction
 from hx.core.params import Num, Rule
+from hx.models.prediction import Prediction
 from hx.rewards.base import IntrinsicReward
 
 

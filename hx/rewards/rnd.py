@@ -2,24 +2,23 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
-from collections.abc import Mapping
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import ClassVar
 
 import torch
 from torch import nn
 
-from hx.models.schedule import FitSchedule, Refitted
+from hx.core.params import Declared, Int, Num, OneOf, Rule, Sizes
+from hx.core.utils import make_adam, resolve_device
 from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
+from hx.models.minibatch_indices import IndexSampler
 from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
-from hx.models.minibatch_indices import IndexSampler
-from hx.core.params import Declared, Int, Num, OneOf, Rule, Sizes
+from hx.models.schedule import FitSchedule, Refitted
 from hx.rewards.base import IntrinsicReward
-from hx.core.utils import make_adam, resolve_device
-import itertools
-from typing import ClassVar
 
 # the fit schedule when none is given: one minibatch step per env step, as Burda et al. update the
 # predictor along with the policy (conf/reward/rnd.yaml says the same)

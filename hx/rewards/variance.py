@@ -6,8 +6,8 @@ from typing import ClassVar
 
 import torch
 
-from hx.models.prediction import Prediction
 from hx.core.params import OneOf, Rule
+from hx.models.prediction import Prediction
 from hx.rewards.base import IntrinsicReward
 
 #: Where the variance is taken: ``next_state`` = the predicted next states in environment units

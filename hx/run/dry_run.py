@@ -1,17 +1,16 @@
 """``dry_run=true``: list a sweep's jobs, their env steps and where they would log; run nothing."""
 from __future__ import annotations
 
-from typing import Any
-
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 from omegaconf import DictConfig
 
-from hx.store import tracking
-from hx.run.job import Job
 from hx.core.console import get as get_log
+from hx.run.job import Job
+from hx.store import tracking
 
 log = get_log(__name__)
 

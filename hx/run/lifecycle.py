@@ -3,24 +3,23 @@ output directory, :mod:`hx.run.resume`), record what reproduces it, run the expe
 it FINISHED, FAILED or KILLED, and tell the user where everything is."""
 from __future__ import annotations
 
-from typing import Any
-
 import signal
 import time
 import traceback
 from pathlib import Path
+from typing import Any
 
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from hx.run import provenance, sweep_parent
-from hx.store import tracking
 from hx.core.checkpoint import Preempted, Resume
-from hx.run.job import Job
 from hx.core.console import get as get_log
+from hx.run import provenance, sweep_parent
+from hx.run.job import Job
 from hx.run.resume import begin, prepare
-from hx.run.sweep_state import SweepStopped
 from hx.run.store_checks import check_store_references
+from hx.run.sweep_state import SweepStopped
+from hx.store import tracking
 
 log = get_log(__name__)
 RESULT_TAG = "hx.result"  # the experiment's return value (a sweeper's objective), reported by a rerun

@@ -11,7 +11,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from hx.core.params import ConfigError, refuse
 
-
 #: The schemes of the stores MLflow opens (a database's ``dialect+driver`` counts as its dialect).
 STORE_SCHEMES = ("sqlite", "http", "https", "file", "postgresql", "mysql", "mssql", "databricks")
 

@@ -19,10 +19,10 @@ import math
 from typing import NamedTuple, cast
 
 import torch
-from torch import nn
 from stable_baselines3.sac.policies import LOG_STD_MAX as SB3_LOG_STD_MAX
 from stable_baselines3.sac.policies import LOG_STD_MIN as SB3_LOG_STD_MIN
 from stable_baselines3.sac.policies import Actor
+from torch import nn
 
 MAX_LOG_STD_MIN, MAX_LOG_STD_MAX = -20.0, 2.0  # [max] sac.py
 PENALTY_FORMS = ("max", "pre_tanh")

@@ -21,7 +21,6 @@ from hx.models.sampled_models import SampledModels
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import ReturnNormalizer
 
-
 NEXT_STATES = ("sample", "mean")
 FOLLOW = ("member", "mean")
 

@@ -13,8 +13,8 @@ writer whether a value is due); hx's own loops call ``agent.logger.dump(step)`` 
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
 import numbers
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np

@@ -22,9 +22,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
 from hx.sb3.batched_critic import BatchedCriticPolicy
-from hx.sb3.sac_state import replay_of
 from hx.sb3.logger import MLflowOutputFormat, sb3_logger
-
+from hx.sb3.sac_state import replay_of
 
 # The one statement of SB3's SAC's requirement on the env; policies, task agents and the transfer read it.
 SAC_FAMILIES = ("continuous",)

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 
-
 def resolve_uri(uri: str | None, launch_dir: str | os.PathLike) -> str:
     """Absolute tracking URI: explicit value, else $MLFLOW_TRACKING_URI, else <launch_dir>/mlflow.db."""
     uri = uri or os.environ.get("MLFLOW_TRACKING_URI")

@@ -19,13 +19,13 @@ from hydra.plugins.sweeper import Sweeper
 from hydra.types import HydraContext
 from omegaconf import DictConfig, OmegaConf
 
+from hx.core.params import ConfigError, Int, Num, OneOf, fail
 from hx.run import sweep_parent
 from hx.store import tracking
-from hx.core.params import ConfigError, Int, Num, OneOf, fail
+from hx.sweeper.trials import Pending, Study, Trials, child_dir, job_value
 from hx.tune.plan import Plan, StudySpec, key_of, make_plan, merge, path_value
 from hx.tune.score import check_normalize
 from hx.tune.space import Bound, format_value, parse_space
-from hx.sweeper.trials import Pending, Study, Trials, child_dir, job_value
 
 CHECKS = {"n_trials": Int(0), "trials_per_batch": Int(1), "max_failures": Int(1), "n_startup_trials": Int(0),
           "sampler_seed": Int(0), "direction": OneOf("maximize", "minimize"), "sampler": OneOf("tpe", "random"),

@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from hx.core.params import ConfigError
-from hx.tune import import_optuna
 from hx.store.tracking import resolve_uri
+from hx.tune import import_optuna
 
 STORAGE_FILE = "optuna.db"
 SETTINGS_ATTR = "hx.settings"
