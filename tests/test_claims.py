@@ -15,8 +15,10 @@ from hx.analysis.claims import _claim, load_claims, statistic
 from hx.analysis.claims_figure import figure
 from hx.analysis.claims_page import page, table
 from hx.analysis.export import ExportedRun, dedupe, export_run, load_exports, read_export
-from hx.analysis.study import load_study, run_study, time_left
 from hx.analysis.verdicts import CONTRADICTED, HOLDS, INCONCLUSIVE, NOT_MEASURED, check
+from hx.study.estimate import time_left
+from hx.study.runner import run_study
+from hx.study.study_file import load_study
 
 REPO = Path(__file__).resolve().parent.parent
 STEPS = list(range(250, 10001, 250))
@@ -201,7 +203,7 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
         [
             sys.executable,
             "-m",
-            "hx.analysis.study",
+            "hx.study",
             "run",
             str(tiny),
             "--work",
@@ -217,7 +219,8 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
 def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(tmp_path):
     from mlflow.tracking import MlflowClient
 
-    from hx.analysis.study import export_from_store, group_commands
+    from hx.study.exporting import export_from_store
+    from hx.study.study_file import group_commands
 
     commands = group_commands(REPO / "studies" / "claims.yaml", scale="paper", launcher="slurm")
     table2 = next(c for c in commands if "claims_table2" in c)
@@ -326,7 +329,7 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
         "name: tiny\nexport: results/tiny\n"
         "common: [scale=smoke, experiment.episodes=20, experiment.stop_when_complete=false, checkpoint.every=49]\n"
         "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [ours]}\n")
-    command = [sys.executable, "-m", "hx.analysis.study", "run", str(tiny), "--work", str(tmp_path / "work"),
+    command = [sys.executable, "-m", "hx.study", "run", str(tiny), "--work", str(tmp_path / "work"),
                "--code", "HEAD"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
@@ -379,7 +382,7 @@ def test_a_failed_job_is_reported_with_the_end_of_its_log(tmp_path, capsys):
 def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path):
     from mlflow.tracking import MlflowClient
 
-    from hx.analysis.study import code_snapshot
+    from hx.study.snapshot import code_snapshot
 
     clone = tmp_path / "clone"  # a repository whose checkout moves on after the study's commit
     subprocess.run(["git", "clone", "--quiet", "--shared", str(REPO), str(clone)], check=True)
@@ -393,7 +396,7 @@ def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path)
     (clone / "studies" / "tiny.yaml").write_text(
         "name: tiny\nexport: results/tiny\ncommon: [scale=smoke, experiment.episodes=2]\n"
         "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [random]}\n")
-    command = [sys.executable, "-m", "hx.analysis.study", "run", str(clone / "studies" / "tiny.yaml"),
+    command = [sys.executable, "-m", "hx.study", "run", str(clone / "studies" / "tiny.yaml"),
                "--work", str(tmp_path / "work"), "--code", pinned[:10]]
     out = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=REPO)
     assert out.returncode == 0, out.stdout + out.stderr
@@ -408,7 +411,8 @@ def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path)
 
 
 def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
-    from hx.analysis.study import Job, job_state
+    from hx.study.state import job_state
+    from hx.study.study_file import Job
 
     work = tmp_path / "work"
     jobs = {name: Job(f"g/{name}", ()) for name in ("missing", "running", "busy", "stopped", "started", "broken")}
@@ -469,42 +473,44 @@ def test_status_estimates_the_time_left_from_exported_jobs_alike_and_names_what_
 
 
 def test_seeds_first_runs_every_groups_first_seeds_before_any_later_one(tmp_path):
-    from hx.analysis.study import _pending
+    from hx.study.runner import pending
 
     study = load_study(study_file(tmp_path, "t", "name: t\nexport: results/t\ngroups:\n"
                                   "  - name: a\n    grid: {env: [chain], seed: [0, 1], method: [ours, max]}\n"
                                   "  - name: b\n    grid: {env: [chain], seed: [0, 1]}\n"))
     work = tmp_path / "work"
-    assert [j.name for j in _pending(study, work, None)] == [
+    assert [j.name for j in pending(study, work, None)] == [
         "a/chain-ours-s0", "a/chain-max-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s0", "b/chain-s1"]
-    assert [j.name for j in _pending(study, work, None, seeds_first=True)] == [
+    assert [j.name for j in pending(study, work, None, seeds_first=True)] == [
         "a/chain-ours-s0", "a/chain-max-s0", "b/chain-s0", "a/chain-ours-s1", "a/chain-max-s1", "b/chain-s1"]
 
 
 def test_a_jobs_cost_counts_every_process_of_it_and_only_where_each_was_counted(tmp_path):
     from types import SimpleNamespace
 
-    from hx.analysis.study import Job, Study, _ended, _open_ledger, run_seconds
+    from hx.study.ledger import open_ledger, run_seconds
+    from hx.study.runner import ended
+    from hx.study.study_file import Job, Study
 
     work = tmp_path / "work"
     job = Job("g/j", ("env=chain",))
     study = Study("t", tmp_path / "results", [job])
     (work / "g" / "j").mkdir(parents=True)
     (work / "g" / "j.seconds").write_text("120.0\n")  # an earlier attempt that left no checkpoint
-    _open_ledger(job, work)
+    open_ledger(job, work)
     assert run_seconds(job, work) is None  # a start from scratch: nothing counted yet, the attempt dropped
     stopped = SimpleNamespace(returncode=128 + signal.SIGTERM)
-    assert _ended(study, job, stopped, time.time() - 90, work, "1/1", stopping=True) == "stopped"
-    _open_ledger(job, work)  # no checkpoint was written: it starts over again
-    assert _ended(study, job, stopped, time.time() - 60, work, "1/1", stopping=True) == "stopped"
+    assert ended(study, job, stopped, time.time() - 90, work, "1/1", stopping=True) == "stopped"
+    open_ledger(job, work)  # no checkpoint was written: it starts over again
+    assert ended(study, job, stopped, time.time() - 60, work, "1/1", stopping=True) == "stopped"
     assert run_seconds(job, work) == pytest.approx(60, abs=1)
     (work / "g" / "j" / "hx" / "checkpoints").mkdir(parents=True)
     (work / "g" / "j" / "hx" / "checkpoints" / "step-1000.pt").write_bytes(b"")
-    _open_ledger(job, work)  # it resumes: the ledger goes on
-    assert _ended(study, job, stopped, time.time() - 30, work, "1/1", stopping=True) == "stopped"
+    open_ledger(job, work)  # it resumes: the ledger goes on
+    assert ended(study, job, stopped, time.time() - 30, work, "1/1", stopping=True) == "stopped"
     assert run_seconds(job, work) == pytest.approx(90, abs=1)
     (work / "g" / "j.seconds").unlink()  # a checkpoint of a process that no runner timed
-    _open_ledger(job, work)
+    open_ledger(job, work)
     assert run_seconds(job, work) is None and "unknown" in (work / "g" / "j.seconds").read_text()
 
 

@@ -94,7 +94,7 @@ def _runner(clone: Path, tmp_path: Path, *extra: str, pythonpath: Path | None = 
     would import hx from ``pythonpath`` (or from what this interpreter imports)."""
     (clone / "studies" / "tiny.yaml").write_text(TINY)
     env = {**code_version.job_env(None), **({"PYTHONPATH": str(pythonpath)} if pythonpath else {})}
-    command = [sys.executable, "-m", "hx.analysis.study", "run", str(clone / "studies" / "tiny.yaml"),
+    command = [sys.executable, "-m", "hx.study", "run", str(clone / "studies" / "tiny.yaml"),
                "--work", str(tmp_path / "work"), *extra]
     return subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=REPO, env=env)
 

@@ -3,7 +3,7 @@
 One file per run: its identity (the job's name in a study, the overrides, method, env, seed, scale,
 git commit, package versions, MLflow run id) and the full history of every metric it logged except
 SB3's training diagnostics (``sac/*``), as ``[step, value]`` pairs. :func:`load_exports` reads a
-directory of them back; the study runner (hx.analysis.study) writes one as each job finishes and
+directory of them back; the study runner (hx.study) writes one as each job finishes and
 skips the jobs whose file exists.
 """
 from __future__ import annotations

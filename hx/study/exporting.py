@@ -1,0 +1,52 @@
+"""A study job's run exported into ``<export>/<job>.json`` (hx.analysis.export): from the study's
+work directory as each job finishes, or from a cluster's store, where the job's sweep ran."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hx.analysis.export import export_run
+from hx.study.ledger import run_seconds
+from hx.study.state import store_uri
+from hx.study.study_file import Job, Study
+
+
+def export_job(study: Study, job: Job, work: Path) -> Path:
+    """Export the job's run from the work directory's store, with its versions and the seconds it ran."""
+    from mlflow.tracking import MlflowClient
+
+    files = work / job.name / "hx"
+    run_id = (files / "mlflow_run_id").read_text().strip()
+    versions = json.loads((files / "versions.json").read_text()) if (files / "versions.json").is_file() else None
+    client = MlflowClient(tracking_uri=store_uri(work))
+    path = study.exported(job)
+    export_run(client, run_id, path, job=job.name, overrides=list(job.overrides), versions=versions,
+               run_s=run_seconds(job, work))
+    return path
+
+
+def reexport(study: Study, work: Path) -> list[Job]:
+    """Rewrite the exports of the exported jobs whose run directories are in ``work``; those jobs."""
+    done = [j for j in study.jobs if study.exported(j).is_file() and (work / j.name / "hx" / "mlflow_run_id").is_file()]
+    for job in done:
+        export_job(study, job, work)
+    return done
+
+
+def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Path]:
+    """Export the study's missing jobs from runs of a store (a cluster's sweeps): a FINISHED run is a
+    job's when it carries every one of the job's overrides; the newest such run is taken."""
+    from mlflow.tracking import MlflowClient
+
+    from hx.analysis.store import find_runs
+
+    client = MlflowClient(tracking_uri=uri)
+    runs = list(reversed(find_runs(client, experiment, status="FINISHED")))  # newest first
+    written = []
+    for job in study.missing():
+        for run in runs:
+            if set(job.overrides) <= set(run.data.tags.get("overrides", "").split()):
+                export_run(client, run.info.run_id, study.exported(job), job=job.name, overrides=list(job.overrides))
+                written.append(study.exported(job))
+                break
+    return written
