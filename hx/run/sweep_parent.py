@@ -4,8 +4,11 @@ Every job of a multirun nests under one parent run, whose id is written to
 ``<sweep dir>/mlflow_parent_run_id``; jobs read it wherever they run (in-process, joblib workers,
 Slurm nodes sharing the file system, Ray actors). Rerunning a sweep with its ``hydra.sweep.dir``
 reopens that parent (its unfinished jobs resume, its finished ones are reported); a finished sweep
-rerun with the same overrides launches nothing. ``rerun=true`` starts a new parent. A sweep ends
-with its summary: the table ``hx-report`` prints for it, on the console and logged on the parent run.
+rerun with the same overrides launches nothing. ``rerun=true`` starts a new parent. The parent says
+what the sweep compares (:mod:`hx.run.sweep_spec`: a name from its overrides, a param per override,
+tag ``hx.group_by``). A sweep ends with each group's mean curve over its seeds logged on the parent
+(:mod:`hx.run.sweep_curves`) and its summary: the table ``hx-report`` prints for it, on the console
+and logged on the parent run.
 
 A stop signal (Ctrl-C) stops the whole sweep: the running job stops (:mod:`hx.core.checkpoint`), no
 further job starts, and :func:`stop` ends the parent KILLED with the command that continues it - the
@@ -25,7 +28,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, read_write
 
-from hx.run import sweep_state
+from hx.run import sweep_spec, sweep_state
 from hx.run.sweep_state import SweepStopped
 from hx.store.tracking import RETRY_TIMEOUT_S, Run, artifact_root, resolve_uri, run_status, set_retry_timeout, ui_hint
 
@@ -62,6 +65,8 @@ class SweepParentRun(Callback):
     they run (in-process, joblib workers, Slurm nodes sharing the file system).
     """
 
+    _run: Run  # the parent, once made or reopened (unset in a dry run)
+
     def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
         """In the job's own process (joblib worker, Slurm node, Ray actor): its retry timeout."""
         set_retry_timeout(config.tracking.get("retry_timeout_s", RETRY_TIMEOUT_S))
@@ -82,23 +87,26 @@ class SweepParentRun(Callback):
             return  # nothing is logged
         uri = resolve_uri(config.tracking.uri, config.hydra.runtime.cwd)
         overrides = list(config.hydra.overrides.task)
-        name = config.experiment.get("sweep") or "sweep"  # experiment=chain|table1|table2 name theirs
+        spec = sweep_spec.of_config(config)
+        name = spec.preset or "sweep"  # hx.sweep_name: the paper presets (chain, table1, ...) name theirs
         previous = parent_run_id(sweep_dir)
         status = run_status(uri, previous) if previous and not config.get("rerun") else None
         if previous is not None and status is not None:
             with _sigint_deferred():
                 self._reopen(uri, config, previous, status, overrides)
+                _describe(self._run, spec)
                 sweep_state.write(sweep_dir, overrides, "RUNNING")
             return
         with _sigint_deferred():
             run = Run(
                 uri,
                 config.tracking.experiment,
-                run_name=f"{name} {sweep_dir.name}",
+                run_name=spec.name(),
                 tags={"hx.sweep": "true", "hx.sweep_name": name, "hx.sweep_dir": str(sweep_dir.resolve()),
                       "overrides": " ".join(overrides)},
                 artifact_location=artifact_root(uri, config.tracking.artifact_root),
             )
+            _describe(run, spec)
             (sweep_dir / PARENT_ID_FILE).write_text(run.run_id)
             self._run = run
             sweep_state.write(sweep_dir, overrides, "RUNNING")
@@ -143,6 +151,7 @@ class SweepParentRun(Callback):
         if run is not None:
             if failures:
                 run.set_tag("hx.failed_jobs", ", ".join(f"#{f['job']}" for f in failures))
+            print_curves(run)
             print_summary(run.uri, run.run_id, config)
             run.end("FAILED" if failures else "FINISHED")
             sweep_state.set_status(config.hydra.sweep.dir, "FAILED" if failures else "FINISHED")
@@ -154,6 +163,36 @@ class SweepParentRun(Callback):
             raise SystemExit(1)
 
 
+def _describe(run: Run, spec: sweep_spec.SweepSpec) -> None:
+    """Log what the sweep compares on its parent: a param per override (a swept key's values joined
+    by ","; a reopened parent gains the params it lacks, MLflow keeps a param's first value) and the
+    keys its jobs are compared by (tag hx.group_by). Never fails the sweep."""
+    try:
+        have = run.client.get_run(run.run_id).data.params
+        run.log_params({k: v for k, v in spec.params().items() if k not in have})
+        if spec.group_keys():
+            run.set_tag(sweep_spec.GROUP_TAG, " ".join(spec.group_keys()))
+    except Exception as err:  # the comparison's description is a convenience; the jobs are the sweep
+        print(f"[hx] the sweep's params were not logged: {type(err).__name__}: {err}", file=sys.stderr)
+
+
+def print_curves(run: Run) -> None:
+    """Log each group's mean curve on the parent run (hx.run.sweep_curves) and say which; a curve that
+    cannot be made is one line, and the sweep's outcome does not depend on it."""
+    from hx.run import sweep_curves
+    from hx.store.tracking import retry_locked
+
+    try:
+        experiment = retry_locked(run.client.get_experiment, run.experiment_id).name
+        curves = sweep_curves.log_on_parent(run.client, run.run_id, experiment)
+    except Exception as err:  # the curves never fail the sweep
+        print(f"[hx] no per-group curves on the parent run: {type(err).__name__}: {err}", file=sys.stderr)
+        return
+    if curves:
+        shown = ", ".join(f"{c.key} (n={c.runs})" for c in curves)
+        print(f"[hx] the parent run charts each group's mean over its seeds: {shown}")
+
+
 def print_summary(uri: str, parent: str, config: DictConfig, log: bool = True) -> None:
     """Print the sweep's summary, the table ``hx-report`` would print for it (hx.analysis.report.sweep_summary),
     written under ``<sweep dir>/report/`` and, with ``log``, logged on the parent run (``report/<name>``).
@@ -161,7 +200,7 @@ def print_summary(uri: str, parent: str, config: DictConfig, log: bool = True) -
     from hx.analysis.report import sweep_summary
 
     try:
-        name = sweep_summary(uri, parent, config.experiment.get("sweep"), Path(config.hydra.sweep.dir) / "report",
+        name = sweep_summary(uri, parent, sweep_spec.preset_name(config), Path(config.hydra.sweep.dir) / "report",
                              config.tracking.experiment, log=log)
     except Exception as err:  # a summary never fails the sweep
         print(f"[hx] no sweep summary: {type(err).__name__}: {err}", file=sys.stderr)
