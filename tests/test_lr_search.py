@@ -1,5 +1,5 @@
-"""experiment=lr_search: Optuna studies of the learning rates, one per method, whose trials are nested
-MLflow runs; a rerun resumes the studies; hx-report lr prints the best values (docs/tuning.md)."""
+"""experiment=lr_search: searches of the learning rates (Optuna studies), one per method, whose trials are
+nested MLflow runs; a rerun resumes the searches; hx-report lr prints the best values (docs/tuning.md)."""
 from __future__ import annotations
 
 import os
@@ -15,7 +15,7 @@ optuna = pytest.importorskip("optuna")
 from store_template import seed_store  # noqa: E402
 
 from hx.core.params import ConfigError  # noqa: E402
-from hx.tune import study as st  # noqa: E402
+from hx.tune import storage as st  # noqa: E402
 from hx.tune.plan import make_plan  # noqa: E402
 from hx.tune.score import objective  # noqa: E402
 from hx.tune.space import parse_space  # noqa: E402
@@ -23,7 +23,7 @@ from hx.tune.space import parse_space  # noqa: E402
 # The chain at its smallest: one 19-step episode per job, the fastest model-based methods.
 SMALL = ("experiment=lr_search", "scale=smoke", "env=chain", "env.n_states=10", "experiment.episodes=1",
          "method=disagreement,max")
-STUDIES = ("lr_search-disagreement-smoke", "lr_search-max-smoke")
+SEARCHES = ("lr_search-disagreement-smoke", "lr_search-max-smoke")
 
 
 def hx(tmp_path, *args: str, module: str = "hx.cli") -> subprocess.CompletedProcess:
@@ -47,9 +47,9 @@ def test_lr_search_nests_trials_under_the_sweep_and_resumes(tmp_path):
     storage = f"sqlite:///{tmp_path / 'optuna.db'}"  # beside the MLflow store
     client = MlflowClient(uri)
     (parent,) = client.search_runs(["1"], filter_string="tags.`hx.sweep` = 'true'")
-    for name in STUDIES:
-        study = optuna.load_study(study_name=name, storage=storage)
-        (trial,) = study.get_trials()
+    for name in SEARCHES:
+        search = optuna.load_study(study_name=name, storage=storage)
+        (trial,) = search.get_trials()
         assert trial.state.name == "COMPLETE" and set(trial.params) == {"model.lr"}  # the chain's MCTS uses no SAC
         # sweep parent -> trial run -> the trial's job, each job with the trial's learning rate
         run = client.get_run(trial.user_attrs["hx.mlflow_run_id"])
@@ -57,28 +57,28 @@ def test_lr_search_nests_trials_under_the_sweep_and_resumes(tmp_path):
         assert float(run.data.params["model.lr"]) == trial.params["model.lr"]
         assert run.data.metrics["objective"] == pytest.approx(trial.value)
         (job,) = children(client, run.info.run_id)
-        assert job.data.tags["method"] == study.user_attrs["hx.settings"]["labels"]["method"]
+        assert job.data.tags["method"] == search.user_attrs["hx.settings"]["labels"]["method"]
         assert float(job.data.params["model.lr"]) == trial.params["model.lr"]
     references = [r for r in children(client, parent.info.run_id) if r.data.tags.get("method") == "random"]
-    assert len(references) == 1 and "1 reference job(s)" in first.stdout  # shared by both studies
+    assert len(references) == 1 and "1 reference job(s)" in first.stdout  # shared by both searches
 
     # A rerun (another sweep directory, as a new `hx-run -m` gets) with more trials adds only the missing ones.
     second = hx(tmp_path, "-m", *SMALL, "hydra.sweeper.n_trials=2", f"hydra.sweep.dir={tmp_path / 'sweep2'}",
                 f"tracking.uri={uri}")
-    assert "reference job" not in second.stdout  # kept in the studies
+    assert "reference job" not in second.stdout  # kept in the searches
     (new_parent,) = [r for r in client.search_runs(["1"], filter_string="tags.`hx.sweep` = 'true'")
                      if r.info.run_id != parent.info.run_id]
     assert sorted(r.data.tags["hx.trial"] for r in children(client, new_parent.info.run_id)) == ["1", "1"]
     best = {}
-    for name in STUDIES:
-        study = optuna.load_study(study_name=name, storage=storage)
-        assert [(t.number, t.state.name) for t in study.get_trials()] == [(0, "COMPLETE"), (1, "COMPLETE")]
-        first_lr, second_lr = (t.params["model.lr"] for t in study.get_trials())
+    for name in SEARCHES:
+        search = optuna.load_study(study_name=name, storage=storage)
+        assert [(t.number, t.state.name) for t in search.get_trials()] == [(0, "COMPLETE"), (1, "COMPLETE")]
+        first_lr, second_lr = (t.params["model.lr"] for t in search.get_trials())
         assert first_lr != second_lr  # the resumed sampler does not redraw trial 0's value
-        best[name] = study.best_params["model.lr"]
+        best[name] = search.best_params["model.lr"]
 
     report = hx(tmp_path, "lr", f"--uri={uri}", f"--out={tmp_path / 'report'}", module="hx.analysis.report").stdout
-    for name in STUDIES:
+    for name in SEARCHES:
         (row,) = [line for line in report.splitlines() if line.startswith(name)]
         assert f"{best[name]:.3g}" in row.split() and " 2 " in row
     assert (tmp_path / "report" / "lr.csv").is_file()
@@ -86,37 +86,37 @@ def test_lr_search_nests_trials_under_the_sweep_and_resumes(tmp_path):
 
 def test_a_dead_sweeps_trial_is_failed_and_queued_again_with_its_values(tmp_path):
     storage = st.open_storage(f"sqlite:///{tmp_path / 'optuna.db'}", heartbeat_interval=1, grace_period=1)
-    study = st.open_study(storage, "s", "maximize", "tpe", 0, 5, {"labels": {"method": "ours"}})
-    trial = study.ask()
+    search = st.open_search(storage, "s", "maximize", "tpe", 0, 5, {"labels": {"method": "ours"}})
+    trial = search.ask()
     lr = trial.suggest_float("model.lr", 1e-5, 1e-2, log=True)
     storage.record_heartbeat(trial._trial_id)  # then the sweep dies: no more heartbeats
     time.sleep(2.2)
-    st.fail_stale(study)
-    assert st.trial_counts(study) == {"FAIL": 1, "WAITING": 1}
-    again = study.ask()  # the next sweep runs the same values first
+    st.fail_stale(search)
+    assert st.trial_counts(search) == {"FAIL": 1, "WAITING": 1}
+    again = search.ask()  # the next sweep runs the same values first
     assert again.suggest_float("model.lr", 1e-5, 1e-2, log=True) == lr
 
 
 def test_an_interrupted_trial_is_queued_again_and_other_settings_are_refused(tmp_path):
     storage = st.open_storage(f"sqlite:///{tmp_path / 'optuna.db'}")
     settings = {"fixed": ["scale=smoke"], "labels": {"method": "ours"}}
-    study = st.open_study(storage, "s", "maximize", "random", 0, 5, settings)
-    trial = study.ask()
+    search = st.open_search(storage, "s", "maximize", "random", 0, 5, settings)
+    trial = search.ask()
     lr = trial.suggest_float("model.lr", 1e-5, 1e-2, log=True)
-    st.retry(study, trial)
-    assert st.trial_counts(study) == {"FAIL": 1, "WAITING": 1}
-    assert study.ask().suggest_float("model.lr", 1e-5, 1e-2, log=True) == lr
-    with pytest.raises(ConfigError, match="fixed: the study has \\['scale=smoke'\\], now \\['scale=small'\\]"):
-        st.open_study(storage, "s", "maximize", "random", 0, 5, {**settings, "fixed": ["scale=small"]})
+    st.retry(search, trial)
+    assert st.trial_counts(search) == {"FAIL": 1, "WAITING": 1}
+    assert search.ask().suggest_float("model.lr", 1e-5, 1e-2, log=True) == lr
+    with pytest.raises(ConfigError, match="fixed: the search has \\['scale=smoke'\\], now \\['scale=small'\\]"):
+        st.open_search(storage, "s", "maximize", "random", 0, 5, {**settings, "fixed": ["scale=small"]})
 
 
-def test_the_sweep_splits_into_studies_jobs_and_fixed_overrides():
+def test_the_sweep_splits_into_searches_jobs_and_fixed_overrides():
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     overrides = OverridesParser.create().parse_overrides(
         ["method=ours,max", "env=acrobot,antmaze", "seed=0", "scale=smoke", "env=antmaze,hand_block"])
     plan = make_plan(overrides, ["method"], OmegaConf.create({}))
-    assert [s.labels for s in plan.studies] == [{"method": "ours"}, {"method": "max"}]
+    assert [s.labels for s in plan.searches] == [{"method": "ours"}, {"method": "max"}]
     assert [c.label for c in plan.combos] == ["antmaze", "hand_block"]  # the later (command line) value wins
     assert plan.fixed == ("seed=0", "scale=smoke")
 
@@ -136,7 +136,7 @@ def test_scores_are_normalised_against_the_reference_job():
     ("random", "chain", set()),
 ])
 def test_a_key_is_searched_where_the_job_uses_it(method, env, searched):
-    """conf/experiment/lr_search.yaml's search space, read by each job's composed config."""
+    """conf/paper/lr_search.yaml's search space, read by each job's composed config."""
     from hydra import compose, initialize_config_dir
 
     from hx import config_dir

@@ -5,7 +5,7 @@
     hx-report chain  [--parent RUN_ID]                  episodes to full coverage on the chain (+ curves)
     hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
     hx-report explore [--parent RUN_ID] [--env ENV]     final count per env, method and setting (exploration)
-    hx-report lr [--study NAME] [--storage URL]         best learning rates per method (experiment=lr_search)
+    hx-report lr [--search NAME] [--storage URL]        best learning rates per method (experiment=lr_search)
     hx-report claims [--exports DIR] [--page PATH]      the supplement's claims checked (studies/claims.yaml)
 
 Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m

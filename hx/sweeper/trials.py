@@ -1,6 +1,6 @@
-"""One trial of a study: its MLflow run and directory, its jobs, its result told to Optuna.
+"""One trial of a search: its MLflow run and directory, its jobs, its result told to Optuna.
 
-A trial's run nests under the sweep's parent run; its directory ``<sweep dir>/<study>/trial-<n>``
+A trial's run nests under the sweep's parent run; its directory ``<sweep dir>/<search>/trial-<n>``
 holds that run's id, and its jobs get ``hydra.sweep.dir=<that directory>``, so that each job's run
 nests under the trial's (hx.store.tracking reads a job's parent from its sweep directory).
 """
@@ -16,20 +16,20 @@ from typing import Any
 
 from hx.run import sweep_parent
 from hx.store import tracking
-from hx.tune.plan import Plan, StudySpec, metric_name, path_value
+from hx.tune.plan import Plan, SearchSpec, metric_name, path_value
 from hx.tune.score import objective
 from hx.tune.space import Bound, format_value
 
 
 @dataclass
-class Study:
-    """One study of this sweep: what it searches, where its trials live, what it has seen."""
+class Search:
+    """One search of this sweep: what it searches, where its trials live, what it has seen."""
 
-    spec: StudySpec
+    spec: SearchSpec
     name: str
     bounds: list[Bound]  # the searched keys that matter for at least one of its jobs
     present: dict[str, list[Bound]]  # per job label: the searched keys that job's config has
-    optuna: Any = None
+    optuna: Any = None  # Optuna's study
     failed: int = 0  # failed trials in this sweep
     references: dict[str, float] = field(default_factory=dict)
 
@@ -49,7 +49,7 @@ class Study:
 class Pending:
     """A trial in flight: its Optuna trial, sampled values, MLflow run, directory and jobs."""
 
-    study: Study
+    search: Search
     trial: Any
     values: dict[str, float]
     run: tracking.Run
@@ -93,60 +93,60 @@ class Trials:
     normalize: str
     heartbeats: Any
 
-    def start(self, study: Study, plan: Plan) -> Pending:
-        trial = study.optuna.ask()
+    def start(self, search: Search, plan: Plan) -> Pending:
+        trial = search.optuna.ask()
         self.heartbeats.add(trial)
-        values = {b.key: b.suggest(trial) for b in study.bounds}
-        tags = {"hx.study": study.name, "hx.trial": str(trial.number), "hx.study_storage": self.storage_url,
-                "overrides": " ".join([*plan.fixed, *study.spec.overrides]),
-                **{f"hx.study.{k}": v for k, v in study.spec.labels.items()}}
-        run = tracking.Run(self.uri, self.experiment, run_name=f"{study.name} trial {trial.number}", tags=tags,
+        values = {b.key: b.suggest(trial) for b in search.bounds}
+        tags = {"hx.search": search.name, "hx.trial": str(trial.number), "hx.search_storage": self.storage_url,
+                "overrides": " ".join([*plan.fixed, *search.spec.overrides]),
+                **{f"hx.search.{k}": v for k, v in search.spec.labels.items()}}
+        run = tracking.Run(self.uri, self.experiment, run_name=f"{search.name} trial {trial.number}", tags=tags,
                            parent_run_id=self.parent_run_id, artifact_location=self.artifact_location)
         run.log_params({k: format_value(v) for k, v in values.items()})
-        directory = child_dir(self.sweep_dir / study.slug / f"trial-{trial.number}", run.run_id)
+        directory = child_dir(self.sweep_dir / search.slug / f"trial-{trial.number}", run.run_id)
         trial.set_user_attr("hx.mlflow_run_id", run.run_id)
         trial.set_user_attr("hx.dir", str(directory))
-        return Pending(study, trial, values, run, directory, study.jobs(plan, values, directory))
+        return Pending(search, trial, values, run, directory, search.jobs(plan, values, directory))
 
     def finish(self, pending: Pending, plan: Plan, results) -> None:
         """Tell Optuna the trial's objective (FAIL if a job failed); log it on the trial's run."""
         from optuna.trial import TrialState
 
-        study, trial, run = pending.study, pending.trial, pending.run
+        search, trial, run = pending.search, pending.trial, pending.run
         self.heartbeats.discard(trial)
         values = {c.label: job_value(r) for c, r in zip(plan.combos, results, strict=True)}
         failed = [label for label, v in values.items() if v is None]
         if failed:
             trial.set_user_attr("hx.failed_jobs", failed)
-            study.optuna.tell(trial, state=TrialState.FAIL)
+            search.optuna.tell(trial, state=TrialState.FAIL)
             run.set_tag("hx.failed_jobs", ", ".join(failed))
             run.end("FAILED")
-            study.failed += 1
+            search.failed += 1
             self.forward_failures(pending)
-            print(f"[hx-tune] {study.name} trial {trial.number} ({pending.shown()}) FAILED: job(s) "
+            print(f"[hx-tune] {search.name} trial {trial.number} ({pending.shown()}) FAILED: job(s) "
                   f"{', '.join(failed)} (see {pending.directory})", file=sys.stderr)
             return
         finished = {label: v for label, v in values.items() if v is not None}  # all of them, by now
-        value, scores = objective(finished, study.references, self.normalize)
+        value, scores = objective(finished, search.references, self.normalize)
         metrics = {"objective": value}
         for label in finished:
             name = metric_name(label)
             metrics[f"score/{name}"], metrics[f"value/{name}"] = scores[label], finished[label]
-            if label in study.references:
-                metrics[f"reference/{name}"] = study.references[label]
+            if label in search.references:
+                metrics[f"reference/{name}"] = search.references[label]
         run.log_metrics(metrics, step=0)
         trial.set_user_attr("hx.values", values)
-        study.optuna.tell(trial, value)
+        search.optuna.tell(trial, value)
         run.end("FINISHED")
-        print(f"[hx-tune] {study.name} trial {trial.number}: objective {value:.4g} at {pending.shown()}")
+        print(f"[hx-tune] {search.name} trial {trial.number}: objective {value:.4g} at {pending.shown()}")
 
     def interrupted(self, batch: list[Pending]) -> None:
         """The sweep stops with trials in flight: each runs again, with the same values, next time."""
-        from hx.tune.study import retry
+        from hx.tune.storage import retry
 
         for pending in batch:
             self.heartbeats.discard(pending.trial)
-            retry(pending.study.optuna, pending.trial)
+            retry(pending.search.optuna, pending.trial)
             pending.run.end("KILLED")
 
     def forward_failures(self, pending: Pending) -> None:
@@ -160,5 +160,5 @@ class Trials:
             for line in source.read_text().splitlines():
                 if line.strip():
                     entry = json.loads(line)
-                    entry["job"] = f"{pending.study.slug}/trial-{pending.trial.number}/{entry['job']}"
+                    entry["job"] = f"{pending.search.slug}/trial-{pending.trial.number}/{entry['job']}"
                     out.write(json.dumps(entry) + "\n")

@@ -1,15 +1,15 @@
-"""Optuna studies whose trials are hx jobs: what the supplement's learning-rate search searches and
-how it scores a trial (docs/tuning.md).
+"""Tuning: searches (Optuna's studies) whose trials are hx jobs: what the supplement's learning-rate
+search searches and how it scores a trial (docs/tuning.md).
 
 ``hx-run -m experiment=lr_search`` selects ``hydra/sweeper=hx_optuna``, the sweeper of
-:mod:`hx.sweeper`, which runs one Optuna study per method; each trial samples the searched learning
+:mod:`hx.sweeper`, which runs one search per method; each trial samples the searched learning
 rates and launches one hx job per env (and seed) through the configured Hydra launcher. This package
 is what the sweeper and ``hx-report lr_search`` share:
 
-    plan.py     the sweep's overrides split into studies and each trial's jobs
+    plan.py     the sweep's overrides split into searches and each trial's jobs
     space.py    what is searched: key, log-uniform bounds, when the key matters for a job
     score.py    a job's final exploration metric -> its normalised score; the trial's objective
-    study.py    the Optuna storage beside the MLflow store, studies, trial bookkeeping, heartbeats
+    storage.py  the Optuna storage beside the MLflow store, its searches, trial bookkeeping, heartbeats
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ INSTALL_HINT = "pip install 'hx[tune]'"
 
 
 def import_optuna():
-    """The ``optuna`` module, imported on first use (``hx-run`` without a study never needs it)."""
+    """The ``optuna`` module, imported on first use (``hx-run`` without a search never needs it)."""
     try:
         import optuna
     except ImportError as err:  # pragma: no cover - depends on the install
@@ -27,6 +27,6 @@ def import_optuna():
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # hx prints its own line per trial
     # heartbeats, fail_stale_trials and TPE's constant_liar are marked experimental
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-    # hx's sweeper asks and tells, and records the heartbeats itself (hx.tune.study.Heartbeats)
+    # hx's sweeper asks and tells, and records the heartbeats itself (hx.tune.storage.Heartbeats)
     warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used", category=UserWarning)
     return optuna

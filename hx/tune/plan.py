@@ -1,12 +1,12 @@
-"""A sweep's overrides -> its studies and the jobs of each trial.
+"""A sweep's overrides -> its searches and the jobs of each trial.
 
 The sweep parameters (``hydra.sweeper.params`` and the command line, the command line winning, as
 with Hydra's basic sweeper) split three ways:
 
-- ``study_by`` keys (``method``): one study per value (per combination, with several keys);
+- ``search_by`` keys (``method``): one search per value (per combination, with several keys);
 - the other swept keys (``env=acrobot,antmaze``, ``seed=0,1``): every trial runs one job per
   combination of their values, the "across all tasks" of the supplement;
-- single values (``scale=smoke``): passed to every job, and part of what defines a study.
+- single values (``scale=smoke``): passed to every job, and part of what defines a search.
 """
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from hx.core.params import ConfigError
 
-# Fixed overrides that do not change what a study measures: resuming with another store, device or
-# checkpoint interval is the same study.
+# Fixed overrides that do not change what a search measures: resuming with another store, device or
+# checkpoint interval is the same search.
 NEUTRAL = ("tracking.", "checkpoint.", "hydra.", "device=", "dry_run=")
 
 
@@ -33,8 +33,8 @@ class Combo:
 
 
 @dataclass(frozen=True)
-class StudySpec:
-    """One study: its ``study_by`` values and the overrides that select them."""
+class SearchSpec:
+    """One search: its ``search_by`` values and the overrides that select them."""
 
     labels: dict[str, str]
     overrides: tuple[str, ...]
@@ -43,12 +43,12 @@ class StudySpec:
 @dataclass(frozen=True)
 class Plan:
     fixed: tuple[str, ...]
-    studies: tuple[StudySpec, ...]
+    searches: tuple[SearchSpec, ...]
     combos: tuple[Combo, ...]
     across: dict[str, list[str]]
 
     def settings(self) -> dict[str, Any]:
-        """What defines a study's objective, besides its own labels and the search settings."""
+        """What defines a search's objective, besides its own labels and the search space's settings."""
         return {"fixed": sorted(o for o in self.fixed if not o.lstrip("+~").startswith(NEUTRAL)),
                 "across": {k: list(v) for k, v in self.across.items()}}
 
@@ -71,7 +71,7 @@ def _config_value(config: DictConfig, key: str) -> str | None:
     return None if choice is None else str(choice)
 
 
-def make_plan(overrides: list, study_by: list[str], config: DictConfig) -> Plan:
+def make_plan(overrides: list, search_by: list[str], config: DictConfig) -> Plan:
     """``overrides``: Hydra's parsed ``Override`` objects of the sweep, in order (later ones win)."""
     table: dict[str, list[str]] = {}
     for override in overrides:
@@ -79,31 +79,32 @@ def make_plan(overrides: list, study_by: list[str], config: DictConfig) -> Plan:
         if override.is_sweep_override():
             if not override.is_discrete_sweep():
                 raise ConfigError(f"{key}: hydra/sweeper=hx_optuna sweeps lists of values (a,b,c) only; "
-                                  "what the studies search is hydra.sweeper.search")
+                                  "what the searches search is hydra.sweeper.search")
             table[key] = list(override.sweep_string_iterator())
         else:
             table[key] = [override.get_value_element_as_str()]
-    study_values: list[list[tuple[str, str | None]]] = []
-    study_keys: list[str] = []
-    for key in study_by:
+    search_values: list[list[tuple[str, str | None]]] = []
+    search_keys: list[str] = []
+    for key in search_by:
         if key in table:
-            study_values.append([(v, f"{key}={v}") for v in table[key]])
+            search_values.append([(v, f"{key}={v}") for v in table[key]])
         else:
             value = _config_value(config, key)
             if value is None:
-                raise ConfigError(f"hydra.sweeper.study_by={list(study_by)!r} is not allowed: {key!r} is neither "
+                raise ConfigError(f"hydra.sweeper.search_by={list(search_by)!r} is not allowed: {key!r} is neither "
                                   "a sweep parameter nor a key of the config.")
-            study_values.append([(value, None)])
-        study_keys.append(key)
-    studies = tuple(
-        StudySpec(dict(zip(study_keys, (v for v, _ in pick), strict=True)), tuple(o for _, o in pick if o is not None))
-        for pick in itertools.product(*study_values))
-    across = {k: v for k, v in table.items() if k not in study_by and len(v) > 1}
-    fixed = tuple(f"{k}={v[0]}" for k, v in table.items() if k not in study_by and len(v) == 1)
+            search_values.append([(value, None)])
+        search_keys.append(key)
+    searches = tuple(
+        SearchSpec(dict(zip(search_keys, (v for v, _ in pick), strict=True)),
+                   tuple(o for _, o in pick if o is not None))
+        for pick in itertools.product(*search_values))
+    across = {k: v for k, v in table.items() if k not in search_by and len(v) > 1}
+    fixed = tuple(f"{k}={v[0]}" for k, v in table.items() if k not in search_by and len(v) == 1)
     combos = tuple(
         Combo("/".join(values) if across else "all", tuple(f"{k}={v}" for k, v in zip(across, values, strict=True)))
         for values in itertools.product(*across.values()))
-    return Plan(fixed, studies, combos, across)
+    return Plan(fixed, searches, combos, across)
 
 
 def metric_name(label: str) -> str:

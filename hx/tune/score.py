@@ -12,7 +12,7 @@ learning rate covers a lot would weigh the least. ``hydra.sweeper.normalize``:
     none    the raw value
 
 The reference is a job with ``hydra.sweeper.baseline``'s overrides (``method=random``) for the same
-env and seed, run once per study and kept in it. The objective is the mean over the trial's jobs
+env and seed, run once per search and kept in it. The objective is the mean over the trial's jobs
 (every env x seed), maximised.
 """
 from __future__ import annotations

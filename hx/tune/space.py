@@ -1,4 +1,4 @@
-"""What a study searches: config keys, each with its bounds and the key that says whether it matters.
+"""What a search searches: config keys, each with its bounds and the key that says whether it matters.
 
     search:                       # hydra.sweeper.search: name -> the key and its range
       model_lr: {key: model.lr, low: 1.0e-5, high: 1.0e-2}      # log-uniform unless log: false
@@ -7,7 +7,7 @@
 A name without ``key`` is the key itself; names without dots are what the command line can reach
 (``hydra.sweeper.search.model_lr.high=1e-1``).
 
-A key is searched in a study when at least one of the study's jobs uses it: its ``when`` key (by
+A search searches a key when at least one of its jobs uses it: its ``when`` key (by
 default the key itself) is set in that job's composed config. ``model.lr`` is not searched for
 ``method=rnd`` (``model=none`` has no ``lr``), and ``sac.learning_rate`` not on the chain (MCTS reads
 no ``sac`` node), without the sweeper knowing any option by name. A job gets an override only for

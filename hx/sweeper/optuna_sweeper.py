@@ -1,11 +1,11 @@
-"""The Hydra sweeper of hx's studies, ``hydra/sweeper=hx_optuna`` (docs/tuning.md).
+"""The Hydra sweeper of hx's searches, ``hydra/sweeper=hx_optuna`` (docs/tuning.md).
 
-The sweep's overrides split into studies and each trial's jobs (hx.tune.plan); every job is composed
-and validated before anything runs. Then, each round, every unfinished study asks for
+The sweep's overrides split into searches and each trial's jobs (hx.tune.plan); every job is composed
+and validated before anything runs. Then, each round, every unfinished search asks for
 ``trials_per_batch`` trials (hx.sweeper.trials: an MLflow run under the sweep's parent run, its jobs
 nested under it), and the round's jobs, every trial's, go to the configured launcher in one call
 (local, joblib, submitit, ray). Each job returns its final exploration metric; the trial's objective
-(hx.tune.score) goes to Optuna and to the trial's run. A study stops at ``n_trials`` COMPLETE trials;
+(hx.tune.score) goes to Optuna and to the trial's run. A search stops at ``n_trials`` COMPLETE trials;
 rerunning the command reopens it and adds the missing ones.
 """
 from __future__ import annotations
@@ -22,8 +22,8 @@ from omegaconf import DictConfig, OmegaConf
 from hx.core.params import ConfigError, Int, Num, OneOf, fail
 from hx.run import sweep_parent
 from hx.store import tracking
-from hx.sweeper.trials import Pending, Study, Trials, child_dir, job_value
-from hx.tune.plan import Plan, StudySpec, key_of, make_plan, merge, path_value
+from hx.sweeper.trials import Pending, Search, Trials, child_dir, job_value
+from hx.tune.plan import Plan, SearchSpec, key_of, make_plan, merge, path_value
 from hx.tune.score import check_normalize
 from hx.tune.space import Bound, format_value, parse_space
 
@@ -37,18 +37,19 @@ def _plain(value: Any) -> Any:
     """A config node as plain containers (resolved); any other value as it is."""
     return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
 
-class StudySweeper(Sweeper):
-    """Optuna studies over hx jobs; Hydra instantiates it from ``conf/hydra/sweeper/hx_optuna.yaml``
+
+class OptunaSweeper(Sweeper):
+    """Optuna searches over hx jobs; Hydra instantiates it from ``conf/hydra/sweeper/hx_optuna.yaml``
     through ``hydra_plugins.hx_tune`` (Hydra builds plugins from that namespace only)."""
 
-    def __init__(self, n_trials: int, search: Any, params: Any = None, study_by: Any = ("method",),
-                 study_name: str = "{sweep}-{study}", storage: str | None = None, direction: str = "maximize",
+    def __init__(self, n_trials: int, search: Any, params: Any = None, search_by: Any = ("method",),
+                 study_name: str = "{sweep}-{search}", storage: str | None = None, direction: str = "maximize",
                  sampler: str = "tpe", sampler_seed: int = 0, n_startup_trials: int = 5, normalize: str = "gap",
                  baseline: Any = ("method=random",), trials_per_batch: int = 1, max_failures: int = 3,
-                 heartbeat_interval: int | None = 60, grace_period: int = 600) -> None:
+                 heartbeat_interval: int | None = 60, grace_period: int = 600, study_by: Any = None) -> None:
         plain = _plain
         self.n_trials, self.search, self.params = n_trials, plain(search) or {}, plain(params) or {}
-        self.study_by, self.study_name, self.storage = list(plain(study_by)), study_name, storage
+        self.search_by, self.study_name, self.storage = list(plain(search_by)), study_name, storage
         self.direction, self.sampler, self.sampler_seed = direction, sampler, sampler_seed
         self.n_startup_trials, self.normalize, self.baseline = n_startup_trials, normalize, list(plain(baseline) or [])
         self.trials_per_batch, self.max_failures = trials_per_batch, max_failures
@@ -57,6 +58,7 @@ class StudySweeper(Sweeper):
         self.config: DictConfig | None = None
         self.launcher: Launcher | None = None
         self.job_idx = 0
+        self.renamed = {"study_by": "search_by"} if study_by is not None else {}  # refused in the sweep
 
     def _setup(self) -> tuple[HydraContext, DictConfig, Launcher]:
         """What :meth:`setup` was handed (Hydra calls it before :meth:`sweep`)."""
@@ -90,6 +92,9 @@ class StudySweeper(Sweeper):
     def _sweep(self, arguments: list[str]) -> None:
         from hydra.core.override_parser.overrides_parser import OverridesParser
 
+        for old, new in self.renamed.items():
+            raise ConfigError(f"hydra.sweeper.{old} is not a key of hx_optuna: it is hydra.sweeper.{new} now "
+                              "(one search per value of these keys); rename it.")
         for key, rule in CHECKS.items():
             if not rule.ok(getattr(self, key)):
                 fail(f"hydra.sweeper.{key}", getattr(self, key), rule.expected)
@@ -101,32 +106,33 @@ class StudySweeper(Sweeper):
         OmegaConf.save(cfg, self.sweep_dir / "multirun.yaml")
         parser = OverridesParser.create(config_loader=context.config_loader)
         overrides = parser.parse_overrides([f"{k}={v}" for k, v in self.params.items()] + list(arguments))
-        plan = make_plan(overrides, self.study_by, cfg)
+        plan = make_plan(overrides, self.search_by, cfg)
         given = {key_of(o) for o in [*plan.fixed, *plan.across]} | {
-            key_of(o) for s in plan.studies for o in s.overrides
+            key_of(o) for s in plan.searches for o in s.overrides
         }
         for bound in bounds:
             if bound.key in given:
                 raise ConfigError(f"{bound.key} is searched (hydra.sweeper.search.{bound.name or bound.key}), so it "
                                   "cannot be given as well: drop the override, or the search entry.")
-        studies = [self._prepare(spec, plan, bounds) for spec in plan.studies]
+        searches = [self._prepare(spec, plan, bounds) for spec in plan.searches]
         if cfg.get("dry_run"):
-            return self._dry_run(plan, studies)
+            return self._dry_run(plan, searches)
 
-        from hx.tune.study import Heartbeats, open_storage, open_study, resolve_storage
+        from hx.tune.storage import Heartbeats, open_search, open_storage, resolve_storage
 
         self.uri = tracking.resolve_uri(cfg.tracking.uri, cfg.hydra.runtime.cwd)
         self.storage_url = resolve_storage(self.storage, self.uri, cfg.hydra.runtime.cwd)
         storage = open_storage(self.storage_url, self.heartbeat_interval, self.grace_period)
-        for study in studies:
-            settings = {**plan.settings(), "labels": study.spec.labels, "search": [b.describe() for b in study.bounds],
-                        "normalize": self.normalize, "baseline": self.baseline if self.normalize != "none" else []}
-            study.optuna = open_study(
-                storage, study.name, self.direction, self.sampler, self.sampler_seed, self.n_startup_trials, settings
+        for search in searches:
+            settings = {**plan.settings(), "labels": search.spec.labels,
+                        "search": [b.describe() for b in search.bounds], "normalize": self.normalize,
+                        "baseline": self.baseline if self.normalize != "none" else []}
+            search.optuna = open_search(
+                storage, search.name, self.direction, self.sampler, self.sampler_seed, self.n_startup_trials, settings
             )
-        print(f"[hx-tune] {len(studies)} stud{'y' if len(studies) == 1 else 'ies'} in {self.storage_url}, "
+        print(f"[hx-tune] {len(searches)} search{'' if len(searches) == 1 else 'es'} in {self.storage_url}, "
               f"{self.n_trials} trial(s) each, {len(plan.combos)} job(s) per trial")
-        self._references(studies, plan)
+        self._references(searches, plan)
         heartbeats = Heartbeats(storage, self.heartbeat_interval)
         trials = Trials(
             self.uri,
@@ -139,24 +145,24 @@ class StudySweeper(Sweeper):
             heartbeats,
         )
         try:
-            while self._round(studies, plan, trials):
+            while self._round(searches, plan, trials):
                 pass
         finally:
             heartbeats.close()
-        self._summary(studies)
+        self._summary(searches)
 
-    def _prepare(self, spec: StudySpec, plan: Plan, bounds: list[Bound]) -> Study:
-        """Compose and validate every job of the study (before any compute); find what it searches."""
+    def _prepare(self, spec: SearchSpec, plan: Plan, bounds: list[Bound]) -> Search:
+        """Compose and validate every job of the search (before any compute); find what it searches."""
         from hx.cli.validation import validate
 
         context, config, _ = self._setup()
         fields = {
             "sweep": config.experiment.get("sweep") or "sweep",
-            "study": "-".join(spec.labels.values()),
+            "search": "-".join(spec.labels.values()),
             **spec.labels,
         }
-        try:
-            name = self.study_name.format_map(fields)
+        try:  # {study}: the field's name before searches were called so; names written with it still work
+            name = self.study_name.format_map({"study": fields["search"], **fields})
         except (KeyError, IndexError, ValueError) as err:
             raise ConfigError(
                 f"hydra.sweeper.study_name={self.study_name!r} is not allowed: {err!r}; its fields "
@@ -173,40 +179,40 @@ class StudySweeper(Sweeper):
         searched = [b for b in bounds if b.key in used]
         if not searched:
             raise ConfigError(
-                f"study {name!r} ({' '.join(spec.overrides) or 'the defaults'}) has nothing to search: "
+                f"search {name!r} ({' '.join(spec.overrides) or 'the defaults'}) has nothing to search: "
                 f"none of hydra.sweeper.search's keys ({', '.join(b.key for b in bounds)}) is used by "
                 "its jobs."
             )
-        return Study(spec, name, searched, present)
+        return Search(spec, name, searched, present)
 
     def _launch(self, jobs: list[list[str]]):
         results = self._setup()[2].launch(jobs, initial_job_idx=self.job_idx)
         self.job_idx += len(jobs)
         return results
 
-    def _dry_run(self, plan: Plan, studies: list[Study]) -> None:
-        for study in studies:
+    def _dry_run(self, plan: Plan, searches: list[Search]) -> None:
+        for search in searches:
             print(
-                f"[hx-tune] dry run: study {study.name!r}: {self.n_trials} trials x {len(plan.combos)} job(s), "
-                f"searching {'; '.join(b.describe() for b in study.bounds)}; its jobs at the range's middle:"
+                f"[hx-tune] dry run: search {search.name!r}: {self.n_trials} trials x {len(plan.combos)} job(s), "
+                f"searching {'; '.join(b.describe() for b in search.bounds)}; its jobs at the range's middle:"
             )
         if self.normalize != "none":
-            print(f"[hx-tune] dry run: and {len(plan.combos)} reference job(s) ({' '.join(self.baseline)}) per study")
-        self._launch([job for s in studies for job in s.jobs(plan, {b.key: b.midpoint() for b in s.bounds}, None)])
+            print(f"[hx-tune] dry run: and {len(plan.combos)} reference job(s) ({' '.join(self.baseline)}) per search")
+        self._launch([job for s in searches for job in s.jobs(plan, {b.key: b.midpoint() for b in s.bounds}, None)])
 
     # -- references, trials -----------------------------------------------------------------------
 
-    def _references(self, studies: list[Study], plan: Plan) -> None:
-        """The reference value of every job label (normalize != none): kept in each study, run once."""
+    def _references(self, searches: list[Search], plan: Plan) -> None:
+        """The reference value of every job label (normalize != none): kept in each search, run once."""
         if self.normalize == "none":
             return
-        wanted: dict[tuple[str, ...], list[tuple[Study, str]]] = {}
-        for study in studies:
-            study.references = dict(study.optuna.user_attrs.get("hx.references", {}))
+        wanted: dict[tuple[str, ...], list[tuple[Search, str]]] = {}
+        for search in searches:
+            search.references = dict(search.optuna.user_attrs.get("hx.references", {}))
             for combo in plan.combos:
-                if combo.label not in study.references:
-                    job = tuple(merge([*plan.fixed, *study.spec.overrides, *combo.overrides], self.baseline))
-                    wanted.setdefault(job, []).append((study, combo.label))
+                if combo.label not in search.references:
+                    job = tuple(merge([*plan.fixed, *search.spec.overrides, *combo.overrides], self.baseline))
+                    wanted.setdefault(job, []).append((search, combo.label))
         if not wanted:
             return
         directory = child_dir(self.sweep_dir / "reference", self._parent_id())
@@ -220,23 +226,23 @@ class StudySweeper(Sweeper):
                     f"the reference job `{' '.join(job)}` {'failed' if value is None else 'covered nothing'} "
                     f"(its output: {directory}); normalize={self.normalize} needs its value"
                 )
-            for study, label in users:
-                study.references[label] = value
-        for study in studies:
-            study.optuna.set_user_attr("hx.references", study.references)
+            for search, label in users:
+                search.references[label] = value
+        for search in searches:
+            search.optuna.set_user_attr("hx.references", search.references)
 
-    def _round(self, studies: list[Study], plan: Plan, trials: Trials) -> bool:
-        """Ask, launch and tell one batch of trials of every unfinished study; False when none is left."""
-        from hx.tune.study import fail_stale, trial_counts
+    def _round(self, searches: list[Search], plan: Plan, trials: Trials) -> bool:
+        """Ask, launch and tell one batch of trials of every unfinished search; False when none is left."""
+        from hx.tune.storage import fail_stale, trial_counts
 
         batch: list[Pending] = []
-        for study in studies:
-            if study.failed >= self.max_failures:
+        for search in searches:
+            if search.failed >= self.max_failures:
                 continue
-            fail_stale(study.optuna)
-            counts = trial_counts(study.optuna)
+            fail_stale(search.optuna)
+            counts = trial_counts(search.optuna)
             for _ in range(min(self.n_trials - counts["COMPLETE"] - counts["RUNNING"], self.trials_per_batch)):
-                batch.append(trials.start(study, plan))
+                batch.append(trials.start(search, plan))
         if not batch:
             return False
         try:
@@ -268,24 +274,24 @@ class StudySweeper(Sweeper):
         except Exception as err:  # the original error matters more
             print(f"[hx-tune] could not end the sweep's parent run: {err}", file=sys.stderr)
 
-    def _summary(self, studies: list[Study]) -> None:
-        from hx.tune.study import trial_counts
+    def _summary(self, searches: list[Search]) -> None:
+        from hx.tune.storage import trial_counts
 
-        for study in studies:
-            counts = trial_counts(study.optuna)
-            line = f"[hx-tune] study {study.name}: {counts['COMPLETE']}/{self.n_trials} trials complete" + "".join(
+        for search in searches:
+            counts = trial_counts(search.optuna)
+            line = f"[hx-tune] search {search.name}: {counts['COMPLETE']}/{self.n_trials} trials complete" + "".join(
                 f", {counts[s]} {word}"
                 for s, word in (("FAIL", "failed"), ("RUNNING", "running"), ("WAITING", "queued"))
                 if counts[s]
             )
             if counts["COMPLETE"]:
-                best = study.optuna.best_trial
+                best = search.optuna.best_trial
                 shown = ", ".join(f"{k}={format_value(v)}" for k, v in best.params.items())
                 line += f"; best objective {best.value:.4g} at {shown} (trial {best.number})"
             print(line)
             if counts["RUNNING"]:
                 print(
-                    f"[hx-tune]   {counts['RUNNING']} trial(s) RUNNING elsewhere: another sweep on this study, or "
+                    f"[hx-tune]   {counts['RUNNING']} trial(s) RUNNING elsewhere: another sweep on this search, or "
                     f"one killed less than grace_period={self.grace_period} s ago (rerun after that to retry it)"
                 )
-        print(f"[hx-tune] best values per study: hx-report lr --storage {self.storage_url}")
+        print(f"[hx-tune] best values per search: hx-report lr --storage {self.storage_url}")

@@ -1,17 +1,18 @@
-"""Optuna's side of a search: the storage beside the MLflow store, one study per method, heartbeats.
+"""Optuna's storage beside the MLflow store: the searches in it (one per method; Optuna calls each a
+study), their settings, trial bookkeeping, heartbeats.
 
 Storage: ``hydra.sweeper.storage`` (an RDB URL, or a path to a SQLite file), else ``optuna.db``
 beside a SQLite MLflow store (``sqlite:///.../mlflow.db`` -> ``sqlite:///.../optuna.db``), else
 ``<launch directory>/optuna.db``. Only the sweeper process opens it (jobs never do), so a SQLite file
-on the machine that runs ``hx-run -m`` serves Slurm and Ray sweeps too; two sweeps on one study at
+on the machine that runs ``hx-run -m`` serves Slurm and Ray sweeps too; two sweeps on one search at
 once from different machines need a shared RDB (PostgreSQL).
 
-A study is created once (``load_if_exists``) and remembers the settings that define its objective
+A search is created once (``load_if_exists``) and remembers the settings that define its objective
 (``hx.settings``: the fixed overrides, the envs and seeds, the search space, the normalisation);
 reopening it with other settings is refused. Trials of a sweep that died without saying so (a node
 lost, ``kill -9``) stay RUNNING; each trial of a live sweep records a heartbeat every
 ``heartbeat_interval`` s, and a trial whose heartbeat is older than ``grace_period`` s is failed and
-queued again with the same values (once per trial) when a sweep next opens the study.
+queued again with the same values (once per trial) when a sweep next opens the search.
 """
 from __future__ import annotations
 
@@ -64,65 +65,64 @@ def make_sampler(name: str, seed: int, n_startup_trials: int):
     return optuna.samplers.TPESampler(seed=seed, n_startup_trials=n_startup_trials, constant_liar=True)
 
 
-def open_study(storage, name: str, direction: str, sampler: str, seed: int, n_startup_trials: int,
-               settings: dict):
-    """The study ``name`` (created if missing), with its settings checked.
+def open_search(storage, name: str, direction: str, sampler: str, seed: int, n_startup_trials: int,
+                settings: dict):
+    """The search ``name`` (Optuna's study, created if missing), with its settings checked.
 
-    The sampler's seed is ``seed`` plus the number of trials already in the study, so that a resumed
-    study does not draw its first trial's values again (Optuna keeps no sampler state in the storage).
+    The sampler's seed is ``seed`` plus the number of trials already in the search, so that a resumed
+    search does not draw its first trial's values again (Optuna keeps no sampler state in the storage).
     """
     optuna = import_optuna()
-    study = optuna.create_study(storage=storage, study_name=name, direction=direction, load_if_exists=True)
-    if study.direction.name.lower() != direction:
-        raise ConfigError(f"hydra.sweeper.direction={direction!r} is not allowed: study {name!r} in "
-                          f"{storage.url} was created to {study.direction.name.lower()}.")
-    check_settings(study, settings, storage.url)
-    n = len(study.get_trials(deepcopy=False))
-    study = optuna.load_study(
+    search = optuna.create_study(storage=storage, study_name=name, direction=direction, load_if_exists=True)
+    if search.direction.name.lower() != direction:
+        raise ConfigError(f"hydra.sweeper.direction={direction!r} is not allowed: search {name!r} in "
+                          f"{storage.url} was created to {search.direction.name.lower()}.")
+    check_settings(search, settings, storage.url)
+    n = len(search.get_trials(deepcopy=False))
+    return optuna.load_study(
         study_name=name, storage=storage, sampler=make_sampler(sampler, seed + n, n_startup_trials)
     )
-    return study
 
 
 def _differences(saved: dict, now: dict) -> list[str]:
-    return [f"{key}: the study has {saved.get(key)!r}, now {now.get(key)!r}"
+    return [f"{key}: the search has {saved.get(key)!r}, now {now.get(key)!r}"
             for key in sorted(set(saved) | set(now))
             if saved.get(key) != now.get(key)]
 
 
-def check_settings(study, settings: dict, where: str) -> None:
-    """Record ``settings`` on a new study; refuse a study that was made with other ones."""
-    saved = study.user_attrs.get(SETTINGS_ATTR)
+def check_settings(search, settings: dict, where: str) -> None:
+    """Record ``settings`` on a new search; refuse a search that was made with other ones."""
+    saved = search.user_attrs.get(SETTINGS_ATTR)
     if saved is None:
-        study.set_user_attr(SETTINGS_ATTR, settings)
+        search.set_user_attr(SETTINGS_ATTR, settings)
         return
     differences = _differences(saved, settings)
     if differences:
         raise ConfigError(
-            f"study {study.study_name!r} in {where} was made with other settings, so its trials are not "
+            f"search {search.study_name!r} in {where} was made with other settings, so its trials are not "
             "comparable with this sweep's:\n  "
             + "\n  ".join(differences)
-            + "\nRerun with the study's settings to resume it, or start another study with "
+            + "\nRerun with the search's settings to resume it, or start another search with "
             "hydra.sweeper.study_name=<name>."
         )
 
 
-def trial_counts(study) -> Counter:
+def trial_counts(search) -> Counter:
     """Trials by state name (COMPLETE, FAIL, RUNNING, WAITING, PRUNED)."""
-    return Counter(t.state.name for t in study.get_trials(deepcopy=False))
+    return Counter(t.state.name for t in search.get_trials(deepcopy=False))
 
 
-def fail_stale(study) -> None:
+def fail_stale(search) -> None:
     """Fail (and queue again) the RUNNING trials whose heartbeat stopped (no-op without heartbeats)."""
-    import_optuna().storages.fail_stale_trials(study)
+    import_optuna().storages.fail_stale_trials(search)
 
 
-def retry(study, trial) -> None:
+def retry(search, trial) -> None:
     """Mark an interrupted trial FAIL and queue its values again, for the next sweep to run first."""
     from optuna.trial import TrialState
 
-    study.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
-    study.enqueue_trial(dict(trial.params), user_attrs={"hx.retry_of": trial.number})
+    search.tell(trial, state=TrialState.FAIL, skip_if_finished=True)
+    search.enqueue_trial(dict(trial.params), user_attrs={"hx.retry_of": trial.number})
 
 
 class Heartbeats:
