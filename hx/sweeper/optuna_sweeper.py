@@ -38,6 +38,19 @@ def _plain(value: Any) -> Any:
     return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
 
 
+def search_name(template: str, sweep: str, labels: dict[str, str]) -> str:
+    """A search's name in Optuna's storage: ``hydra.sweeper.study_name`` with its fields filled in,
+    ``{sweep}`` (experiment.sweep), ``{search}`` (the search_by values joined by ``-``) and each
+    search_by key (``{method}``); ``{study}``, the field's name in configs written before searches were
+    called so, is ``{search}``."""
+    fields = {"sweep": sweep, "search": "-".join(labels.values()), **labels}
+    try:
+        return template.format_map({"study": fields["search"], **fields})
+    except (KeyError, IndexError, ValueError) as err:
+        raise ConfigError(f"hydra.sweeper.study_name={template!r} is not allowed: {err!r}; its fields "
+                          f"are {', '.join('{' + k + '}' for k in fields)}.") from None
+
+
 class OptunaSweeper(Sweeper):
     """Optuna searches over hx jobs; Hydra instantiates it from ``conf/hydra/sweeper/hx_optuna.yaml``
     through ``hydra_plugins.hx_tune`` (Hydra builds plugins from that namespace only)."""
@@ -156,18 +169,7 @@ class OptunaSweeper(Sweeper):
         from hx.cli.validation import validate
 
         context, config, _ = self._setup()
-        fields = {
-            "sweep": config.experiment.get("sweep") or "sweep",
-            "search": "-".join(spec.labels.values()),
-            **spec.labels,
-        }
-        try:  # {study}: the field's name before searches were called so; names written with it still work
-            name = self.study_name.format_map({"study": fields["search"], **fields})
-        except (KeyError, IndexError, ValueError) as err:
-            raise ConfigError(
-                f"hydra.sweeper.study_name={self.study_name!r} is not allowed: {err!r}; its fields "
-                f"are {', '.join('{' + k + '}' for k in fields)}."
-            ) from None
+        name = search_name(self.study_name, config.experiment.get("sweep") or "sweep", spec.labels)
         present, used = {}, set()
         for combo in plan.combos:
             job_cfg = context.config_loader.load_sweep_config(
