@@ -412,10 +412,10 @@ def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path)
 
 def test_status_says_where_each_job_that_is_not_exported_stands(tmp_path):
     from hx.study.state import job_state
-    from hx.study.study_file import Job
+    from hx.study.study_file import JobSpec
 
     work = tmp_path / "work"
-    jobs = {name: Job(f"g/{name}", ()) for name in ("missing", "running", "busy", "stopped", "started", "broken")}
+    jobs = {name: JobSpec(f"g/{name}", ()) for name in ("missing", "running", "busy", "stopped", "started", "broken")}
     (work / "g" / "running").mkdir(parents=True)
     (work / "g" / "running.pid").write_text(str(os.getpid()))  # a live process holds it
     (work / "g" / "busy.pid").write_text(str(os.getpid()))
@@ -490,10 +490,10 @@ def test_a_jobs_cost_counts_every_process_of_it_and_only_where_each_was_counted(
 
     from hx.study.ledger import open_ledger, run_seconds
     from hx.study.runner import ended
-    from hx.study.study_file import Job, Study
+    from hx.study.study_file import JobSpec, Study
 
     work = tmp_path / "work"
-    job = Job("g/j", ("env=chain",))
+    job = JobSpec("g/j", ("env=chain",))
     study = Study("t", tmp_path / "results", [job])
     (work / "g" / "j").mkdir(parents=True)
     (work / "g" / "j.seconds").write_text("120.0\n")  # an earlier attempt that left no checkpoint

@@ -41,3 +41,13 @@ def test_python_m_hx_study_lists_the_jobs_sweeps_of_a_study_file(tmp_path):
     wrong = subprocess.run([sys.executable, "-m", "hx.study", "nope", str(tmp_path / "studies" / "s.yaml")],
                            capture_output=True, text=True, cwd=ROOT)
     assert wrong.returncode == 2 and "invalid choice: 'nope'" in wrong.stderr
+
+
+def test_hx_has_one_class_named_job_and_one_package_named_study():
+    """One word, one meaning: ``Job`` is the job as Hydra launched it (hx.run.job); a study is hx.study's,
+    and the Optuna side (hx.tune, hx.sweeper) names no module after it."""
+    jobs = [f"{p.relative_to(ROOT)}" for p in (ROOT / "hx").rglob("*.py")
+            for node in ast.walk(ast.parse(p.read_text())) if isinstance(node, ast.ClassDef) and node.name == "Job"]
+    assert jobs == ["hx/run/job.py"]
+    named = [str(p.relative_to(ROOT)) for top in ("hx", "hydra_plugins") for p in (ROOT / top).rglob("*stud*")]
+    assert [n for n in named if not n.startswith("hx/study/")] == ["hx/study"]

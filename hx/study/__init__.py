@@ -27,7 +27,7 @@ how long the rest will take. On a cluster, ``commands --scale paper --launcher s
 ``hx-run -m`` sweep per group, and ``export --uri <the cluster's store>`` writes the exports of the
 jobs it finished.
 
-    study_file.py  the study file: its jobs (:class:`JobSpec`), their names, one sweep per group
+    study_file.py  the study file: its jobs' names and overrides (``JobSpec``), one sweep per group
     snapshot.py    the code the jobs import: this interpreter's hx, or a git worktree of a commit
     ledger.py      a job's files in the work directory, and the seconds its processes ran
     state.py       where a job stands on this machine (running, stopped at step N, ...); its log

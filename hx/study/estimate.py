@@ -5,10 +5,10 @@ from pathlib import Path
 
 from hx.analysis.export import read_export
 from hx.study.state import progress, running_elsewhere
-from hx.study.study_file import Job, Study
+from hx.study.study_file import JobSpec, Study
 
 
-def _setting(job: Job) -> tuple[str, tuple[str, ...]]:
+def _setting(job: JobSpec) -> tuple[str, tuple[str, ...]]:
     """A job's group and its overrides but the seed: jobs alike in cost."""
     return job.name.split("/")[0], tuple(o for o in job.overrides if not o.startswith("seed="))
 

@@ -8,10 +8,10 @@ from pathlib import Path
 from hx.analysis.export import export_run
 from hx.study.ledger import run_seconds
 from hx.study.state import store_uri
-from hx.study.study_file import Job, Study
+from hx.study.study_file import JobSpec, Study
 
 
-def export_job(study: Study, job: Job, work: Path) -> Path:
+def export_job(study: Study, job: JobSpec, work: Path) -> Path:
     """Export the job's run from the work directory's store, with its versions and the seconds it ran."""
     from mlflow.tracking import MlflowClient
 
@@ -25,7 +25,7 @@ def export_job(study: Study, job: Job, work: Path) -> Path:
     return path
 
 
-def reexport(study: Study, work: Path) -> list[Job]:
+def reexport(study: Study, work: Path) -> list[JobSpec]:
     """Rewrite the exports of the exported jobs whose run directories are in ``work``; those jobs."""
     done = [j for j in study.jobs if study.exported(j).is_file() and (work / j.name / "hx" / "mlflow_run_id").is_file()]
     for job in done:

@@ -10,13 +10,13 @@ from hx.core import code_version
 from hx.study.ledger import open_ledger
 from hx.study.snapshot import hx_run_command
 from hx.study.state import store_uri
-from hx.study.study_file import Job
+from hx.study.study_file import JobSpec
 
 #: Signals that stop a runner; SIGHUP is passed on to the jobs as SIGTERM.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
-def start(job: Job, work: Path, code: Path | None = None) -> subprocess.Popen:
+def start(job: JobSpec, work: Path, code: Path | None = None) -> subprocess.Popen:
     """Start the job's hx-run in ``<work>/<job>`` (its output directory, its working directory), logging
     to ``<work>/<job>.log``, its pid in ``<work>/<job>.pid``; with ``code``, importing hx from there."""
     run_dir = work / job.name

@@ -12,16 +12,16 @@ from hx.study.exporting import export_job
 from hx.study.ledger import add_seconds
 from hx.study.processes import STOP_SIGNALS, Stops, StudyStopped, start
 from hx.study.state import finished_run, log_tail, running_elsewhere
-from hx.study.study_file import Job, Study
+from hx.study.study_file import JobSpec, Study
 
 
-def _seed(job: Job) -> int:
+def _seed(job: JobSpec) -> int:
     """The job's seed (-1 for a job without one: it goes first)."""
     given = [o.split("=", 1)[1] for o in job.overrides if o.startswith("seed=")]
     return int(given[-1]) if given and given[-1].lstrip("-").isdigit() else -1
 
 
-def pending(study: Study, work: Path, only: str | None, seeds_first: bool = False) -> list[Job]:
+def pending(study: Study, work: Path, only: str | None, seeds_first: bool = False) -> list[JobSpec]:
     """The missing jobs to run here, in the study's order (``seeds_first``: every job of seed 0, then of
     seed 1, ...: each group's first seeds soonest); a finished but unexported one is exported, another
     runner's left."""
@@ -38,7 +38,7 @@ def pending(study: Study, work: Path, only: str | None, seeds_first: bool = Fals
     return sorted(found, key=_seed) if seeds_first else found  # sorted() is stable: the study's order
 
 
-def ended(study: Study, job: Job, proc: subprocess.Popen, began: float, work: Path, count: str,
+def ended(study: Study, job: JobSpec, proc: subprocess.Popen, began: float, work: Path, count: str,
           stopping: bool) -> str:
     """Report (and export) a job whose process ended: ``finished``, ``stopped`` or ``failed``."""
     minutes = (time.time() - began) / 60
@@ -81,7 +81,7 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, 
     print(f"[study] {study.name}: {len(study.jobs) - len(study.missing())} of {len(study.jobs)} jobs exported "
           f"in {study.export}; running {total}{f' matching {only!r}' if only else ''}, {jobs} at a time, in {work}",
           flush=True)
-    running: dict[Job, tuple[subprocess.Popen, float]] = {}
+    running: dict[JobSpec, tuple[subprocess.Popen, float]] = {}
     with Stops(running) as stops:
         while (todo and not stops.received) or running:
             while todo and len(running) < jobs and not stops.received:

@@ -7,7 +7,7 @@ import re
 import time
 from pathlib import Path
 
-from hx.study.study_file import Job
+from hx.study.study_file import JobSpec
 
 
 def store_uri(work: Path) -> str:
@@ -15,7 +15,7 @@ def store_uri(work: Path) -> str:
     return f"sqlite:///{work / 'mlflow.db'}"
 
 
-def finished_run(job: Job, work: Path) -> bool:
+def finished_run(job: JobSpec, work: Path) -> bool:
     """Whether the job's MLflow run in the study's store FINISHED (a runner stopped before exporting it)."""
     id_file = work / job.name / "hx" / "mlflow_run_id"
     if not id_file.is_file() or not (work / "mlflow.db").is_file():
@@ -29,7 +29,7 @@ def finished_run(job: Job, work: Path) -> bool:
     return run.info.status == "FINISHED"
 
 
-def running_elsewhere(job: Job, work: Path) -> bool:
+def running_elsewhere(job: JobSpec, work: Path) -> bool:
     """Whether another runner's process still runs the job (its lock file names a live process)."""
     lock = work / f"{job.name}.pid"
     if not lock.is_file():
@@ -74,7 +74,7 @@ def progress(log: Path) -> tuple[str, int, int] | None:
     return label.strip(), int(done), int(total)
 
 
-def job_state(job: Job, work: Path) -> str:
+def job_state(job: JobSpec, work: Path) -> str:
     """Where a job that is not exported stands on this machine: ``running`` (a live process holds it;
     with its progress bar's count where its log has one), ``finished`` (its run finished, not yet
     exported), ``stopped at step N`` (the next run resumes it from that checkpoint), ``started`` (its

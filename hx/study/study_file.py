@@ -1,5 +1,5 @@
-"""The study file ``studies/<name>.yaml``: its jobs, each with a name and overrides, and the sweeps that
-run its groups on a cluster (the file's format: :mod:`hx.study`)."""
+"""The study file ``studies/<name>.yaml``: its jobs (a name and overrides each, :class:`JobSpec`), and
+the sweeps that run its groups on a cluster (the file's format: :mod:`hx.study`)."""
 from __future__ import annotations
 
 import itertools
@@ -10,8 +10,11 @@ import yaml
 
 
 @dataclass(frozen=True)
-class Job:
-    """One hx-run job of a study: its name (``<group>/<env>-<method>-s<seed>``) and its overrides."""
+class JobSpec:
+    """What a study file says of one of its jobs: the name it is exported under
+    (``<group>/<env>-<method>-s<seed>``) and the hx-run overrides that make it. Not the job itself: the
+    job, as Hydra launches it, is :class:`hx.run.job.Job`, which hx-run reads in the process the runner
+    starts with these overrides."""
 
     name: str
     overrides: tuple[str, ...]
@@ -23,13 +26,13 @@ class Study:
 
     name: str
     export: Path
-    jobs: list[Job]
+    jobs: list[JobSpec]
     minutes: dict[str, float] = field(default_factory=dict)  # a group's guessed wall time per job
 
-    def exported(self, job: Job) -> Path:
+    def exported(self, job: JobSpec) -> Path:
         return self.export / f"{job.name}.json"
 
-    def missing(self) -> list[Job]:
+    def missing(self) -> list[JobSpec]:
         return [job for job in self.jobs if not self.exported(job).is_file()]
 
 
@@ -53,7 +56,7 @@ def load_study(path: Path, root: Path | None = None) -> Study:
             raise ValueError(f"{path}: study key {key!r} is missing (expected name, export, groups)")
     root = Path(path).resolve().parent.parent if root is None else Path(root)
     common = [str(o) for o in spec.get("common", [])]
-    jobs: list[Job] = []
+    jobs: list[JobSpec] = []
     minutes: dict[str, float] = {}
     for group in spec["groups"]:
         if "minutes" in group:
@@ -68,7 +71,7 @@ def load_study(path: Path, root: Path | None = None) -> Study:
             values = dict(zip(keys, combo, strict=True))
             overrides = ([f"{k}={override_value(v)}" for k, v in values.items()] + common
                          + [str(o) for o in group.get("overrides", [])])
-            jobs.append(Job(_job_name(group["name"], values), tuple(overrides)))
+            jobs.append(JobSpec(_job_name(group["name"], values), tuple(overrides)))
     names = [j.name for j in jobs]
     doubled = sorted({n for n in names if names.count(n) > 1})
     if doubled:
