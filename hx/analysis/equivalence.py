@@ -6,7 +6,7 @@ A record is one JSON file under ``<exports>/equivalence/`` (``results/equivalenc
     {"format": 1, "commits": ["<40-hex a>", "<40-hex b>"], "cases": ["acrobot/ours", ...],
      "identical": true, "differences": [], "command": "...", "made": "<ISO date>"}
 
-The command that compares two commits and writes such a file is the study runner's; this module
+The command that compares two commits and writes such a file is ``python -m hx.run.equivalence``; this module
 only reads them. The rule (:func:`code_version`): the runs a claim compares must come from one clean
 commit, or, for every method m of them, from commits that the records with ``identical: true`` whose
 ``cases`` include ``"<env>/<m>"`` join into one class (the union of their commit pairs). A dirty tree
