@@ -34,6 +34,136 @@ from hx.sb3.logger import DEFAULT_EVERY, TrainLog
 from hx.store.tracking import Run
 
 
+class ExploreContinuous(Explore):
+    """``experiment=explore`` on a continuous env (``conf/family/continuous.yaml``): counted in env
+    steps, a random warm-up first. Its run explores (:func:`explore_continuous_env`, below) and logs
+    what the exploration left (:func:`save_exploration`)."""
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        cls.check_steps(cfg)
+
+    @classmethod
+    def env_steps(cls, cfg: DictConfig) -> int:
+        return int(cfg.experiment.steps)
+
+    @classmethod
+    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        """Pure exploration: explore for ``experiment.steps``, log the results; the final coverage."""
+        # videos_for renders a frame before seeding: a machine that cannot fails here, before any compute
+        videos = videos_for(cfg, mlflow_run, out_dir)
+        seed_everything(cfg.seed)
+        exp = cfg.experiment
+        found = explore_continuous_env(cfg, mlflow_run, steps=exp.steps, warmup_steps=exp.warmup_steps,
+                                       log_every=exp.log_every, resume=resume)
+        return save_exploration(found, cfg, mlflow_run, out_dir, videos)["coverage"]
+
+
+@dataclass
+class Exploration:
+    """What an exploration stage leaves: the policy, the buffer, the metric and its curves, and what
+    learned from the buffer (hx.models.artifact.learner_entries: saved as ``model.pt``)."""
+
+    policy: Any
+    buffer: TransitionBuffer
+    metric: BinCoverage
+    curves: Curves
+    steps: int
+    learners: dict = field(default_factory=dict)
+
+
+def explore_continuous_env(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, log_every: int,
+                           resume: Resume | None = None) -> Exploration:
+    """Explore a continuous env for ``steps``: build env, metric, model, reward and policy from the
+    config, act and record every transition (refitting when due) until the last step, close the env.
+
+    With ``resume``, the loop checkpoints at episode ends when due (hx's own loop, :func:`drive`, or
+    SB3's ``learn`` through hx.sb3.checkpoint_callback) and continues from the checkpoint it is given."""
+    # Setup: the env, its metric, the model and reward that learn from the buffer, the policy.
+    device = resolve_device(cfg.device)
+    env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
+    metric = build(cfg.env.metric)
+    obs_dim, act_dim = flat_dim(env.observation_space), flat_dim(env.action_space)
+
+    model = build(cfg.model, obs_dim=obs_dim, act_dim=act_dim, device=device) if is_set(cfg.model) else None
+    reward = None
+    if is_set(cfg.reward):
+        reward = build_with(cfg.reward, obs_dim=obs_dim, device=device)
+    train_log = TrainLog(mlflow_run, cfg.experiment.get("train_log_every", DEFAULT_EVERY))
+    policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
+                        model=model, reward=reward, device=device, train_log=train_log)
+    learners = learners_of(model, reward)
+
+    # The recorder sees every transition of the tapped env: buffer, refits, metric, logged curves.
+    buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
+    recorder = Recorder(buffer, metric, learners, on_refit=policy.update,
+                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, mlflow_run=mlflow_run,
+                        retrain_each_episode=policy.retrain_each_episode)
+    tapped = RecordTransitions(env, recorder)
+    # The loop: the policy's own (SB3's learn) or hx's.
+    try:
+        if policy.drives_env:
+            _policy_drives(tapped, policy, recorder, steps=steps, warmup_steps=warmup_steps, resume=resume)
+        else:
+            _hx_drives(env, tapped, policy, recorder, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed,
+                       resume=resume)
+    finally:
+        recorder.close()
+        env.close()
+    # End: what the exploration leaves.
+    entries = learner_entries(model, cfg.model, reward, cfg.reward,
+                              model_kwargs={"obs_dim": obs_dim, "act_dim": act_dim},
+                              reward_kwargs={"obs_dim": obs_dim})
+    return Exploration(policy, buffer, metric, recorder.curves, recorder.step, entries)
+
+
+def _policy_drives(tapped: gym.Env, policy, recorder: Recorder, *, steps: int, warmup_steps: int,
+                   resume: Resume | None) -> None:
+    """The policy's own loop (SB3's ``learn``) steps the env; it restores a resumed run's state."""
+    resumed = resume.saved if resume is not None and resume.resumed else None
+
+    def restore() -> None:  # the policy's loop calls it when resumed
+        assert resume is not None and resumed is not None
+        recorder.set_state(resumed["recorder"])
+        set_env_rng_state(tapped, resumed["env"])
+        resume.restore_rng()
+
+    policy.run(tapped, steps=steps, warmup_steps=warmup_steps,
+               checkpoint=None if resume is None else resume.checkpoints.at_boundary,
+               snapshot=lambda: {"recorder": recorder.get_state()}, resumed=resumed, restore=restore)
+
+
+def _hx_drives(env: gym.Env, tapped: gym.Env, policy, recorder: Recorder, *, steps: int, warmup_steps: int,
+               seed: int, resume: Resume | None) -> None:
+    """hx's loop (:func:`drive`) steps the env, checkpointing at episode ends when due; a diverged fit's
+    message names the state saved for it."""
+    start = 0
+    if resume is not None and resume.resumed:
+        recorder.set_state(resume.saved["recorder"])
+        policy.set_state(resume.saved["policy"])
+        env.reset()  # a fresh env must be reset once (untapped: nothing is recorded); the
+        # generators set below make the next reset the one the stopped run would have made
+        set_env_rng_state(tapped, resume.saved["env"])
+        resume.restore_rng()
+        start = recorder.step
+
+    def at_episode_end(step: int) -> None:
+        if resume is not None:
+            resume.checkpoints.at_boundary(step, lambda: {
+                "recorder": recorder.get_state(), "policy": policy.get_state(), "env": env_rng_state(tapped)})
+
+    try:
+        drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=seed, start=start,
+              at_episode_end=at_episode_end)
+    except Diverged as err:
+        if resume is not None:
+            saved = resume.checkpoints.save_failed(recorder.step, {
+                "recorder": recorder.get_state(), "policy": policy.get_state()})
+            err.args = (f"{err} (its state: {saved})",)
+        raise
+
+
 def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, start: int = 0,
           at_episode_end: Callable[[int], None] | None = None) -> None:
     """Step ``env`` for ``steps`` real steps: random actions first, then ``policy.act(obs)``.
@@ -51,98 +181,6 @@ def drive(env: gym.Env, policy, *, steps: int, warmup_steps: int, seed: int, sta
             if at_episode_end is not None and t + 1 < steps:
                 at_episode_end(t + 1)
             obs, _ = env.reset()
-
-
-def save_buffer(buffer: TransitionBuffer, path: Path) -> Path:
-    """The exploration buffer as ``.npz`` with arrays obs, act, next_obs (N, ...)."""
-    obs, act, next_obs = (t.cpu().numpy() for t in buffer.tensors())
-    np.savez_compressed(path, obs=obs, act=act, next_obs=next_obs)
-    return path
-
-
-@dataclass
-class Exploration:
-    """What an exploration stage leaves: the policy, the buffer, the metric and its curves, and what
-    learned from the buffer (hx.models.artifact.learner_entries: saved as ``model.pt``)."""
-
-    policy: Any
-    buffer: TransitionBuffer
-    metric: BinCoverage
-    curves: Curves
-    steps: int
-    learners: dict = field(default_factory=dict)
-
-
-def explore(cfg: DictConfig, mlflow_run: Run, *, steps: int, warmup_steps: int, log_every: int,
-            resume: Resume | None = None) -> Exploration:
-    """Build env, metric, model, reward and policy from the config and explore for ``steps``.
-
-    With ``resume``, the loop checkpoints at episode ends when due (hx's own loop, :func:`drive`, or
-    SB3's ``learn`` through hx.sb3.checkpoint_callback) and continues from the checkpoint it is given."""
-    device = resolve_device(cfg.device)
-    env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
-    metric = build(cfg.env.metric)
-    obs_dim, act_dim = flat_dim(env.observation_space), flat_dim(env.action_space)
-
-    model = build(cfg.model, obs_dim=obs_dim, act_dim=act_dim, device=device) if is_set(cfg.model) else None
-    reward = None
-    if is_set(cfg.reward):
-        reward = build_with(cfg.reward, obs_dim=obs_dim, device=device)
-    train_log = TrainLog(mlflow_run, cfg.experiment.get("train_log_every", DEFAULT_EVERY))
-    policy = build_with(cfg.policy, observation_space=env.observation_space, action_space=env.action_space,
-                        model=model, reward=reward, device=device, train_log=train_log)
-    learners = learners_of(model, reward)
-
-    buffer = TransitionBuffer(obs_dim, act_dim, device=device, capacity=steps)
-    recorder = Recorder(buffer, metric, learners, on_refit=policy.update,
-                        warmup_steps=warmup_steps, log_every=log_every, total_steps=steps, mlflow_run=mlflow_run,
-                        retrain_each_episode=policy.retrain_each_episode)
-    tapped = RecordTransitions(env, recorder)
-    try:
-        if policy.drives_env:  # the policy's own loop (SB3's learn) drives the env
-            resumed = resume.saved if resume is not None and resume.resumed else None
-
-            def restore() -> None:  # the policy's loop calls it when resumed
-                assert resume is not None and resumed is not None
-                recorder.set_state(resumed["recorder"])
-                set_env_rng_state(tapped, resumed["env"])
-                resume.restore_rng()
-
-            policy.run(tapped, steps=steps, warmup_steps=warmup_steps,
-                       checkpoint=None if resume is None else resume.checkpoints.at_boundary,
-                       snapshot=lambda: {"recorder": recorder.get_state()}, resumed=resumed, restore=restore)
-        else:
-            start = 0
-            if resume is not None and resume.resumed:
-                recorder.set_state(resume.saved["recorder"])
-                policy.set_state(resume.saved["policy"])
-                env.reset()  # a fresh env must be reset once (untapped: nothing is recorded); the
-                # generators set below make the next reset the one the stopped run would have made
-                set_env_rng_state(tapped, resume.saved["env"])
-                resume.restore_rng()
-                start = recorder.step
-
-            def at_episode_end(step: int) -> None:
-                if resume is not None:
-                    resume.checkpoints.at_boundary(step, lambda: {
-                        "recorder": recorder.get_state(), "policy": policy.get_state(), "env": env_rng_state(tapped)})
-
-            try:
-                drive(tapped, policy, steps=steps, warmup_steps=warmup_steps, seed=cfg.seed, start=start,
-                      at_episode_end=at_episode_end)
-            except Diverged as err:
-                if resume is not None:
-                    saved = resume.checkpoints.save_failed(recorder.step, {
-                        "recorder": recorder.get_state(), "policy": policy.get_state()})
-                    err.args = (f"{err} (its state: {saved})",)
-                raise
-    finally:
-        recorder.close()
-        env.close()
-    entries = learner_entries(model, cfg.model, reward, cfg.reward,
-                              model_kwargs={"obs_dim": obs_dim, "act_dim": act_dim},
-                              reward_kwargs={"obs_dim": obs_dim})
-    return Exploration(policy, buffer, metric, recorder.curves, recorder.step, entries)
 
 
 def save_exploration(found: Exploration, cfg: DictConfig, mlflow_run: Run, out_dir: Path,
@@ -185,29 +223,8 @@ def save_exploration(found: Exploration, cfg: DictConfig, mlflow_run: Run, out_d
     return final
 
 
-def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
-    """Pure exploration: explore for ``experiment.steps`` and log the results."""
-    videos = videos_for(cfg, mlflow_run, out_dir)  # renders a frame before seeding: a machine that cannot fails here
-    seed_everything(cfg.seed)
-    exp = cfg.experiment
-    found = explore(cfg, mlflow_run, steps=exp.steps, warmup_steps=exp.warmup_steps, log_every=exp.log_every,
-                    resume=resume)
-    return save_exploration(found, cfg, mlflow_run, out_dir, videos)["coverage"]
-
-
-class ExploreContinuous(Explore):
-    """``experiment=explore`` on a continuous env (``conf/family/continuous.yaml``): counted in env
-    steps, a random warm-up first (:func:`run`)."""
-
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        cls.check_steps(cfg)
-
-    @classmethod
-    def env_steps(cls, cfg: DictConfig) -> int:
-        return int(cfg.experiment.steps)
-
-    @classmethod
-    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
-        return run(cfg, mlflow_run, out_dir, resume)
+def save_buffer(buffer: TransitionBuffer, path: Path) -> Path:
+    """The exploration buffer as ``.npz`` with arrays obs, act, next_obs (N, ...)."""
+    obs, act, next_obs = (t.cpu().numpy() for t in buffer.tensors())
+    np.savez_compressed(path, obs=obs, act=act, next_obs=next_obs)
+    return path

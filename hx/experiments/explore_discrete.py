@@ -38,6 +38,55 @@ from hx.policies.model_table import all_inputs
 from hx.store.tracking import Run
 
 
+class ExploreDiscrete(Explore):
+    """``experiment=explore`` on a finite env (``conf/family/discrete.yaml``): counted in episodes,
+    it may stop once every transition is tried. The env must be a
+    :class:`~hx.envs.finite.FiniteEnv`; its episode length bounds the env steps."""
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        env_cls = env_class(cfg.env.id)
+        if not (isinstance(env_cls, type) and issubclass(env_cls, FiniteEnv)):
+            refuse("env.id", cfg.env.id, f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
+                   "be a finite env (a subclass of hx.envs.finite.FiniteEnv)")
+
+    @classmethod
+    def env_steps(cls, cfg: DictConfig) -> int:
+        return int(cfg.experiment.episodes) * finite_horizon(cfg.env)
+
+    @classmethod
+    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
+        """Build env, model, reward and policy from the config, explore (:func:`explore_finite_env`, below),
+        log the results; the headline coverage value."""
+        # Setup: the env, the model and reward that learn from the buffer, the policy that plans in them.
+        seed_everything(cfg.seed)
+        device = resolve_device(cfg.device)
+        env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
+        finite = finite_env(env)
+        obs_dim, n_actions = flat_dim(env.observation_space), n_actions_of(env)
+
+        model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
+        reward = build(cfg.reward) if is_set(cfg.reward) else None
+        observations = torch.as_tensor(finite.observations(), dtype=torch.float32, device=device)  # (S, do)
+        policy = build_with(cfg.policy, model=model, reward=reward, observations=observations,
+                            action_space=env.action_space)
+        if model is not None:  # every (state, action) input: the generator's prior_points=domain reads it
+            model.set_input_domain(*all_inputs(observations, one_hot_actions(n_actions, device=device)))
+        refits = Refits(TransitionBuffer(obs_dim, n_actions, device=device), learners_of(model, reward))
+
+        # The loop, then what it leaves: the curves, the figures, the trained model (model.pt).
+        exp = cfg.experiment
+        result = explore_finite_env(env, policy, refits, finite.coverage(), episodes=exp.episodes,
+                                    stop_when_complete=exp.stop_when_complete, seed=cfg.seed, mlflow_run=mlflow_run,
+                                    resume=resume)
+        env.close()
+        entries = learner_entries(model, cfg.model, reward, cfg.reward,
+                                  model_kwargs={"obs_dim": obs_dim, "act_dim": n_actions},
+                                  reward_kwargs={})
+        return save_finite_exploration(result, cfg, mlflow_run, out_dir, refits.buffer, entries)
+
+
 @dataclass
 class ExploreResult:
     """Per-episode values of the coverage metric and, when reached, the first complete episode."""
@@ -47,45 +96,8 @@ class ExploreResult:
     visits: np.ndarray | None = None  # (S, A) times each (state, action) pair was tried
 
 
-def _restore(resume: Resume, env: gym.Env, policy: FinitePolicy, refits: Refits,
-             coverage: FiniteCoverage) -> tuple[int, int, ExploreResult]:
-    """Set the loop's parts to the checkpoint's state; its last episode, its step and the result so far."""
-    saved = resume.saved
-    coverage.set_state(saved["coverage"])
-    refits.buffer.set_state(saved["buffer"])
-    refits.set_state(saved["refits"])
-    policy.set_state(saved["policy"])
-    result = ExploreResult(**saved["result"])
-    env.reset()  # a fresh env must be reset once; the generators below make this the next reset
-    set_env_rng_state(env, saved["env"])
-    resume.restore_rng()
-    return saved["episode"], saved["step"], result
-
-
-def _log_episode(episode: int, result: ExploreResult, coverage: FiniteCoverage, refits: Refits, mlflow_run: Run,
-                 bar: tqdm) -> None:
-    """An episode's coverage values into the result's curves, with the learners' losses into MLflow."""
-    values = coverage.values()
-    for name, value in values.items():
-        result.curves.setdefault(name, []).append(value)
-    losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
-    mlflow_run.log_metrics({**values, **losses}, step=episode)
-    headline, value = next(iter(values.items()))
-    bar.set_postfix(dict(sorted({"episode": episode, headline: f"{value:.3f}"}.items())))  # as keywords would
-
-
-def _after_step(refits: Refits, step: int, resume: Resume | None, state: Callable[[], dict]) -> None:
-    """Refit when due; a diverged fit's message names the state saved for it (with ``resume``)."""
-    try:
-        refits.after_step(step)
-    except Diverged as err:
-        if resume is not None:
-            err.args = (f"{err} (its state: {resume.checkpoints.save_failed(step, state())})",)
-        raise
-
-
-def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage: FiniteCoverage, *,
-                   episodes: int, stop_when_complete: bool, seed: int, mlflow_run: Run,
+def explore_finite_env(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage: FiniteCoverage, *,
+                       episodes: int, stop_when_complete: bool, seed: int, mlflow_run: Run,
                    resume: Resume | None = None) -> ExploreResult:
     """Act, store, refit, log: the exploration loop of a finite env.
 
@@ -135,27 +147,47 @@ def explore_finite(env: gym.Env, policy: FinitePolicy, refits: Refits, coverage:
     return result
 
 
-def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
-    """Build env, model, reward and policy from the config, explore, log the results."""
-    seed_everything(cfg.seed)
-    device = resolve_device(cfg.device)
-    env = gym.make(cfg.env.id, **env_kwargs(cfg.env))
-    finite = finite_env(env)
-    obs_dim, n_actions = flat_dim(env.observation_space), n_actions_of(env)
+def _restore(resume: Resume, env: gym.Env, policy: FinitePolicy, refits: Refits,
+             coverage: FiniteCoverage) -> tuple[int, int, ExploreResult]:
+    """Set the loop's parts to the checkpoint's state; its last episode, its step and the result so far."""
+    saved = resume.saved
+    coverage.set_state(saved["coverage"])
+    refits.buffer.set_state(saved["buffer"])
+    refits.set_state(saved["refits"])
+    policy.set_state(saved["policy"])
+    result = ExploreResult(**saved["result"])
+    env.reset()  # a fresh env must be reset once; the generators below make this the next reset
+    set_env_rng_state(env, saved["env"])
+    resume.restore_rng()
+    return saved["episode"], saved["step"], result
 
-    model = build(cfg.model, obs_dim=obs_dim, act_dim=n_actions, device=device) if is_set(cfg.model) else None
-    reward = build(cfg.reward) if is_set(cfg.reward) else None
-    observations = torch.as_tensor(finite.observations(), dtype=torch.float32, device=device)  # (S, do)
-    policy = build_with(cfg.policy, model=model, reward=reward, observations=observations,
-                        action_space=env.action_space)
-    if model is not None:  # every (state, action) input: the generator's prior_points=domain reads it
-        model.set_input_domain(*all_inputs(observations, one_hot_actions(n_actions, device=device)))
-    refits = Refits(TransitionBuffer(obs_dim, n_actions, device=device), learners_of(model, reward))
 
-    result = explore_finite(env, policy, refits, finite.coverage(), episodes=cfg.experiment.episodes,
-                            stop_when_complete=cfg.experiment.stop_when_complete, seed=cfg.seed, mlflow_run=mlflow_run,
-                            resume=resume)
-    env.close()
+def _after_step(refits: Refits, step: int, resume: Resume | None, state: Callable[[], dict]) -> None:
+    """Refit when due; a diverged fit's message names the state saved for it (with ``resume``)."""
+    try:
+        refits.after_step(step)
+    except Diverged as err:
+        if resume is not None:
+            err.args = (f"{err} (its state: {resume.checkpoints.save_failed(step, state())})",)
+        raise
+
+
+def _log_episode(episode: int, result: ExploreResult, coverage: FiniteCoverage, refits: Refits, mlflow_run: Run,
+                 bar: tqdm) -> None:
+    """An episode's coverage values into the result's curves, with the learners' losses into MLflow."""
+    values = coverage.values()
+    for name, value in values.items():
+        result.curves.setdefault(name, []).append(value)
+    losses = {f"{label}_loss": refits.losses.get(f"{label}_loss", float("nan")) for label in refits.learners}
+    mlflow_run.log_metrics({**values, **losses}, step=episode)
+    headline, value = next(iter(values.items()))
+    bar.set_postfix(dict(sorted({"episode": episode, headline: f"{value:.3f}"}.items())))  # as keywords would
+
+
+def save_finite_exploration(result: ExploreResult, cfg: DictConfig, mlflow_run: Run, out_dir: Path,
+                            buffer: TransitionBuffer, entries: dict) -> float:
+    """Log the final values (and the first complete episode), the coverage and visits figures and the
+    learners ``entries`` as ``model.pt``; the headline (first) metric's final value."""
     episodes = len(next(iter(result.curves.values())))
     final = {name: curve[-1] for name, curve in result.curves.items()}
     summary = {f"final_{name}": value for name, value in final.items()}
@@ -171,10 +203,7 @@ def run(cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None =
     for name, figure in figures.items():
         save_figure(figure, hx_dir(out_dir) / name)
         mlflow_run.log_artifact(hx_dir(out_dir) / name)
-    entries = learner_entries(model, cfg.model, reward, cfg.reward,
-                              model_kwargs={"obs_dim": obs_dim, "act_dim": n_actions},
-                              reward_kwargs={})
-    model_file = save_learners(hx_dir(out_dir) / MODEL_FILE, entries, refits.buffer.tensors())
+    model_file = save_learners(hx_dir(out_dir) / MODEL_FILE, entries, buffer.tensors())
     if model_file is not None:
         mlflow_run.log_artifact(model_file)
     full = (f"every transition tried by episode {result.episodes_to_full}" if result.episodes_to_full
@@ -194,23 +223,3 @@ def finite_horizon(env_cfg: DictConfig) -> int:
         env.close()
 
 
-class ExploreDiscrete(Explore):
-    """``experiment=explore`` on a finite env (``conf/family/discrete.yaml``): counted in episodes,
-    it may stop once every transition is tried (:func:`run`). The env must be a
-    :class:`~hx.envs.finite.FiniteEnv`; its episode length bounds the env steps."""
-
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        env_cls = env_class(cfg.env.id)
-        if not (isinstance(env_cls, type) and issubclass(env_cls, FiniteEnv)):
-            refuse("env.id", cfg.env.id, f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
-                   "be a finite env (a subclass of hx.envs.finite.FiniteEnv)")
-
-    @classmethod
-    def env_steps(cls, cfg: DictConfig) -> int:
-        return int(cfg.experiment.episodes) * finite_horizon(cfg.env)
-
-    @classmethod
-    def run(cls, cfg: DictConfig, mlflow_run: Run, out_dir: Path, resume: Resume | None = None) -> float:
-        return run(cfg, mlflow_run, out_dir, resume)
