@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from forked_cli import run_cli
 from hydra import compose, initialize_config_dir
 from store_template import seed_store
 
@@ -29,20 +28,17 @@ def compose_cfg():
 @pytest.fixture
 def hx_run(tmp_path):
     """hx_run(*overrides, multirun=False) runs the real `hx-run` into tmp_path/mlflow.db (a copied empty
-    store, tests/store_template.py, when the run must succeed; a refusal's test sees no store made)."""
+    store, tests/store_template.py, when the run must succeed; a refusal's test sees no store made), in a
+    process of its own forked off a server that imported its libraries once (tests/forked_cli.py)."""
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
 
     def _run(*overrides: str, multirun: bool = False, check: bool = True):
         if check and "dry_run=true" not in overrides:  # a run that must succeed opens the store anyway
             seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
-        args = [sys.executable, "-m", "hx.cli"]
-        if multirun:
-            args += ["-m", f"hydra.sweep.dir={tmp_path / 'multirun'}"]
-        else:
-            args += [f"hydra.run.dir={tmp_path / 'run'}"]
+        args = ["-m", f"hydra.sweep.dir={tmp_path / 'multirun'}"] if multirun else [f"hydra.run.dir={tmp_path / 'run'}"]
         args += [f"tracking.uri={uri}", *overrides]
         env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
-        proc = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        proc = run_cli(args, cwd=tmp_path, env=env, timeout=600)
         if check and proc.returncode != 0:
             raise AssertionError(f"hx-run failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
         return proc

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+from forked_cli import run_cli
 from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
@@ -40,8 +41,7 @@ def _env() -> dict:
 
 
 def _run(tmp: Path, run_dir: str, overrides: list[str], check: bool = True) -> subprocess.CompletedProcess:
-    proc = subprocess.run(_command(tmp, run_dir, overrides), cwd=tmp, env=_env(), capture_output=True,
-                          text=True, timeout=600)
+    proc = run_cli(_command(tmp, run_dir, overrides)[3:], cwd=tmp, env=_env(), timeout=600)
     if check and proc.returncode != 0:
         raise AssertionError(f"hx-run failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     return proc

@@ -14,6 +14,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from forked_cli import run_cli
 from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
@@ -33,8 +34,8 @@ def sweep(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("ablation")
     uri = f"sqlite:///{tmp / 'mlflow.db'}"
     seed_store(tmp / "mlflow.db")
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", "-m", *SWEEP, f"hydra.sweep.dir={tmp / 'sweep'}",
-                           f"tracking.uri={uri}"], cwd=tmp, env=_env(), capture_output=True, text=True, timeout=600)
+    proc = run_cli(["-m", *SWEEP, f"hydra.sweep.dir={tmp / 'sweep'}", f"tracking.uri={uri}"], cwd=tmp, env=_env(),
+                   timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     (parent,) = MlflowClient(uri).search_runs(["1"], "tags.`hx.sweep` = 'true'")
     return tmp, uri, parent.info.run_id, proc.stdout

@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 import torch
+from forked_cli import run_cli, run_module
 from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
@@ -21,15 +22,13 @@ def _hx_run(tmp, *args: str, run_dir: str = "run") -> subprocess.CompletedProces
     seed_store(tmp / "mlflow.db")  # every call here logs a run
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
     where = [f"hydra.sweep.dir={tmp / run_dir}"] if args and args[0] == "-m" else [f"hydra.run.dir={tmp / run_dir}"]
-    return subprocess.run([sys.executable, "-m", "hx.cli", *args, f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}",
-                           *where], cwd=tmp, env=env, capture_output=True, text=True, timeout=600)
+    return run_cli([*args, f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}", *where], cwd=tmp, env=env, timeout=600)
 
 
 def _report(tmp, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
-    return subprocess.run(
-        [sys.executable, "-m", "hx.analysis.report", *args, "--uri", f"sqlite:///{tmp / 'mlflow.db'}"], cwd=tmp,
-        env=env, capture_output=True, text=True, timeout=300)
+    return run_module("hx.analysis.report", [*args, "--uri", f"sqlite:///{tmp / 'mlflow.db'}"], cwd=tmp, env=env,
+                      timeout=300)
 
 
 def _hx_lines(text: str) -> list[str]:
