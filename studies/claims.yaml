@@ -1,7 +1,7 @@
 # The supplement's claims, each checked by hx from runs anyone can rebuild (docs/claims.md).
 #
-#   python -m hx.analysis.study run studies/claims.yaml --code COMMIT --seeds-first --only a2_acrobot   # 2 at a time
-#   python -m hx.analysis.study status studies/claims.yaml   # where each job stands, and the time left
+#   python -m hx.study run studies/claims.yaml --code COMMIT --seeds-first --only a2_acrobot   # 2 at a time
+#   python -m hx.study status studies/claims.yaml   # where each job stands, and the time left
 #   hx-report claims --page docs/claims.md                   # the verdicts, from the exports in results/
 #
 # The five-seed wave (issue 33): every series of every claim at 5 seeds (the chain at 10), all at one

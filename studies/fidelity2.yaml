@@ -1,6 +1,6 @@
 # Issue 22's re-measurement: the exploration agent as MAX trains it (policy/agent=max, every real
 # transition in the reactive updates), at scale=small, and one ablation row per new default.
-# Run: python -m hx.analysis.study run studies/fidelity2.yaml   (docs/results.md reads the exports)
+# Run: python -m hx.study run studies/fidelity2.yaml   (docs/results.md reads the exports)
 name: fidelity2
 export: results/fidelity2
 common: [scale=small]
