@@ -243,6 +243,12 @@ def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(t
     )
     client.log_metric(r.info.run_id, "coverage", 0.5, step=100)
     client.set_terminated(r.info.run_id)
+    # seed 0 ran only with a setting more: another protocol's run, not this job's
+    fair = client.create_run(exp, tags={"method": "max", "env": "acrobot", "seed": "0", "scale": "paper",
+                                        "overrides": "env=acrobot seed=0 method=max scale=paper "
+                                                     "policy/reward_norm=return_std tracking.uri=x"})
+    client.log_metric(fair.info.run_id, "coverage", 0.9, step=100)
+    client.set_terminated(fair.info.run_id)
     export_from_store(study, uri)
     assert [j.name for j in study.missing()] == ["g/acrobot-max-s0"]  # seed 1 came from the cluster's store
     assert read_export(study.exported(study.jobs[1])).final("coverage") == 0.5

@@ -3,9 +3,10 @@ work directory as each job finishes, or from a cluster's store, where the job's 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
-from hx.analysis.export import export_run
+from hx.analysis.export import PATH_OVERRIDES, export_run
 from hx.study.ledger import run_seconds
 from hx.study.state import store_uri
 from hx.study.study_file import JobSpec, Study
@@ -35,7 +36,9 @@ def reexport(study: Study, work: Path) -> list[JobSpec]:
 
 def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Path]:
     """Export the study's missing jobs from runs of a store (a cluster's sweeps): a FINISHED run is a
-    job's when it carries every one of the job's overrides; the newest such run is taken."""
+    job's when its overrides, less those that only say where its files, store and compute went
+    (hx.analysis.export.PATH_OVERRIDES), are exactly the job's - a run with one setting more (a fair
+    protocol's ``policy/reward_norm=return_std``) is another job's; the newest such run is taken."""
     from mlflow.tracking import MlflowClient
 
     from hx.analysis.store import find_runs
@@ -45,8 +48,13 @@ def export_from_store(study: Study, uri: str, experiment: str = "hx") -> list[Pa
     written = []
     for job in study.missing():
         for run in runs:
-            if set(job.overrides) <= set(run.data.tags.get("overrides", "").split()):
+            if _defining(run.data.tags.get("overrides", "").split()) == _defining(job.overrides):
                 export_run(client, run.info.run_id, study.exported(job), job=job.name, overrides=list(job.overrides))
                 written.append(study.exported(job))
                 break
     return written
+
+
+def _defining(overrides: Sequence[str]) -> set[str]:
+    """The overrides that make a job what it is: all but where it wrote and ran."""
+    return {o for o in overrides if not o.lstrip("+").startswith(PATH_OVERRIDES)}
