@@ -343,3 +343,15 @@ def test_the_same_job_at_another_commit_is_another_run_and_at_the_same_commit_co
     write("again", B)  # the same job and commit exported twice
     kept, dropped, _ = gather([tmp_path], None, "hx")
     assert sorted(r.identity["git_commit"] for r in kept) == [A, B] and dropped == 1
+
+
+def test_the_records_of_an_exports_directory_are_not_read_as_runs(tmp_path):
+    from hx.analysis.export import FORMAT, load_exports
+
+    exported = {"format": FORMAT, "job": "g/acrobot-ours-s0", "overrides": ["env=acrobot", "method=ours", "seed=0"],
+                "identity": {"env": "acrobot", "method": "ours", "seed": "0"}, "metrics": {"coverage": [[250, 0.5]]}}
+    (tmp_path / "g").mkdir()
+    (tmp_path / "g" / "acrobot-ours-s0.json").write_text(json.dumps(exported))
+    record(tmp_path, "both", [A, B], ["acrobot/ours"])
+    assert [r.job for r in load_exports(tmp_path)] == ["g/acrobot-ours-s0"]
+    assert len(load_records([tmp_path])) == 1

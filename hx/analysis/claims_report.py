@@ -17,8 +17,8 @@ from pathlib import Path
 from hx.analysis.claims import load_claims
 from hx.analysis.claims_figure import figure
 from hx.analysis.claims_page import figure_paths, page, table
-from hx.analysis.equivalence import is_record, load_records
-from hx.analysis.export import ExportedRun, dedupe, from_store, read_export
+from hx.analysis.equivalence import load_records
+from hx.analysis.export import ExportedRun, dedupe, from_store, load_exports
 from hx.analysis.verdicts import Verdict, check, correct
 
 
@@ -28,7 +28,7 @@ def gather(exports: list[Path], uri: str | None, experiment: str) -> tuple[list[
     words = []
     for directory in exports:
         if directory.is_dir():
-            found = [read_export(p) for p in sorted(directory.rglob("*.json")) if not is_record(p, directory)]
+            found = load_exports(directory)
             runs += found
             words.append(f"{len(found)} exported runs under `{directory}`")
     if uri:

@@ -21,10 +21,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from hx.analysis.export import ExportedRun
+from hx.analysis.export import RECORDS, ExportedRun
 
 FORMAT = 1
-DIRECTORY = "equivalence"  # under an exports directory: records, not runs
+DIRECTORY = RECORDS  # under an exports directory: records, not runs
 DIRTY = "-dirty"
 HEX40 = re.compile(r"[0-9a-f]{40}")
 CASE = re.compile(r"[^/\s]+/[^/\s]+")
@@ -99,11 +99,6 @@ def read_record(path: Path) -> Record:
 def load_records(exports: list[Path]) -> list[Record]:
     """Every record under ``<directory>/equivalence/`` of each exports directory, by path."""
     return [read_record(p) for d in exports for p in sorted((Path(d) / DIRECTORY).glob("*.json"))]
-
-
-def is_record(path: Path, exports: Path) -> bool:
-    """Whether ``path`` (a file under the exports directory ``exports``) is a record, not a run."""
-    return Path(path).relative_to(exports).parts[0] == DIRECTORY
 
 
 class _Classes:

@@ -109,9 +109,15 @@ def read_export(path: Path) -> ExportedRun:
                        run_s=data.get("run_s"))
 
 
+RECORDS = "equivalence"  # a folder of an exports directory that holds equivalence records, not runs
+
+
 def load_exports(directory: Path) -> list[ExportedRun]:
-    """Every exported run under ``directory`` (recursively), ordered by job name."""
-    return [read_export(p) for p in sorted(Path(directory).rglob("*.json"))]
+    """Every exported run under ``directory`` (recursively), ordered by job name; the equivalence
+    records of its ``equivalence/`` folder (hx.analysis.equivalence) are not runs and are left out."""
+    directory = Path(directory)
+    return [read_export(p) for p in sorted(directory.rglob("*.json"))
+            if p.relative_to(directory).parts[0] != RECORDS]
 
 
 # Overrides that say where a run's files, store and compute went, not what it measured.
