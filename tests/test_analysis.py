@@ -13,7 +13,6 @@ from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
 from hx.analysis.curves import coverage_curves, return_curves, save
 from hx.analysis.exploration import exploration
 from hx.analysis.report import main
-from hx.analysis.robust import stratified_ci
 from hx.store.tracking import Run, artifact_root, flatten
 
 SAC_V1 = {"name": "sac_v1", "learning_rate": 3e-4, "batch_size": 256, "alpha": 1.0, "hidden_sizes": [256, 256],
@@ -201,15 +200,16 @@ def test_table2_layout_published_values_and_z(filled, client):
     assert [r[0] for r in table.rows] == ["SAC v1", "exp"] and all(len(r) == 5 for r in table.rows)
     cell = table.cell("SAC v1", "ours (warm-up)")
     z = (110 - 10999) / 355
-    ci = stratified_ci([[100.0, 110.0, 120.0]])  # IQM of 3 seeds: their mean, with its bootstrap interval
-    assert 100 <= ci.low < 110 < ci.high <= 120
-    assert cell == f"110 +- 10 (n=3) | IQM 110 [{ci.low:.0f}, {ci.high:.0f}] vs 10999 +- 355: {z:+.2f} sd"
-    assert table.cell("SAC v1", "SAC") == f"40 (n=1) | IQM 40 (n=1) vs 7273 +- 537: {(40 - 7273) / 537:+.2f} sd"
+    # IQM of 3 seeds: their mean; its bootstrap interval would be the lowest to the highest seed, so none
+    assert cell == f"110 +- 10 (n=3) | IQM 110 (n=3, no interval) vs 10999 +- 355: {z:+.2f} sd"
+    assert table.cell("SAC v1", "SAC") == (f"40 (n=1) | IQM 40 (n=1, no interval) vs 7273 +- 537: "
+                                           f"{(40 - 7273) / 537:+.2f} sd")
     assert table.cell("exp", "SAC") == "no runs (paper 6902 +- 696)"
     records = {(r["row"], r["column"]): r for r in table.records}
     assert len(records) == 8
     assert records[("sac_v1", "ours (warm-up)")]["z"] == pytest.approx(z)
-    assert records[("sac_v1", "ours (warm-up)")]["iqm_ci_low"] == pytest.approx(ci.low)
+    assert records[("sac_v1", "ours (warm-up)")]["iqm"] == pytest.approx(110)
+    assert records[("sac_v1", "ours (warm-up)")]["iqm_ci_low"] == ""
     assert records[("exp", "SAC")]["n"] == 0 and records[("exp", "SAC")]["z"] == ""
     assert records[("exp", "ours (warm-up)")]["seeds"] == "0 1 2"
     text = table.text()
@@ -225,7 +225,7 @@ def test_chain_table_median_range_and_unfinished_seeds(filled, client):
     assert table.cell("random", "episodes to full coverage") == "not full; 0.51-0.64 at ep 30"
     assert table.cell("ours", "seeds") == "3"
     assert table.cell("random", "final transitions explored").startswith("0.583 +- ")
-    assert table.cell("random", "IQM [95% CI]").startswith("0.583 [")
+    assert table.cell("random", "IQM [95% CI]") == "0.583 (n=3, no interval)"
 
 
 def test_table1_from_runs_params_marks_no_runs(filled, client):
@@ -277,7 +277,8 @@ def test_hx_report_table2_writes_md_csv_png_and_logs_them_on_the_parent(filled, 
     out = tmp_path / "t2"
     assert main(["table2", "--uri", uri, "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "Table 2" in printed and "110 +- 10 (n=3) | IQM 110 [" in printed and "vs 10999 +- 355" in printed
+    assert "Table 2" in printed and "vs 10999 +- 355" in printed
+    assert "110 +- 10 (n=3) | IQM 110 (n=3, no interval)" in printed
     assert "no runs" in printed
     for name in ("table2.md", "table2.csv", "table2.png"):
         assert (out / name).is_file() and str(out / name) in printed

@@ -41,3 +41,15 @@ def test_performance_profile_counts_runs_above_each_threshold():
     assert profile.fraction.tolist() == pytest.approx([1.0, 0.75, 0.25, 0.0])
     assert profile.n == 4
     assert np.all(profile.low <= profile.fraction) and np.all(profile.fraction <= profile.high)
+
+
+def test_an_iqm_cell_gives_its_interval_only_from_five_seeds():
+    from hx.analysis.robust import MIN_SEEDS_FOR_INTERVAL, iqm_cell
+
+    four, five = [1.0, 2.0, 3.0, 4.0], [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert MIN_SEEDS_FOR_INTERVAL == 5
+    text, fields = iqm_cell([four])
+    assert text == "2.50 (n=4, no interval)" and fields["iqm_ci_low"] == "" and fields["iqm"] == 2.5
+    text, fields = iqm_cell([five])
+    ci = stratified_ci([five])
+    assert text == ci.format(2) and fields["iqm_ci_low"] == ci.low < 3 < ci.high == fields["iqm_ci_high"]

@@ -8,7 +8,7 @@ from statistics import median
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, summarize
-from hx.analysis.robust import Interval, stratified_ci
+from hx.analysis.robust import MIN_SEEDS_FOR_INTERVAL, iqm_cell
 from hx.analysis.table_format import Table, csv_float, method_sort_key, number_text
 
 
@@ -24,9 +24,10 @@ class ChainRow:
     finals: tuple[float, ...] = ()  # the same, per seed
 
     @property
-    def robust(self) -> Interval:
-        """IQM of final_transitions_explored over the seeds, with its bootstrap 95% interval."""
-        return stratified_ci([self.finals])
+    def robust(self) -> tuple[str, dict]:
+        """IQM of final_transitions_explored over the seeds as a cell and its CSV fields, with its
+        bootstrap 95% interval from MIN_SEEDS_FOR_INTERVAL seeds (hx.analysis.robust.iqm_cell)."""
+        return iqm_cell([self.finals], digits=3)
 
     @property
     def n(self) -> int:
@@ -74,11 +75,12 @@ def chain(runs: Sequence, source: str = "") -> Table:
     rows = chain_rows(chain_runs)
     left_out = len(chain_runs) - sum(r.n for r in rows)
     header = ["method", "seeds", "episodes to full coverage", "final transitions explored", "IQM [95% CI]"]
-    table_rows = [[r.method, str(r.n), r.format(), r.final.format(), r.robust.format()] for r in rows]
+    table_rows = [[r.method, str(r.n), r.format(), r.final.format(), r.robust[0]] for r in rows]
     notes = ["Episodes to full coverage: median [range] over the seeds that tried every (state, action) "
              "transition; seeds that never did are counted in k/n and shown by where they stopped.",
-             "Final transitions explored: mean +- sample std (ddof=1) over seeds; IQM with its stratified "
-             "bootstrap 95% interval over the same seeds (with 3 seeds the IQM is the mean)."]
+             "Final transitions explored: mean +- sample std (ddof=1) over seeds; IQM over the same seeds "
+             f"(below 4 seeds it is the mean), with its stratified bootstrap 95% interval from "
+             f"{MIN_SEEDS_FOR_INTERVAL} seeds: below that the interval is exactly the lowest to the highest seed."]
     if source:
         notes.append(f"From {source}.")
     if left_out:
@@ -90,6 +92,6 @@ def chain(runs: Sequence, source: str = "") -> Table:
                 "episodes_to_full_max": number_text(max(r.reached)) if r.reached else "",
                 "final_transitions_explored_mean": csv_float(r.final.mean),
                 "final_transitions_explored_std": csv_float(r.final.std),
-                "final_transitions_explored_iqm": csv_float(r.robust.point),
-                "iqm_ci_low": csv_float(r.robust.low), "iqm_ci_high": csv_float(r.robust.high)} for r in rows]
+                **{("final_transitions_explored_iqm" if k == "iqm" else k): csv_float(v) if v != "" else ""
+                   for k, v in r.robust[1].items()}} for r in rows]
     return Table("chain", "The chain: episodes to full coverage", header, table_rows, notes, records or None)

@@ -16,14 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from hx.analysis import settings
-from hx.analysis.aggregate import number_format, summarize
-from hx.analysis.robust import Profile, performance_profile, profile_figure, stratified_ci
+from hx.analysis.aggregate import summarize
+from hx.analysis.robust import MIN_SEEDS_FOR_INTERVAL, Profile, iqm_cell, performance_profile, profile_figure
 from hx.analysis.table_format import Table, method_sort_key
-
-# Below 5 seeds the percentile bootstrap's 95% interval of the IQM is exactly the lowest to the highest
-# seed: a resample whose middle half is all the lowest seed has probability 1/4 at n=2, 1/27 at n=3 and
-# 13/256 at n=4, each above the 2.5% tail (at n=5: 21/3125). It says nothing the per-seed values do not.
-MIN_SEEDS_FOR_INTERVAL = 5
 
 Key = tuple[str, str, settings.Setting]  # (env, method, setting)
 
@@ -100,17 +95,6 @@ def profile_plot(runs: Sequence, title: str = "Pure exploration: performance pro
                           xlabel="final coverage tau")
 
 
-def iqm(tasks: Sequence[Sequence[float]]) -> tuple[str, dict]:
-    """The IQM of the runs of ``tasks`` (per stratum, e.g. env, its runs' scores) as a cell, and its
-    CSV fields: with its stratified bootstrap 95% interval when every stratum has
-    MIN_SEEDS_FOR_INTERVAL runs, else the IQM alone (below 4 runs it is the mean)."""
-    robust = stratified_ci(tasks)
-    if tasks and min(len(t) for t in tasks) >= MIN_SEEDS_FOR_INTERVAL:
-        return robust.format(2), {"iqm": robust.point, "iqm_ci_low": robust.low, "iqm_ci_high": robust.high}
-    return f"{number_format(robust.point, 2)(robust.point)} (n={robust.n}, no interval)", {
-        "iqm": robust.point, "iqm_ci_low": "", "iqm_ci_high": ""}
-
-
 def _notes(ns: list[int], source: str, unfinished: int, pooled: dict[str, list[str]]) -> list[str]:
     notes = ["Count: the env's own final count (cells of 7, angle bins of 400, ...); mean +- sample std "
              "(ddof=1) over the seeds shown. A method's runs that differ in a setting (an override other "
@@ -143,11 +127,11 @@ def exploration(runs: Sequence, source: str = "", setting_keys: Sequence[str] | 
         assert key is not None  # _finished keeps only runs with one
         counts = [r.data.metrics[key] for r in rs]
         stats, coverage = summarize(counts), summarize(r.data.metrics["final_coverage"] for r in rs)
-        iqm_cell, iqm_fields = iqm([counts])
+        iqm_text, iqm_fields = iqm_cell([counts])
         seeds = ", ".join(f"s{_seed(r)}: {c:g}" for r, c in zip(rs, counts, strict=True))
         scales = ",".join(sorted({r.data.tags.get("scale", "?") for r in rs}))
         rows.append([env, method, *([setting.label or "-"] if labelled else []), key[len("final_"):], seeds,
-                     stats.format(2), iqm_cell, coverage.format(3), scales])
+                     stats.format(2), iqm_text, coverage.format(3), scales])
         records.append({"env": env, "method": method, "setting": setting.label, "metric": key, "n": stats.n,
                         "mean": stats.mean, "std": stats.std, **iqm_fields, "per_seed": seeds,
                         "coverage_mean": coverage.mean, "scale": scales})

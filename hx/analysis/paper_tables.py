@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize
-from hx.analysis.robust import Interval, stratified_ci
+from hx.analysis.robust import MIN_SEEDS_FOR_INTERVAL, iqm_cell
 from hx.analysis.table_format import Table, csv_float, number_text
 
 MARK = "*"
@@ -130,9 +130,10 @@ class Cell:
     values: tuple[float, ...] = ()
 
     @property
-    def robust(self) -> Interval:
-        """IQM over the seeds with its bootstrap 95% interval (hx.analysis.robust)."""
-        return stratified_ci([self.values])
+    def robust(self) -> tuple[str, dict]:
+        """IQM over the seeds as a cell and its CSV fields, with its bootstrap 95% interval from
+        MIN_SEEDS_FOR_INTERVAL seeds (hx.analysis.robust.iqm_cell)."""
+        return iqm_cell([self.values], digits=0)
 
     @property
     def z(self) -> float:
@@ -145,7 +146,7 @@ class Cell:
         pub = f"{self.published[0]:.0f} +- {self.published[1]:.0f}"
         if self.stats.n == 0:
             return f"no runs (paper {pub})"
-        return f"{self.stats.format(digits=0)} | IQM {self.robust.format(digits=0)} vs {pub}: {self.z:+.2f} sd"
+        return f"{self.stats.format(digits=0)} | IQM {self.robust[0]} vs {pub}: {self.z:+.2f} sd"
 
 
 def table2_cells(runs: Sequence, metric: str = "final_return") -> tuple[dict[tuple, Cell], list[str]]:
@@ -199,15 +200,15 @@ def table2(runs: Sequence, metric: str = "final_return", source: str = "") -> Ta
             records.append({
                 "row": agent, "column": column, "method": method, "warmup": warmup, "n": cell.stats.n,
                 "mean": csv_float(cell.stats.mean), "std": csv_float(cell.stats.std),
-                "iqm": csv_float(cell.robust.point), "iqm_ci_low": csv_float(cell.robust.low),
-                "iqm_ci_high": csv_float(cell.robust.high),
+                **{k: csv_float(v) if v != "" else "" for k, v in cell.robust[1].items()},
                 "paper_mean": cell.published[0], "paper_std": cell.published[1], "z": csv_float(cell.z),
                 "seeds": " ".join(cell.seeds),
             })
         rows.append(row)
     notes = [
-        f"Cells: hx's {metric}, mean +- sample std (ddof=1) over seeds (n) | IQM [bootstrap 95% CI] over "
-        "the same seeds, vs the published mean +- std; then (hx mean - published mean) / published std.",
+        f"Cells: hx's {metric}, mean +- sample std (ddof=1) over seeds (n) | IQM over the same seeds (its "
+        f"bootstrap 95% CI from {MIN_SEEDS_FOR_INTERVAL} seeds; below, the interval would be the lowest to the "
+        "highest seed), vs the published mean +- std; then (hx mean - published mean) / published std.",
         *(f"{label.split(' (')[0]}: {label}" for _, label in paper.TABLE2_ROWS),
         *([f"From {source}."] if source else []),
         *notes,

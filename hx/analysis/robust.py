@@ -139,3 +139,20 @@ def profile_figure(profiles: Mapping[str, Profile], title: str, xlabel: str = "n
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+# Below 5 seeds the percentile bootstrap's 95% interval of the IQM is exactly the lowest to the highest
+# seed: a resample whose middle half is all the lowest seed has probability 1/4 at n=2, 1/27 at n=3 and
+# 13/256 at n=4, each above the 2.5% tail (at n=5: 21/3125). It says nothing the per-seed values do not.
+MIN_SEEDS_FOR_INTERVAL = 5
+
+
+def iqm_cell(tasks: Sequence[Sequence[float]], digits: int = 2) -> tuple[str, dict]:
+    """The IQM of the runs of ``tasks`` (per stratum, e.g. env, its runs' scores) as a cell, and its
+    CSV fields: with its stratified bootstrap 95% interval when every stratum has
+    MIN_SEEDS_FOR_INTERVAL runs, else the IQM alone (below 4 runs it is the mean)."""
+    robust = stratified_ci(tasks)
+    if tasks and min(len(t) for t in tasks) >= MIN_SEEDS_FOR_INTERVAL:
+        return robust.format(digits), {"iqm": robust.point, "iqm_ci_low": robust.low, "iqm_ci_high": robust.high}
+    return f"{number_format(robust.point, digits)(robust.point)} (n={robust.n}, no interval)", {
+        "iqm": robust.point, "iqm_ci_low": "", "iqm_ci_high": ""}
