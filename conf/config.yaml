@@ -16,6 +16,7 @@ defaults:
   - scale: paper
   # Family-specific sizes of the scale preset (model sizes, fit schedule, steps): chosen, not picked.
   - optional scale_family: ${scale}_${family}
+  - paper: null         # one of the paper's sweeps (conf/paper/): hx-run -m paper=table1; after env and method, so its loop wins
   - override hydra/job_logging: hx   # hx's lines on the console and in <output dir>/<job>.log
   - _self_
 

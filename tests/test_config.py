@@ -240,7 +240,7 @@ def test_out_of_range_value_stops_hx_run_before_any_run(hx_run, tmp_path):
 def test_help_lists_every_group_and_its_options(hx_run):
     out = hx_run("--help").stdout
     conf = Path(config_dir())
-    for group in ("env", "method", "model", "reward", "policy", "experiment", "scale", "sac"):
+    for group in ("env", "method", "model", "reward", "policy", "experiment", "paper", "scale", "sac"):
         options = sorted(p.stem for p in (conf / group).glob("*.yaml"))
         assert f"{group}: {', '.join(options)}" in out
 

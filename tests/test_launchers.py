@@ -34,7 +34,7 @@ def test_the_slurm_preset_is_submitits_slurm_launcher():
 @pytest.mark.parametrize("launcher", ["submitit_local", "ray"])
 def test_a_two_job_slice_of_table2_runs_under_submitit_and_ray(hx_run, launcher):
     # Table 2's sweep with everything pinned but the task agent's SAC set: 2 transfer jobs.
-    hx_run("experiment=table2", f"hydra/launcher={launcher}", "scale=smoke", "method=ours", "transfer.warmup=true",
+    hx_run("paper=table2", f"hydra/launcher={launcher}", "scale=smoke", "method=ours", "transfer.warmup=true",
            "seed=0", multirun=True)
     client = MlflowClient(hx_run.uri)
     runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])

@@ -1,4 +1,4 @@
-"""experiment=lr_search: searches of the learning rates (Optuna studies), one per method, whose trials are
+"""paper=lr_search: searches of the learning rates (Optuna studies), one per method, whose trials are
 nested MLflow runs; a rerun resumes the searches; hx-report lr prints the best values (docs/tuning.md)."""
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from hx.tune.score import objective  # noqa: E402
 from hx.tune.space import parse_space  # noqa: E402
 
 # The chain at its smallest: one 19-step episode per job, the fastest model-based methods.
-SMALL = ("experiment=lr_search", "scale=smoke", "env=chain", "env.n_states=10", "experiment.episodes=1",
+SMALL = ("paper=lr_search", "scale=smoke", "env=chain", "env.n_states=10", "experiment.episodes=1",
          "method=disagreement,max")
 SEARCHES = ("lr_search-disagreement-smoke", "lr_search-max-smoke")
 
@@ -142,7 +142,7 @@ def test_a_key_is_searched_where_the_job_uses_it(method, env, searched):
     from hx import config_dir
 
     with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["experiment=lr_search", f"env={env}", f"method={method}",
+        cfg = compose(config_name="config", overrides=["paper=lr_search", f"env={env}", f"method={method}",
                                                        "scale=smoke"], return_hydra_config=True)
     assert cfg.hydra.sweeper.n_trials == 2 and cfg.hydra.sweeper.study_name == "lr_search-{study}-smoke"
     bounds = parse_space(OmegaConf.to_container(cfg.hydra.sweeper.search))

@@ -28,10 +28,10 @@ NOTEBOOKS = REPO / "analysis"
 CELL_TIMEOUT = 120  # seconds per cell
 PNG = b"\x89PNG\r\n\x1a\n"
 SWEEPS = {  # sweep name -> the hx-run -m overrides of its slice (4 runs each)
-    "chain": ["experiment=chain", "scale=smoke", "method=max,random", "seed=0,1"],
-    "extended_disagreement": ["experiment=extended_disagreement", "scale=smoke", "env=acrobot",
+    "chain": ["paper=chain", "scale=smoke", "method=max,random", "seed=0,1"],
+    "extended_disagreement": ["paper=extended_disagreement", "scale=smoke", "env=acrobot",
                               "method=ours,disagreement", "seed=0,1"],
-    "table2": ["experiment=table2", "scale=smoke", "method=ours,sac", "seed=0", "transfer.warmup=true,false",
+    "table2": ["paper=table2", "scale=smoke", "method=ours,sac", "seed=0", "transfer.warmup=true,false",
                "sac@transfer.agent=sac_v1"],
 }
 KERNEL = "hx-test-python"

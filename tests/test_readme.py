@@ -33,7 +33,7 @@ def _hx_run_overrides() -> list[list[str]]:
         if words[0].endswith("hx-run"):
             overrides = words[1:]
         elif words[0].startswith("launchers/") and words[0] != "launchers/rnd_psne.sh":
-            overrides = [f"experiment={Path(words[0]).stem}", *words[1:]]
+            overrides = [f"paper={Path(words[0]).stem}", *words[1:]]
         else:
             continue
         overrides = [o for o in overrides if not o.startswith("-") and o not in ("job", "hydra")]
@@ -44,13 +44,13 @@ def _hx_run_overrides() -> list[list[str]]:
 
 
 def _sweep_grid(overrides: list[str]) -> list[str]:
-    """The first job of an experiment=<sweep>'s own grid (hydra.sweeper.params), less what is overridden."""
+    """The first job of a paper=<sweep>'s own grid (hydra.sweeper.params), less what is overridden."""
     from omegaconf import OmegaConf
 
-    names = [o.split("=", 1)[1] for o in overrides if o.startswith("experiment=")]
+    names = [o.split("=", 1)[1] for o in overrides if o.startswith("paper=")]
     if not names:
         return []
-    params = OmegaConf.select(OmegaConf.load(CONF / "experiment" / f"{names[0]}.yaml"), "hydra.sweeper.params") or {}
+    params = OmegaConf.select(OmegaConf.load(CONF / "paper" / f"{names[0]}.yaml"), "hydra.sweeper.params") or {}
     given = {o.split("=", 1)[0] for o in overrides}
     return [f"{key}={str(value).split(',')[0]}" for key, value in params.items() if key not in given]
 
@@ -62,7 +62,8 @@ def test_readme_is_short_and_starts_with_the_two_commands():
 
 
 def test_config_groups_named_exist():
-    for group, value in re.findall(r"\b(env|method|model|reward|policy|experiment|scale|sac)=([a-z_0-9,]+)", README):
+    groups = "env|method|model|reward|policy|experiment|paper|scale|sac"
+    for group, value in re.findall(rf"\b({groups})=([a-z_0-9,]+)", README):
         for name in set(value.split(",")) - {"nope"}:  # method=nope: the README's example of bad input
             assert (CONF / group / f"{name}.yaml").exists(), f"README names {group}={name}"
     for name in re.findall(r"hydra/launcher=([a-z_]+)", README):

@@ -45,8 +45,8 @@ def test_hx_report_help_and_every_subcommands_help_exit_0(tmp_path):
 
 
 def test_a_sweep_preset_without_m_is_refused_with_the_command_that_runs_it(hx_run, tmp_path):
-    err = _refused(hx_run("experiment=chain", "scale=smoke", check=False))
-    assert "run the sweep with: hx-run -m " in err and err.rstrip().endswith("experiment=chain scale=smoke")
+    err = _refused(hx_run("paper=chain", "scale=smoke", check=False))
+    assert "run the sweep with: hx-run -m " in err and err.rstrip().endswith("paper=chain scale=smoke")
     assert not (tmp_path / "mlflow.db").exists()
 
 

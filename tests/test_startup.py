@@ -58,7 +58,8 @@ def _store(tmp_path: Path) -> list[str]:
     (("sed=3",), "did you mean seed=3?"),  # an unknown key: before Hydra composes
     (("method=ours_",), "did you mean method=ours?"),  # an unknown option
     (("env.n_states=1",), "env.n_states=1 is not allowed"),  # the env's own rules
-    (("experiment=chain",), "run the sweep with: hx-run -m"),  # a sweep preset without -m
+    (("paper=chain",), "run the sweep with: hx-run -m"),       # a sweep preset without -m
+    (("experiment=table1",), "run it with: hx-run -m paper=table1"),  # a preset's old name
 ])
 def test_a_refusal_of_a_plain_value_prints_before_torch_is_imported(tmp_path, overrides, message):
     code, loaded, said = probe(tmp_path, "env=chain", "scale=smoke", *overrides, *_store(tmp_path))

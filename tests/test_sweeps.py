@@ -15,7 +15,7 @@ SWEEPS = {"chain": 20, "table1": 30, "table2": 24, "extended_disagreement": 27, 
 
 def sweep_params(name: str) -> dict[str, list[str]]:
     with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[f"experiment={name}"], return_hydra_config=True)
+        cfg = compose(config_name="config", overrides=[f"paper={name}"], return_hydra_config=True)
     return {k: str(v).split(",") for k, v in cfg.hydra.sweeper.params.items()}
 
 
@@ -26,7 +26,7 @@ def test_every_job_of_a_sweep_composes_and_validates(compose_cfg, name, jobs):
     assert len(grid) == jobs
     seen = set()
     for job in grid:
-        cfg = compose_cfg([f"experiment={name}", "scale=smoke", *(f"{k}={v}" for k, v in job.items())])
+        cfg = compose_cfg([f"paper={name}", "scale=smoke", *(f"{k}={v}" for k, v in job.items())])
         validate(cfg)
         assert cfg.experiment.sweep == name  # the parent run's sweep name; the job's own values are counted below
         seen.add((cfg.env.name, cfg.method.name, cfg.experiment.name, str(cfg.get("transfer", {}).get("warmup")),
@@ -35,14 +35,14 @@ def test_every_job_of_a_sweep_composes_and_validates(compose_cfg, name, jobs):
 
 
 def test_table2_varies_the_task_agent_and_table1_keeps_each_methods_exploration_settings(compose_cfg):
-    v1 = compose_cfg(["experiment=table2", "env=halfcheetah", "method=ours", "sac@transfer.agent=sac_v1"])
-    exp = compose_cfg(["experiment=table2", "env=halfcheetah", "method=ours", "sac@transfer.agent=exp"])
+    v1 = compose_cfg(["paper=table2", "env=halfcheetah", "method=ours", "sac@transfer.agent=sac_v1"])
+    exp = compose_cfg(["paper=table2", "env=halfcheetah", "method=ours", "sac@transfer.agent=exp"])
     assert (v1.transfer.agent.learning_rate, v1.transfer.agent.batch_size, v1.transfer.agent.alpha,
             v1.transfer.agent.reward_scale) == (3e-4, 256, 1.0, 5.0)
     assert (exp.transfer.agent.learning_rate, exp.transfer.agent.batch_size, exp.transfer.agent.alpha,
             exp.transfer.agent.reward_scale) == (1e-3, 4096, 0.02, 1.0)
     for method, lr in (("ours", 1e-3), ("max", 1e-3), ("icm", 1e-3), ("sac", 3e-4)):
-        cfg = compose_cfg(["experiment=table1", "env=halfcheetah", f"method={method}"])
+        cfg = compose_cfg(["paper=table1", "env=halfcheetah", f"method={method}"])
         assert cfg.sac.learning_rate == lr and cfg.transfer.total_steps == 1_000_000
 
 

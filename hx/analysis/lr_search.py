@@ -1,5 +1,5 @@
 """``hx-report lr``: the best learning rates per method, from the searches (Optuna's studies) of
-``hx-run -m experiment=lr_search`` (docs/tuning.md).
+``hx-run -m paper=lr_search`` (docs/tuning.md).
 
 The storage is ``--storage``, else ``optuna.db`` beside the MLflow store (``--uri``, else
 ``$MLFLOW_TRACKING_URI``, else ``./mlflow.db``), as the sweep chose it. Every search the sweeper made
@@ -17,14 +17,14 @@ PUBLISHED = ("published: model lr 1e-4 [supp A.1] (MAX's code 1e-3; hx's chain 1
 
 
 def storage_url(args) -> str:
-    """The storage ``hx-run -m experiment=lr_search`` used for the store ``args.uri`` resolves to."""
+    """The storage ``hx-run -m paper=lr_search`` used for the store ``args.uri`` resolves to."""
     from hx.store.tracking import resolve_uri
     from hx.tune.storage import resolve_storage
 
     cwd = Path.cwd()
     url = resolve_storage(args.storage, resolve_uri(args.uri, cwd), cwd)
     if url.startswith("sqlite:///") and not Path(url[len("sqlite:///"):]).is_file():
-        raise NoRuns(f"no Optuna storage at {url} (no such file): run `hx-run -m experiment=lr_search` first, "
+        raise NoRuns(f"no Optuna storage at {url} (no such file): run `hx-run -m paper=lr_search` first, "
                      "or pass --storage (or --uri, the MLflow store it sits beside)")
     return url
 
@@ -50,7 +50,7 @@ def lr_table(url: str, names: list[str] | None = None):
             searches.append(search)
     if not searches:
         wanted = f"named {', '.join(names)} " if names else ""
-        raise NoRuns(f"no search {wanted}made by hx-run -m experiment=lr_search in {url}")
+        raise NoRuns(f"no search {wanted}made by hx-run -m paper=lr_search in {url}")
     labels = sorted({k for s in searches for k in s.user_attrs[SETTINGS_ATTR].get("labels", {})})
     keys = sorted({k for s in searches for t in s.get_trials(deepcopy=False) for k in t.params})
     header = ["search", *labels, "complete", "failed", "best objective", *keys, "trial", "MLflow run"]

@@ -5,11 +5,11 @@
     hx-report chain  [--parent RUN_ID]                  episodes to full coverage on the chain (+ curves)
     hx-report curves [--parent RUN_ID]                  coverage / return curves of one sweep
     hx-report explore [--parent RUN_ID] [--env ENV]     final count per env, method and setting (exploration)
-    hx-report lr [--search NAME] [--storage URL]        best learning rates per method (experiment=lr_search)
+    hx-report lr [--search NAME] [--storage URL]        best learning rates per method (paper=lr_search)
     hx-report claims [--exports DIR] [--page PATH]      the supplement's claims checked (studies/claims.yaml)
 
 Without ``--parent``, table2 and chain read the newest sweep of that name (``hx-run -m
-experiment=table2``), else every matching run in the store; curves reads the newest sweep of any name;
+paper=table2``), else every matching run in the store; curves reads the newest sweep of any name;
 explore reads every exploration run of the continuous envs (of ``--env`` only, if given).
 Every command counts one run per (method, env, seed, scale and every other override): a rerun's
 duplicate is dropped, and the table's notes say so; the notes name the scales of the runs counted,
@@ -187,7 +187,7 @@ def sweep_summary(
     uri: str, parent_id: str, sweep_name: str | None, out: Path, experiment: str = "hx", log: bool = True
 ) -> str | None:
     """The table ``hx-report`` prints for the sweep whose parent run is ``parent_id``: the sweep's own
-    (``experiment=chain`` -> ``hx-report chain``, table1, table2), else the first of chain, explore,
+    (``paper=chain`` -> ``hx-report chain``, table1, table2), else the first of chain, explore,
     table2, curves that finds runs it reads. Printed, written under ``out/<name>`` and (``log``) logged
     on the parent run under ``report/<name>``, as ``hx-report <name> --parent ID`` does; the command's
     name, or None when no table reads the sweep's runs."""

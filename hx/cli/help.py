@@ -10,7 +10,7 @@ from pathlib import Path
 from hx.cli.overrides import group_options
 
 #: The groups a user picks, in the order a command line usually names them.
-GROUPS = ("env", "method", "experiment", "scale", "model", "reward", "policy", "task_agent", "sac")
+GROUPS = ("env", "method", "experiment", "paper", "scale", "model", "reward", "policy", "task_agent", "sac")
 #: Groups hx chooses itself (env picks family, scale and family pick scale_family): not shown.
 INTERNAL = ("family", "scale_family", "hydra")
 WIDTH = 96
@@ -25,6 +25,7 @@ FOOTER = """\
 Inspect:
   hx-run --cfg job [overrides]              the composed config (add --resolve for its values)
   hx-run -m ... dry_run=true                a sweep's jobs and env steps; nothing runs
+  hx-run -m paper=table2 dry_run=true       the same for one of the paper's sweeps (group paper)
 Examples:
   hx-run                                    chain, method=disagreement, up to 30 episodes
   hx-run method=ours                        the paper's method (slower on a CPU)

@@ -63,7 +63,7 @@ def _run(cfg: DictConfig) -> float | None:
 
 
 def _check_not_a_sweep(job: Job) -> None:
-    """A sweep preset (``experiment=chain``: ``hydra.sweeper.params``) run without ``-m`` would
+    """A sweep preset (``paper=chain``: ``hydra.sweeper.params``) run without ``-m`` would
     silently run one job of it: refuse, with the command that runs the sweep."""
     import shlex
 

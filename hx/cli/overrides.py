@@ -13,6 +13,9 @@ from omegaconf import DictConfig, OmegaConf
 from hx.core.searchpath import file_entries, from_environment
 
 _ABSENT = object()
+#: Groups whose options moved to a group of their own: the paper's sweep presets were options of
+#: ``experiment`` and are the ``paper`` group's (``experiment=table1`` is now ``paper=table1``).
+MOVED_TO = {"experiment": "paper"}
 
 
 def _keys(node: DictConfig, prefix: str = "") -> list[str]:
@@ -42,6 +45,11 @@ def _unknown_option(name: str, values: list[str], confs: list[Path]) -> str | No
     for value in values:
         if value in options or value in ("null", "None"):
             continue
+        moved = MOVED_TO.get(name)
+        if moved is not None and value in group_options(moved, confs):
+            return (f"{name}={value} is not allowed: {value} is one of the paper's sweeps, which are the group "
+                    f"{moved!r} now, apart from the loops; run it with: hx-run -m {moved}={value} "
+                    f"({name}: {', '.join(options)}; {moved}: {', '.join(group_options(moved, confs))})")
         near = difflib.get_close_matches(value, options, n=1, cutoff=0.5)
         hint = f"did you mean {name}={near[0]}?" if near else "`hx-run --help` lists the options"
         return (f"{name}={value} is not allowed: {name} has no option {value!r}; {hint} "

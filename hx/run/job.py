@@ -11,8 +11,9 @@ from pathlib import Path
 from hx.core import searchpath as user_dirs
 from hx.core.paths import hx_dir
 
-#: Groups the run's name already says (env, experiment) or that name no option (its seed, its scale).
-NAMED_GROUPS = ("env", "method", "experiment", "scale")
+#: Groups the run's name already says (env, experiment) or that name no option (its seed, its scale),
+#: and the paper's sweep preset, which its parent run's name says.
+NAMED_GROUPS = ("env", "method", "experiment", "scale", "paper")
 
 
 def _only_hydras(path: Path) -> bool:
@@ -98,7 +99,8 @@ class Job:
             overrides=(*([recorded] if recorded else []), *hydra_cfg.overrides.task),
             sweep_dir=Path(hydra_cfg.sweep.dir) if multirun else None,
             number=int(hydra_cfg.job.num) if multirun else 0,
-            choices={k: v for k, v in hydra_cfg.runtime.choices.items() if not k.startswith("hydra")},
+            choices={k: v for k, v in hydra_cfg.runtime.choices.items()  # an unpicked paper=null is no choice
+                     if not k.startswith("hydra") and v is not None},
             sweep_params=tuple(hydra_cfg.sweeper.get("params") or {}),
             searchpath=searched,
         )

@@ -1,7 +1,7 @@
 """Tuning: searches (Optuna's studies) whose trials are hx jobs: what the supplement's learning-rate
 search searches and how it scores a trial (docs/tuning.md).
 
-``hx-run -m experiment=lr_search`` selects ``hydra/sweeper=hx_optuna``, the sweeper of
+``hx-run -m paper=lr_search`` selects ``hydra/sweeper=hx_optuna``, the sweeper of
 :mod:`hx.sweeper`, which runs one search per method; each trial samples the searched learning
 rates and launches one hx job per env (and seed) through the configured Hydra launcher. This package
 is what the sweeper and ``hx-report lr_search`` share:

@@ -1,9 +1,9 @@
 # @package _global_
 # Table 2 [supp]: {ours, SAC} x {warm-up, none} x the task agent's SAC set {sac_v1, exp}, 3 seeds,
 # HalfCheetah return after transfer.total_steps (1M in the paper).
-#   hx-run -m experiment=table2           (24 runs under one MLflow parent run)
+#   hx-run -m paper=table2           (24 runs under one MLflow parent run)
 defaults:
-  - transfer
+  - override /experiment: transfer   # the loop it sweeps (conf/experiment/)
   - _self_
 
 experiment:

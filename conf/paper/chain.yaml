@@ -1,8 +1,8 @@
 # @package _global_
 # The supplement's chain comparison as a sweep: ours, MAX, Disagreement and random, 5 seeds.
-#   hx-run -m experiment=chain            (20 runs under one MLflow parent run)
+#   hx-run -m paper=chain            (20 runs under one MLflow parent run)
 defaults:
-  - explore@experiment
+  - override /experiment: explore   # the loop it sweeps (conf/experiment/)
   - _self_
 
 experiment:

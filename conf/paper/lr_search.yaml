@@ -1,11 +1,11 @@
 # @package _global_
 # The supplement's learning-rate search [supp A.1]: an Optuna study per method of its learning rates across the exploration tasks.
 # docs/tuning.md: what is searched, the objective, the storage, resuming, clusters.
-#   hx-run -m experiment=lr_search                      (rerun the same command to resume the studies)
-#   hx-run -m experiment=lr_search scale=smoke          (2 trials per method, seconds per job)
+#   hx-run -m paper=lr_search                      (rerun the same command to resume the studies)
+#   hx-run -m paper=lr_search scale=smoke          (2 trials per method, seconds per job)
 #   hx-report lr                                        (the best values per method)
 defaults:
-  - explore@experiment
+  - override /experiment: explore   # the loop it sweeps (conf/experiment/)
   - override /hydra/sweeper: hx_optuna
   - _self_
 

@@ -1,8 +1,8 @@
 # @package _global_
 # Supplement A.3, Figure 2(b): pure exploration on Ant Maze, ours vs RND, 10k steps, 3 seeds.
-#   hx-run -m experiment=rnd_psne_antmaze      (6 runs)
+#   hx-run -m paper=rnd_psne_antmaze      (6 runs)
 defaults:
-  - explore@experiment
+  - override /experiment: explore   # the loop it sweeps (conf/experiment/)
   - _self_
 
 experiment:

@@ -1,9 +1,9 @@
 # @package _global_
 # Table 1 [supp]: every method with its Table 1 SAC settings (conf/method/*.yaml pick conf/sac/*),
 # transferred to HalfCheetah with and without warm-up, 3 seeds.
-#   hx-run -m experiment=table1           (30 runs under one MLflow parent run)
+#   hx-run -m paper=table1           (30 runs under one MLflow parent run)
 defaults:
-  - transfer
+  - override /experiment: transfer   # the loop it sweeps (conf/experiment/)
   - _self_
 
 experiment:

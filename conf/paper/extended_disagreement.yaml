@@ -2,9 +2,9 @@
 # The supplement's extended Disagreement comparison [supp A.2]: ours, Disagreement as an RL reward
 # (sac_imagination) and Disagreement optimized by differentiation (disagreement_diff), on Acrobot,
 # Ant Maze and the Hand block, 3 seeds.
-#   hx-run -m experiment=extended_disagreement      (27 runs under one MLflow parent run)
+#   hx-run -m paper=extended_disagreement      (27 runs under one MLflow parent run)
 defaults:
-  - explore@experiment
+  - override /experiment: explore   # the loop it sweeps (conf/experiment/)
   - _self_
 
 experiment:
