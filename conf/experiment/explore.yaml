@@ -1,5 +1,7 @@
 # Pure exploration: act with the policy, add to the buffer, refit the model every k steps, log coverage.
-# The class that checks, counts and runs it (hx.experiments.base): the env family's loop (conf/family/).
+# The class that checks, counts and runs it (hx.experiments.base) is the env family's loop, which
+# conf/family/<family>.yaml names in env.explore: ExploreDiscrete (explore_discrete.py) on finite envs,
+# ExploreContinuous (explore_continuous.py) on continuous ones (docs/architecture.md, "How an experiment runs").
 _target_: ${env.explore}
 name: explore
 # Discrete envs (the chain), counted in episodes:

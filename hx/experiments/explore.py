@@ -5,6 +5,7 @@ The experiment's class is the env family's (``env.explore``, set by ``conf/famil
 models' table, the chain and the grid) and :class:`hx.experiments.explore_continuous.ExploreContinuous`
 on continuous ones (env steps of an SB3-based policy). Both subclass :class:`Explore`, which holds
 what they share: the keys of ``conf/experiment/explore.yaml`` and the need for an exploration policy.
+docs/architecture.md ("How an experiment runs") tabulates family, loop class and file.
 """
 from __future__ import annotations
 
