@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TORCH  := torch==2.13.0
 
-.PHONY: install run test test-fast bench ui server lint clean check-install
+.PHONY: install run test test-fast bench ui ui-shot server lint clean check-install
 
 install: $(STAMP)
 
@@ -47,6 +47,15 @@ lint: install
 ui: install
 	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///$(CURDIR)/mlflow.db --host 127.0.0.1 --port 5000
+
+# docs/ui_grouped_by_method.png, the runs table of a smoke sweep grouped by method (docs/ui_shot.py: a
+# temporary store, `mlflow ui` on a free port, headless chromium). Installs the UI server and Debian's
+# chromium when they are missing (apt-get, as root or through sudo); a few minutes.
+ui-shot: install
+	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'
+	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] || sudo=sudo; $$sudo apt-get update -qq && \
+	    $$sudo apt-get install -y -qq chromium; }
+	PATH="$(CURDIR)/$(BIN):$$PATH" OMP_NUM_THREADS=1 $(BIN)/python docs/ui_shot.py $(ARGS)
 
 # MLflow on PostgreSQL with served artifacts (hx/store/server.py, docs/tracking.md); data in ./hx-server.
 # ARGS="--host 0.0.0.0 --port 5000" for a cluster's nodes. Prints the tracking.uri to pass to hx-run.
