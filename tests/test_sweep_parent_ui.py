@@ -66,14 +66,14 @@ def test_the_parent_charts_each_methods_mean_coverage_over_its_seeds(sweep):
 
 # ---- units: the name, and the groups on a store of hand-made runs ------------------------------------
 def test_a_presets_name_comes_first_its_grid_is_swept_and_where_files_go_is_left_out():
-    spec = read(["experiment=table1", "scale=smoke", "transfer.warmup=true", "hydra.sweep.dir=/x",
+    spec = read(["paper=table1", "scale=smoke", "transfer.warmup=true", "hydra.sweep.dir=/x",
                  "tracking.uri=sqlite:///a.db", "hydra/launcher=local"],
                 {"env": "halfcheetah", "method": "ours,max,disagreement,icm,sac", "transfer.warmup": "true,false",
                  "seed": "0,1,2"}, preset="table1")
     assert spec.name() == ("table1 env=halfcheetah method=ours,max,disagreement,icm,sac seed=0,1,2 scale=smoke "
                            "transfer.warmup=true")
     assert spec.params() == {"env": "halfcheetah", "method": "ours,max,disagreement,icm,sac", "seed": "0,1,2",
-                             "experiment": "table1", "scale": "smoke", "transfer.warmup": "true"}
+                             "paper": "table1", "scale": "smoke", "transfer.warmup": "true"}
     assert spec.group_keys() == ["method"]  # the typed transfer.warmup=true pinned the grid's key
 
 
@@ -130,3 +130,17 @@ def test_a_transfer_is_compared_by_its_evaluation_return_and_a_group_without_met
                                         "seed": "0", "overrides": "method=ours"}, parent_run_id=parent.run_id).end()
     curves = sweep_curves.log_on_parent(MlflowClient(uri), parent.run_id, "hx")
     assert [c.key for c in curves] == ["eval/return/sac"]
+
+
+def test_a_paper_presets_composed_config_names_its_parent_after_the_preset_and_its_grid():
+    from hydra import compose, initialize_config_dir
+
+    from hx import config_dir
+    from hx.run.sweep_spec import of_config, preset_name
+
+    with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["paper=table1", "scale=smoke"], return_hydra_config=True)
+    spec = of_config(cfg)
+    assert preset_name(cfg) == "table1" and spec.name().startswith("table1 ")
+    assert "paper=" not in spec.name() and "scale=smoke" in spec.name()
+    assert spec.params()["method"] == "ours,max,disagreement,icm,sac" and spec.group_keys()[0] == "method"

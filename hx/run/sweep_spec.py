@@ -1,13 +1,13 @@
 """What a sweep compares, read from its overrides: the name, params and grouping tag of its parent run.
 
-A sweep's overrides are the preset's grid (``hydra.sweeper.params``, e.g. ``experiment=table1``'s) and
+A sweep's overrides are the preset's grid (``hydra.sweeper.params``, e.g. ``paper=table1``'s) and
 the words typed after ``hx-run -m``, the typed ones winning for a key in both. A key with several
 values (``method=ours,disagreement``, ``seed=range(0,3)``) is *swept*; one with a single value is
 *fixed*. Where the sweep's files, store and compute go (hx.analysis.export.PATH_OVERRIDES:
 ``hydra.*``, ``tracking.*``, ...) is neither: it says nothing about what is compared.
 
 :func:`read` gives a :class:`SweepSpec`; its :meth:`~SweepSpec.name` is the parent run's name
-(``method=ours,disagreement env=acrobot seed=0,1``, the preset first: ``table1 method=...``), its
+(``method=ours,disagreement env=acrobot seed=0,1``; a preset first: ``paper=table1`` gives ``table1 ...``), its
 :meth:`~SweepSpec.params` the parent's params (a swept key's value list, a fixed key's value), and
 :meth:`~SweepSpec.group_keys` the swept keys other than the seed: what its jobs are compared by.
 """
@@ -56,7 +56,8 @@ class SweepSpec:
 
     def name(self) -> str:
         """``[preset ]k=v1,v2 k2=v ...``: every key in order, shortened to :data:`NAME_LIMIT`; a fixed
-        ``experiment=<preset>`` is the leading preset name; "sweep" when nothing was given."""
+        ``paper=<preset>`` (any fixed key whose value is the preset's name) is the leading name; "sweep"
+        when nothing was given."""
         words = [self.preset] if self.preset else []
         words += [f"{k}={_shown(v)}" for k, v in self.values.items() if not (k not in self.swept and
                                                                              v == [self.preset])]
