@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import time
 
 import pytest
+from forked_cli import run_module
 from omegaconf import OmegaConf
 
 optuna = pytest.importorskip("optuna")
@@ -28,8 +28,7 @@ SEARCHES = ("lr_search-disagreement-smoke", "lr_search-max-smoke")
 
 def hx(tmp_path, *args: str, module: str = "hx.cli") -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run([sys.executable, "-m", module, *args], cwd=tmp_path, env=env, capture_output=True,
-                          text=True, timeout=600)
+    proc = run_module(module, list(args), cwd=tmp_path, env=env, timeout=600)
     assert proc.returncode == 0, f"{module} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
     return proc
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import pytest
+from forked_cli import run_cli
 
 from hx.analysis.report import parser
 
@@ -213,8 +214,7 @@ def test_a_transfer_from_another_methods_exploration_is_refused(hx_run, tmp_path
 def _hx_here(tmp_path, *args: str) -> subprocess.CompletedProcess:
     """hx-run as a user types it, in an empty directory: Hydra's default outputs/ and multirun/."""
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
-    return subprocess.run([sys.executable, "-m", "hx.cli", *args], cwd=tmp_path, env=env, capture_output=True,
-                          text=True, timeout=300)
+    return run_cli(list(args), cwd=tmp_path, env=env, timeout=300)
 
 
 @pytest.mark.parametrize("typed, expected", [
