@@ -80,8 +80,11 @@ def _children(pid: int) -> list[int]:
 def _histories(uri: str) -> dict[str, dict]:
     """run name -> {run, metrics: {key: [(step, value), ...]}} of every run in the store."""
     client = MlflowClient(uri)
-    out = {}
-    for run in client.search_runs(client.get_experiment_by_name("hx").experiment_id):
+    out: dict[str, dict] = {}
+    experiment = client.get_experiment_by_name("hx")
+    if experiment is None:  # a store made (tests/store_template.py) in which no run was opened
+        return out
+    for run in client.search_runs(experiment.experiment_id):
         metrics = {}
         for key in run.data.metrics:
             history = client.get_metric_history(run.info.run_id, key)
