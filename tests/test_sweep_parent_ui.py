@@ -144,3 +144,15 @@ def test_a_paper_presets_composed_config_names_its_parent_after_the_preset_and_i
     assert preset_name(cfg) == "table1" and spec.name().startswith("table1 ")
     assert "paper=" not in spec.name() and "scale=smoke" in spec.name()
     assert spec.params()["method"] == "ours,max,disagreement,icm,sac" and spec.group_keys()[0] == "method"
+
+
+def test_curves_that_cannot_be_made_are_one_line_and_never_fail_the_sweep(tmp_path, capsys):
+    from hx.run.sweep_parent import print_curves
+
+    parent = Run(f"sqlite:///{tmp_path / 'mlflow.db'}", "hx", run_name="p", tags={"hx.sweep": "true"})
+    parent.experiment_id = "999"  # an experiment the store does not have: reading the jobs fails
+    capsys.readouterr()  # MLflow's own lines as it made the store
+    print_curves(parent)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("[hx] no per-group curves on the parent run: "), err
+    assert MlflowClient(parent.uri).get_run(parent.run_id).data.metrics == {}
