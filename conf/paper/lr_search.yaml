@@ -1,7 +1,7 @@
 # @package _global_
-# The supplement's learning-rate search [supp A.1]: an Optuna study per method of its learning rates across the exploration tasks.
+# The supplement's learning-rate search [supp A.1]: a search (an Optuna study) per method of its learning rates across the exploration tasks.
 # docs/tuning.md: what is searched, the objective, the storage, resuming, clusters.
-#   hx-run -m paper=lr_search                      (rerun the same command to resume the studies)
+#   hx-run -m paper=lr_search                      (rerun the same command to resume the searches)
 #   hx-run -m paper=lr_search scale=smoke          (2 trials per method, seconds per job)
 #   hx-report lr                                        (the best values per method)
 defaults:
@@ -16,7 +16,7 @@ experiment:
 hydra:
   sweeper:
     n_trials: ${oc.select:experiment.trials.${scale.name},20}
-    study_name: "lr_search-{study}-${scale.name}"
+    study_name: "lr_search-{search}-${scale.name}"
     # Bounds: a decade or more either side of the published values (the supplement gives none):
     # models 1e-4 [supp A.1] (MAX's code 1e-3), SAC 1e-3 (Table 1) and 3e-4 (SAC v1), RND 1e-4.
     # A key is searched for the jobs whose config sets `when` (default: the key).
