@@ -143,6 +143,6 @@ def test_a_key_is_searched_where_the_job_uses_it(method, env, searched):
     with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
         cfg = compose(config_name="config", overrides=["paper=lr_search", f"env={env}", f"method={method}",
                                                        "scale=smoke"], return_hydra_config=True)
-    assert cfg.hydra.sweeper.n_trials == 2 and cfg.hydra.sweeper.study_name == "lr_search-{study}-smoke"
+    assert cfg.hydra.sweeper.n_trials == 2 and cfg.hydra.sweeper.study_name == "lr_search-{search}-smoke"
     bounds = parse_space(OmegaConf.to_container(cfg.hydra.sweeper.search))
     assert {b.key for b in bounds if b.matters_for(cfg)} == searched

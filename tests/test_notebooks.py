@@ -176,7 +176,8 @@ def test_table2_notebook(run_notebook):
     rows = markdown_rows(text)
     assert rows[0] == ["task agent's SAC set", *(label for _, _, label in paper.TABLE2_COLUMNS)]  # 4 methods
     assert [r[0] for r in rows[1:]] == ["SAC v1", "exp"]
-    assert all("(n=1) \\| IQM " in cell and "(n=1) vs " in cell for cell in rows[1][1:])  # one seed per cell
+    # one seed per cell: its IQM is that seed, with no interval
+    assert all("(n=1) \\| IQM " in cell and "(n=1, no interval) vs " in cell for cell in rows[1][1:])
     assert all(cell.startswith("no runs (paper ") for cell in rows[2][1:])  # the slice has no exp runs
     assert "![" in text and "transfer.total_steps=" in text
     records = (out / "table2.csv").read_text().splitlines()
