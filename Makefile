@@ -43,10 +43,11 @@ lint: install
 	$(BIN)/ruff check hx benchmarks hydra_plugins tests
 	$(BIN)/mypy
 
-# The MLflow UI over the default store (sqlite:///<this directory>/mlflow.db), on loopback only.
+# The MLflow UI over the default store (sqlite:///<this directory>/mlflow.db), on loopback only, without
+# MLflow 3's server jobs (GenAI scorers, which hx has none of; they start ten huey worker processes).
 ui: install
 	$(BIN)/python -c "import mlflow.server" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[ui]'
-	$(BIN)/mlflow ui --backend-store-uri sqlite:///$(CURDIR)/mlflow.db --host 127.0.0.1 --port 5000
+	MLFLOW_SERVER_ENABLE_JOB_EXECUTION=false $(BIN)/mlflow ui --backend-store-uri sqlite:///$(CURDIR)/mlflow.db --host 127.0.0.1 --port 5000
 
 # docs/ui_grouped_by_method.png, the runs table of a smoke sweep grouped by method (docs/ui_shot.py: a
 # temporary store, `mlflow ui` on a free port, headless chromium). Installs the UI server and Debian's

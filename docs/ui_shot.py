@@ -81,7 +81,8 @@ def serve(uri: str, port: int, log: Path) -> subprocess.Popen:
     """``mlflow ui`` on 127.0.0.1:``port``, once it answers."""
     with log.open("w") as out:
         server = subprocess.Popen([_bin("mlflow"), "ui", "--backend-store-uri", uri, "--host", "127.0.0.1",
-                                   "--port", str(port)], stdout=out, stderr=subprocess.STDOUT)
+                                   "--port", str(port)], stdout=out, stderr=subprocess.STDOUT,
+                                  env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"})  # no huey workers
     deadline = time.time() + 180
     while time.time() < deadline:
         try:

@@ -136,6 +136,31 @@ def _new_run(url: str, name: str, tmp_path: Path) -> tracking.Run:
     return run
 
 
+def _descendants(pid: int) -> list[str]:
+    """The command lines of every process below ``pid`` (from /proc)."""
+    parents: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            parents.setdefault(int(stat.read_text().rsplit(")", 1)[1].split()[1]), []).append(int(stat.parent.name))
+        except (OSError, ValueError, IndexError):
+            continue
+    found, todo = [], list(parents.get(pid, []))
+    while todo:
+        child = todo.pop()
+        todo += parents.get(child, [])
+        try:
+            found.append(Path(f"/proc/{child}/cmdline").read_bytes().replace(b"\0", b" ").decode())
+        except OSError:
+            continue
+    return found
+
+
+def test_hx_server_starts_its_mlflow_server_without_the_job_workers(server):
+    below = _descendants(server.proc.pid)  # (PostgreSQL daemonizes: it is not below)
+    assert any("mlflow" in c and " server " in f"{c} " for c in below), below
+    assert not [c for c in below if "huey" in c], "MLflow's job workers were started: " + "; ".join(below)
+
+
 def test_a_run_survives_hx_server_stopped_and_started_again_mid_run(server, tmp_path):
     run = _new_run(server.url, "restart", tmp_path)
     assert server.stop() == 0

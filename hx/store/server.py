@@ -233,7 +233,9 @@ class MlflowServer:
         if self._hosts():
             cmd += ["--allowed-hosts", ",".join(self._hosts())]
         (self.data_dir / "artifacts").mkdir(parents=True, exist_ok=True)
-        env = {**os.environ, "MLFLOW_BACKEND_STORE_URI": backend_uri}  # = --backend-store-uri, kept out of `ps`
+        env = {**os.environ, "MLFLOW_BACKEND_STORE_URI": backend_uri,  # = --backend-store-uri, kept out of `ps`
+               # MLflow 3's server jobs (GenAI scorers; hx has none) start about ten huey worker processes
+               "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
         with open(self.log, "a") as log:
             self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                          cwd=self.data_dir, start_new_session=True, env=env)
