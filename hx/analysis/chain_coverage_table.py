@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from statistics import median
 
 from hx.analysis import paper
@@ -23,7 +24,7 @@ class ChainRow:
     final: Stats                    # final_transitions_explored over all seeds
     finals: tuple[float, ...] = ()  # the same, per seed
 
-    @property
+    @cached_property
     def robust(self) -> tuple[str, dict]:
         """IQM of final_transitions_explored over the seeds as a cell and its CSV fields, with its
         bootstrap 95% interval from MIN_SEEDS_FOR_INTERVAL seeds (hx.analysis.robust.iqm_cell)."""

@@ -13,6 +13,7 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 from hx.analysis import paper
 from hx.analysis.aggregate import Stats, as_bool, field, summarize
@@ -129,7 +130,7 @@ class Cell:
     seeds: tuple[str, ...]
     values: tuple[float, ...] = ()
 
-    @property
+    @cached_property
     def robust(self) -> tuple[str, dict]:
         """IQM over the seeds as a cell and its CSV fields, with its bootstrap 95% interval from
         MIN_SEEDS_FOR_INTERVAL seeds (hx.analysis.robust.iqm_cell)."""
