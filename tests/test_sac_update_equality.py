@@ -13,7 +13,9 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.policies import ContinuousCritic
 
+from hx.core.adam import EagerAdam
 from hx.sb3.batched_critic import BatchedCritic, BatchedCriticPolicy
+from hx.sb3.eager_sac import EagerSAC
 from hx.sb3.explore_sac import AgentTerms, ExploreSAC
 from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.sb3.sac_agent import SACSettings, make_sac, real_replay, save_agent
@@ -191,3 +193,14 @@ def test_the_batched_agent_saves_and_loads_as_an_sb3_model(tmp_path):
     resumed = built(ExploreSAC, policy_penalty=1e-3, grad_clip=5.0, batched_critics=True)
     load_agent_state(resumed, copy.deepcopy(agent_state(agent)))  # hx's checkpoint of the agent, as read from its file
     torch.testing.assert_close(after(resumed, 3), after(agent, 3), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("alpha", [0.02, "auto"])
+def test_hx_s_sac_with_its_own_adam_trains_as_sb3_s_sac_does(alpha):
+    """hx's SAC (hx.sb3.eager_sac: hx's Adam for the actor, the critics and a learned temperature)
+    against SB3's, bit for bit."""
+    sb3 = built(SAC, alpha)
+    mine = built(EagerSAC, alpha)
+    assert type(mine.critic.optimizer) is EagerAdam and type(sb3.critic.optimizer) is torch.optim.Adam
+    assert (mine.ent_coef_optimizer is None) == (alpha == 0.02)
+    torch.testing.assert_close(after(mine, 8), after(sb3, 8), rtol=0, atol=0)

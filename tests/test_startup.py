@@ -112,10 +112,12 @@ def test_a_report_of_a_missing_store_is_refused_without_mlflow(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_chain_run_that_never_compiles_does_not_import_dynamo(tmp_path):
+@pytest.mark.parametrize("run", [("env=chain", "method=ours", "experiment.episodes=1"),
+                                 ("env=acrobot", "method=ours", "experiment.steps=300")],  # SAC: hx's Adam
+                         ids=["chain", "acrobot"])
+def test_a_run_that_never_compiles_does_not_import_dynamo(tmp_path, run):
     seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
-    code, loaded, said = probe(tmp_path, "env=chain", "method=ours", "scale=smoke", "experiment.episodes=1",
-                               *_store(tmp_path))
+    code, loaded, said = probe(tmp_path, *run, "scale=smoke", *_store(tmp_path))
     assert code in (0, None), said
     assert "[hx] done in" in said
     assert "torch" in loaded and "torch._dynamo" not in loaded, loaded
@@ -195,3 +197,34 @@ def test_hx_s_adam_imports_no_dynamo_and_runs_the_step_hooks_once(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["no", "dynamo", "6", "6", "True"], proc.stdout
+
+
+def test_hx_s_sac_builds_trains_saves_and_loads_without_dynamo(tmp_path):
+    """hx's SAC (hx.sb3.eager_sac) with a learned temperature, in a fresh interpreter: its optimizers
+    are hx's Adam, and building, training, saving and loading it leave torch._dynamo unloaded."""
+    code = textwrap.dedent("""\
+        import sys
+        import numpy as np
+        from gymnasium import spaces
+        from hx.core.adam import EagerAdam
+        from hx.sb3.eager_sac import EagerSAC
+        from hx.sb3.imagination_env import ImaginationVecEnv
+        from hx.sb3.logger import sb3_logger
+        env = ImaginationVecEnv(spaces.Box(-1, 1, (3,), np.float32), spaces.Box(-1, 1, (2,), np.float32),
+                                n_actors=2, horizon=2)
+        agent = EagerSAC("MlpPolicy", env, ent_coef="auto_0.5", learning_starts=0, batch_size=8,
+                         policy_kwargs={"net_arch": [8]}, verbose=0)
+        agent.set_logger(sb3_logger(None))
+        agent.replay_buffer.add(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 2)), np.zeros(2),
+                                np.zeros(2), [{}, {}])
+        agent.train(gradient_steps=2, batch_size=2)
+        agent.save("agent.zip")
+        loaded = EagerSAC.load("agent.zip")
+        kinds = {type(o).__name__ for o in (agent.actor.optimizer, agent.critic.optimizer, agent.ent_coef_optimizer,
+                                           loaded.actor.optimizer, loaded.ent_coef_optimizer)}
+        trained = float(loaded.log_ent_coef) == float(agent.log_ent_coef) != float(np.log(0.5))
+        print(sorted(kinds), trained, "torch._dynamo" in sys.modules)
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["['EagerAdam']", "True", "False"], proc.stdout

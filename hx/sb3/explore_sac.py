@@ -44,6 +44,7 @@ from stable_baselines3.common.utils import polyak_update
 from hx.core.params import Flag, Num, OneOf, Rule, Settings
 from hx.sb3.actor_penalty import PENALTY_FORMS, GaussianHead, actor_penalty, gaussian_head, squashed_sample
 from hx.sb3.batched_critic import stacked_q
+from hx.sb3.eager_sac import EagerSAC
 from hx.sb3.sac_state import replay_of
 
 
@@ -138,8 +139,9 @@ def state_normalization(agent: SAC) -> tuple[torch.Tensor, torch.Tensor] | None:
 Params = tuple[list[torch.Tensor], list[torch.Tensor]]  # the actor's and the critics' parameters
 
 
-class ExploreSAC(SAC):
-    """SB3's SAC with MAX's actor penalty and gradient-value clipping (module docstring, 2 and 3).
+class ExploreSAC(EagerSAC):
+    """SB3's SAC (with hx's Adam: :class:`hx.sb3.eager_sac.EagerSAC`) plus MAX's actor penalty and
+    gradient-value clipping (module docstring, 2 and 3).
 
     Args:
         policy_penalty: weight of the actor penalty in the actor's loss.

@@ -22,6 +22,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
 from hx.sb3.batched_critic import BatchedCriticPolicy
+from hx.sb3.eager_sac import EagerSAC
 from hx.sb3.logger import MLflowOutputFormat, sb3_logger
 from hx.sb3.sac_state import replay_of
 
@@ -69,7 +70,7 @@ class SACSettings(Settings):
 
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,
-             train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1, cls: type[SAC] = SAC,
+             train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1, cls: type[SAC] = EagerSAC,
              normalized_states: bool = False, batched_critics: bool = False, log: MLflowOutputFormat | None = None,
              **extra) -> SAC:
     """An SB3 SAC (or subclass ``cls``, given ``extra`` arguments) on ``env`` with these settings,
@@ -145,7 +146,7 @@ def load_sac(path: str | Path, device: torch.device | str = "cpu") -> SAC:
     for old in added:
         sys.modules[old] = importlib.import_module(MOVED_MODULES[old])
     try:
-        return SAC.load(path, device=device)
+        return EagerSAC.load(path, device=device)
     finally:
         for old in added:
             del sys.modules[old]

@@ -5,10 +5,10 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium as gym
-from stable_baselines3 import SAC
 
 from hx.core.params import Declared, Rule, refuse
-from hx.sb3.sac_agent import SAC_FAMILIES, SAC_NEEDS
+from hx.sb3.eager_sac import EagerSAC
+from hx.sb3.sac_agent import SAC, SAC_FAMILIES, SAC_NEEDS
 
 if TYPE_CHECKING:
     from hx.rewards.base import IntrinsicReward
@@ -25,7 +25,7 @@ class TaskAgent(Declared):
 
     GROUP: ClassVar[str] = "task_agent"
     PARAMS: ClassVar[Mapping[str, Rule]] = {}
-    sac_class: ClassVar[type[SAC]] = SAC
+    sac_class: ClassVar[type[SAC]] = EagerSAC
     needs_reward: ClassVar[type | None] = None
 
     @classmethod

@@ -13,10 +13,10 @@ import copy
 
 import numpy as np
 import torch
-from stable_baselines3 import SAC
 from stable_baselines3.sac.policies import Actor
 
 from hx.core.params import Int, Num
+from hx.sb3.eager_sac import EagerSAC
 from hx.sb3.sac_state import replay_of
 from hx.task_agents.base import TaskAgent
 
@@ -25,7 +25,7 @@ PSNE_PARAMS = {"initial_std": Num(low=0), "target_distance": Num(low=0), "adapta
                "adapt_every": Int(1), "resample_every": Int(1), "distance_batch": Int(1)}
 
 
-class PSNESAC(SAC):
+class PSNESAC(EagerSAC):
     """SB3 SAC exploring with parameter-space noise on its actor.
 
     Args:
