@@ -32,8 +32,9 @@ _START_UP_VARIABLES = ("PYTHONPATH", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "PYTH
 
 _SERVER = r"""
 import json, os, runpy, signal, sys, traceback
-# What an hx-run job imports before it logs anything (third-party only).
-import numpy, torch, torch.optim, torch._dynamo, gymnasium, stable_baselines3, hydra, omegaconf, mlflow
+# What an hx-run job imports before it logs anything (third-party only; not torch._dynamo, which a
+# run that never compiles does not import either).
+import numpy, torch, torch.optim, gymnasium, stable_baselines3, hydra, omegaconf, mlflow
 import mlflow.store.tracking.sqlalchemy_store, alembic, sqlalchemy
 protocol_in, protocol_out = os.fdopen(int(sys.argv[1]), "r"), os.fdopen(int(sys.argv[2]), "w")
 protocol_out.write("ready\n"); protocol_out.flush()
