@@ -2,11 +2,10 @@
 before anything is started or logged; a help page of the options a user picks."""
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from forked_cli import run_cli
 
 from hx import config_dir
 from hx.cli.help import describe
@@ -66,8 +65,9 @@ def test_help_describes_each_option_in_one_line_and_hides_internal_groups(hx_run
 
 def test_cfg_job_points_to_resolve(tmp_path):
     def cfg(*flags):
-        return subprocess.run([sys.executable, "-m", "hx.cli", "--cfg", "job", *flags, "scale=smoke"], cwd=tmp_path,
-                              capture_output=True, text=True, timeout=300, check=True)
+        done = run_cli(["--cfg", "job", *flags, "scale=smoke"], tmp_path, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return done
 
     assert "add --resolve" in cfg().stderr
     assert "add --resolve" not in cfg("--resolve").stderr

@@ -11,6 +11,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from forked_cli import run_cli
 from mlflow.tracking import MlflowClient
 
 SEEDS = (0, 1, 2, 3)
@@ -21,8 +22,7 @@ SWEEP = ["-m", "hydra/launcher=local", "hydra.launcher.n_jobs=4", f"seed={','.jo
 
 def _sweep(tmp: Path, uri: str) -> None:
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", *SWEEP, f"hydra.sweep.dir={tmp / 'sweep'}",
-                           f"tracking.uri={uri}"], cwd=tmp, env=env, capture_output=True, text=True, timeout=900)
+    proc = run_cli([*SWEEP, f"hydra.sweep.dir={tmp / 'sweep'}", f"tracking.uri={uri}"], tmp, env, timeout=900)
     assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}"
 
 

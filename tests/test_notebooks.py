@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 import nbformat
 import pytest
+from forked_cli import run_cli
 from jupyter_client.kernelspec import KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
 from nbclient import NotebookClient
@@ -46,9 +46,8 @@ def sweeps(tmp_path_factory):
     parents = {}
     for name, overrides in SWEEPS.items():
         sweep_dir = tmp / "multirun" / name
-        proc = subprocess.run([sys.executable, "-m", "hx.cli", "-m", f"hydra.sweep.dir={sweep_dir}",
-                               f"tracking.uri={uri}", *overrides],
-                              cwd=tmp, env=env, capture_output=True, text=True, timeout=300)
+        proc = run_cli(["-m", f"hydra.sweep.dir={sweep_dir}", f"tracking.uri={uri}", *overrides], tmp, env,
+                       timeout=300)
         assert proc.returncode == 0, f"hx-run -m {' '.join(overrides)} failed:\n{proc.stdout}\n{proc.stderr}"
         parents[name] = (sweep_dir / "mlflow_parent_run_id").read_text().strip()
     return uri, parents

@@ -14,7 +14,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from forked_cli import run_cli
+from forked_cli import run_cli, run_module
 from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
@@ -42,8 +42,7 @@ def sweep(tmp_path_factory):
 
 
 def _report(tmp: Path, uri: str, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "hx.analysis.report", *args, "--uri", uri], cwd=tmp, env=_env(),
-                          capture_output=True, text=True, timeout=300)
+    return run_module("hx.analysis.report", [*args, "--uri", uri], tmp, _env(), timeout=300)
 
 
 def _rows(text: str) -> list[str]:

@@ -5,10 +5,9 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 
 import pytest
-from forked_cli import run_cli
+from forked_cli import run_cli, run_module
 
 from hx.analysis.report import parser
 
@@ -27,8 +26,7 @@ def _refused(proc, lines: int = 2) -> str:
 
 def _report(*args: str, cwd) -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
-    return subprocess.run([sys.executable, "-m", "hx.analysis.report", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120)
+    return run_module("hx.analysis.report", list(args), cwd, env, timeout=120)
 
 
 # ---- 1. small things -----------------------------------------------------------------------
@@ -254,8 +252,7 @@ def test_a_dry_run_creates_no_directory(tmp_path):
 # ---- 6. hx-watch ---------------------------------------------------------------------------
 def _watch(*args: str, cwd) -> subprocess.CompletedProcess:
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "OMP_NUM_THREADS": "1", "SDL_AUDIODRIVER": "dummy"}
-    return subprocess.run([sys.executable, "-m", "hx.cli.watch", *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=300)
+    return run_module("hx.cli.watch", list(args), cwd, env, timeout=300)
 
 
 def test_hx_watch_rolls_out_an_acrobot_exploration_policy_and_records_it(tmp_path):
