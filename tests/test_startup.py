@@ -76,14 +76,56 @@ def test_a_store_that_cannot_be_written_is_refused_without_torch_or_mlflow(tmp_p
     assert loaded == [], loaded
 
 
-def test_a_refusal_only_the_classes_make_imports_torch_but_not_the_store_nor_dynamo(tmp_path):
-    """policy=mcts cannot score reward=icm: the two classes' contracts, whose modules import torch;
-    MLflow's store, torch._dynamo and matplotlib stay out."""
-    code, loaded, said = probe(tmp_path, "env=chain", "method=icm", "scale=smoke", *_store(tmp_path))
+@pytest.mark.parametrize("overrides, message", [
+    (("env=chain", "method=icm"),  # a reward / policy mismatch: both classes' contracts
+     "method=icm cannot run on env=chain (it uses reward=icm): reward='icm' is not allowed: reward=icm needs the "
+     "observed next observation, and policy=mcts scores only imagined transitions, which lack one; use a reward of "
+     "the predictions alone (variance, jsd, jrd)."),
+    (("env=chain", "method=ours", "model.ensemble_size=1"),  # a model parameter against the reward's needs
+     "model.ensemble_size=1 is not allowed: reward=variance measures disagreement between members and needs at "
+     "least 2."),
+    (("env=acrobot", "method=ours", "model.prior_points=domain"),  # the model's own check of the env
+     "model.prior_points='domain' is not allowed: domain needs an env with a finite set of inputs (the chain), and "
+     "env=acrobot is continuous; use model.prior_points=none."),
+    (("env=chain", "method=sac"),  # a task agent on a discrete env
+     "method=sac cannot run on env=chain (it uses task_agent=sac): task_agent='sac' is not allowed: task_agent=sac "
+     "is an SB3 SAC and SB3's SAC needs continuous (Box) actions; env=chain has discrete actions."),
+    (("env=acrobot", "method=rnd_bonus", "reward=variance"),  # the reward a task agent needs
+     "reward='variance' is not allowed: task_agent=rnd_bonus adds the bonus of hx.rewards.rnd.RND, and "
+     "reward=variance is not one (method=rnd_bonus picks it)."),
+    (("env=acrobot", "method=random", "experiment=transfer"),  # a transfer-experiment rule
+     "method=random cannot run on env=acrobot (it uses policy=random): policy='random' is not allowed: "
+     "experiment=transfer needs an exploration policy with weights to transfer, and policy=random has none; use "
+     "experiment=explore for pure exploration, or method=sac for the baseline."),
+    (("env=acrobot", "method=ours", "experiment=transfer", "transfer.total_steps=10"),
+     "transfer.total_steps=10 is not allowed: expected more than the exploration (200) and warm-up (100) steps it "
+     "counts: none would be left to train."),
+    (("env=acrobot", "method=ours", "sac.batch_size=0"), "sac.batch_size=0 is not allowed: expected an integer >= 1."),
+    (("env=chain", "method=ours", "policy.iterations=0"),  # a policy parameter
+     "policy.iterations=0 is not allowed: expected an integer >= 1."),
+    (("env=acrobot", "method=ours", "policy.agent.penalty_form=x"),  # the exploration agent's terms
+     "policy.agent.penalty_form='x' is not allowed: expected max or pre_tanh."),
+    (("env=acrobot", "method=disagreement_diff", "reward=icm"),  # a policy's own check of the pairing
+     "reward='icm' is not allowed: policy=disagreement_diff ascends a reward of the predictions at (s, pi(s)); this "
+     "one needs the observed next state (use reward=variance or jrd)."),
+    (("env=acrobot", "method=ours", "reward=jsd"),  # a reward's env families
+     "reward='jsd' is not allowed: reward=jsd reads each member's outputs as logits over the finite next states, "
+     "but env=acrobot is a continuous env."),
+    (("env=chain", "method=ours", "model.fit.batch_size=0"), "model.fit.batch_size=0 is not allowed: expected an "
+                                                             "integer >= 1."),
+    (("env=acrobot", "method=ours", "experiment.train_log_every=0"),
+     "experiment.train_log_every=0 is not allowed: expected an integer >= 1."),
+], ids=["reward-policy", "members", "model-env", "task-agent-env", "task-agent-reward", "transfer-policy",
+        "transfer-budget", "sac", "policy-param", "agent-terms", "policy-pairing", "reward-family", "fit",
+        "train-log"])
+def test_a_refusal_the_classes_make_prints_before_torch_sb3_or_the_store(tmp_path, overrides, message):
+    """Each option's class is asked through its contract (hx.core.contracts), so a refusal of the
+    classes prints with neither torch, Stable-Baselines3, MLflow's store nor matplotlib loaded."""
+    code, loaded, said = probe(tmp_path, "scale=smoke", *overrides, *_store(tmp_path))
     assert code == 2, said
-    assert "method=icm cannot run on env=chain (it uses reward=icm)" in said, said
-    assert "torch" in loaded
-    assert not ({"torch._dynamo", "matplotlib"} | STORE) & set(loaded), loaded
+    assert message in said and "Traceback" not in said, said
+    assert loaded == [], f"{loaded} imported before the refusal:\n{said}"
+    assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run").exists()
 
 
 def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(tmp_path):

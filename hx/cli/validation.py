@@ -2,24 +2,29 @@
 compute starts, and fails with the key, the value and what is allowed.
 
 Two stages. :func:`check_values` applies the rules on plain values (the seed, the device, the
-checkpoint settings, the store, the env) and imports no option class: the modules of the option
-classes import torch (about 1.2 s of CPU), so a refusal there prints without it. :func:`check_classes`
-then asks each option's class (``_target_``) for its contract, which imports its module and torch.
+checkpoint settings, the store, the env) and asks no option class. :func:`check_classes` then asks
+each option's class (``_target_``) what it declares, through its contract: the class inherits it
+from a torch-free module of its group (``hx.rewards.contracts``: ``ICM(ICMContract, IntrinsicReward)``),
+which :func:`hx.core.contracts.contract_of` finds from the ``_target_`` string without importing the
+class's own module. The modules of the option classes import torch and Stable-Baselines3 (about
+1.2 s of CPU and more), so every refusal of either stage prints without them. A ``_target_`` that no
+contracts module registers (a user's class on PYTHONPATH) is imported and asked itself: its class
+inherits the group's base contract through the group's base class (``IntrinsicReward``, ``Policy``,
+``DynamicsModel``, ``TaskAgent``, ``Experiment``).
 """
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, ClassVar, TypeVar
+from typing import ClassVar, TypeVar
 
 from hydra.utils import get_class
 from omegaconf import DictConfig
 
 from hx.cli.overrides import group_options
 from hx.core.config import ConfigError, env_kwargs, is_set, values
+from hx.core.contracts import contract_of
 from hx.core.params import Declared, Int, Rule, refuse
-
-if TYPE_CHECKING:
-    from hx.rewards.base import IntrinsicReward
+from hx.rewards.contracts import RewardContract
 
 D = TypeVar("D", bound=Declared)
 
@@ -63,19 +68,19 @@ def check_values(cfg: DictConfig) -> None:
 
 
 def check_classes(cfg: DictConfig, overrides: Sequence[str] = ()) -> None:
-    """What each option's class declares: ``sac.*`` (:class:`hx.sb3.sac_agent.SACSettings`), the
+    """What each option's class declares: ``sac.*`` (:class:`hx.sb3.sac_settings.SACSettings`), the
     experiment's checks, the task agent, the policy, the model and the reward, and what each needs
-    of the others. Resolving a class imports its module, and with it torch."""
+    of the others. Each is asked through its contract (module docstring), so torch stays unimported
+    unless a ``_target_`` with no registered contract imports it."""
     from hx.experiments.base import Experiment
-    from hx.rewards.base import IntrinsicReward
-    from hx.sb3.sac_agent import SACSettings
+    from hx.sb3.sac_settings import SACSettings
 
     if cfg.get("sac") is not None:  # the sac group (Table 1's rows) by its own rules, named as the user sets it
         SACSettings.check_params(values(cfg.sac))
     try:
         experiment = _declared(cfg.experiment, "experiment", Experiment)
         reward = cfg.get("reward")
-        reward_cls = _declared(reward, "reward", IntrinsicReward) if reward is not None and is_set(reward) else None
+        reward_cls = _declared(reward, "reward", RewardContract) if reward is not None and is_set(reward) else None
         if experiment.uses_task_agent:  # first: what the task agent needs of the env is its own rule
             _check_task_agent(cfg, reward_cls)
         experiment.check(cfg)
@@ -125,9 +130,11 @@ def _check_env(cfg: DictConfig) -> None:
 
 
 def _declared(node: DictConfig, group: str, base: type[D]) -> type[D]:
-    """The class a group's ``_target_`` names; it must subclass the group's base class, which
-    declares the group's contract (hx.core.params.Declared)."""
-    cls = _importable(f"{group}._target_", str(node._target_))
+    """The contract of the class a group's ``_target_`` names (hx.core.contracts), or, where no
+    contracts module registers one, the class itself, imported; either must subclass the group's base
+    contract (hx.core.params.Declared)."""
+    target = str(node._target_)
+    cls = contract_of(target) or _importable(f"{group}._target_", target)
     if not (isinstance(cls, type) and issubclass(cls, base)):
         refuse(f"{group}._target_", node._target_, f"a class that declares its parameters (a subclass of "
                                                     f"hx's {group} base class)")
@@ -167,30 +174,30 @@ def _finds(package: str) -> bool:
     return find_spec(package) is not None
 
 
-def _check_policy(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
+def _check_policy(cfg: DictConfig, reward_cls: type[RewardContract] | None) -> None:
     """The policy's own declared contract: env family, model and reward it needs, its parameters."""
-    from hx.policies.base import Policy
+    from hx.policies.contracts import PolicyContract
 
     env, policy = cfg.env, cfg.policy
     name = policy.get("name")
     if not is_set(policy):  # policy=none: no exploration stage (checked with the experiment)
         return
-    cls = _declared(policy, "policy", Policy)
+    cls = _declared(policy, "policy", PolicyContract)
     params = values(policy)
     cls.check_choices(name, family=env.family, env=env.name, model=cfg.model.name if is_set(cfg.model) else None,
                       reward=cfg.reward.name if is_set(cfg.reward) else None, reward_cls=reward_cls, params=params)
     cls.check_params(params)  # the SAC settings too, where the policy declares them (NESTED)
 
 
-def _check_task_agent(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
-    """The task agent's own declared contract (hx.task_agents): env family, reward, parameters."""
-    from hx.task_agents.base import TaskAgent
+def _check_task_agent(cfg: DictConfig, reward_cls: type[RewardContract] | None) -> None:
+    """The task agent's own declared contract (hx.task_agents.contracts): env family, reward, parameters."""
+    from hx.task_agents.contracts import TaskAgentContract
 
     node = cfg.get("task_agent")
     if node is None or not is_set(node):
         refuse("task_agent", None if node is None else node.get("name"),
                f"expected one of {', '.join(group_options('task_agent'))}")
-    cls = _declared(node, "task_agent", TaskAgent)
+    cls = _declared(node, "task_agent", TaskAgentContract)
     reward = cfg.get("reward")
     cls.check_choices(node.get("name"), family=cfg.env.family, env=cfg.env.name,
                       reward=reward.get("name") if reward is not None else None,
@@ -198,9 +205,9 @@ def _check_task_agent(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None)
     cls.check_params(values(node))
 
 
-def _check_model_and_reward(cfg: DictConfig, reward_cls: type[IntrinsicReward] | None) -> None:
+def _check_model_and_reward(cfg: DictConfig, reward_cls: type[RewardContract] | None) -> None:
     """The model's parameters and env, and what the reward (its class resolved once, by validate) needs of it."""
-    from hx.models.base import DynamicsModel
+    from hx.models.contracts import ModelContract
 
     model, reward = cfg.model, cfg.reward
     if reward_cls is not None and reward_cls.needs_model and not is_set(model):
@@ -208,7 +215,7 @@ def _check_model_and_reward(cfg: DictConfig, reward_cls: type[IntrinsicReward] |
         refuse("reward", reward.name, f"this intrinsic reward reads a dynamics model's predictions; pick "
                                      f"model={models} (or a reward that needs none, such as reward=rnd)")
     if is_set(model):
-        model_cls = _declared(model, "model", DynamicsModel)  # type: ignore[type-abstract]  # an ABC, checked with issubclass
+        model_cls = _declared(model, "model", ModelContract)
         model_params = values(model)
         model_cls.check_params(model_params)
         model_cls.check_env(model_params, family=cfg.env.family, env=cfg.env.name)

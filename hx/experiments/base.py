@@ -2,7 +2,9 @@
 a job takes, the store run it reads, and its loop.
 
 ``conf/experiment/<name>.yaml`` names its class in ``_target_``; start-up validation, the dry run
-and the run lifecycle call these classmethods through it and never read ``experiment.name``.
+and the run lifecycle call these classmethods through it and never read ``experiment.name``. This
+module imports no torch: it is the base of the experiments' contracts (hx.experiments.contracts),
+which validation reads without importing the loops.
 A new experiment subclasses :class:`Experiment` and overrides what differs; ``run`` has no default.
 """
 from __future__ import annotations
@@ -42,15 +44,15 @@ class Experiment(Declared):
         """Raise :class:`hx.core.params.ConfigError` for what cannot work; before any compute. The
         diagnostics keys are declared by the classes that take them."""
         from hx.envs import env_class
-        from hx.experiments.video import Videos
-        from hx.sb3.logger import TrainLog
+        from hx.experiments.contracts import VideosContract
+        from hx.sb3.sac_settings import TrainLogContract
 
         exp = values(cfg.experiment)
         cls.check_params(exp)
-        TrainLog.check_params(exp)
-        Videos.check_params(exp)
+        TrainLogContract.check_params(exp)
+        VideosContract.check_params(exp)
         if exp.get("video"):
-            Videos.check_env(cfg.env.name, env_class(cfg.env.id))
+            VideosContract.check_env(cfg.env.name, env_class(cfg.env.id))
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

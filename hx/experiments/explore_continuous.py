@@ -26,7 +26,7 @@ from hx.core.rng_state import env_rng_state, set_env_rng_state
 from hx.core.utils import flat_dim, resolve_device, seed_everything
 from hx.envs.coverage import BinCoverage
 from hx.envs.wrappers import RecordTransitions
-from hx.experiments.explore import Explore
+from hx.experiments.contracts import ExploreContinuousContract
 from hx.experiments.recorder import Curves, Recorder, learners_of
 from hx.experiments.video import Videos, videos_for
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
@@ -34,15 +34,10 @@ from hx.sb3.logger import DEFAULT_EVERY, TrainLog
 from hx.store.tracking import Run
 
 
-class ExploreContinuous(Explore):
+class ExploreContinuous(ExploreContinuousContract):
     """``experiment=explore`` on a continuous env (``conf/family/continuous.yaml``): counted in env
     steps, a random warm-up first. Its run explores (:func:`explore_continuous_env`, below) and logs
     what the exploration left (:func:`save_exploration`)."""
-
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        cls.check_steps(cfg)
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

@@ -23,14 +23,12 @@ from hx.core.buffer import TransitionBuffer
 from hx.core.checkpoint import Resume
 from hx.core.config import build, build_with, env_kwargs, is_set
 from hx.core.nonfinite import Diverged
-from hx.core.params import refuse
 from hx.core.paths import hx_dir
 from hx.core.rng_state import env_rng_state, set_env_rng_state
 from hx.core.utils import flat_dim, resolve_device, seed_everything
-from hx.envs import env_class  # importing hx.envs registers the hx/ envs
-from hx.envs.finite import FiniteCoverage, FiniteEnv, episode_horizon, finite_env, one_hot_actions
+from hx.envs.finite import FiniteCoverage, episode_horizon, finite_env, one_hot_actions
 from hx.envs.finite import n_actions as n_actions_of
-from hx.experiments.explore import Explore
+from hx.experiments.contracts import ExploreDiscreteContract
 from hx.experiments.recorder import Refits, learners_of
 from hx.models.artifact import MODEL_FILE, learner_entries, save_learners
 from hx.policies.finite import FinitePolicy
@@ -38,18 +36,11 @@ from hx.policies.model_table import all_inputs
 from hx.store.tracking import Run
 
 
-class ExploreDiscrete(Explore):
+class ExploreDiscrete(ExploreDiscreteContract):
     """``experiment=explore`` on a finite env (``conf/family/discrete.yaml``): counted in episodes,
     it may stop once every transition is tried. The env must be a
-    :class:`~hx.envs.finite.FiniteEnv`; its episode length bounds the env steps."""
-
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        env_cls = env_class(cfg.env.id)
-        if not (isinstance(env_cls, type) and issubclass(env_cls, FiniteEnv)):
-            refuse("env.id", cfg.env.id, f"env={cfg.env.name} is a discrete env (family: discrete), so its class must "
-                   "be a finite env (a subclass of hx.envs.finite.FiniteEnv)")
+    :class:`~hx.envs.finite.FiniteEnv` (its contract's check,
+    :class:`hx.experiments.contracts.ExploreDiscreteContract`); its episode length bounds the env steps."""
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

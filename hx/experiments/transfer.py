@@ -14,9 +14,8 @@ steps; docs/diagnostics.md); with ``experiment.video``, an episode of each polic
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -25,12 +24,11 @@ from omegaconf import DictConfig
 
 import hx.envs  # noqa: F401  (registers hx/ envs)
 from hx.core.checkpoint import Resume
-from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set, values
-from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
+from hx.core.config import ConfigError, build, build_with, env_kwargs, is_set
 from hx.core.paths import hx_dir
 from hx.core.rng_state import set_env_rng_state
 from hx.core.utils import flat_dim, resolve_device, seed_everything
-from hx.experiments.base import Steps
+from hx.experiments.contracts import TransferContract
 from hx.experiments.explore_continuous import explore_continuous_env, save_exploration
 from hx.experiments.video import Videos, videos_for
 from hx.sb3.checkpoint_callback import LearnCheckpoints
@@ -44,55 +42,10 @@ from hx.sb3.warm_start import init_actor_from, roll_into_buffer
 from hx.store.tracking import Run
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds seed + 10000, + 10001, ...
-BUDGETS = ("total", "task")  # what transfer.total_steps counts: every env step, or the task stage's
-
-
-class TransferStage(Declared):
-    """The keys of ``transfer.*``, the task stage; ``transfer.agent`` is a SAC set (SACSettings)."""
-
-    GROUP = "transfer"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "total_steps": Int(1), "eval_every": Int(1), "eval_episodes": Int(1), "warmup_steps": Int(0),
-        "warmup": Flag(), "budget": OneOf(*BUDGETS)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": SACSettings}
-
-
-class Transfer(Steps):
+class Transfer(TransferContract):
     """``experiment=transfer`` [supp A.4]: explore (or reuse ``experiment.explore_run_id``), then
-    train the task agent (``task_agent``) on the env's reward from the exploration policy's actor."""
-
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"explore_run_id": AnyOf(OneOf(None), Text())}
-    reused_run_key = "experiment.explore_run_id"
-    reused_run_artifacts = ("policy.zip", "buffer.npz")
-    uses_task_agent = True
-
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        from hydra.utils import get_class
-
-        if is_set(cfg.policy):  # the env's actions: the task agent's own check (validation, before this)
-            policy = cfg.policy.get("name")
-            if not getattr(get_class(cfg.policy._target_), "transferable", False):
-                refuse("policy", policy, "experiment=transfer needs an "
-                                         "exploration policy with weights to transfer, and policy="
-                                         f"{policy} has none; use experiment=explore for pure exploration, "
-                                         "or method=sac for the baseline")
-            cls.check_steps(cfg)
-            cls.check_budget(cfg)
-        TransferStage.check_params(values(cfg.transfer))
-
-    @classmethod
-    def check_budget(cls, cfg: DictConfig) -> None:
-        """Refuse a ``transfer.total_steps`` that exploration and warm-up would use up, before either
-        runs (a reused exploration run's length is known only from its buffer: checked when read)."""
-        tr = cfg.transfer
-        explored = 0 if cfg.experiment.explore_run_id or tr.budget == "task" else int(cfg.experiment.steps)
-        warmed = int(tr.warmup_steps) if tr.warmup else 0
-        if int(tr.total_steps) - explored - warmed < 1:
-            refuse("transfer.total_steps", tr.total_steps,
-                   f"expected more than the exploration ({explored}) and warm-up ({warmed}) steps it counts: "
-                   "none would be left to train")
+    train the task agent (``task_agent``) on the env's reward from the exploration policy's actor.
+    Its keys' rules and checks are its contract's (:class:`hx.experiments.contracts.TransferContract`)."""
 
     @classmethod
     def env_steps(cls, cfg: DictConfig) -> int:

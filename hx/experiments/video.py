@@ -17,12 +17,10 @@ afterwards), so a run's metrics are the same with and without videos.
 """
 from __future__ import annotations
 
-import importlib.util
 import os
 import random
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from pathlib import Path
-from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -31,14 +29,11 @@ from omegaconf import DictConfig
 
 from hx.core.config import env_kwargs
 from hx.core.env_tree import envs_within
-from hx.core.params import Declared, Flag, Int, Rule, refuse
 from hx.core.paths import hx_dir
+from hx.experiments.contracts import MOVIEPY_HINT, VideosContract
 from hx.store.tracking import Run
 
 VIDEO_SEED_OFFSET = 20_000  # the recorded episodes reset with seed + 20000
-MOVIEPY_HINT = (
-    "pip install 'hx[video]' (moviepy, which gymnasium's RecordVideo encodes with; `make install` includes it)"
-)
 
 
 def offscreen() -> None:
@@ -50,7 +45,7 @@ def offscreen() -> None:
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 
-class Videos(Declared):
+class Videos(VideosContract):
     """Records one episode of a policy per call of :meth:`record` and logs it under ``video/``.
 
     Args:
@@ -60,22 +55,6 @@ class Videos(Declared):
         mlflow_run: the job's MLflow run.
         seed: the run's seed (episodes reset with ``seed + 20000``).
     """
-
-    GROUP = "experiment"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"video": Flag(), "video_length": Int(0)}
-
-    @classmethod
-    def check_env(cls, env: str, env_cls: type | None) -> None:
-        """Refuse ``experiment.video=true`` on an env that cannot render images, or without moviepy."""
-        modes = list(getattr(env_cls, "metadata", {}).get("render_modes", []))
-        if "rgb_array" not in modes:
-            refuse("experiment.video", True, f"env={env} cannot render images (its render modes: {modes or 'none'}); "
-                   "videos need an env that renders rgb_array: acrobot (the base install "
-                   "renders it), or halfcheetah, antmaze, hand_block (with their "
-                   "extras); or experiment.video=false")
-        if importlib.util.find_spec("moviepy") is None:
-            refuse("experiment.video", True,
-                   f"recording needs the Python package moviepy, which is not installed: {MOVIEPY_HINT}")
 
     def __init__(
         self, make_env: Callable[..., gym.Env], *, video_length: int, folder: Path, mlflow_run: Run, seed: int

@@ -3,24 +3,20 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from typing import ClassVar
 
 import torch
 from torch import nn
 
-from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, Sizes
 from hx.core.utils import make_adam, resolve_device
+from hx.models.contracts import ModelContract
 from hx.models.fitted_state import FittedState
-from hx.models.layers import ACTIVATIONS, INITS
 from hx.models.minibatch_indices import IndexSampler
 from hx.models.normalizer import Standardizer
 from hx.models.sampled_models import SampledModels
 from hx.models.schedule import FitSchedule, Refitted
 
-TARGETS = ("delta", "next_state")
 
-
-class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
+class DynamicsModel(ModelContract, FittedState, Refitted, nn.Module, ABC):
     """Base of the dynamics models: E functions of ``(s, a)`` predicting the next state.
 
     The networks see normalized ``cat(s, a)`` and predict the normalized target: the state delta
@@ -49,19 +45,7 @@ class DynamicsModel(Declared, FittedState, Refitted, nn.Module, ABC):
         device: ``"cpu"``, ``"cuda"``, ``"auto"``, ...
     """
 
-    probabilistic: bool = False
-    GROUP = "model"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "obs_dim": Int(1), "act_dim": Int(0), "ensemble_size": Int(1), "hidden_sizes": Sizes(),
-        "activation": OneOf(*ACTIVATIONS), "target": OneOf(*TARGETS), "normalize": Flag(),
-        "lr": Num(low=0), "weight_decay": Num(low=0, closed=True), "decoupled_weight_decay": Flag(),
-        "grad_clip": Num(low=0, optional=True), "init": OneOf(*INITS)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"fit": FitSchedule}  # model.fit.*: the refit schedule's own rules
-
-    @classmethod
-    def check_env(cls, params: Mapping, *, family: str, env: str) -> None:
-        """Raise :class:`hx.core.params.ConfigError` when these parameters cannot work on the env
-        (``family`` ``"discrete"`` or ``"continuous"``); by default every env is fine."""
+    # What it declares (probabilistic, PARAMS, NESTED, check_env) is its contract: hx.models.contracts.
 
     def __init__(self, *, obs_dim: int, act_dim: int, ensemble_size: int,
                  hidden_sizes: Sequence[int], activation: str = "relu", target: str = "delta",

@@ -4,6 +4,7 @@ from __future__ import annotations
 import torch
 
 from hx.models.base import DynamicsModel
+from hx.models.contracts import EnsembleContract
 from hx.models.layers import ensemble_forward, init_layers_, layer_dims, make_ensemble_params
 from hx.models.sampled_models import SampledModels
 
@@ -11,7 +12,7 @@ from hx.models.sampled_models import SampledModels
 class StaticEnsemble(DynamicsModel):
     """E members with their own weights ``(E, in, out)``; each member its own minibatch stream.
 
-    Subclasses set ``probabilistic`` (output 2*d wide) and define :meth:`loss`.
+    Subclasses declare ``probabilistic`` in their contract (output 2*d wide) and define :meth:`loss`.
     """
 
     def __init__(self, **kwargs):
@@ -58,14 +59,12 @@ class StaticEnsemble(DynamicsModel):
         return {k: v.detach() for k, v in losses.items()}
 
 
-class Ensemble(StaticEnsemble):
+class Ensemble(EnsembleContract, StaticEnsemble):
     """E deterministic MLPs trained on the mean squared error (MAX / Disagreement / ICM's model).
 
     Paper settings: chain E=5, 4 x 256 tanh; continuous E=32, 4 x 512 ReLU [supp].
     Arguments: those of :class:`~hx.models.base.DynamicsModel`.
     """
-
-    probabilistic = False
 
     def loss(self, out: torch.Tensor, y: torch.Tensor) -> dict[str, torch.Tensor]:
         """MSE, averaged over members, batch and dimensions."""

@@ -8,14 +8,13 @@ options (docs/generator_authors.md) composed by ``model=generator_authors``.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from typing import ClassVar
+from collections.abc import Sequence
 
 import torch
 from torch import nn
 
-from hx.core.params import Flag, Int, Num, OneOf, Rule, Sizes, refuse
 from hx.models.base import DynamicsModel
+from hx.models.contracts import GeneratorContract
 from hx.models.generator_steps import SVGDSteps
 from hx.models.layers import (
     ensemble_forward,
@@ -26,7 +25,6 @@ from hx.models.layers import (
     make_ensemble_params,
 )
 from hx.models.sampled_models import SampledModels
-from hx.models.svgd import BANDWIDTHS, KERNELS
 
 # Defaults of the SVGD balance [ours], measured on the 1-D gap toy of tests/test_models.py
 # (x in [-2,-1] U [1,2], y = sin x, target net 1-64-64-1 ReLU, m=16, batch 64, lr 3e-3, 500 steps,
@@ -37,17 +35,10 @@ from hx.models.svgd import BANDWIDTHS, KERNELS
 # alpha/beta in normalized units on the toy, more with more output dims and more models).
 DEFAULT_REPULSION = 3e-2
 DEFAULT_LIKELIHOOD_SCALE = 1.0
-PRIOR_POINTS = ("none", "domain")
-SVGD_VARIANTS = ("amortized", "functional", "paired", "paired_repel")
 PAIRED = ("paired", "paired_repel")  # the variants of the authors' two-draw step, one minibatch per model
-Z_SHARING = ("per_layer", "shared")
-GENERATOR_ACTIVATIONS = ("relu", "leaky_relu")
-GENERATOR_INITS = ("torch", "orthogonal")
-MEASUREMENTS = ("box", "domain")
-LIKELIHOODS = ("minibatch", "domain")
 
 
-class Generator(SVGDSteps, DynamicsModel):
+class Generator(GeneratorContract, SVGDSteps, DynamicsModel):
     """Hypernetwork over the weights of the dynamics MLP ``in -> hidden_sizes -> d``.
 
     Target layer l with shape (in_l, out_l) has its own generator
@@ -113,38 +104,6 @@ class Generator(SVGDSteps, DynamicsModel):
         **kwargs: those of :class:`~hx.models.base.DynamicsModel`; ``ensemble_size`` is m, the number
             of models drawn per SVGD step and by default in ``sample``.
     """
-
-    probabilistic = False
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "z_dim": Int(1), "generator_hidden": Sizes(), "repulsion": Num(low=0, closed=True),
-        "likelihood_scale": Num(low=0), "prior_points": OneOf(*PRIOR_POINTS),
-        "prior_repulsion": Num(low=0, closed=True), "prior_scale": Num(low=0),
-        "svgd": OneOf(*SVGD_VARIANTS), "noise_std": Num(low=0), "prior_std": Num(low=0),
-        "measurement": OneOf(*MEASUREMENTS), "measurement_points": Int(1),
-        "box_margin": Num(low=0, closed=True), "kernel": OneOf(*KERNELS),
-        "likelihood": OneOf(*LIKELIHOODS), "z_sharing": OneOf(*Z_SHARING),
-        "generator_activation": OneOf(*GENERATOR_ACTIVATIONS), "generator_bias": Flag(),
-        "generator_init": OneOf(*GENERATOR_INITS), "bandwidth": OneOf(*BANDWIDTHS)}
-
-    @classmethod
-    def check_params(cls, params, group: str | None = None) -> None:
-        """Each declared rule, then: the exact likelihood sums on the domain points, so it needs them."""
-        super().check_params(params, group)
-        if (params.get("svgd") == "functional" and params.get("likelihood") == "domain"
-                and params.get("measurement") != "domain"):
-            refuse(f"{cls.GROUP if group is None else group}.likelihood", "domain",
-                   "the likelihood is summed on the domain points, so it needs model.measurement=domain "
-                   "(a finite env); use model.likelihood=minibatch")
-
-    @classmethod
-    def check_env(cls, params, *, family: str, env: str) -> None:
-        functional = params.get("svgd") == "functional"
-        if params.get("prior_points") == "domain" and family != "discrete" and not functional:
-            refuse("model.prior_points", "domain", f"domain needs an env with a finite set of inputs (the chain), "
-                                                   f"and env={env} is continuous; use model.prior_points=none")
-        if functional and params.get("measurement") == "domain" and family != "discrete":
-            refuse("model.measurement", "domain", f"domain needs an env with a finite set of inputs (the chain), "
-                                                  f"and env={env} is continuous; use model.measurement=box")
 
     def __init__(self, *, z_dim: int = 32, generator_hidden: Sequence[int] = (64, 64),
                  repulsion: float = DEFAULT_REPULSION,

@@ -99,7 +99,6 @@ def init_orthogonal_(w: torch.Tensor) -> None:
             torch.nn.init.orthogonal_(mat)
 
 
-INITS = ("torch", "max")
 
 
 def init_max_(w: torch.Tensor, b: torch.Tensor, activation: str, output: bool) -> None:

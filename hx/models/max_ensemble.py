@@ -3,18 +3,17 @@ from __future__ import annotations
 
 import torch
 
+from hx.models.contracts import MaxEnsembleContract
 from hx.models.ensemble import StaticEnsemble
 from hx.models.sampled_models import bounded_logvar
 
 
-class MaxEnsemble(StaticEnsemble):
+class MaxEnsemble(MaxEnsembleContract, StaticEnsemble):
     """E Gaussian MLPs: output ``(mean, raw)``, log-variance ``-5 + 4 * sigmoid(raw)`` in [-5, -1].
 
     Trained on the Gaussian negative log-likelihood [max]. Paper settings: E=32, 4 x 512, swish.
     Arguments: those of :class:`~hx.models.base.DynamicsModel`; ``activation`` defaults to swish.
     """
-
-    probabilistic = True
 
     def __init__(self, *, activation: str = "swish", **kwargs):
         super().__init__(activation=activation, **kwargs)

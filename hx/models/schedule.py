@@ -1,17 +1,20 @@
 """When and how long a learned part (a dynamics model, RND's predictor) is refit, and the loop of
-one refit's gradient steps."""
+one refit's gradient steps. Imports no torch: :class:`FitSchedule` is part of the models' and RND's
+contracts (``model.fit.*``, ``reward.fit.*``; hx.models.contracts)."""
 from __future__ import annotations
 
 import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import ClassVar
-
-import torch
+from typing import TYPE_CHECKING, ClassVar
 
 from hx.core.params import ConfigError, Declared, Flag, Int, Num, Rule, fail
-from hx.models.minibatch_indices import IndexSampler
+
+if TYPE_CHECKING:
+    import torch
+
+    from hx.models.minibatch_indices import IndexSampler
 
 
 @dataclass

@@ -5,10 +5,11 @@ import math
 
 import torch
 
+from hx.models.contracts import BANDWIDTHS, KERNELS  # the names, written with the generator's contract
+
 MIN_BANDWIDTH = 1e-8  # guard of the median bandwidth: identical models give h = 0
 # The kernel's bandwidth h from the median squared distance: "median" (hx's rule, h = median) or
 # "median_log" (the authors' kernels.py, batch_rbf_xy: h = median / log m).
-BANDWIDTHS = ("median", "median_log")
 
 
 def bandwidth_from_median(median: torch.Tensor, m: int, rule: str) -> torch.Tensor:
@@ -68,7 +69,6 @@ def svgd_direction(f: torch.Tensor, y: torch.Tensor, repulsion: float, likelihoo
     return phi, info
 
 
-KERNELS = ("joint", "pointwise")
 
 
 def svgd_from_score(

@@ -23,33 +23,31 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 import torch
 from gymnasium import spaces
 
 from hx.core.buffer import TransitionBuffer
-from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule, refuse
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.policies.base import ExplorationPolicy
+from hx.policies.contracts import DifferentiableDisagreementContract
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import RewardNorm
 from hx.sb3.explore_sac import set_state_normalization
 from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.sb3.logger import TrainLog
-from hx.sb3.sac_agent import SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, make_sac, save_agent
+from hx.sb3.sac_agent import SACSettings, make_sac, save_agent
 from hx.sb3.sac_state import agent_state, load_agent_state
 
 # The entropy bonus is weighed against a one-step reward (not a discounted sum of them, as in SAC),
 # so it is much smaller than Table 1's alpha = 0.02: enough to keep log_std off its floor, small
 # next to the variance reward of a model that still disagrees.
 DEFAULT_ENTROPY_COEF = 1e-3
-STARTS = ("buffer", "current")
 
 
-class DifferentiableDisagreement(ExplorationPolicy):
+class DifferentiableDisagreement(DifferentiableDisagreementContract, ExplorationPolicy):
     """The ``disagreement_diff`` policy.
 
     Args:
@@ -82,21 +80,6 @@ class DifferentiableDisagreement(ExplorationPolicy):
         train_log: where the actor's loss goes (``sac/explore/actor_loss`` and ``n_updates``, at the
             end of each update, step = real env steps); None: nowhere.
     """
-
-    families, family_reason = SAC_FAMILIES, SAC_POLICY_REASON
-    needs_model = needs_reward = True
-    needs_reason = "differentiates an intrinsic reward through a learned model"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "updates": Int(1), "batch_size": Int(1), "horizon": Int(1), "entropy_coef": Num(low=0, closed=True),
-        "normalize_states": Flag(), "start": OneOf(*STARTS), "deterministic": Flag(), "seed": Int(0)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"sac": SACSettings, "reward_norm": RewardNorm}
-
-    @classmethod
-    def check_choices(cls, name: str, *, reward_cls: type[IntrinsicReward] | None, **picked) -> None:
-        super().check_choices(name, reward_cls=reward_cls, **picked)
-        if reward_cls is not None and reward_cls.needs_next_obs:
-            refuse("reward", picked["reward"], f"policy={name} ascends a reward of the predictions at (s, pi(s)); "
-                                               "this one needs the observed next state (use reward=variance or jrd)")
 
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box,
                  model: DynamicsModel, reward: IntrinsicReward, sac: SACSettings | Mapping | None = None,

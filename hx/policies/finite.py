@@ -15,16 +15,13 @@ and then calls ``act(state, steps_left)`` at every real step. Planners in the mo
 """
 from __future__ import annotations
 
-from typing import ClassVar
-
 from hx.policies.base import Policy
+from hx.policies.contracts import FiniteContract
 
 
-class FinitePolicy(Policy):
-    """Base of the exploration policies of finite envs, and what their loop may call."""
-
-    families: ClassVar[tuple[str, ...]] = ("discrete",)
-    family_reason = "plans over a finite state set with discrete actions"
+class FinitePolicy(FiniteContract, Policy):
+    """Base of the exploration policies of finite envs, and what their loop may call (what they declare:
+    :class:`hx.policies.contracts.FiniteContract`)."""
 
     def act(self, state: int, steps_left: int) -> int:
         """The action to take in the real env.

@@ -8,18 +8,14 @@ taken, and the tree is discarded.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
-from hx.core.params import Declared, Flag, Int, Num, OneOf, Rule
 from hx.core.rng_state import generator_state, set_generator_state
+from hx.policies.contracts import MCTSContract, MCTSPolicyContract
 from hx.policies.model_table import ModelTable, TablePlanner
 from hx.policies.table_values import horizon_values
-
-BACKUPS = ("mean", "max")
-LEAVES = ("rollouts", "values")
 
 
 def rollout_returns(
@@ -98,7 +94,7 @@ def _argmax_random(values: np.ndarray, rng: np.random.Generator) -> int:
     return int(ties[rng.integers(ties.size)]) if ties.size > 1 else int(ties[0])
 
 
-class MCTS(Declared):
+class MCTS(MCTSContract):
     """UCB-1 tree search with random rollouts in a ModelTable.
 
     Choices (docs/methods.md section 3; the supplement fixes only 25 iterations, 10 random
@@ -133,11 +129,6 @@ class MCTS(Declared):
         gamma: discount of the intrinsic rewards, in (0, 1].
         leaf: ``"rollouts"`` (random trajectories, the supplement) or ``"values"`` (exact).
     """
-
-    GROUP = "policy"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "iterations": Int(1), "rollouts": Int(1), "depth": Int(0, optional=True), "c": Num(low=0, closed=True),
-        "backup": OneOf(*BACKUPS), "normalize_q": Flag(), "gamma": Num(low=0, high=1), "leaf": OneOf(*LEAVES)}
 
     def __init__(
         self,
@@ -242,7 +233,7 @@ class MCTS(Declared):
         return _argmax_random(self.search_values(table, root, steps_left, rng), rng)
 
 
-class MCTSPolicy(TablePlanner):
+class MCTSPolicy(MCTSPolicyContract, TablePlanner):
     """An MCTS in the table of a freshly sampled ensemble, with its own seeded random generator.
 
     ``act(state, steps_left)`` at every real step (:class:`~hx.policies.model_table.TablePlanner`);
@@ -253,9 +244,6 @@ class MCTSPolicy(TablePlanner):
         model, reward, observations, action_space: as :class:`~hx.policies.model_table.TablePlanner`.
         **search: the arguments of :class:`MCTS` (its defaults are the paper's settings).
     """
-
-    imagined_only = True  # the tree's transitions are the models' predictions (hx.policies.model_table)
-    PARAMS: ClassVar[Mapping[str, Rule]] = {**MCTS.PARAMS, "seed": Int(0)}
 
     def __init__(self, seed: int = 0, *, model: Any = None, reward: Any = None, observations: Any = None,
                  action_space: Any = None, **search: Any) -> None:

@@ -18,6 +18,7 @@ import torch
 
 from hx.envs.finite import one_hot_actions
 from hx.models.prediction import Prediction
+from hx.policies.contracts import TablePlannerContract
 from hx.policies.finite import FinitePolicy
 
 
@@ -130,7 +131,7 @@ def tabulate(
     )
 
 
-class TablePlanner(FinitePolicy):
+class TablePlanner(TablePlannerContract, FinitePolicy):
     """A planner in the models' table: at every real step sample a fresh ensemble from the model,
     tabulate it on every (state, action) of the env (:func:`tabulate`), and plan there (:meth:`plan`).
 
@@ -142,9 +143,6 @@ class TablePlanner(FinitePolicy):
         observations: (S, do) every observation of the env; row s is state s.
         action_space: the env's ``Discrete(A)``; the models read action a as a one-hot vector.
     """
-
-    needs_model = needs_reward = True
-    needs_reason = "plans in learned models, scoring them by an intrinsic reward; pick a model, or method=random"
 
     def __init__(self, *, model: Any = None, reward: Callable[[Prediction], torch.Tensor] | None = None,
                  observations: torch.Tensor | None = None, action_space: Any = None) -> None:

@@ -1,19 +1,18 @@
 """Uniformly random actions: the exploration baseline (``method=random``)."""
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from hx.core.params import Int, Rule
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.policies.base import ExplorationPolicy
+from hx.policies.contracts import RandomPolicyContract
 from hx.policies.finite import FinitePolicy
 
 
-class RandomPolicy(ExplorationPolicy, FinitePolicy):
+class RandomPolicy(RandomPolicyContract, ExplorationPolicy, FinitePolicy):
     """Draws actions uniformly at random, ignoring everything it is given: an exploration policy
     of both families (:class:`~hx.policies.base.ExplorationPolicy`, :class:`~hx.policies.finite.FinitePolicy`).
 
@@ -25,10 +24,6 @@ class RandomPolicy(ExplorationPolicy, FinitePolicy):
     ``act(...)`` returns an int for discrete spaces and a float array of the Box's shape and dtype
     otherwise; it accepts (and ignores) the arguments of ``FinitePolicy.act``.
     """
-
-    families = ("discrete", "continuous")
-    transferable = False
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"seed": Int(0)}
 
     def __init__(self, action_space: int | spaces.Space, seed: int = 0) -> None:
         if isinstance(action_space, (int, np.integer)) and not isinstance(action_space, bool):

@@ -19,26 +19,23 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 import torch
 from gymnasium import spaces
 
 from hx.core.buffer import TransitionBuffer
-from hx.core.params import Declared, Flag, Int, OneOf, Rule
 from hx.core.rng_state import generator_state, set_generator_state
 from hx.models.base import DynamicsModel
 from hx.policies.base import ExplorationPolicy
+from hx.policies.contracts import ImaginationSACContract
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import RewardNorm, discounted_returns
 from hx.sb3.explore_sac import AgentTerms, set_state_normalization
-from hx.sb3.imagination_env import FOLLOW, NEXT_STATES, ImaginationVecEnv
+from hx.sb3.imagination_env import ImaginationVecEnv
 from hx.sb3.logger import TrainLog
 from hx.sb3.sac_agent import (
     SAC,
-    SAC_FAMILIES,
-    SAC_POLICY_REASON,
     SACSettings,
     add_transitions,
     make_sac,
@@ -48,12 +45,9 @@ from hx.sb3.sac_agent import (
 from hx.sb3.sac_state import agent_state, load_agent_state, replay_of
 
 RELABEL_CHUNK = 4096  # transitions scored per batched reward call when relabelling the buffer
-STARTS = ("current", "buffer")
-RESAMPLE = ("step", "retrain")
-REAL_TRANSITIONS = ("all", "whole_rows")
 
 
-class ImaginationSAC(ExplorationPolicy):
+class ImaginationSAC(ImaginationSACContract, ExplorationPolicy):
     """The ``sac_imagination`` policy.
 
     Args:
@@ -95,19 +89,6 @@ class ImaginationSAC(ExplorationPolicy):
         train_log: where SAC's training diagnostics go (``sac/explore/*``, logged at the end of a
             retraining, step = real env steps); None: nowhere.
     """
-
-    families, family_reason = SAC_FAMILIES, SAC_POLICY_REASON
-    needs_model = needs_reward = True
-    needs_reason = ("trains SAC in a learned model on an intrinsic reward; use policy=sac_reward for a "
-                    "reward without a model (rnd)")
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "n_actors": Int(1), "horizon": Int(1), "episodes": Int(1), "random_episodes": Int(0),
-        "updates_per_episode": Int(1), "real_updates": Int(0), "fresh_agent": Flag(),
-        "start": OneOf(*STARTS), "reset_replay": Flag(), "deterministic": Flag(), "resample": OneOf(*RESAMPLE),
-        "retrain_each_episode": Flag(), "next_state": OneOf(*NEXT_STATES), "follow": OneOf(*FOLLOW),
-        "real_transitions": OneOf(*REAL_TRANSITIONS), "seed": Int(0)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings,
-                                                     "reward_norm": RewardNorm}
 
     def __init__(self, *, observation_space: spaces.Box, action_space: spaces.Box, model: DynamicsModel,
                  reward: IntrinsicReward, sac: SACSettings | Mapping | None = None, n_actors: int = 128,

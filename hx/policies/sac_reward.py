@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -11,15 +10,15 @@ import torch
 
 from hx.core.buffer import TransitionBuffer
 from hx.core.checkpoint import CheckpointHook
-from hx.core.params import Declared, Int, Rule, refuse
 from hx.models.base import DynamicsModel
 from hx.policies.base import ExplorationPolicy
+from hx.policies.contracts import RewardSACContract
 from hx.rewards.base import IntrinsicReward
 from hx.sb3.checkpoint_callback import LearnCheckpoints
 from hx.sb3.explore_sac import AgentTerms, set_state_normalization
 from hx.sb3.logger import DumpWhenDue, TrainLog
 from hx.sb3.reward_wrapper import IntrinsicRewardWrapper
-from hx.sb3.sac_agent import SAC, SAC_FAMILIES, SAC_POLICY_REASON, SACSettings, learn, make_sac, save_agent
+from hx.sb3.sac_agent import SAC, SACSettings, learn, make_sac, save_agent
 from hx.sb3.sac_state import load_agent_state
 
 
@@ -42,7 +41,7 @@ class RewardMeans(gym.Wrapper):
         return mean
 
 
-class RewardSAC(ExplorationPolicy):
+class RewardSAC(RewardSACContract, ExplorationPolicy):
     """The ``sac_reward`` policy: SB3's own ``learn`` loop drives the real env.
 
     The env it is given already reports every transition to the experiment (which stores it and
@@ -61,21 +60,6 @@ class RewardSAC(ExplorationPolicy):
         device: torch device of the agent.
         train_log: where SAC's training diagnostics go (``sac/explore/*``, step = env steps); None: nowhere.
     """
-
-    families, family_reason = SAC_FAMILIES, SAC_POLICY_REASON
-    drives_env = True
-    needs_reward = True
-    needs_reason = "replaces the env's reward by an intrinsic reward; pick one (reward=variance|jrd|icm|rnd)"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"train_freq": Int(1), "gradient_steps": Int(1), "seed": Int(0)}
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"agent": AgentTerms, "sac": SACSettings}
-
-    @classmethod
-    def check_choices(cls, name: str, *, params: Mapping | None = None, **picked) -> None:
-        super().check_choices(name, params=params, **picked)
-        agent = (params or {}).get("agent") or {}
-        if picked.get("model") is None and agent.get("normalize_states"):
-            refuse("policy.agent.normalize_states", True, f"policy={name} normalizes the agent's states with the "
-                   "dynamics model's normalizer, and model=none has none (set policy.agent.normalize_states=false)")
 
     def __init__(self, *, model: DynamicsModel | None, reward: IntrinsicReward,
                  sac: SACSettings | Mapping | None = None, train_freq: int = 1, gradient_steps: int = 1,

@@ -3,38 +3,17 @@ from __future__ import annotations
 
 import torch
 
-from hx.core.params import Declared
 from hx.models.prediction import Prediction
+from hx.rewards.contracts import RewardContract
 
 
-class IntrinsicReward(Declared):
+class IntrinsicReward(RewardContract):
     """Base class of the intrinsic rewards: a callable ``(pred, next_obs=None) -> (B,)``.
 
-    Class attributes tell the caller what the reward needs, so that a wrong pairing of model and
-    reward fails at start-up rather than deep in a run:
-
-    Attributes:
-        needs_variance: the reward reads ``pred.var`` (a probabilistic model, e.g. ``max_ensemble``).
-        needs_next_obs: the reward needs the observed next observation ``s'``.
-        min_members: the smallest ensemble size E for which the reward is defined.
-        needs_model: the reward reads a dynamics model's predictions (all but ``rnd``, which
-            carries its own networks and gets ``pred=None``).
-        learns: the reward has networks of its own, refit from the exploration buffer like a model
-            (``fit``, ``fit_every``, ``get_state`` / ``set_state``); logged as ``<label>_loss``.
-        label: the name of its fit loss in the logs, when it learns.
-        families: the env families whose predictions it can read (``"discrete"``: a model's
-            outputs are logits over the finite next states); ``family_reason`` says why, when not all.
+    What a reward needs (``needs_model``, ``needs_variance``, ``needs_next_obs``, ``min_members``,
+    ``families``) and whether it learns is its contract (:class:`hx.rewards.contracts.RewardContract`),
+    which each reward class inherits with its own; :meth:`check` holds a prediction to it.
     """
-
-    GROUP = "reward"
-    needs_model: bool = True
-    needs_variance: bool = False
-    needs_next_obs: bool = False
-    min_members: int = 1
-    learns: bool = False
-    label: str = "reward"
-    families: tuple[str, ...] = ("discrete", "continuous")
-    family_reason: str = ""
 
     def check(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> None:
         """Raise ValueError if ``pred`` (or ``next_obs``) cannot feed this reward."""

@@ -5,9 +5,10 @@ import torch
 
 from hx.models.prediction import Prediction
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.contracts import ICMContract
 
 
-class ICM(IntrinsicReward):
+class ICM(ICMContract, IntrinsicReward):
     """``r(s, a, s') = sum_d ((mean_i s'_i - s')_d / scale_d)^2`` (docs/methods.md section 2, ICM).
 
     ``s'_i = pred.next_obs[i]`` is member i's predicted next observation (env units), ``s'`` the
@@ -28,11 +29,6 @@ class ICM(IntrinsicReward):
     Gradients flow through ``pred.next_obs``; wrap the call in ``torch.no_grad()`` where none are
     needed.
     """
-
-    needs_model = True
-    needs_variance = False
-    needs_next_obs = True
-    min_members = 1
 
     def __call__(self, pred: Prediction, next_obs: torch.Tensor | None = None) -> torch.Tensor:
         """Args: pred with ``next_obs`` (E, B, d); next_obs (B, d) observed. Returns: (B,)."""

@@ -2,15 +2,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import ClassVar
 
 import torch
 
-from hx.core.params import Num, Rule
 from hx.models.prediction import Prediction
 from hx.models.sampled_models import LOGVAR_MAX
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.contracts import JRDContract
 
 
 def renyi2_mixture_entropy(mean: torch.Tensor, var: torch.Tensor) -> torch.Tensor:
@@ -59,7 +57,7 @@ def rescale_variance(var: torch.Tensor, decay: float, max_log_var: float = LOGVA
     return top - decay * (top - var)
 
 
-class JRD(IntrinsicReward):
+class JRD(JRDContract, IntrinsicReward):
     """``r = H2(mixture) - mean_i H2(N_i)`` of the E Gaussians ``N(mu_i, diag v_i)`` [max].
 
     Computed in the space the model predicts in (the normalized delta for ``max_ensemble``, as MAX
@@ -83,12 +81,6 @@ class JRD(IntrinsicReward):
     Raises:
         ValueError: if the prediction carries no variances (``pred.var is None``).
     """
-
-    needs_variance = True
-    needs_next_obs = False
-    min_members = 2
-
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"decay": Num(low=0, high=1), "max_log_var": Num()}
 
     def __init__(self, decay: float = 0.1, max_log_var: float = LOGVAR_MAX) -> None:
         self.check_params({"decay": decay, "max_log_var": max_log_var})

@@ -2,17 +2,15 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import ClassVar
 
 import torch
 
-from hx.core.params import Num, Rule
 from hx.models.prediction import Prediction
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.contracts import JSDContract
 
 
-class JSD(IntrinsicReward):
+class JSD(JSDContract, IntrinsicReward):
     """``r = H(mean_i P_i) - mean_i H(P_i)`` with ``P_i = softmax(mu_i / temperature)``.
 
     Each member's output ``pred.mean[i]`` (B, d) is read as the logits of a categorical
@@ -23,14 +21,6 @@ class JSD(IntrinsicReward):
     Args:
         temperature: divides the logits before the softmax (> 0); lower is sharper.
     """
-
-    needs_variance = False
-    needs_next_obs = False
-    min_members = 2
-    families = ("discrete",)
-    family_reason = "reads each member's outputs as logits over the finite next states"
-
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"temperature": Num(low=0)}
 
     def __init__(self, temperature: float = 1.0) -> None:
         self.check_params({"temperature": temperature})

@@ -22,33 +22,32 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import torch
 
-from hx.core.params import Num, OneOf, Rule, Settings
+from hx.core.params import Settings
+from hx.rewards.contracts import RewardNormContract
 
-KINDS = ("none", "return_std")
 #: The running moments' starting count (Pathak's and Burda's ``RunningMeanStd(epsilon=1e-4)``): the
 #: first batch decides them almost alone, and a variance is defined before any data.
 START_COUNT = 1e-4
 
 
 @dataclass
-class RewardNorm(Settings):
+class RewardNorm(Settings, RewardNormContract):
     """How a policy scales its intrinsic reward before its learner sees it (module docstring).
 
     Attributes:
         kind: ``none`` (rewards as the reward gives them) or ``return_std`` (divided by the running
             standard deviation of their discounted return).
         gamma: the discount of that return (Pathak et al.: 0.99, their intrinsic gamma).
+
+    Its rules are its contract's (:class:`hx.rewards.contracts.RewardNormContract`).
     """
 
     kind: str = "none"
     gamma: float = 0.99
-
-    GROUP = "policy.reward_norm"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"kind": OneOf(*KINDS), "gamma": Num(low=0, high=1, closed=True)}
 
     def make(self) -> ReturnNormalizer | None:
         """The running normalizer this setting asks for; None for ``kind=none``."""

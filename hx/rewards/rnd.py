@@ -5,12 +5,10 @@ import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from typing import ClassVar
 
 import torch
 from torch import nn
 
-from hx.core.params import Declared, Int, Num, OneOf, Rule, Sizes
 from hx.core.utils import make_adam, resolve_device
 from hx.models.fitted_state import FittedState
 from hx.models.layers import get_activation
@@ -19,12 +17,14 @@ from hx.models.normalizer import Standardizer
 from hx.models.prediction import Prediction
 from hx.models.schedule import FitSchedule, Refitted
 from hx.rewards.base import IntrinsicReward
+from hx.rewards.contracts import RNDContract
 
 # the fit schedule when none is given: one minibatch step per env step, as Burda et al. update the
 # predictor along with the policy (conf/reward/rnd.yaml says the same)
 DEFAULT_FIT = FitSchedule(every=1, epochs=None, steps=1, batch_size=256)
 
-# init gain of the hidden layers per activation (orthogonal init, as in Burda et al.'s code)
+# init gain of the hidden layers per activation (orthogonal init, as in Burda et al.'s code), one for
+# each that RND's contract accepts (hx.rewards.contracts.RND_ACTIVATIONS)
 _GAINS = {"relu": math.sqrt(2.0), "swish": math.sqrt(2.0), "tanh": 5.0 / 3.0}
 
 
@@ -60,7 +60,7 @@ class MLP(nn.Module):
         return x
 
 
-class RND(FittedState, Refitted, nn.Module, IntrinsicReward):
+class RND(RNDContract, FittedState, Refitted, nn.Module, IntrinsicReward):
     """``r(s') = mean_k (g_hat(n(s')) - g(n(s')))_k^2``: a fixed random target net g, a trained g_hat.
 
     ``g, g_hat: R^d -> R^k`` are MLPs of the same shape, initialized independently; g is frozen
@@ -95,18 +95,6 @@ class RND(FittedState, Refitted, nn.Module, IntrinsicReward):
             defaults.
         obs_clip: clip of the standardized observations; None for no clip.
     """
-
-    needs_model = False
-    needs_variance = False
-    needs_next_obs = True
-    min_members = 1
-    learns = True
-    label = "rnd"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "obs_dim": Int(1), "hidden_sizes": Sizes(), "out_dim": Int(1), "activation": OneOf(*sorted(_GAINS)),
-        "lr": Num(low=0), "obs_clip": Num(low=0, optional=True)}
-    # reward.fit.*: the refit schedule's own rules
-    NESTED: ClassVar[Mapping[str, type[Declared]]] = {"fit": FitSchedule}
 
     def __init__(self, *, obs_dim: int, device: str | torch.device = "cpu",
                  hidden_sizes: Sequence[int] = (256, 256), out_dim: int = 64,

@@ -1,22 +1,14 @@
 """Ensemble disagreement: variance across members, summed over state dims [authors]."""
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import ClassVar
-
 import torch
 
-from hx.core.params import OneOf, Rule
 from hx.models.prediction import Prediction
 from hx.rewards.base import IntrinsicReward
-
-#: Where the variance is taken: ``next_state`` = the predicted next states in environment units
-#: (the authors' ``SimpleVarianceUtility`` on MAX's denormalized next-state means); ``output`` =
-#: the model's own output space (the normalized state delta for ``target=delta``).
-SPACES = ("next_state", "output")
+from hx.rewards.contracts import VarianceContract
 
 
-class Variance(IntrinsicReward):
+class Variance(VarianceContract, IntrinsicReward):
     """``r(s, a) = sum_d Var_i[f_i(s, a)_d]`` over the E members.
 
     The variance is the population variance (divide by E, ``unbiased=False``): it is exactly 0
@@ -31,11 +23,6 @@ class Variance(IntrinsicReward):
             the inverse variance of its observed deltas. On a model that predicts un-normalized
             next states (the chain's) the two are the same.
     """
-
-    needs_variance = False
-    needs_next_obs = False
-    min_members = 2
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"space": OneOf(*SPACES)}
 
     def __init__(self, space: str = "next_state") -> None:
         self.check_params({"space": space})

@@ -24,8 +24,9 @@ from stable_baselines3.sac.policies import LOG_STD_MIN as SB3_LOG_STD_MIN
 from stable_baselines3.sac.policies import Actor
 from torch import nn
 
+from hx.sb3.sac_settings import PENALTY_FORMS
+
 MAX_LOG_STD_MIN, MAX_LOG_STD_MAX = -20.0, 2.0  # [max] sac.py
-PENALTY_FORMS = ("max", "pre_tanh")
 SQUASH_EPS = 1e-6  # SB3's SquashedDiagGaussianDistribution epsilon
 HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 

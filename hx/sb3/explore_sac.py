@@ -29,9 +29,8 @@ target update as foreach kernels, and the losses read once per ``train`` instead
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import torch
 from gymnasium import spaces
@@ -41,15 +40,16 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.utils import polyak_update
 
-from hx.core.params import Flag, Num, OneOf, Rule, Settings
-from hx.sb3.actor_penalty import PENALTY_FORMS, GaussianHead, actor_penalty, gaussian_head, squashed_sample
+from hx.core.params import Settings
+from hx.sb3.actor_penalty import GaussianHead, actor_penalty, gaussian_head, squashed_sample
 from hx.sb3.batched_critic import stacked_q
 from hx.sb3.eager_sac import EagerSAC
+from hx.sb3.sac_settings import AgentTermsContract
 from hx.sb3.sac_state import replay_of
 
 
 @dataclass
-class AgentTerms(Settings):
+class AgentTerms(Settings, AgentTermsContract):
     """What MAX's exploration SAC adds to SB3's (``policy.agent``; module docstring). ``create(None)``
     gives these defaults, MAX's; :meth:`sb3` none of them.
 
@@ -65,6 +65,8 @@ class AgentTerms(Settings):
         batched_critics: the twin critics and their targets as one batched module
             (hx.sb3.batched_critic: the same functions, fewer and larger products); False:
             SB3's separate critic MLPs. Not a term of MAX's: how the update is computed.
+
+    Their rules are its contract's (:class:`hx.sb3.sac_settings.AgentTermsContract`).
     """
 
     normalize_states: bool = True
@@ -72,11 +74,6 @@ class AgentTerms(Settings):
     penalty_form: str = "max"
     grad_clip: float | None = 5.0
     batched_critics: bool = True
-
-    GROUP = "policy.agent"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
-              "penalty_form": OneOf(*PENALTY_FORMS), "grad_clip": Num(low=0, optional=True),
-              "batched_critics": Flag()}
 
     @classmethod
     def sb3(cls) -> AgentTerms:

@@ -20,9 +20,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from hx.models.sampled_models import SampledModels
 from hx.rewards.base import IntrinsicReward
 from hx.rewards.normalization import ReturnNormalizer
-
-NEXT_STATES = ("sample", "mean")
-FOLLOW = ("member", "mean")
+from hx.sb3.sac_settings import FOLLOW, NEXT_STATES
 
 
 class ImaginationVecEnv(VecEnv):

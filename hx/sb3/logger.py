@@ -14,15 +14,14 @@ writer whether a value is due); hx's own loops call ``agent.logger.dump(step)`` 
 from __future__ import annotations
 
 import numbers
-from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter, Logger
 
-from hx.core.params import Declared, Int, Rule
 from hx.core.sinks import MetricSink
+from hx.sb3.sac_settings import TrainLogContract
 
 SB3_TRAIN = "train/"
 HX_NAMESPACES = ("psne/", "rnd_bonus/")  # what hx records into SB3's logger itself, kept as named
@@ -106,17 +105,15 @@ class DumpWhenDue(BaseCallback):
         return True
 
 
-class TrainLog(Declared):
+class TrainLog(TrainLogContract):
     """Where the training diagnostics of SB3 agents go: the job's run, every ``train_log_every`` env steps.
 
     Args:
         run: where the values go (the job's MLflow run); None logs nothing (unit tests, agents
             built outside a job).
-        train_log_every: env steps between logged values of each key (``experiment.train_log_every``).
+        train_log_every: env steps between logged values of each key (``experiment.train_log_every``;
+            its rule is the contract's, :class:`hx.sb3.sac_settings.TrainLogContract`).
     """
-
-    GROUP = "experiment"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"train_log_every": Int(1)}
 
     def __init__(self, run: MetricSink | None, train_log_every: int = DEFAULT_EVERY) -> None:
         self.check_params({"train_log_every": train_log_every})

@@ -9,10 +9,9 @@ reward it hands to SB3 by ``reward_scale`` and SB3's ``ent_coef`` is ``alpha``.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 import torch
@@ -20,53 +19,11 @@ from stable_baselines3 import SAC  # also the type hx's policies, experiments an
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 
-from hx.core.params import AnyOf, Int, Num, OneOf, Rule, Settings, Sizes
 from hx.sb3.batched_critic import BatchedCriticPolicy
 from hx.sb3.eager_sac import EagerSAC
 from hx.sb3.logger import MLflowOutputFormat, sb3_logger
+from hx.sb3.sac_settings import SAC_FAMILIES, SAC_NEEDS, SAC_POLICY_REASON, SACSettings  # noqa: F401  (declared torch-free)
 from hx.sb3.sac_state import replay_of
-
-# The one statement of SB3's SAC's requirement on the env; policies, task agents and the transfer read it.
-SAC_FAMILIES = ("continuous",)
-SAC_NEEDS = "SB3's SAC needs continuous (Box) actions"
-SAC_POLICY_REASON = f"trains SAC: {SAC_NEEDS}"  # a SAC-based policy's family_reason (hx.policies.base.Policy)
-
-
-@dataclass
-class SACSettings(Settings):
-    """SAC hyper-parameters in the paper's terms (Table 1).
-
-    Attributes:
-        learning_rate: Adam step size of actor, critics (and temperature when learned).
-        batch_size: minibatch size of each gradient step.
-        alpha: entropy temperature (SB3 ``ent_coef``); ``"auto"`` learns it (SB3's default).
-        hidden_sizes: widths of the actor's and critics' hidden layers.
-        gamma: discount.
-        tau: Polyak coefficient of the target critics.
-        reward_scale: factor on the reward SB3 sees (SAC v1's reward scale).
-        buffer_size: replay capacity in transitions.
-    """
-
-    learning_rate: float = 1e-3
-    batch_size: int = 4096
-    alpha: float | str = 0.02
-    hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
-    gamma: float = 0.99
-    tau: float = 5e-3
-    reward_scale: float = 1.0
-    buffer_size: int = 1_000_000
-
-    GROUP = "sac"
-    PARAMS: ClassVar[Mapping[str, Rule]] = {
-        "learning_rate": Num(low=0), "batch_size": Int(1), "alpha": AnyOf(Num(low=0), OneOf("auto")),
-        "hidden_sizes": Sizes(), "gamma": Num(low=0, high=1), "tau": Num(low=0, high=1),
-        "reward_scale": Num(low=0), "buffer_size": Int(1)}
-
-    @classmethod
-    def prepare(cls, kwargs: dict) -> dict:
-        if "hidden_sizes" in kwargs:
-            kwargs["hidden_sizes"] = [int(h) for h in kwargs["hidden_sizes"]]
-        return kwargs
 
 
 def make_sac(env, settings: SACSettings, *, device: torch.device | str, learning_starts: int = 0,

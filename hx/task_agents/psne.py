@@ -15,14 +15,10 @@ import numpy as np
 import torch
 from stable_baselines3.sac.policies import Actor
 
-from hx.core.params import Int, Num
 from hx.sb3.eager_sac import EagerSAC
 from hx.sb3.sac_state import replay_of
 from hx.task_agents.base import TaskAgent
-
-#: PSNE's parameters, one rule each (checked by PSNE from the config and by PSNESAC when built).
-PSNE_PARAMS = {"initial_std": Num(low=0), "target_distance": Num(low=0), "adaptation": Num(low=1),
-               "adapt_every": Int(1), "resample_every": Int(1), "distance_batch": Int(1)}
+from hx.task_agents.contracts import PSNEContract
 
 
 class PSNESAC(EagerSAC):
@@ -109,10 +105,9 @@ class PSNESAC(EagerSAC):
         return self.policy.unscale_action(scaled), scaled
 
 
-class PSNE(TaskAgent):
+class PSNE(PSNEContract, TaskAgent):
     """The task agent as :class:`PSNESAC`: SAC exploring with parameter-space noise on its actor."""
 
-    PARAMS = PSNE_PARAMS
     sac_class = PSNESAC
 
     def __init__(self, **params) -> None:

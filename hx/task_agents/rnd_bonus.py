@@ -6,9 +6,6 @@ exploration stage), which is how the supplement runs RND on HalfCheetah with ext
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import ClassVar
-
 import gymnasium as gym
 import numpy as np
 import torch
@@ -16,10 +13,10 @@ from stable_baselines3.common.logger import Logger
 
 from hx.core.buffer import TransitionBuffer
 from hx.core.nonfinite import check_loss
-from hx.core.params import Num, Rule
 from hx.core.utils import flat_dim
 from hx.rewards.rnd import RND
 from hx.task_agents.base import TaskAgent
+from hx.task_agents.contracts import RNDBonusAgentContract
 
 
 class RNDBonus(gym.Wrapper):
@@ -69,11 +66,8 @@ class RNDBonus(gym.Wrapper):
         self.steps = int(state["steps"])
 
 
-class RNDBonusAgent(TaskAgent):
+class RNDBonusAgent(RNDBonusAgentContract, TaskAgent):
     """The task agent trained on the task reward plus RND's bonus (:class:`RNDBonus`)."""
-
-    PARAMS: ClassVar[Mapping[str, Rule]] = {"bonus_scale": Num(low=0, closed=True)}
-    needs_reward = RND
 
     def __init__(self, bonus_scale: float = 1.0) -> None:
         self.check_params({"bonus_scale": bonus_scale})
