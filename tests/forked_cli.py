@@ -92,6 +92,7 @@ class _Server:
 
     def __init__(self) -> None:
         self.env = {k: os.environ.get(k) for k in _START_UP_VARIABLES}
+        self.running: int | None = None  # the pid of the child whose end the server has not yet replied
         to_server_r, to_server_w = os.pipe()
         from_server_r, from_server_w = os.pipe()
         self.proc = subprocess.Popen([sys.executable, "-c", _SERVER, str(to_server_r), str(from_server_w)],
@@ -115,22 +116,40 @@ class _Server:
     def serves(self, env: dict[str, str]) -> bool:
         return self.proc.poll() is None and all(env.get(k) == v for k, v in self.env.items())
 
+    def start(self, module: str, args: list[str], cwd: Path, env: dict[str, str], out: Path, err: Path) -> int:
+        """Fork a child that runs ``module`` with ``args``, its output into ``out`` and ``err``; its pid.
+        The server serves nothing else until :meth:`returncode` has read the child's end: a child still
+        running then (a test that failed before it waited for its run) is killed first."""
+        if self.running is not None:
+            os.kill(self.running, signal.SIGKILL)
+            self.returncode(60)
+        request = {"module": module, "args": args, "cwd": str(cwd), "env": env, "stdout": str(out), "stderr": str(err)}
+        self.requests.write(json.dumps(request) + "\n")
+        self.requests.flush()
+        self.running = json.loads(self._reply(60) or "{}")["pid"]
+        return self.running
+
+    def returncode(self, timeout: float | None) -> int | None:
+        """The started child's exit status (negative: the signal that ended it), or None if it has not
+        ended within ``timeout`` seconds."""
+        reply = self._reply(timeout)
+        if reply is None:
+            return None
+        self.running = None
+        return json.loads(reply)["returncode"]
+
     def run(self, module: str, args: list[str], cwd: Path, env: dict[str, str], timeout: float) -> tuple[int, str, str]:
         with tempfile.TemporaryDirectory(prefix="hx-fork-") as tmp:
             out, err = Path(tmp, "stdout"), Path(tmp, "stderr")
-            request = {"module": module, "args": args, "cwd": str(cwd), "env": env, "stdout": str(out),
-                       "stderr": str(err)}
-            self.requests.write(json.dumps(request) + "\n")
-            self.requests.flush()
-            pid = json.loads(self._reply(60) or "{}")["pid"]
+            pid = self.start(module, args, cwd, env, out, err)
             started = time.monotonic()
-            reply = self._reply(timeout)
-            if reply is None:  # as subprocess.run: kill it, then say it timed out
+            code = self.returncode(timeout)
+            if code is None:  # as subprocess.run: kill it, then say it timed out
                 os.kill(pid, signal.SIGKILL)
-                self._reply(60)
+                self.returncode(60)
                 raise subprocess.TimeoutExpired([module, *args], timeout, out.read_text(), err.read_text())
             assert time.monotonic() - started <= timeout + 1
-            return json.loads(reply)["returncode"], out.read_text(), err.read_text()
+            return code, out.read_text(), err.read_text()
 
     def close(self) -> None:
         self.requests.close()
@@ -170,3 +189,51 @@ def run_cli(args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None 
             timeout: float = 600) -> subprocess.CompletedProcess:
     """``hx-run *args`` (``python -m hx.cli``): :func:`run_module` of the CLI."""
     return run_module("hx.cli", args, cwd, env, timeout)
+
+
+class ForkedProcess:
+    """A started ``hx-run``, forked off the server: what the tests use of a ``subprocess.Popen``
+    (``pid``, ``poll``, ``wait``, ``send_signal``, ``kill``, ``communicate``, ``returncode``; the
+    output is read once it has ended). Until it ends, the server runs nothing else."""
+
+    def __init__(self, server: _Server, args: list[str], cwd: Path, env: dict[str, str]) -> None:
+        self._server = server
+        self._tmp = tempfile.TemporaryDirectory(prefix="hx-fork-")
+        self._out, self._err = Path(self._tmp.name, "stdout"), Path(self._tmp.name, "stderr")
+        self.args = [sys.executable, "-m", "hx.cli", *args]
+        self.pid = server.start("hx.cli", list(args), cwd, env, self._out, self._err)
+        self.returncode: int | None = None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            self.returncode = self._server.returncode(0)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        if self.returncode is None:
+            self.returncode = self._server.returncode(timeout)
+            if self.returncode is None:
+                raise subprocess.TimeoutExpired(self.args, timeout or 0)
+        return self.returncode
+
+    def send_signal(self, sig: int) -> None:
+        if self.returncode is None:
+            os.kill(self.pid, sig)
+
+    def kill(self) -> None:
+        self.send_signal(signal.SIGKILL)
+
+    def communicate(self, timeout: float | None = None) -> tuple[str, str]:
+        self.wait(timeout)
+        return self._out.read_text(), self._err.read_text()
+
+
+def start_cli(args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None = None):
+    """``hx-run *args`` started, not waited for: a :class:`ForkedProcess` where the environment allows a
+    fork (see :func:`run_module`), else a ``subprocess.Popen`` with stdout and stderr piped."""
+    env = dict(os.environ if env is None else env)
+    server = _get_server()
+    if server is None or not server.serves(env):
+        return subprocess.Popen([sys.executable, "-m", "hx.cli", *args], cwd=cwd, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    return ForkedProcess(server, list(args), Path(cwd), env)

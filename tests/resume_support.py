@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from forked_cli import run_cli
+from forked_cli import run_cli, start_cli
 from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
@@ -51,14 +51,16 @@ def _checkpoint_steps(directory: Path) -> list[int]:
     return [int(p.stem.split("-")[1]) for p in directory.glob("step-*.pt")]
 
 
-def _start_and_wait_for_checkpoint(tmp: Path, run_dir: str, overrides: list[str], after: int = 0) -> subprocess.Popen:
-    proc = subprocess.Popen(_command(tmp, run_dir, overrides), cwd=tmp, env=_env(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+def _start_and_wait_for_checkpoint(tmp: Path, run_dir: str, overrides: list[str], after: int = 0):
+    """The run started (forked where it can be: forked_cli.start_cli), once it has a checkpoint of
+    step ``after`` or later on disk."""
+    proc = start_cli(_command(tmp, run_dir, overrides)[3:], cwd=tmp, env=_env())
     checkpoints = tmp / run_dir / "hx" / "checkpoints"
     deadline = time.time() + 300
     while not [s for s in _checkpoint_steps(checkpoints) if s >= after]:
         if proc.poll() is not None:
-            raise AssertionError(f"hx-run ended ({proc.returncode}) before its first checkpoint:\n{proc.stderr.read()}")
+            raise AssertionError(f"hx-run ended ({proc.returncode}) before its first checkpoint:\n"
+                                 f"{proc.communicate()[1]}")
         assert time.time() < deadline, "no checkpoint within 300 s"
         time.sleep(0.05)
     return proc
@@ -146,7 +148,7 @@ def same_seed_twice(tmp_path: Path, case: str, reference) -> None:
     assert _only_run(tmp_path / "other")["metrics"] != reference(case)
 
 
-def stop_with(tmp: Path, sig: int, overrides: list[str]) -> tuple[subprocess.Popen, str, set[str]]:
+def stop_with(tmp: Path, sig: int, overrides: list[str]):
     """A run into ``tmp/stopped`` sent ``sig`` once its first checkpoint is on disk: the finished process,
     its stderr, and the checkpoint files there were when the signal went."""
     proc = _start_and_wait_for_checkpoint(tmp, "stopped", overrides)

@@ -29,3 +29,26 @@ def test_another_pythonpath_gets_a_fresh_interpreter(tmp_path):
     (tmp_path / "sitecustomize.py").write_text("import sys\nprint('fresh interpreter', file=sys.stderr)\n")
     env = _env(PYTHONPATH=f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
     assert "fresh interpreter" in run_cli(["env=chian"], tmp_path, env).stderr
+
+
+def test_a_started_run_can_be_signalled_and_a_forgotten_one_does_not_block_the_next(tmp_path):
+    """start_cli: a run forked off the server that the test signals as it would a Popen; one left
+    running (a test that failed before waiting) is killed when the next command needs the server."""
+    import signal
+
+    from forked_cli import ForkedProcess, start_cli
+
+    args = ["env=chain", "scale=smoke", "experiment.episodes=200", "experiment.stop_when_complete=false",
+            f"hydra.run.dir={tmp_path / 'run'}", f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"]
+    proc = start_cli(args, tmp_path, _env())
+    assert isinstance(proc, ForkedProcess) and proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    assert proc.wait(timeout=60) == -signal.SIGKILL and proc.poll() == -signal.SIGKILL
+    forgotten = start_cli(args, tmp_path, _env())
+    assert run_cli(["env=chian"], tmp_path, _env()).returncode == 2  # served at once, the other killed
+    try:
+        os.kill(forgotten.pid, 0)
+    except ProcessLookupError:
+        pass
+    else:
+        raise AssertionError("the forgotten run is still running")
