@@ -82,6 +82,20 @@ def test_every_section_and_figure_is_there(quick):
     assert {"wall_s", "episodes", "env_steps", "env_steps_per_s", "command"} <= set(chain)
 
 
+def test_the_startup_section_times_each_command_once_beside_the_bare_interpreter(quick):
+    """benchmarks/startup.py's figures as the suite writes them (its own tests: tests/test_bench_startup.py)."""
+    results, stdout = quick
+    section = results["startup"]
+    commands = ["bare", "refusal", "class_refusal", "first_progress"]
+    for name in [*(f"{c}_s" for c in commands), *(f"{c}_cpu_s" for c in commands),
+                 *(f"{c}_vs_bare" for c in commands[1:])]:
+        s = section[name]
+        assert s["unit"] == ("x" if name.endswith("_vs_bare") else "s") and s["n"] == 1, name
+    assert section["refusal_s"]["median"] > section["bare_s"]["median"]  # hx-run does more than python -c pass
+    assert section["commands"]["refusal"] == "hx-run env=chain scale=smoke method=ours seed=abc"
+    assert "hx-run refusal (seed=abc)" in stdout and "startup_refusal_s" in stdout  # the printed table
+
+
 def test_every_measured_number_is_positive_and_finite(quick):
     results, _ = quick
     found = 0

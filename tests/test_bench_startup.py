@@ -1,24 +1,15 @@
 """The start-up benchmark (benchmarks/startup.py): what it times is what it says, and ``python -m
-benchmarks.run --quick --only startup`` writes its section. As in tests/test_bench.py, no timing is
-asserted beyond being a positive, finite number of seconds."""
+benchmarks.run --quick`` writes its section (tests/test_bench.py, from the suite's one quick run). No
+timing is asserted beyond being a positive, finite number of seconds."""
 from __future__ import annotations
 
-import json
-import math
 import os
-import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from benchmarks.startup import time_exit, time_first_progress
-
-REPO = Path(__file__).resolve().parents[1]
-COMMANDS = ["bare", "refusal", "class_refusal", "first_progress"]
-FIGURES = [*(f"{c}_s" for c in COMMANDS), *(f"{c}_cpu_s" for c in COMMANDS),
-           *(f"{c}_vs_bare" for c in COMMANDS[1:])]
 
 
 def test_the_first_progress_line_is_timed_and_the_run_then_stopped(tmp_path):
@@ -45,19 +36,3 @@ def test_a_refusal_must_exit_2_and_say_what_it_refuses(tmp_path):
     with pytest.raises(RuntimeError, match=r"exited 2 \(expected 2 saying 'other'\)"):
         time_exit([sys.executable, "-c", refuses], tmp_path, env, "other")
 
-
-@pytest.mark.slow
-def test_the_suite_writes_the_startup_section(tmp_path):
-    out = tmp_path / "results.json"
-    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.run([sys.executable, "-m", "benchmarks.run", "--quick", "--only", "startup", "--out", str(out)],
-                          cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
-    section = json.loads(out.read_text())["startup"]
-    for name in FIGURES:
-        s = section[name]
-        assert s["unit"] == ("x" if name.endswith("_vs_bare") else "s") and s["n"] == 1, name
-        assert math.isfinite(s["median"]) and s["median"] > 0 and s["min"] <= s["median"] <= s["max"], name
-    assert section["refusal_s"]["median"] > section["bare_s"]["median"]  # hx-run does more than python -c pass
-    assert section["commands"]["refusal"] == "hx-run env=chain scale=smoke method=ours seed=abc"
-    assert "hx-run refusal (seed=abc)" in proc.stdout and "startup_refusal_s" in proc.stdout  # the printed table
