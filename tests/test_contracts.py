@@ -86,6 +86,18 @@ def test_each_target_has_a_contract_its_class_inherits(group, target):
         assert not again, f"{klass.__module__}.{klass.__qualname__} declares {sorted(again)} outside its contract"
 
 
+def test_a_nested_contract_names_a_class_that_inherits_it():
+    """``policy.agent`` and ``policy.reward_norm`` are declared by contracts whose dataclasses a policy
+    builds; the check of ``+key=value`` additions reads the dataclass's fields through ``IMPLEMENTATION``."""
+    seen = set()
+    for _, target in TARGETS:
+        for nested in get_class(target).NESTED.values():
+            if "IMPLEMENTATION" in vars(nested):
+                seen.add(nested.__qualname__)
+                assert issubclass(get_class(vars(nested)["IMPLEMENTATION"]), nested), nested
+    assert seen == {"AgentTermsContract", "RewardNormContract"}, seen
+
+
 def test_the_contracts_import_no_torch_sb3_nor_mlflow():
     """In a fresh interpreter: every contract of every target resolved, and none of the heavy modules loaded."""
     code = (f"import sys\nfrom hx.core.contracts import contract_of\n"

@@ -171,6 +171,8 @@ def _reader(cfg: DictConfig, parent: str) -> type | None:
         if not isinstance(child, DictConfig):
             return None
         nested = getattr(cls, "NESTED", {}).get(part)
+        if nested is not None and "IMPLEMENTATION" in vars(nested):  # a contract: its class has the signature
+            nested = get_class(vars(nested)["IMPLEMENTATION"])
         target = child.get("_target_") or str(child.get("entry_point") or "").replace(":", ".") or None
         cls = nested if nested is not None else (get_class(target) if target else None)
         node = child

@@ -103,5 +103,6 @@ class RNDContract(RewardContract):
 class RewardNormContract(Declared):
     """The rules of ``policy.reward_norm`` (:class:`hx.rewards.normalization.RewardNorm`)."""
 
+    IMPLEMENTATION: ClassVar[str] = "hx.rewards.normalization.RewardNorm"  # the dataclass a policy builds from them
     GROUP = "policy.reward_norm"
     PARAMS: ClassVar[Mapping[str, Rule]] = {"kind": OneOf(*KINDS), "gamma": Num(low=0, high=1, closed=True)}

@@ -6,6 +6,10 @@ SB3's SAC is SAC v2 (twin Q, no value network); the paper's task agent was SAC v
 Reward scale: the paper's SAC v1 multiplies rewards by a scale (5 on HalfCheetah) at a fixed
 temperature alpha. hx keeps that literally: the env (or the imagination VecEnv) multiplies the
 reward it hands to SB3 by ``reward_scale`` and SB3's ``ent_coef`` is ``alpha``.
+
+The settings (:class:`SACSettings`) and what SAC needs of an env (``SAC_FAMILIES``) are declared in
+hx.sb3.sac_settings, which imports neither torch nor SB3 (start-up validation reads them), and are
+re-exported here.
 """
 from __future__ import annotations
 

@@ -66,6 +66,7 @@ class AgentTermsContract(Declared):
     """The rules of ``policy.agent.*``, MAX's terms of the exploration agent
     (:class:`hx.sb3.explore_sac.AgentTerms` says what each does)."""
 
+    IMPLEMENTATION: ClassVar[str] = "hx.sb3.explore_sac.AgentTerms"  # the dataclass a policy builds from them
     GROUP = "policy.agent"
     PARAMS: ClassVar[Mapping[str, Rule]] = {"normalize_states": Flag(), "policy_penalty": Num(low=0, closed=True),
               "penalty_form": OneOf(*PENALTY_FORMS), "grad_clip": Num(low=0, optional=True),
