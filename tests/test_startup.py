@@ -15,8 +15,10 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 from store_template import seed_store
 
+from hx import config_dir
 from hx.core.adam import EagerAdam, EagerAdamW, unwrapped
 
 HEAVY = ("torch", "torch._dynamo", "mlflow", "mlflow.store.tracking.sqlalchemy_store", "sqlalchemy", "matplotlib",
@@ -126,6 +128,25 @@ def test_a_refusal_the_classes_make_prints_before_torch_sb3_or_the_store(tmp_pat
     assert message in said and "Traceback" not in said, said
     assert loaded == [], f"{loaded} imported before the refusal:\n{said}"
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run").exists()
+
+
+ENVS = sorted(p.stem for p in (Path(config_dir()) / "env").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("env", ENVS)
+def test_a_refusal_of_the_classes_on_every_env_prints_before_torch(tmp_path, env):
+    """The env's own module is imported at start-up (its class checks its parameters): on no env does
+    it bring torch, SB3 or the store with it."""
+    from hx.envs import install_hint, is_installed
+
+    code, loaded, said = probe(tmp_path, f"env={env}", "method=ours", "scale=smoke", "policy.seed=-1",
+                               *_store(tmp_path))
+    requires = (yaml.safe_load((Path(config_dir()) / "env" / f"{env}.yaml").read_text())["env"].get("requires")
+                or [])
+    missing = [package for package in requires if not is_installed(package)]
+    expected = install_hint(env, missing[0]) if missing else "policy.seed=-1 is not allowed: expected an integer >= 0."
+    assert code == 2 and expected in said and "Traceback" not in said, said
+    assert loaded == [], f"{loaded} imported before the refusal:\n{said}"
 
 
 def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(tmp_path):

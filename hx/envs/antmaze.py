@@ -27,7 +27,6 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from hx.core.utils import flat_dim
 from hx.envs import import_robotics
 from hx.envs.coverage import BinCoverage
 
@@ -82,6 +81,8 @@ def _build_maze(*, maze_map, cell_size: float, wall_height: float, position_nois
             self._model_names = MujocoModelNames(self.ant_env.model)
             self.target_site_id = self._model_names.site_name2id["target"]
             self.action_space = self.ant_env.action_space
+            from hx.core.utils import flat_dim  # here: hx.core.utils imports torch, and start-up reads this module
+
             dim = flat_dim(self.ant_env.observation_space)
             box = lambda n: spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float64)  # noqa: E731
             self.observation_space = spaces.Dict(dict(observation=box(dim - 2), achieved_goal=box(2),
