@@ -151,12 +151,12 @@ def test_a_refusal_of_the_classes_on_every_env_prints_before_torch(tmp_path, env
 
 def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(tmp_path):
     """The reused run's lookup (hx.run.store_checks) refuses a missing SQLite store itself: MLflow
-    would create an empty store to look the run up in."""
+    would create an empty store to look the run up in. Neither torch nor SB3 is imported for it."""
     code, loaded, said = probe(tmp_path, "env=acrobot", "method=ours", "experiment=transfer", "scale=smoke",
                                "experiment.explore_run_id=abc123", *_store(tmp_path))
     assert code == 2, said
     assert "experiment.explore_run_id='abc123' is not allowed" in said and "there is no store there" in said, said
-    assert not STORE & set(loaded), loaded
+    assert loaded == [], loaded  # the experiment's contract says what it reuses: its loop's module stays unimported
     assert not (tmp_path / "mlflow.db").exists()
 
 

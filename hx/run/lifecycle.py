@@ -127,10 +127,10 @@ def run_tracked(cfg: DictConfig, job: Job) -> float | None:
     :meth:`hx.experiments.base.Experiment.run`) inside the job's MLflow run and close the run with the
     outcome; a job whose run finished already in its output directory is reported instead
     (:func:`report_finished`)."""
+    uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
+    check_store_references(cfg, uri)  # before the class is imported (torch): a refusal prints without it
     experiment_cls: Any = get_class(cfg.experiment._target_)  # an hx.experiments.base.Experiment, loaded at run time
     experiment = experiment_cls.run
-    uri = tracking.resolve_uri(cfg.tracking.uri, job.launch_dir)
-    check_store_references(cfg, uri)
     commit = provenance.git_commit(Path(__file__).resolve().parent)
     resume = prepare(cfg, job.out_dir, lambda run_id: tracking.run_status(uri, run_id), job.overrides, commit)
     if resume.finished:

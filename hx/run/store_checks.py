@@ -9,6 +9,7 @@ from typing import Any
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
+from hx.core.contracts import contract_of
 from hx.core.params import ConfigError, refuse
 
 #: The schemes of the stores MLflow opens (a database's ``dialect+driver`` counts as its dialect).
@@ -116,8 +117,9 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     """What the config names in the tracking store exists: the earlier run the experiment reuses
     (its declared ``reused_run_key``, e.g. a transfer's ``experiment.explore_run_id``) is a run of
     the same env with the artifacts it declares. Called before the job's own run is opened."""
-    # the class _target_ names, loaded at run time: hx.experiments.base.Experiment's contract
-    experiment: Any = get_class(cfg.experiment._target_)
+    # what the class _target_ names declares: its contract (hx.core.contracts), or the class, loaded at run time
+    target = str(cfg.experiment._target_)
+    experiment: Any = contract_of(target) or get_class(target)
     key = experiment.reused_run_key
     run_id = OmegaConf.select(cfg, key) if key else None
     if not run_id:
