@@ -80,18 +80,26 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
-      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
-      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
-      which the table above no longer shows.
+      **Five seeds a side, one commit (9c699b3).** Under the faithful protocol every seed of ours
+      (0.902-0.920) is above every seed of disagreement (0.054-0.462) and of disagreement_diff
+      (0.248-0.611). Of the 252 ways to split ten areas five and five, only the observed one is as
+      extreme, so each comparison's p is 1/252 = 0.004, the smallest five seeds allow, and the verdict
+      survives Holm's correction over the page. The margin is what the defaults make of the methods at
+      `scale=small`: ours and max end with all 400 angle bins on every seed, while disagreement stalls
+      on four seeds of five (final coverage 0.055-0.075, below random actions' 0.22-0.39). Its static
+      ensemble's variance reward, in env units, is a median 0.0002-0.0004 per imagined step on those
+      seeds (0.023 on seed 0, the one that explores), far below SAC's fixed entropy weight (0.02); the
+      generator's is 0.65-0.88 (`imagined_reward` in the exports).
 
-      **What the margin is made of.** Ours and max visit all 400 angle bins on every seed; neither
-      Disagreement variant gets above random actions (the table above). The margin is wide (ours
-      0.900-0.909 per seed, the others 0.244 and 0.320 at best), but three seeds a side cannot give
-      a permutation p below 0.05; five would, at this spread. At `scale=small` the claim compares a
-      method that explores Acrobot with two that do not, rather than two posteriors: a static
-      ensemble's variance reward, in env units, is far below SAC's entropy weight (docs/results.md,
-      "Acrobot", shows it and shows the same reward in the models' normalized output space,
-      `reward.space=output`, reaching all 400 bins on seed 0).
+      **Under the scale-free protocol the first comparison reverses.** With every intrinsic reward
+      divided by the running standard deviation of its discounted return (`a2-acrobot@scale-free`),
+      disagreement ends with 0.92-0.99 of the bins on every seed and ours with 0.49-0.82: ours is behind
+      disagreement on every seed (p the other way 1/252) and level with disagreement_diff (p 0.22). So
+      the claim is **not robust**: it holds with the rewards at their own scales and fails when the
+      scales are taken out. The normalization is not neutral either: it sets every reward to one
+      scale against the same entropy weight, and there ours and max explore less than at their own
+      (mean area 0.564 and 0.668 against 0.910 and 0.877). A comparison that settles the question would
+      tune the entropy weight (or learn it) for each method under both protocols; hx has not run it.
   - id: a2-acrobot-diff
     code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(a)
@@ -107,15 +115,18 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [disagreement_diff, disagreement]
     notes: |
-      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
-      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
-      which the table above no longer shows.
+      **Five seeds a side, one commit (9c699b3).** disagreement_diff is ahead of its reward alone on
+      every seed (0.248-0.611 against 0.054-0.462): p = 6/252 = 0.024 (disagreement's seed 0, 0.462,
+      is above four of disagreement_diff's seeds), interval [+0.059, +0.409]. It holds before the
+      page's correction and not after it (Holm's adjusted p 0.143). What the full method gains here is
+      that it does not stall where the reward alone does (disagreement's final coverage 0.055-0.075 on
+      four seeds, a2-acrobot's note says why): disagreement_diff ends at 0.31-0.67, not far above
+      random actions' 0.22-0.39: at this scale its gain is that it does not stall, not that it explores.
 
-      **A difference that rests on one seed.** The bootstrap interval excludes 0, barely, but the
-      permutation p is 0.15: disagreement_diff is behind on seed 0 (0.206 against 0.218), and the
-      gap comes from disagreement's seed 2 (0.0542, the arm barely moving). disagreement_diff is
-      level with random actions (0.276 against 0.241 on average, the table above), so at this scale
-      the full method's gain is that it does not stall, not that it explores.
+      **Under the scale-free protocol it is contradicted** (`a2-acrobot-diff@scale-free`: -0.246
+      [-0.356, -0.118], p the other way 0.012, not surviving Holm, 0.083): once the reward-only method's
+      reward is taken off its scale it explores (final coverage 0.92-0.99), and the full method is
+      behind it on four seeds of five. Not robust: the faithful verdict rests on the reward's scale.
   - id: a2-antmaze
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours is the most sample-efficient of ours, disagreement and disagreement_diff
