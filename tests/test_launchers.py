@@ -9,7 +9,8 @@ from mlflow.tracking import MlflowClient
 from hx import config_dir
 
 
-@pytest.mark.parametrize("launcher", ["local", "submitit_local"])
+# submitit_local nests its jobs too: the Table 2 slice below checks it under that launcher and ray
+@pytest.mark.parametrize("launcher", ["local"])
 def test_parallel_launchers_nest_every_job_under_the_sweep(hx_run, launcher):
     hx_run(f"hydra/launcher={launcher}", "scale=smoke", "env.n_states=5", "seed=0,1", multirun=True)
     client = MlflowClient(hx_run.uri)
