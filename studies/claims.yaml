@@ -98,7 +98,7 @@ claims:
       the claim is **not robust**: it holds with the rewards at their own scales and fails when the
       scales are taken out. The normalization is not neutral either: it sets every reward to one
       scale against the same entropy weight, and there ours and max explore less than at their own
-      (mean area 0.564 and 0.668 against 0.910 and 0.877). A comparison that settles the question would
+      (mean area 0.564 and 0.663 against 0.910 and 0.877). A comparison that settles the question would
       tune the entropy weight (or learn it) for each method under both protocols; hx has not run it.
   - id: a2-acrobot-diff
     code: 9c699b3          # the five-seed wave's commit: only its clean runs count
@@ -424,6 +424,7 @@ claims:
       where the next seeds, or a longer budget, would decide it. The reasons of table2-warmup-ours
       apply.
   - id: chain
+    code: 9c699b3          # the five-seed wave's commit (ten seeds here): only its clean runs count
     source: Supplement, toy chain environment
     says: on the 40-state chain ours tries every transition in fewer episodes than max and disagreement
     env: chain
