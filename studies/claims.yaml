@@ -434,3 +434,12 @@ claims:
     xlabel: episodes
     best: ours
     over: [max, disagreement]
+    notes: |
+      **Ten seeds a side, one commit (9c699b3).** Ours tries every transition in 5-7 episodes (mean
+      5.6), max in 6-9 (7.2) and disagreement in 6-11 (7.4); of the C(20, 10) = 184,756 splits of
+      twenty seeds into two tens, about 230 are as extreme as the split against max (p 0.00125) and 340
+      as the one against disagreement (p 0.00182), and the claim survives Holm's correction over the page. The margin
+      is one to two episodes of 49 steps, and ours is not first on every seed (seed 0: 7 episodes,
+      max 6). The thirty runs repeat, step for step, the `transitions_explored` histories of the
+      earlier ten-seed runs (`results/claims/chain/`, commit 63c0d1d with local edits, which is why
+      those could give no verdict): the chain's runs depend only on the seed and the thread count.
