@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,12 @@ from store_template import seed_store
 from hx import config_dir
 
 REPO = Path(__file__).resolve().parents[1]
+
+# A shell without job control starts a command put in the background (`make test &`, `nohup ... &`)
+# with Ctrl-C ignored, and every process the tests start inherits that: the tests of Ctrl-C would
+# then see jobs that cannot be interrupted. The suite runs with Ctrl-C as a terminal delivers it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
