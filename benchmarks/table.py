@@ -12,6 +12,7 @@ TARGETS: dict[str, tuple[tuple[str, ...], str, float]] = {
     "ours_vs_disagreement_to_full": (("chain_explore", "ours_vs_disagreement_to_full"), "<=", 3.0),
     "update_vs_gemm_floor": (("sac_update", "update_vs_gemm_floor"), "<=", 1.3),  # issue 34
     "startup_refusal_s": (("startup", "refusal_s"), "<=", 1.5),  # issue 34, on the idle machine
+    "startup_class_refusal_s": (("startup", "class_refusal_s"), "<=", 1.5),  # issue 34: the options' contracts
 }
 
 # (label, path in the results) of the main table's rows.

@@ -32,7 +32,7 @@ SECTIONS = {
                 "first_progress_vs_bare", "commands"],
 }
 TARGETS = ["ensemble_vs_gemm_floor", "generator_vs_ensemble", "chain_run_s", "reward_wrapper_vs_plain",
-           "ours_vs_disagreement_to_full", "update_vs_gemm_floor", "startup_refusal_s"]
+           "ours_vs_disagreement_to_full", "update_vs_gemm_floor", "startup_refusal_s", "startup_class_refusal_s"]
 STAT_KEYS = {"median", "min", "max", "q1", "q3", "n", "unit"}
 
 
