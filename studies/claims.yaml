@@ -128,6 +128,7 @@ claims:
       reward is taken off its scale it explores (final coverage 0.92-0.99), and the full method is
       behind it on four seeds of five. Not robust: the faithful verdict rests on the reward's scale.
   - id: a2-antmaze
+    code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours is the most sample-efficient of ours, disagreement and disagreement_diff
     env: antmaze
@@ -147,6 +148,10 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
+      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
+      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
+      which the table above no longer shows.
+
       **What was measured, and why the ordering is not (yet) resolved.** At `scale=small` (10k
       steps, the models and imagination at CPU sizes, docs/fidelity.md) MAX's maze has 7 cells and
       every model-based method ends at 6 or 7 of them, so the area under the curve differs only by
@@ -168,6 +173,7 @@ claims:
       behind ours on average (0.752 against 0.825) and ahead of max: the four model-based methods of
       this maze are within one seed's spread of each other, all well above random actions (0.472).
   - id: a2-antmaze-diff
+    code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze the full Disagreement method improves on its reward alone
     env: antmaze
@@ -180,6 +186,10 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [disagreement_diff, disagreement]
     notes: |
+      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
+      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
+      which the table above no longer shows.
+
       **What was measured.** Three seeds each: the full method is behind its reward alone on average
       (areas 0.845, 0.779, 0.632 against 0.859, 0.873, 0.684), one cell short on two seeds (6 of 7),
       and the interval (-0.0536 [-0.183, +0.0804]) includes 0. The likeliest reasons: the saturating
@@ -188,6 +198,7 @@ claims:
       the hand (the differentiable method keeps its full schedule, the reward-only one trains on a
       cut imagination) did not put the full method ahead in this maze.
   - id: a2-antmaze-reach
+    code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(b)
     says: on Ant Maze ours reaches 90 % of the maze (7 of 7 cells) in fewer steps than disagreement and disagreement_diff
     env: antmaze
@@ -202,6 +213,10 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
+      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
+      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
+      which the table above no longer shows.
+
       **What was measured.** The step at which a run first visits all 7 cells (a run that never does
       counts as 10000, a lower bound): ours 2500, 6500, never; disagreement 3250, 4000, 9000;
       disagreement_diff 4250, never, never; max 9750, 8250, never. Ours is first on one seed of
@@ -265,6 +280,7 @@ claims:
       method's imagination and not the differentiable method's schedule, which tilts this comparison
       towards the claim.
   - id: fig2b-antmaze-rnd
+    code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.3, Figure 2(b)
     says: in pure exploration of Ant Maze ours is more sample-efficient than RND
     env: antmaze
@@ -274,6 +290,10 @@ claims:
     than: rnd
     context: [random]
     notes: |
+      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
+      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
+      which the table above no longer shows.
+
       **What the margin is made of.** RND visits 4, 3 and 4 of the 7 cells, as many as random
       actions (3.67 cells on average, and about the same area), and on two seeds it finds its last
       cell before step 1000. RND has no dynamics model: SB3's SAC acts in the real env with the RND
