@@ -46,14 +46,29 @@ def test_table2_varies_the_task_agent_and_table1_keeps_each_methods_exploration_
         assert cfg.sac.learning_rate == lr and cfg.transfer.total_steps == 1_000_000
 
 
-LAUNCHERS = {"chain.sh": [20], "table1.sh": [30], "table2.sh": [24], "extended_disagreement.sh": [27],
-             "rnd_psne.sh": [12, 6]}
+LAUNCHERS = {"chain.sh": ["chain"], "table1.sh": ["table1"], "table2.sh": ["table2"],
+             "extended_disagreement.sh": ["extended_disagreement"], "rnd_psne.sh": ["rnd_psne", "rnd_psne_antmaze"]}
 
 
-@pytest.mark.slow  # runs each launcher script, a Hydra sweep of dry runs
-@pytest.mark.parametrize("script,jobs", LAUNCHERS.items())
-def test_each_launcher_lists_the_papers_jobs_with_dry_run(tmp_path, script, jobs):
-    """dry_run=true lists every job with its env steps and logs nothing."""
+def test_each_launcher_runs_its_papers_sweeps_through_sweep_sh():
+    """Every launcher script runs sweep.sh on its presets, in order, passing the overrides on: what each
+    preset expands to is test_every_job_of_a_sweep_composes_and_validates's, and the dry run below
+    runs one script (two sweeps) end to end."""
+    import re
+    from pathlib import Path
+
+    launchers = Path(__file__).resolve().parents[1] / "launchers"
+    assert sorted(p.name for p in launchers.glob("*.sh") if p.name != "sweep.sh") == sorted(LAUNCHERS)
+    for script, presets in LAUNCHERS.items():
+        calls = re.findall(r'^(?:exec )?"\$\(dirname "\$0"\)/sweep\.sh" (\w+) "\$@"$', (launchers / script).read_text(),
+                           flags=re.M)
+        assert calls == presets, script
+        assert all(name in SWEEPS for name in calls), script
+
+
+@pytest.mark.slow  # runs a launcher script: two Hydra sweeps of dry runs
+def test_a_launcher_lists_its_papers_jobs_with_dry_run(tmp_path):
+    """dry_run=true lists every job with its env steps and logs nothing (rnd_psne.sh: two sweeps)."""
     import os
     import subprocess
     import sys
@@ -61,11 +76,12 @@ def test_each_launcher_lists_the_papers_jobs_with_dry_run(tmp_path, script, jobs
 
     repo = Path(__file__).resolve().parents[1]
     env = {**os.environ, "HX_RUN": str(Path(sys.executable).parent / "hx-run"), "MLFLOW_TRACKING_URI": ""}
-    proc = subprocess.run([str(repo / "launchers" / script), "dry_run=true", f"hydra.sweep.dir={tmp_path}/sweep",
+    proc = subprocess.run([str(repo / "launchers" / "rnd_psne.sh"), "dry_run=true", f"hydra.sweep.dir={tmp_path}/sweep",
                            f"tracking.uri=sqlite:///{tmp_path}/mlflow.db"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr
     summaries = [line for line in proc.stdout.splitlines() if line.startswith("[hx] dry run:")]
+    jobs = [SWEEPS[name] for name in LAUNCHERS["rnd_psne.sh"]]
     assert [int(line.split()[3]) for line in summaries] == jobs
     assert proc.stdout.count("[hx] dry run #") == sum(jobs)
     assert not (tmp_path / "mlflow.db").exists()  # nothing logged
