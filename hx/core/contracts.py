@@ -41,6 +41,14 @@ def _registry(package: str) -> dict[str, type]:
             if isinstance(cls, type) and cls.__module__ == name and "IMPLEMENTATION" in vars(cls)}
 
 
+def declared(target: str) -> type:
+    """What the class ``target`` names declares: its registered contract, or, where none is registered
+    (a user's class), the class itself, imported."""
+    from hydra.utils import get_class
+
+    return contract_of(target) or get_class(target)
+
+
 def implementation_name(cls: type) -> str:
     """The dotted name of the class ``cls`` stands for in messages: a registered contract's
     ``IMPLEMENTATION`` (``hx.rewards.rnd.RND`` for ``RNDContract``), else the class's own name."""

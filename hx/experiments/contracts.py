@@ -18,7 +18,7 @@ from typing import ClassVar
 from omegaconf import DictConfig
 
 from hx.core.config import is_set, values
-from hx.core.contracts import contract_of
+from hx.core.contracts import declared
 from hx.core.params import AnyOf, Declared, Flag, Int, OneOf, Rule, Text, refuse
 from hx.experiments.base import Steps
 from hx.experiments.explore import Explore
@@ -103,7 +103,7 @@ class TransferContract(Steps):
         super().check(cfg)
         if is_set(cfg.policy):  # the env's actions: the task agent's own check (validation, before this)
             policy = cfg.policy.get("name")
-            if not getattr(_declared_class(str(cfg.policy._target_)), "transferable", False):
+            if not getattr(declared(str(cfg.policy._target_)), "transferable", False):
                 refuse("policy", policy, "experiment=transfer needs an "
                                          "exploration policy with weights to transfer, and policy="
                                          f"{policy} has none; use experiment=explore for pure exploration, "
@@ -124,9 +124,3 @@ class TransferContract(Steps):
                    f"expected more than the exploration ({explored}) and warm-up ({warmed}) steps it counts: "
                    "none would be left to train")
 
-
-def _declared_class(target: str) -> type:
-    """The contract of the class ``target`` names, or the class itself when none is registered."""
-    from hydra.utils import get_class
-
-    return contract_of(target) or get_class(target)

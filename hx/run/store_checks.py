@@ -6,10 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from hx.core.contracts import contract_of
+from hx.core.contracts import declared
 from hx.core.params import ConfigError, refuse
 
 #: The schemes of the stores MLflow opens (a database's ``dialect+driver`` counts as its dialect).
@@ -118,8 +117,7 @@ def check_store_references(cfg: DictConfig, uri: str) -> None:
     (its declared ``reused_run_key``, e.g. a transfer's ``experiment.explore_run_id``) is a run of
     the same env with the artifacts it declares. Called before the job's own run is opened."""
     # what the class _target_ names declares: its contract (hx.core.contracts), or the class, loaded at run time
-    target = str(cfg.experiment._target_)
-    experiment: Any = contract_of(target) or get_class(target)
+    experiment: Any = declared(str(cfg.experiment._target_))
     key = experiment.reused_run_key
     run_id = OmegaConf.select(cfg, key) if key else None
     if not run_id:
