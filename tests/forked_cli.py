@@ -172,14 +172,20 @@ def _get_server() -> _Server | None:
     return _server
 
 
+def _server_for(env: dict[str, str]) -> _Server | None:
+    """The fork server, where it can serve a child with the environment ``env``; None: a real process."""
+    server = _get_server()
+    return server if server is not None and server.serves(env) else None
+
+
 def run_module(module: str, args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None = None,
                timeout: float = 600) -> subprocess.CompletedProcess:
     """What ``subprocess.run([python, "-m", module, *args], cwd=cwd, env=env, capture_output=True,
     text=True, timeout=timeout)`` returns, from a forked child where the environment allows one."""
     env = dict(os.environ if env is None else env)
-    server = _get_server()
+    server = _server_for(env)
     command = [sys.executable, "-m", module, *args]
-    if server is None or not server.serves(env):
+    if server is None:
         return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     code, out, err = server.run(module, list(args), Path(cwd), env, timeout)
     return subprocess.CompletedProcess(command, code, out, err)
@@ -232,8 +238,8 @@ def start_cli(args: list[str], cwd: str | os.PathLike, env: dict[str, str] | Non
     """``hx-run *args`` started, not waited for: a :class:`ForkedProcess` where the environment allows a
     fork (see :func:`run_module`), else a ``subprocess.Popen`` with stdout and stderr piped."""
     env = dict(os.environ if env is None else env)
-    server = _get_server()
-    if server is None or not server.serves(env):
+    server = _server_for(env)
+    if server is None:
         return subprocess.Popen([sys.executable, "-m", "hx.cli", *args], cwd=cwd, env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
     return ForkedProcess(server, list(args), Path(cwd), env)
