@@ -290,19 +290,19 @@ claims:
     than: rnd
     context: [random]
     notes: |
-      **The five-seed wave is under way** (`results/claims5/`, commit 9c699b3; this claim counts only
-      its runs). What follows was measured on the three-seed wave (`results/claims/`, `results/fidelity2/`),
-      which the table above no longer shows.
+      Measured on the five-seed wave (`results/claims5/fig2b/`, commit 9c699b3, clean runs only;
+      the three-seed runs of `results/claims/` and `results/fidelity2/` are set aside).
 
-      **What the margin is made of.** RND visits 4, 3 and 4 of the 7 cells, as many as random
-      actions (3.67 cells on average, and about the same area), and on two seeds it finds its last
-      cell before step 1000. RND has no dynamics model: SB3's SAC acts in the real env with the RND
-      bonus as its reward, one update per step, and 10k steps of the ant are likely too few for a
-      model-free agent to learn to walk, whatever its reward. The margin is wide, as the
-      supplement's figure shows: every seed of ours (0.759-0.916) is above every seed of RND
-      (0.416-0.561), which at three seeds a side is p = 0.05, the smallest there is; five seeds a
-      side would decide it at this spread. But at this budget it compares a model-based explorer
-      with one that has not yet left random behaviour, not two novelty signals.
+      **What the margin is made of.** RND visits 3-5 of the 7 cells (4 on average), as many as
+      random actions (3-5, 3.8 on average), and its area (0.423-0.561) is that of random actions
+      (0.416-0.595); on two seeds it finds its last cell by step 500. Ours visits 6 or 7 cells on
+      every seed (area 0.650-0.945), so every seed of ours is above every seed of RND: p = 1/252 at
+      five seeds a side, the smallest there is, and the verdict survives Holm's correction over the
+      page. RND has no dynamics model: SB3's SAC acts in the real env with the RND bonus as its
+      reward, one update per step, and 10k steps of the ant are likely too few for a model-free
+      agent to learn to walk, whatever its reward. The margin is wide, as the supplement's figure
+      shows, but at this budget it compares a model-based explorer with one that has not yet left
+      random behaviour, not two novelty signals.
   - id: fig2a-halfcheetah
     source: Supplement A.3, Figure 2(a)
     says: on HalfCheetah with the external reward, exploring with ours and then transferring gives a better task return than RND's bonus, PSNE and SAC
