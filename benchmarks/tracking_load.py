@@ -28,7 +28,7 @@ from typing import Any
 
 from hydra.experimental.callback import Callback
 
-from hx.store.server import free_port
+from hx.store.postgres import free_port
 
 ROOT = Path(__file__).resolve().parent.parent
 _ledger: dict[str, Path | None] = {"path": None}
@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def restart() -> None:
         if args.fault == "postgresql":
-            from hx.store.server import Postgres
+            from hx.store.postgres import Postgres
 
             pg = Postgres(work / "server", server["pg_port"])
             pg.stop()

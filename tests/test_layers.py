@@ -193,3 +193,11 @@ def test_stable_baselines3_is_reached_through_the_adapter_alone():
     assert not found, found
     assert sb3_imports("def f():\n    from stable_baselines3.common.callbacks import BaseCallback\n") == [2]
     assert sb3_imports("import stable_baselines3 as sb3\nfrom hx.sb3.sac_agent import SAC\n") == [1]
+
+
+MAX_LINES = 300  # a module that outgrows this does more than one thing: split it by concern
+
+
+def test_no_module_of_hx_is_over_300_lines():
+    long = {module_name(p): n for p in sources() if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    assert not long, f"modules over {MAX_LINES} lines: {long}"

@@ -22,7 +22,7 @@ import pytest
 
 from hx.run import sweep_parent
 from hx.store import tracking
-from hx.store.server import Postgres, free_port, postgres_bin
+from hx.store.postgres import Postgres, free_port, postgres_bin
 
 STEPS = 10
 KEYS = ("reward", "loss")
