@@ -3,6 +3,8 @@ groups start-up validation asks, has a registered torch-free contract that the c
 that validation (which reads the contract alone) and the run (which builds the class) cannot disagree."""
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +14,7 @@ import yaml
 from hydra.utils import get_class
 
 from hx import config_dir
+from hx.core.constructor_keys import constructor_keys, signature_keys, source_keys
 from hx.core.contracts import contract_of, implementation_name
 from hx.core.params import Declared
 
@@ -125,3 +128,48 @@ def test_the_names_the_rules_accept_are_the_ones_implemented():
 
     assert ACTIVATION_NAMES == tuple(ACTIVATIONS)
     assert RND_ACTIVATIONS == tuple(sorted(rnd._GAINS))
+
+
+def _nested_contracts() -> list[type]:
+    return sorted({nested for _, target in TARGETS for nested in get_class(target).NESTED.values()
+                   if "IMPLEMENTATION" in vars(nested)}, key=lambda c: c.__qualname__)
+
+
+@pytest.mark.parametrize("target", [t for _, t in TARGETS] + [vars(c)["IMPLEMENTATION"] for c in _nested_contracts()])
+def test_the_keys_read_from_a_registered_class_s_source_are_its_signature_s(target):
+    """What a ``+key=value`` addition may name, read from the source without importing the class, is
+    what the imported class's constructor chain takes."""
+    module, _, name = target.rpartition(".")
+    from_source = source_keys(module, name)
+    assert from_source is not None, f"{target}: the source does not settle its constructor"
+    assert from_source == signature_keys(get_class(target)), target
+
+
+def test_a_class_outside_hx_is_asked_through_its_signature():
+    class Outside:
+        def __init__(self, size: int, *, rate: float = 0.1, label: str = "x") -> None: ...
+
+    assert source_keys("collections", "OrderedDict") is None  # not hx's source: the caller imports
+    assert source_keys("hx.models.ensemble", "NotThere") is None
+    assert constructor_keys(Outside) == {"rate", "label"}
+
+
+ADDITIONS = [("env=chain", "method=ours", "+model.foo=1"), ("env=acrobot", "method=ours", "+policy.agent.foo=1"),
+             ("env=acrobot", "method=ours", "+reward.foo=1"), ("env=acrobot", "method=ours", "+experiment.foo=1")]
+
+
+def test_an_addition_nothing_reads_is_refused_before_torch_is_imported(tmp_path):
+    """In a fresh interpreter, as hx-run's main: each refusal names the key, and torch is not loaded."""
+    code = (
+        "import json, sys\nfrom hydra.core.global_hydra import GlobalHydra\nfrom hx.cli.main import main\n"
+        f"for args in {ADDITIONS!r}:\n"
+        "    sys.argv = ['hx-run', *args, 'scale=smoke']\n"
+        "    try:\n        code = main()\n    except SystemExit as stop:\n        code = stop.code\n"
+        "    GlobalHydra.instance().clear()\n"
+        "    print(json.dumps([code, 'torch' in sys.modules]), flush=True)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "MLFLOW_TRACKING_URI": ""})
+    assert proc.returncode == 0, proc.stderr
+    assert [json.loads(line) for line in proc.stdout.splitlines()] == [[2, False]] * len(ADDITIONS), proc.stderr
+    for args in ADDITIONS:
+        assert f"{args[-1]} is not allowed: nothing reads a new key 'foo'" in proc.stderr

@@ -5,11 +5,12 @@ traceback or its search-path listing."""
 from __future__ import annotations
 
 import difflib
-import inspect
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from hx.core.constructor_keys import constructor_keys
+from hx.core.contracts import declared, implementation_name
 from hx.core.searchpath import file_entries, from_environment
 
 _ABSENT = object()
@@ -142,39 +143,19 @@ def _near(cfg: DictConfig, name: str, groups: set[str]) -> list[str]:
     return difflib.get_close_matches(name, values, n=1, cutoff=0.6)
 
 
-def _takes(cls: type) -> set[str]:
-    """The keyword parameters with a default that ``cls`` is made with: its constructor's, and its
-    bases' where a constructor passes ``**kwargs`` on, and the mappings it declares (``NESTED``).
-    Parameters without a default are the run's to pass (spaces, dims), not the config's."""
-    names = set(getattr(cls, "NESTED", {}))
-    for klass in cls.__mro__:
-        init = vars(klass).get("__init__")
-        if init is None or klass is object:
-            continue
-        params = inspect.signature(init).parameters.values()
-        names |= {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-                  and p.default is not p.empty}
-        if not any(p.kind is p.VAR_KEYWORD for p in params):
-            break
-    return names
-
-
 def _reader(cfg: DictConfig, parent: str) -> type | None:
     """The class that reads the keys of the node at ``parent`` (a dotted path; "" the root): the class
     the node builds (``_target_``; the env's ``entry_point``) or a mapping a class declares
     (``model.fit``: the refit schedule); None when nothing takes keys the node does not already have."""
-    from hydra.utils import get_class
-
     node, cls = cfg, None
     for part in parent.split(".") if parent else ():
         child = node.get(part)
         if not isinstance(child, DictConfig):
             return None
         nested = getattr(cls, "NESTED", {}).get(part)
-        if nested is not None and "IMPLEMENTATION" in vars(nested):  # a contract: its class has the signature
-            nested = get_class(vars(nested)["IMPLEMENTATION"])
         target = child.get("_target_") or str(child.get("entry_point") or "").replace(":", ".") or None
-        cls = nested if nested is not None else (get_class(target) if target else None)
+        # a registered class is answered by its contract (constructor_keys reads its source): no torch
+        cls = nested if nested is not None else (declared(target) if target else None)
         node = child
     return cls
 
@@ -190,7 +171,7 @@ def _reader_takes(cfg: DictConfig, name: str) -> bool:
         cls = _reader(cfg, parent)
     except Exception:  # a class that cannot be imported: validation says so later
         return False
-    return cls is not None and leaf in _takes(cls)
+    return cls is not None and leaf in constructor_keys(cls)
 
 
 def addition_message(cfg: DictConfig, additions: list) -> str | None:
@@ -210,8 +191,8 @@ def addition_message(cfg: DictConfig, additions: list) -> str | None:
             cls = _reader(cfg, parent)
         except Exception:  # a class that cannot be imported: validation says so later
             cls = None
-        new = sorted(_takes(cls) - _direct_keys(cfg, parent)) if cls is not None else []
-        where = f"{parent} ({cls.__module__}.{cls.__qualname__})" if cls is not None else (parent or "the top level")
+        new = sorted(constructor_keys(cls) - _direct_keys(cfg, parent)) if cls is not None else []
+        where = f"{parent} ({implementation_name(cls)})" if cls is not None else (parent or "the top level")
         near, near_new = _near(cfg, name, set()), difflib.get_close_matches(leaf, new, n=1, cutoff=0.6)
         if near:
             hint = f"did you mean {near[0]}={value}?"
