@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from store_template import seed_store
 
 from hx.analysis.claims import _claim, load_claims, statistic
 from hx.analysis.claims_figure import figure
@@ -330,16 +331,21 @@ def test_the_per_seed_table_marks_a_run_that_never_reached_the_level():
 def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_run_resumes_them(tmp_path):
     clone = tmp_path / "repo"  # the jobs run a clean commit's code: the runner refuses a checkout's edits
     subprocess.run(["git", "clone", "--quiet", "--shared", str(REPO), str(clone)], check=True)
-    tiny = study_file(  # one job of 20 chain episodes, checkpointed at every episode end
+    # one job of 3 chain episodes, checkpointed at every episode end: the stop comes after the first, the
+    # job saves at the end of the second, and the resumed one runs the third
+    episodes = 3
+    tiny = study_file(
         tmp_path, "tiny",
         "name: tiny\nexport: results/tiny\n"
-        "common: [scale=smoke, experiment.episodes=20, experiment.stop_when_complete=false, checkpoint.every=49]\n"
+        f"common: [scale=smoke, experiment.episodes={episodes}, experiment.stop_when_complete=false, "
+        "checkpoint.every=49]\n"
         "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [ours]}\n")
     command = [sys.executable, "-m", "hx.study", "run", str(tiny), "--work", str(tmp_path / "work"),
                "--code", "HEAD"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     job_dir = tmp_path / "work" / "tiny" / "g" / "chain-ours-s0"
+    seed_store(tmp_path / "work" / "tiny" / "mlflow.db", cwd=job_dir)  # the store is not what this is about
+    runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     deadline = time.time() + 300
     while not list((job_dir / "hx" / "checkpoints").glob("step-*.pt")):
         assert runner.poll() is None, runner.stdout.read()
@@ -362,7 +368,7 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     assert "1/1 g/chain-ours-s0 finished" in again.stdout
     done = read_export(study.exported(study.jobs[0]))
     assert done.run_id == stopped_run  # resumed into the run it had stopped, not a new one
-    assert done.curve("transitions_explored")[0] == list(range(1, 21))  # every episode logged once
+    assert done.curve("transitions_explored")[0] == list(range(1, episodes + 1))  # every episode logged once
     segments = [float(x) for x in (tmp_path / "work" / "tiny" / "g" / "chain-ours-s0.seconds").read_text().split()]
     assert len(segments) == 2 and done.run_s == pytest.approx(sum(segments))  # both processes, the stop not
     assert done.run_s > 0  # start-ups included, so it may exceed wall_s, which begins as the run opens
