@@ -10,15 +10,15 @@ from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
 
-def chain_run(tmp_path, name: str, omp: str | None, *overrides: str) -> dict:
-    """A chain smoke job as a user starts it, with OMP_NUM_THREADS as given (None: unset); its metrics
-    (every history) and its runtime params."""
+def chain_run(tmp_path, name: str, omp: str | None, *overrides: str, method: str = "ours") -> dict:
+    """A chain smoke job of ``method`` as a user starts it, with OMP_NUM_THREADS as given (None: unset);
+    its metrics (every history) and its runtime params."""
     where = tmp_path / name
     where.mkdir()
     uri = f"sqlite:///{seed_store(where / 'mlflow.db', cwd=where)}"
     env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     env.update({"MLFLOW_TRACKING_URI": "", **({"OMP_NUM_THREADS": omp} if omp is not None else {})})
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", "env=chain", "method=ours", "scale=smoke", "seed=3",
+    proc = subprocess.run([sys.executable, "-m", "hx.cli", "env=chain", f"method={method}", "scale=smoke", "seed=3",
                            "experiment.episodes=1",  # 49 steps, a refit after each: enough to repeat or not
                            f"hydra.run.dir={where / 'run'}", f"tracking.uri={uri}", *overrides],
                           cwd=where, env=env, capture_output=True, text=True, timeout=600)
@@ -38,7 +38,9 @@ def test_the_configured_thread_count_wins_over_the_environment_and_the_runs_repe
     assert unset["params"]["runtime.torch_threads"] == two["params"]["runtime.torch_threads"] == "1"
     assert two["params"]["runtime.OMP_NUM_THREADS"] == "2"  # what the environment said, recorded beside
     assert unset["metrics"] == two["metrics"]  # every metric history, bit for bit
-    default = chain_run(tmp_path, "torch_default", "2", "threads=null")
+    # what threads=null leaves is set before any method's code runs (hx.run.lifecycle): random actions
+    # say it at the cost of a run that fits no model
+    default = chain_run(tmp_path, "torch_default", "2", "threads=null", method="random")
     assert default["params"]["runtime.torch_threads"] == "2"  # null leaves torch's own choice
 
 
