@@ -32,11 +32,21 @@ def test_the_slurm_preset_is_submitits_slurm_launcher():
     assert (launcher.gpus_per_node, launcher.timeout_min, launcher.max_num_timeout) == (1, 720, 0)
 
 
+# The launchers are what is tested, so the two jobs are smaller than scale=smoke: half the steps of each
+# stage, one evaluation before training and one after, evaluation episodes of 100 steps (the sweep's own
+# env=halfcheetah is named on the command line so that env.max_episode_steps is a key of its config).
+# Ray starts without its dashboard and with two CPUs, one worker a job, whatever the machine's cores.
+SMALL_TRANSFER = ["env=halfcheetah", "env.max_episode_steps=100", "experiment.steps=100", "transfer.warmup_steps=50",
+                  "transfer.total_steps=200", "transfer.eval_every=1000"]
+LAUNCHER_ARGS = {"submitit_local": [],
+                 "ray": ["+hydra.launcher.ray.init.include_dashboard=false", "+hydra.launcher.ray.init.num_cpus=2"]}
+
+
 @pytest.mark.parametrize("launcher", ["submitit_local", "ray"])
 def test_a_two_job_slice_of_table2_runs_under_submitit_and_ray(hx_run, launcher):
     # Table 2's sweep with everything pinned but the task agent's SAC set: 2 transfer jobs.
-    hx_run("paper=table2", f"hydra/launcher={launcher}", "scale=smoke", "method=ours", "transfer.warmup=true",
-           "seed=0", multirun=True)
+    hx_run("paper=table2", f"hydra/launcher={launcher}", *LAUNCHER_ARGS[launcher], "scale=smoke", "method=ours",
+           "transfer.warmup=true", "seed=0", *SMALL_TRANSFER, multirun=True)
     client = MlflowClient(hx_run.uri)
     runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
     (parent,) = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
@@ -46,4 +56,4 @@ def test_a_two_job_slice_of_table2_runs_under_submitit_and_ray(hx_run, launcher)
     assert sorted(r.data.params["transfer.agent.learning_rate"] for r in children) == ["0.0003", "0.001"]
     for run in children:
         assert "final_return" in run.data.metrics
-        assert client.get_metric_history(run.info.run_id, "eval/return")
+        assert [m.step for m in client.get_metric_history(run.info.run_id, "eval/return")] == [150, 200]
