@@ -2,7 +2,8 @@
 
 The real entry point in a subprocess (start-up, config, MLflow logging and artifacts included) with
 ``experiment.stop_when_complete=false``, so it runs all ``experiment.episodes`` (30 at paper scale,
-49 steps each) instead of stopping at full coverage, into a temporary MLflow store.
+49 steps each) instead of stopping at full coverage, into a temporary MLflow store (``--quick``: a
+copy of one empty store, :mod:`benchmarks.empty_store`).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from pathlib import Path
 import torch
 
 from benchmarks.builders import compose_config
+from benchmarks.empty_store import copy_empty_store
 
 RUN = ["env=chain", "method=disagreement", "experiment.stop_when_complete=false"]
 QUICK = [*RUN, "scale=smoke", "experiment.episodes=2", "env.n_states=10"]
@@ -47,6 +49,8 @@ def run(*, quick: bool, device: torch.device) -> dict:
     env_cfg = cfg.env
     steps_per_episode = env_cfg.episode_length or env_cfg.n_states + 9
     with tempfile.TemporaryDirectory(prefix="hx-bench-") as tmp:
+        if quick:
+            copy_empty_store(Path(tmp) / "mlflow.db")
         wall, timed_out = timed_hx_run(overrides, Path(tmp), TIMEOUT_S)
     steps = int(cfg.experiment.episodes) * int(steps_per_episode)
     # stopped at TIMEOUT_S: wall_s is a lower bound, env_steps_per_s an upper one

@@ -12,7 +12,9 @@ refusal, run; then again) so that all four see about the same load:
 - ``first_progress``: ``hx-run env=chain method=ours scale=smoke``, to its first progress line (the
   ``explore`` bar on stderr), into a temporary MLflow store; the run is then killed. An untimed
   warm-up round creates that store, so every timed run opens an existing one, as every run but a
-  store's first does (MLflow's creation of a store, its schema migrations, costs 4-8 s more).
+  store's first does (MLflow's creation of a store, its schema migrations, costs 4-8 s more). The
+  suite's ``--quick`` has no warm-up round: its one round's run opens a copy of an empty store
+  (:mod:`benchmarks.empty_store`).
 
 Each ``*_vs_bare`` is the median of the per-round ratios. Beside each wall time, ``*_cpu_s`` is the
 CPU time (user and system) the command used, which other jobs on the machine hardly change where
@@ -35,6 +37,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.empty_store import copy_empty_store
 from benchmarks.machine import load_average
 from benchmarks.timing import stats
 
@@ -99,8 +102,9 @@ def time_first_progress(args: list[str], cwd: Path, env: dict[str, str]) -> tupl
     return wall, children_cpu_s() - cpu
 
 
-def measure(rounds: int, code: Path | None = None) -> dict:
-    """The four timings over ``rounds`` interleaved rounds (after one untimed warm-up round)."""
+def measure(rounds: int, code: Path | None = None, *, warm_up: bool = True) -> dict:
+    """The four timings over ``rounds`` interleaved rounds, after one untimed warm-up round that creates
+    the store (``warm_up=False``: none, the runs open a copy of an empty store)."""
     env = _env(code)
     hx_run = [sys.executable, "-m", "hx.cli"]
     names = ("bare", "refusal", "class_refusal", "first_progress")
@@ -109,7 +113,10 @@ def measure(rounds: int, code: Path | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="hx-startup-") as folder:
         tmp = Path(folder)
         store = f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}"
-        for i in range(rounds + 1):
+        untimed = 1 if warm_up else 0
+        if not warm_up:
+            copy_empty_store(tmp / "mlflow.db")
+        for i in range(untimed + rounds):
             run_dir = f"hydra.run.dir={tmp / f'run-{i}'}"
             timed = {
                 "bare": time_exit([sys.executable, "-c", "pass"], tmp, env),
@@ -118,7 +125,7 @@ def measure(rounds: int, code: Path | None = None) -> dict:
                                            REFUSED["class_refusal"]),
                 "first_progress": time_first_progress([*hx_run, *RUN, store, run_dir], tmp, env),
             }
-            if i > 0:  # round 0 warms the file cache and creates the store
+            if i >= untimed:  # a warm-up round warms the file cache and creates the store
                 for name, (wall, used) in timed.items():
                     samples[name].append(wall)
                     cpu[name].append(used)
@@ -135,7 +142,7 @@ def measure(rounds: int, code: Path | None = None) -> dict:
 def run(*, quick: bool, device=None) -> dict:
     """The benchmark suite's entry (benchmarks.run): the start-up figures of this checkout's hx."""
     del device  # start-up runs on the CPU, device=auto, as a user's first command does
-    return measure(QUICK_ROUNDS if quick else ROUNDS)
+    return measure(QUICK_ROUNDS, warm_up=False) if quick else measure(ROUNDS)
 
 
 def main(argv: list[str] | None = None) -> int:
