@@ -174,10 +174,11 @@ def test_a_report_of_a_missing_store_is_refused_without_mlflow(tmp_path):
     assert not (tmp_path / "mlflow.db").exists()
 
 
+# The chain's run is asked the same by tests/test_packaging.py, whose fresh chain job also checks that
+# MuJoCo is never imported: one process for both questions.
 @pytest.mark.slow
-@pytest.mark.parametrize("run", [("env=chain", "method=ours", "experiment.episodes=1"),
-                                 ("env=acrobot", "method=ours", "experiment.steps=300")],  # SAC: hx's Adam
-                         ids=["chain", "acrobot"])
+@pytest.mark.parametrize("run", [("env=acrobot", "method=ours", "experiment.steps=300")],  # SAC: hx's Adam
+                         ids=["acrobot"])
 def test_a_run_that_never_compiles_does_not_import_dynamo(tmp_path, run):
     seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
     code, loaded, said = probe(tmp_path, *run, "scale=smoke", *_store(tmp_path))
