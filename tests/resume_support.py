@@ -16,9 +16,10 @@ from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
 # Long enough that the kill lands before the end, short enough for the suite: checkpoints at every
-# episode end (the chain's episodes are 49 steps; acrobot's are cut to 40).
+# episode end (the chain's episodes are 49 steps; acrobot's are cut to 40). The tests stop a run once
+# its first checkpoint is on disk: the chain's 4 episodes leave three after it.
 CASES = {
-    "chain": ["scale=smoke", "experiment.episodes=10", "experiment.stop_when_complete=false",
+    "chain": ["scale=smoke", "experiment.episodes=4", "experiment.stop_when_complete=false",
               "checkpoint.every=49"],
     "acrobot": ["env=acrobot", "scale=smoke", "env.max_episode_steps=40", "experiment.steps=600",
                 "checkpoint.every=50"],
