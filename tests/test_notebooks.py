@@ -31,8 +31,11 @@ SWEEPS = {  # sweep name -> the hx-run -m overrides of its slice (4 runs each)
     "chain": ["paper=chain", "scale=smoke", "method=max,random", "seed=0,1"],
     "extended_disagreement": ["paper=extended_disagreement", "scale=smoke", "env=acrobot",
                               "method=ours,disagreement", "seed=0,1"],
+    # smaller than scale=smoke: the notebook reads the runs, not what they learnt (the sweep's own
+    # env=halfcheetah is named so that env.max_episode_steps, the evaluation episodes' length, is a key)
     "table2": ["paper=table2", "scale=smoke", "method=ours,sac", "seed=0", "transfer.warmup=true,false",
-               "sac@transfer.agent=sac_v1"],
+               "sac@transfer.agent=sac_v1", "env=halfcheetah", "env.max_episode_steps=100", "experiment.steps=100",
+               "transfer.warmup_steps=50", "transfer.total_steps=200", "transfer.eval_every=1000"],
 }
 KERNEL = "hx-test-python"
 
