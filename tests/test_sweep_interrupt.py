@@ -20,7 +20,9 @@ from hx.core.config import ConfigError
 from hx.run import sweep_state
 from hx.run.sweep_state import continued
 
-SWEEP = ["-m", "env=acrobot", "method=ours,disagreement", "seed=0,1", "scale=smoke"]
+# Two jobs: the first (ours) runs long enough to be stopped; the second (random actions, seconds) is the
+# job that has not started when Ctrl-C comes, which the same command then runs.
+SWEEP = ["-m", "env=acrobot", "method=ours,random", "seed=0", "scale=smoke"]
 
 
 # ---- the wait for an episode end after a Ctrl-C ------------------------------------------------
@@ -186,10 +188,10 @@ def test_ctrl_c_stops_the_sweep_and_the_same_command_finishes_it(tmp_path):
     assert f"[hx] continuing the stopped sweep in {sweep_dir.relative_to(tmp_path)}" in again.stdout
     parents, jobs = _runs(tmp_path)
     assert [p.info.run_id for p in parents] == [parent.info.run_id] and parents[0].info.status == "FINISHED"
-    assert len(jobs) == 4 and {j.info.status for j in jobs} == {"FINISHED"}, [j.info.status for j in jobs]
+    assert len(jobs) == 2 and {j.info.status for j in jobs} == {"FINISHED"}, [j.info.status for j in jobs]
     assert {j.data.tags["mlflow.parentRunId"] for j in jobs} == {parent.info.run_id}
     assert job0.info.run_id in {j.info.run_id for j in jobs}  # job 0 continued its own run
-    assert len({j.data.tags["overrides"] for j in jobs}) == 4
+    assert len({j.data.tags["overrides"] for j in jobs}) == 2
     assert json.loads((sweep_dir / sweep_state.STATE_FILE).read_text())["status"] == "FINISHED"
     assert [p.parent for p in tmp_path.glob("multirun/*/*/hx_sweep.json")] == [sweep_dir]  # no second sweep
 
