@@ -190,6 +190,7 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
     assert [j.name for j in study.jobs] == ["g/chain-random-s0", "g/chain-random-s1"]
     study.exported(study.jobs[1]).parent.mkdir(parents=True)
     study.exported(study.jobs[1]).write_text("{}")  # as if exported on another machine
+    seed_store(tmp_path / "work" / "mlflow.db", cwd=tmp_path / "work" / "g" / "chain-random-s0")  # not the question
     assert run_study(study, tmp_path / "work", jobs=1) == 0
     done = read_export(study.exported(study.jobs[0]))
     assert done.method == "random" and done.curve("transitions_explored")[0] == [1, 2]
@@ -410,6 +411,7 @@ def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path)
         "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [random]}\n")
     command = [sys.executable, "-m", "hx.study", "run", str(clone / "studies" / "tiny.yaml"),
                "--work", str(tmp_path / "work"), "--code", pinned[:10]]
+    seed_store(tmp_path / "work" / "tiny" / "mlflow.db", cwd=tmp_path / "work" / "tiny" / "g" / "chain-random-s0")
     out = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=REPO)
     assert out.returncode == 0, out.stdout + out.stderr
     assert f"commit {pinned[:12]}" in out.stdout
