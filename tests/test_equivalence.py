@@ -129,17 +129,18 @@ def _store_commits(clone: dict, sha: str) -> set[str]:
 
 @pytest.mark.slow  # starts two hx-run jobs
 def test_two_commits_that_differ_in_a_comment_get_a_record_that_says_identical(clone):
+    # chain/random: the command is what is tested, not a method; its jobs are the cheapest of the chain's
     base, comment = clone["base"], clone["comment"]
-    out = _command(clone, base[:10], "HEAD~1", "chain/ours")  # HEAD~1 is the comment's commit
+    out = _command(clone, base[:10], "HEAD~1", "chain/random")  # HEAD~1 is the comment's commit
     assert out.returncode == 0, out.stdout + out.stderr
     path = clone["path"] / "results" / "equivalence" / f"{base[:7]}-{comment[:7]}.json"
-    assert f"chain/ours: running under {base[:7]} and {comment[:7]}" in out.stdout
-    assert "chain/ours: identical (5 metrics" in out.stdout and f"the record: {path}" in out.stdout
+    assert f"chain/random: running under {base[:7]} and {comment[:7]}" in out.stdout
+    assert "chain/random: identical (4 metrics" in out.stdout and f"the record: {path}" in out.stdout
     data = json.loads(path.read_text())
     assert list(data) == ["format", "commits", "cases", "identical", "differences", "command", "made"]
-    assert data["format"] == 1 and data["commits"] == [base, comment] and data["cases"] == ["chain/ours"]
+    assert data["format"] == 1 and data["commits"] == [base, comment] and data["cases"] == ["chain/random"]
     assert data["identical"] is True and data["differences"] == []
-    assert data["command"] == (f"python -m hx.run.equivalence {base[:10]} 'HEAD~1' --cases chain/ours "
+    assert data["command"] == (f"python -m hx.run.equivalence {base[:10]} 'HEAD~1' --cases chain/random "
                                f"--work {clone['work']} --repo {clone['path']}")
     assert datetime.fromisoformat(data["made"]).tzinfo is not None
     # each job imported its own commit's hx from its worktree, clean
