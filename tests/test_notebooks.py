@@ -1,7 +1,7 @@
 """The notebooks in analysis/ run top to bottom against a real store and write what they say.
 
 One store per module: three small smoke sweeps made by the real ``hx-run -m`` (a chain slice, a continuous
-exploration slice on Acrobot, a Table 2 slice), about a minute and a half on two cores. Each notebook then
+exploration slice on Acrobot, a Table 2 slice smaller than smoke), under a minute on two cores. Each notebook then
 runs in a fresh kernel - this interpreter's ``ipykernel``, named by a kernelspec written for the test, so
 that no user-level ``python3`` kernelspec can point elsewhere - with ``MLFLOW_TRACKING_URI`` and
 ``HX_REPORT_DIR`` in the kernel's environment, and the test reads the files it wrote.
