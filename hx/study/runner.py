@@ -62,6 +62,15 @@ def ended(study: Study, job: JobSpec, proc: subprocess.Popen, began: float, work
     return "failed"
 
 
+def _wait_for_an_exit(running: dict[JobSpec, tuple[subprocess.Popen, float]], seconds: float,
+                      stops: Stops) -> None:
+    """Sleep until a running job has exited, a stop signal has come (newly) or ``seconds`` have passed."""
+    deadline, signals = time.monotonic() + seconds, len(stops.received)
+    while (time.monotonic() < deadline and len(stops.received) == signals
+           and all(proc.poll() is None for proc, _ in running.values())):
+        time.sleep(0.1)
+
+
 def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, code: Path | None = None,
               seeds_first: bool = False, check_code: Callable[[], object] | None = None) -> int:
     """Run the study's missing jobs ``jobs`` at a time, exporting each as it finishes; the number failed.
@@ -88,7 +97,7 @@ def run_study(study: Study, work: Path, jobs: int = 2, only: str | None = None, 
                 job = todo.pop(0)
                 running[job] = (start(job, work, code), time.time())
                 print(f"[study] started {job.name}: hx-run {' '.join(job.overrides)}", flush=True)
-            time.sleep(0.5 if stops.received else 5)
+            _wait_for_an_exit(running, 0.5 if stops.received else 5, stops)
             for job, (proc, began) in list(running.items()):
                 if proc.poll() is None:
                     continue
