@@ -69,7 +69,9 @@ def transfer(compose_cfg, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
 
     def _transfer(*overrides):
-        cfg = compose_cfg(["env=halfcheetah", "scale=smoke", f"tracking.uri={uri}", *overrides])
+        # 100-step episodes: every evaluation rolls out whole episodes, and these tests count steps, not returns
+        cfg = compose_cfg(["env=halfcheetah", "scale=smoke", "env.max_episode_steps=100", f"tracking.uri={uri}",
+                           *overrides])
         validate(cfg)
         run_tracked(cfg, Job.current())
         client = MlflowClient(uri)
