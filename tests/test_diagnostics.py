@@ -110,7 +110,7 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
     monkeypatch.chdir(tmp_path)
     video = ["experiment.video=true", "experiment.video_length=5"] if HAS_MOVIEPY else []
     cfg = compose_cfg(["env=halfcheetah", "method=disagreement", "scale=smoke", f"tracking.uri={uri}",
-                       "experiment.train_log_every=50", *video])
+                       "env.max_episode_steps=100", "experiment.train_log_every=50", *video])  # short evaluations
     validate(cfg)
     run_tracked(cfg, Job.current())
     client = MlflowClient(uri)
