@@ -27,16 +27,21 @@ groups:
     grid: {env: [acrobot], seed: [0, 1, 2, 3, 4], method: [ours, disagreement, disagreement_diff, max]}
     overrides: [policy/reward_norm=return_std]
     minutes: 6
-  # Seeds 5-9 where the power line puts a decision within reach: a2-acrobot-diff holds at five seeds
-  # (p 6/252) but not after Holm's correction over the page, and its scale-free protocol is contradicted
-  # at five (p 0.012) but not after it; ten a side can carry a p small enough to survive.
+  # Seeds 5-9 where a decision is within reach but Holm's correction over the page is not: a2-acrobot-diff
+  # holds at five seeds (p 6/252) but not after it, and its scale-free protocol is contradicted at five
+  # (p 0.012) but not after it; a2-acrobot and fig2b hold with every seed apart (p 1/252), which survives
+  # Holm's factor at 13 claims with a p (0.0476) but not at the 15 or more the wave will give. Ten seeds
+  # a side can carry a p small enough to survive.
   - name: a2_acrobot_more
-    grid: {env: [acrobot], seed: [5, 6, 7, 8, 9], method: [disagreement, disagreement_diff]}
+    grid: {env: [acrobot], seed: [5, 6, 7, 8, 9], method: [ours, disagreement, disagreement_diff]}
     minutes: 6
   - name: a2_acrobot_fair_more
     grid: {env: [acrobot], seed: [5, 6, 7, 8, 9], method: [disagreement, disagreement_diff]}
     overrides: [policy/reward_norm=return_std]
     minutes: 6
+  - name: fig2b_more         # seeds 5-9 of Figure 2(b)'s claim (above)
+    grid: {env: [antmaze], seed: [5, 6, 7, 8, 9], method: [ours, rnd]}
+    minutes: 12
   - name: fig2b              # A.3 Figure 2(b) (and A.2 Figure 1(b)'s ours and random): pure exploration on Ant Maze
     grid: {env: [antmaze], seed: [0, 1, 2, 3, 4], method: [ours, rnd, random]}
     minutes: 15
