@@ -80,17 +80,24 @@ def _walk(module: str, node: ast.ClassDef, names: set[str]) -> str:
         names |= {a.arg for a, d in zip(args.kwonlyargs, args.kw_defaults, strict=True) if d is not None}
         if args.kwarg is None:
             return "stop"
-    for base in node.bases:
-        named = base.value if isinstance(base, ast.Subscript) else base  # Generic[T] -> Generic
-        if isinstance(named, ast.Name) and named.id in _ROOTS:
-            continue
-        found = _resolve(module, named.id) if isinstance(named, ast.Name) else None
+    for found in _bases(module, node):
         if found is None:
             return "unknown"
         ended = _walk(*found, names)
         if ended != "open":
             return ended
     return "open"
+
+
+def _bases(module: str, node: ast.ClassDef) -> list[tuple[str, ast.ClassDef] | None]:
+    """``node``'s bases in order, the roots left out, each resolved to hx's source (None where not)."""
+    found = []
+    for base in node.bases:
+        named = base.value if isinstance(base, ast.Subscript) else base  # Generic[T] -> Generic
+        if isinstance(named, ast.Name) and named.id in _ROOTS:
+            continue
+        found.append(_resolve(module, named.id) if isinstance(named, ast.Name) else None)
+    return found
 
 
 def _is_dataclass(node: ast.ClassDef) -> bool:
@@ -105,11 +112,7 @@ def _is_dataclass(node: ast.ClassDef) -> bool:
 def _fields(module: str, node: ast.ClassDef, names: set[str]) -> bool:
     """Add the fields with a default of dataclass ``node`` and of its dataclass bases; False where a
     base cannot be read."""
-    for base in node.bases:
-        named = base.value if isinstance(base, ast.Subscript) else base
-        if isinstance(named, ast.Name) and named.id in _ROOTS:
-            continue
-        found = _resolve(module, named.id) if isinstance(named, ast.Name) else None
+    for found in _bases(module, node):
         if found is None:
             return False
         if _is_dataclass(found[1]) and not _fields(*found, names):
