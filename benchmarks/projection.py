@@ -19,9 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import signal
-import subprocess
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -29,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from benchmarks.chain_run import timed_hx_run
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -95,21 +94,10 @@ def logged_points(db: Path, after: float = 0) -> tuple[list[int], list[float]]:
 
 
 def window(overrides: Sequence[str], seconds: float, tmp: Path) -> bool:
-    """Run ``hx-run overrides`` in ``tmp`` for at most ``seconds``; whether it finished in them."""
-    args = [sys.executable, "-m", "hx.cli", *overrides, f"hydra.run.dir={tmp / 'run'}",
-            f"tracking.uri=sqlite:///{tmp / 'mlflow.db'}"]
-    env = {**os.environ, "MLFLOW_TRACKING_URI": "", "TQDM_DISABLE": "1"}
-    with open(tmp / "log.txt", "w") as log:
-        proc = subprocess.Popen(args, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT)
-        try:
-            proc.wait(timeout=seconds)
-        except subprocess.TimeoutExpired:
-            proc.send_signal(signal.SIGKILL)
-            proc.wait()
-    if proc.returncode not in (0, -signal.SIGKILL):
-        raise RuntimeError(f"hx-run {' '.join(overrides)} failed ({proc.returncode}):\n"
-                           f"{(tmp / 'log.txt').read_text()[-3000:]}")
-    return proc.returncode == 0
+    """Run ``hx-run overrides`` in ``tmp`` for at most ``seconds`` (then it is killed, and what it
+    logged stays in ``tmp/mlflow.db``); whether it finished in them."""
+    _, timed_out = timed_hx_run(list(overrides), tmp, seconds)
+    return not timed_out
 
 
 def stage(overrides: Sequence[str], *, after: int, end: int, seconds: float, lead: bool) -> tuple[float, int]:
