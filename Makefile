@@ -3,19 +3,25 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-TORCH  := torch==2.13.0
+TORCH_VERSION := 2.13.0
+TORCH  := torch==$(TORCH_VERSION)
 
 .PHONY: install run test test-fast bench ui ui-shot server lint clean check-install
 
 install: $(STAMP)
 
-# torch first: 2.13.0 is a CPU build on this machine's disk; an unpinned torch pulled in by a
-# dependency would download a multi-GB CUDA build instead.
+# torch first, with pip: 2.13.0 is a CPU build on this machine's disk, which pip's configuration finds;
+# an unpinned torch pulled in by a dependency would download a multi-GB CUDA build instead. The rest with
+# uv, which resolves and unpacks in parallel (about 25 s here, where pip took 2-3 min) and keeps the
+# installed torch, since every package's torch requirement admits it.
+UV     := uv==0.13.15
+EXTRAS := dev,mujoco,robotics,video,cluster,ray,server,tune
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet $(TORCH)
-	$(BIN)/python -m pip install --quiet -e '.[dev,mujoco,robotics,video,cluster,ray,server,tune]'
+	$(BIN)/python -m pip install --quiet $(TORCH) $(UV)
+	$(BIN)/uv pip install --quiet --python $(BIN)/python -e '.[$(EXTRAS)]'
+	$(BIN)/python -c "import torch; assert torch.__version__.startswith('$(TORCH_VERSION)'), torch.__version__"
 	touch $(STAMP)
 
 run: install
