@@ -95,26 +95,29 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
-      **Five seeds a side, one commit (9c699b3).** Under the faithful protocol every seed of ours
-      (0.902-0.920) is above every seed of disagreement (0.054-0.462) and of disagreement_diff
-      (0.248-0.611). Of the 252 ways to split ten areas five and five, only the observed one is as
-      extreme, so each comparison's p is 1/252 = 0.004, the smallest five seeds allow, and the verdict
-      survives Holm's correction over the page. The margin is what the defaults make of the methods at
-      `scale=small`: ours and max end with all 400 angle bins on every seed, while disagreement stalls
-      on four seeds of five (final coverage 0.055-0.075, below random actions' 0.22-0.39). Its static
-      ensemble's variance reward, in env units, is a median 0.0002-0.0004 per imagined step on those
-      seeds (0.023 on seed 0, the one that explores), far below SAC's fixed entropy weight (0.02); the
-      generator's is 0.65-0.88 (`imagined_reward` in the exports).
+      **Nine seeds of ours and eight of each Disagreement variant, one commit (9c699b3).** Under the
+      faithful protocol every seed of ours (0.902-0.920) is above every seed of disagreement
+      (0.020-0.462) and of disagreement_diff (0.174-0.611), so no relabelling of the 17 seeds is as
+      extreme as the observed one: each comparison's p is 1/24,310 = 4.1e-05, and the verdict survives
+      Holm's correction over the page. Seeds 5-8 were run because five a side give at best p = 1/252,
+      which Holm's factor at 13 or more claims with a p no longer lets through. The margin is what the
+      defaults make of the methods at `scale=small`: ours and max end with all 400 angle bins on every
+      seed, while disagreement stalls on seven seeds of eight (final coverage 0.020-0.102, below random
+      actions' 0.22-0.39). Its static ensemble's variance reward, in env units, is a median
+      0.00016-0.00041 per imagined step on those seeds (0.023 on seed 0, the one that explores), far
+      below SAC's fixed entropy weight (0.02); the generator's is 0.63-0.88 (`imagined_reward` in the
+      exports).
 
       **Under the scale-free protocol the first comparison reverses.** With every intrinsic reward
       divided by the running standard deviation of its discounted return (`a2-acrobot@scale-free`),
-      disagreement ends with 0.92-0.99 of the bins on every seed and ours with 0.49-0.82: ours is behind
-      disagreement on every seed (p the other way 1/252) and level with disagreement_diff (p 0.22). So
-      the claim is **not robust**: it holds with the rewards at their own scales and fails when the
-      scales are taken out. The normalization is not neutral either: it sets every reward to one
-      scale against the same entropy weight, and there ours and max explore less than at their own
-      (mean area 0.564 and 0.663 against 0.910 and 0.877). A comparison that settles the question would
-      tune the entropy weight (or learn it) for each method under both protocols; hx has not run it.
+      disagreement ends with 0.86-1.00 of the bins on every one of its eight seeds and ours with
+      0.49-0.82 on its five: ours is behind disagreement on every seed (p the other way 1/1,287) and
+      level with disagreement_diff (+0.041 [-0.081, +0.163], p 0.294). So the claim is **not robust**:
+      it holds with the rewards at their own scales and fails when the scales are taken out. The
+      normalization is not neutral either: it sets every reward to one scale against the same entropy
+      weight, and there ours and max explore less than at their own (mean area 0.564 and 0.663 against
+      0.913 and 0.877). A comparison that settles the question would tune the entropy weight (or learn
+      it) for each method under both protocols; hx has not run it.
   - id: a2-acrobot-diff
     code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(a)
@@ -130,18 +133,21 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [disagreement_diff, disagreement]
     notes: |
-      **Five seeds a side, one commit (9c699b3).** disagreement_diff is ahead of its reward alone on
-      every seed (0.248-0.611 against 0.054-0.462): p = 6/252 = 0.024 (disagreement's seed 0, 0.462,
-      is above four of disagreement_diff's seeds), interval [+0.059, +0.409]. It holds before the
-      page's correction and not after it (Holm's adjusted p 0.143). What the full method gains here is
-      that it does not stall where the reward alone does (disagreement's final coverage 0.055-0.075 on
-      four seeds, a2-acrobot's note says why): disagreement_diff ends at 0.31-0.67, not far above
-      random actions' 0.22-0.39: at this scale its gain is that it does not stall, not that it explores.
+      **Eight seeds a side, one commit (9c699b3).** disagreement_diff is ahead of its reward alone:
+      +0.221 [+0.087, +0.340], p 0.0035, and Holm's correction over the page lets it through (0.035),
+      which it did not at five seeds a side (p 6/252 = 0.024). Every seed of disagreement_diff
+      (0.174-0.611) is above every seed of disagreement but its seed 0 (0.462, the one seed where the
+      reward alone explores; the others 0.020-0.102). What the full method gains here is that it does
+      not stall where the reward alone does (a2-acrobot's note says why): disagreement_diff ends with
+      0.26-0.67 of the bins, around random actions' 0.22-0.39: at this scale its gain is that it does
+      not stall, not that it explores.
 
-      **Under the scale-free protocol it is contradicted** (`a2-acrobot-diff@scale-free`: -0.246
-      [-0.356, -0.118], p the other way 0.012, not surviving Holm, 0.083): once the reward-only method's
-      reward is taken off its scale it explores (final coverage 0.92-0.99), and the full method is
-      behind it on four seeds of five. Not robust: the faithful verdict rests on the reward's scale.
+      **Under the scale-free protocol it is contradicted** (`a2-acrobot-diff@scale-free`: -0.223
+      [-0.319, -0.120], eight seeds a side, p the other way 0.000932, Holm 0.0112): once the
+      reward-only method's reward is taken off its scale it explores (final coverage 0.86-1.00), and
+      six of the full method's eight areas (0.342-0.617) are below every one of disagreement's
+      (0.698-0.817). So the claim is **not robust**, and both of its verdicts survive Holm's
+      correction: it holds at the rewards' own scales and is contradicted without them.
   - id: a2-antmaze
     code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(b)
