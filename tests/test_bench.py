@@ -8,11 +8,10 @@ from __future__ import annotations
 import json
 import math
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from forked_cli import run_module
 
 REPO = Path(__file__).resolve().parents[1]
 SECTIONS = {
@@ -38,11 +37,12 @@ STAT_KEYS = {"median", "min", "max", "q1", "q3", "n", "unit"}
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
-    """(results dict, stdout) of one quick run into a temporary file."""
+    """(results dict, stdout) of one quick run into a temporary file: ``python -m benchmarks.run`` in a
+    process of its own forked off the tests' server (tests/forked_cli.py), which imported torch and
+    MLflow once; every command the benchmarks time is still a fresh ``python -m hx.cli``."""
     out = tmp_path_factory.mktemp("bench") / "results.json"
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.run([sys.executable, "-m", "benchmarks.run", "--quick", "--out", str(out)],
-                          cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    proc = run_module("benchmarks.run", ["--quick", "--out", str(out)], cwd=REPO, env=env, timeout=600)
     assert proc.returncode == 0, f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
     return json.loads(out.read_text()), proc.stdout
 
