@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -78,9 +77,12 @@ def test_a_saved_model_loads_back_with_equal_parameters_and_predictions(tmp_path
 
 @pytest.fixture(scope="module")
 def acrobot(tmp_path_factory):
-    """An Acrobot exploration run of method=ours with a video, as hx-run runs it: (tmp, process, run)."""
+    """An Acrobot exploration run of method=ours with a video, as hx-run runs it: (tmp, process, run).
+    Its episodes are 50 steps (500 by default): the explore policy's video and hx-watch's episode,
+    both rendered frame by frame, are that long."""
     tmp = tmp_path_factory.mktemp("acrobot")
-    proc = _hx_run(tmp, "env=acrobot", "method=ours", "scale=smoke", "experiment.video=true")
+    proc = _hx_run(tmp, "env=acrobot", "method=ours", "scale=smoke", "env.max_episode_steps=50",
+                   "experiment.video=true")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     (run,) = MlflowClient(f"sqlite:///{tmp / 'mlflow.db'}").search_runs(["1"])
     return tmp, proc, run
@@ -125,32 +127,16 @@ def test_hx_watch_with_a_video_prints_no_xdg_message(acrobot):
     tmp, _, run = acrobot
     env = {**os.environ, "MLFLOW_TRACKING_URI": ""}
     env.pop("SDL_VIDEODRIVER", None)
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "hx.cli.watch",
-            run.info.run_id,
-            "--episodes",
-            "1",
-            "--video",
-            str(tmp / "w.mp4"),
-            "--uri",
-            f"sqlite:///{tmp / 'mlflow.db'}",
-        ],
-        cwd=tmp,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    # forked off the tests' server, which has imported neither pygame nor anything that sets up a display
+    proc = run_module("hx.cli.watch", [run.info.run_id, "--episodes", "1", "--video", str(tmp / "w.mp4"),
+                                       "--uri", f"sqlite:///{tmp / 'mlflow.db'}"], cwd=tmp, env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "XDG_RUNTIME_DIR" not in proc.stdout + proc.stderr and (tmp / "w.mp4").is_file()
 
 
 # ---- item 2: the Python API ----------------------------------------------------------------
 def test_the_api_runs_loads_and_reads_a_run(acrobot, tmp_path, capsys):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # what api.run does, not how MLflow makes a store
     run_id = api.run(
         ["env=chain", "method=ours", "scale=smoke"], tracking_uri=uri, run_dir=tmp_path / "run", cwd=tmp_path
     )
