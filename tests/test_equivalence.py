@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from datetime import datetime
 from pathlib import Path
 
 import pytest
+from forked_cli import run_module
 from store_template import seed_store
 
 from hx.run import equivalence
@@ -114,9 +114,10 @@ def test_an_edited_worktree_is_refused_with_what_changed(clone, capsys, tmp_path
 def _command(clone: dict, a: str, b: str, *cases: str) -> subprocess.CompletedProcess:
     for sha in (a, b):  # each commit's store, migrated once per test process (tests/store_template.py)
         seed_store(clone["work"] / sha[:12] / "mlflow.db")
-    command = [sys.executable, "-m", "hx.run.equivalence", a, b, "--cases", *cases, "--work", str(clone["work"]),
-               "--repo", str(clone["path"])]  # the command is this checkout's; the commits are the clone's
-    return subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=REPO)
+    args = [a, b, "--cases", *cases, "--work", str(clone["work"]), "--repo", str(clone["path"])]
+    # the command is this checkout's, forked off the tests' server (tests/forked_cli.py), which has MLflow
+    # imported; the commits are the clone's, and each job is a fresh hx-run that imports its commit's hx
+    return run_module("hx.run.equivalence", args, cwd=REPO, timeout=600)
 
 
 def _store_commits(clone: dict, sha: str) -> set[str]:
