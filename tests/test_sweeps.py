@@ -14,19 +14,24 @@ SWEEPS = {"chain": 20, "table1": 30, "table2": 24, "extended_disagreement": 27, 
 
 
 def sweep_params(name: str) -> dict[str, list[str]]:
-    with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[f"paper={name}"], return_hydra_config=True)
+    """The sweep's grid, read from its preset; called inside an initialized config directory."""
+    cfg = compose(config_name="config", overrides=[f"paper={name}"], return_hydra_config=True)
     return {k: str(v).split(",") for k, v in cfg.hydra.sweeper.params.items()}
 
 
 @pytest.mark.parametrize("name,jobs", SWEEPS.items())
-def test_every_job_of_a_sweep_composes_and_validates(compose_cfg, name, jobs):
-    params = sweep_params(name)
-    grid = [dict(zip(params, values, strict=True)) for values in itertools.product(*params.values())]
+def test_every_job_of_a_sweep_composes_and_validates(name, jobs):
+    # one config loader for the preset and all its jobs (the compose_cfg fixture starts one per call):
+    # each job is composed from the real tree as hx-run composes it
+    with initialize_config_dir(config_dir=config_dir(), version_base="1.3"):
+        params = sweep_params(name)
+        grid = [dict(zip(params, values, strict=True)) for values in itertools.product(*params.values())]
+        configs = [compose(config_name="config",
+                           overrides=[f"paper={name}", "scale=smoke", *(f"{k}={v}" for k, v in job.items())])
+                   for job in grid]
     assert len(grid) == jobs
     seen = set()
-    for job in grid:
-        cfg = compose_cfg([f"paper={name}", "scale=smoke", *(f"{k}={v}" for k, v in job.items())])
+    for cfg in configs:
         validate(cfg)
         assert cfg.experiment.sweep == name  # the parent run's sweep name; the job's own values are counted below
         seen.add((cfg.env.name, cfg.method.name, cfg.experiment.name, str(cfg.get("transfer", {}).get("warmup")),
