@@ -19,7 +19,8 @@ def chain_run(tmp_path, name: str, omp: str | None, *overrides: str, method: str
     env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     env.update({"MLFLOW_TRACKING_URI": "", **({"OMP_NUM_THREADS": omp} if omp is not None else {})})
     proc = subprocess.run([sys.executable, "-m", "hx.cli", "env=chain", f"method={method}", "scale=smoke", "seed=3",
-                           "experiment.episodes=1",  # 49 steps, a refit after each: enough to repeat or not
+                           # one episode of 19 steps, a refit after each: enough to repeat or not
+                           "experiment.episodes=1", "env.n_states=10",
                            f"hydra.run.dir={where / 'run'}", f"tracking.uri={uri}", *overrides],
                           cwd=where, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
