@@ -24,10 +24,11 @@ CASES = {
     "acrobot": ["env=acrobot", "scale=smoke", "env.max_episode_steps=40", "experiment.steps=600",
                 "checkpoint.every=50"],
     # exploration (200 steps, checkpointed in hx's loop), warm-up (100), then the task agent inside
-    # SB3's learn (checkpointed there) to step 700: the kill lands in the training stage, and the task
-    # agent's losses, logged every 200 steps, are compared after the resume too (at 400 and 600)
+    # SB3's learn (checkpointed there) to step 500: the kill lands in the training stage (at its
+    # checkpoint of step 300 or 350), and the task agent's losses, logged every 100 steps, and its
+    # evaluations are compared after the resume too (at 400 and 500)
     "transfer": ["env=halfcheetah", "method=disagreement", "scale=smoke", "env.max_episode_steps=50",
-                 "transfer.total_steps=700", "experiment.train_log_every=200", "checkpoint.every=50"],
+                 "transfer.total_steps=500", "experiment.train_log_every=100", "checkpoint.every=50"],
 }
 FIRST_CHECKPOINT_AFTER = {"transfer": 300}  # kill only after a checkpoint of that step or later
 
