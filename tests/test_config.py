@@ -1,10 +1,12 @@
 """The config tree composes for every option, and bad values fail at start-up with a clear message."""
 from __future__ import annotations
 
+import copy
 import time
 from pathlib import Path
 
 import pytest
+from omegaconf import DictConfig
 
 from hx import config_dir
 from hx.cli.validation import validate
@@ -14,11 +16,30 @@ METHODS = ["ours", "max", "disagreement", "random"]
 SCALES = ["paper", "small", "smoke"]
 MCTS_BUDGET = {"paper": (25, 10), "small": (15, 8), "smoke": (4, 3)}  # (iterations, rollouts)
 
+# Composing is most of this module's CPU (about 0.2 s a config): several tests read the same
+# composition (antmaze with method=max at each scale, the paper-sized presets of every env), so each
+# distinct list of overrides is composed once per test process and every test gets a copy of its own.
+_COMPOSED: dict[tuple[str, ...], DictConfig] = {}
+
+
+@pytest.fixture
+def composed(compose_cfg):
+    """composed(overrides) -> compose_cfg(overrides), a deep copy of the one composition of those
+    overrides (in that order) this module made."""
+
+    def _composed(overrides=()) -> DictConfig:
+        key = tuple(overrides)
+        if key not in _COMPOSED:
+            _COMPOSED[key] = compose_cfg(key)
+        return copy.deepcopy(_COMPOSED[key])
+
+    return _composed
+
 
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("scale", SCALES)
-def test_every_method_and_scale_composes_and_validates(compose_cfg, method, scale):
-    cfg = compose_cfg([f"method={method}", f"scale={scale}"])
+def test_every_method_and_scale_composes_and_validates(composed, method, scale):
+    cfg = composed([f"method={method}", f"scale={scale}"])
     validate(cfg)
     if cfg.policy.name == "mcts":  # the scale's search budget reaches the planner, whatever the method
         assert (cfg.policy.iterations, cfg.policy.rollouts) == MCTS_BUDGET[scale]
@@ -30,9 +51,9 @@ ALL_METHODS = sorted(p.stem for p in (Path(config_dir()) / "method").glob("*.yam
 
 @pytest.mark.parametrize("scale", SCALES)
 @pytest.mark.parametrize("env", ["chain", *CONTINUOUS_ENVS])
-def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compose_cfg, env, scale):
+def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(composed, env, scale):
     for method in ALL_METHODS:
-        cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}"])
+        cfg = composed([f"env={env}", f"method={method}", f"scale={scale}"])
         # SAC: continuous actions; icm: MCTS's imagined transitions have no observed next state
         if env == "chain" and method in ("rnd", "rnd_bonus", "sac", "psne", "disagreement_diff", "icm"):
             with pytest.raises(ConfigError, match="env=chain"):
@@ -41,14 +62,14 @@ def test_every_env_method_and_scale_composes_and_validates_or_says_why_not(compo
         if env == "halfcheetah" and method == "random":  # its default experiment is transfer
             with pytest.raises(ConfigError, match="experiment=explore"):
                 validate(cfg)
-            cfg = compose_cfg([f"env={env}", f"method={method}", f"scale={scale}", "experiment=explore"])
+            cfg = composed([f"env={env}", f"method={method}", f"scale={scale}", "experiment=explore"])
         validate(cfg)
         assert cfg.env.family == ("discrete" if env == "chain" else "continuous"), method  # the env picks it
 
 
 @pytest.mark.parametrize("env", CONTINUOUS_ENVS)
-def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
-    picks = {m: compose_cfg([f"env={env}", f"method={m}"]) for m in ALL_METHODS}
+def test_continuous_method_presets_and_paper_sizes(composed, env):
+    picks = {m: composed([f"env={env}", f"method={m}", "scale=paper"]) for m in ALL_METHODS}  # the default scale
     assert picks["ours"].model.prior_points == "none"  # the domain prior is for finite input sets
     assert (picks["ours"].model.svgd, picks["ours"].model.likelihood) == ("amortized", "minibatch")
     expected = {"ours": ("generator", "variance", "sac_imagination"), "max": ("max_ensemble", "jrd", "sac_imagination"),
@@ -79,8 +100,8 @@ def test_continuous_method_presets_and_paper_sizes(compose_cfg, env):
     assert (picks["ours"].experiment.steps, picks["ours"].experiment.warmup_steps) == (10000, 256)
 
 
-def test_defaults_are_the_quickstart_run(compose_cfg):
-    cfg = compose_cfg([])
+def test_defaults_are_the_quickstart_run(composed):
+    cfg = composed([])
     validate(cfg)
     assert (cfg.env.name, cfg.method.name, cfg.policy.name, cfg.experiment.name) == (
         "chain",
@@ -92,8 +113,8 @@ def test_defaults_are_the_quickstart_run(compose_cfg):
     assert cfg.tracking.uri is None  # -> sqlite:///<launch dir>/mlflow.db, or $MLFLOW_TRACKING_URI
 
 
-def test_method_presets_pick_model_reward_policy_on_the_chain(compose_cfg):
-    picks = {m: compose_cfg([f"method={m}"]) for m in METHODS}
+def test_method_presets_pick_model_reward_policy_on_the_chain(composed):
+    picks = {m: composed([f"method={m}"]) for m in METHODS}
     assert (picks["ours"].model.name, picks["ours"].reward.name, picks["ours"].policy.name) == (
         "generator",
         "variance",
@@ -105,8 +126,8 @@ def test_method_presets_pick_model_reward_policy_on_the_chain(compose_cfg):
     assert (picks["random"].model.name, picks["random"].policy.name) == ("none", "random")
 
 
-def test_chain_paper_settings(compose_cfg):
-    cfg = compose_cfg(["method=ours"])
+def test_chain_paper_settings(composed):
+    cfg = composed(["method=ours"])
     assert cfg.env.n_states == 40
     m = cfg.model
     assert (m.ensemble_size, list(m.hidden_sizes), m.activation) == (5, [256] * 4, "tanh")
@@ -126,8 +147,8 @@ def test_chain_paper_settings(compose_cfg):
     validate(cfg)
 
 
-def test_chain_supplement_is_the_literal_recipe(compose_cfg):
-    cfg = compose_cfg(["env=chain_supplement", "method=ours"])
+def test_chain_supplement_is_the_literal_recipe(composed):
+    cfg = composed(["env=chain_supplement", "method=ours"])
     validate(cfg)
     m = cfg.model
     assert (cfg.env.name, m.name, m.ensemble_size, list(m.hidden_sizes), m.activation) == (
@@ -147,19 +168,19 @@ def test_chain_supplement_is_the_literal_recipe(compose_cfg):
     assert (m.svgd, m.prior_points, m.repulsion) == ("amortized", "none", 1e-3)  # on the minibatch alone
 
 
-def test_supplement_planner_stays_reachable_as_a_preset(compose_cfg):
-    default, supplement = compose_cfg([]), compose_cfg(["policy=mcts_supplement"])
+def test_supplement_planner_stays_reachable_as_a_preset(composed):
+    default, supplement = composed([]), composed(["policy=mcts_supplement"])
     validate(supplement)
     assert (supplement.policy.leaf, supplement.policy.backup, supplement.policy.depth) == ("rollouts", "mean", 10)
     assert (supplement.policy.iterations, supplement.policy.rollouts) == (25, 10)
     assert (default.policy.leaf, default.policy.backup, default.policy.depth) == ("values", "max", None)
 
 
-def test_a_command_line_group_replaces_the_presets_pick_whole_under_the_env_and_scale(compose_cfg):
+def test_a_command_line_group_replaces_the_presets_pick_whole_under_the_env_and_scale(composed):
     """model=ensemble reward=jsd over method=ours: no key of the preset's generator or variance stays
     behind, the chain's model settings and the smoke sizes still apply on top, the other picks stay."""
-    preset = compose_cfg(["env=chain", "method=ours", "scale=smoke"])
-    cfg = compose_cfg(["env=chain", "method=ours", "model=ensemble", "reward=jsd", "scale=smoke"])
+    preset = composed(["env=chain", "method=ours", "scale=smoke"])
+    cfg = composed(["env=chain", "method=ours", "model=ensemble", "reward=jsd", "scale=smoke"])
     validate(cfg)
     assert (cfg.model._target_, cfg.reward._target_) == ("hx.models.ensemble.Ensemble", "hx.rewards.jsd.JSD")
     assert not {"z_dim", "generator_hidden", "svgd", "repulsion"} & set(cfg.model)
@@ -204,16 +225,16 @@ def test_a_command_line_group_replaces_the_presets_pick_whole_under_the_env_and_
          "true or false"),
     ],
 )
-def test_bad_values_name_key_value_and_what_is_allowed(compose_cfg, overrides, key, allowed):
-    cfg = compose_cfg(overrides)
+def test_bad_values_name_key_value_and_what_is_allowed(composed, overrides, key, allowed):
+    cfg = composed(overrides)
     with pytest.raises(ConfigError) as err:
         validate(cfg)
     assert key in str(err.value)
     assert allowed in str(err.value)
 
 
-def test_a_message_listing_options_reads_them_from_the_config_tree(compose_cfg):
-    cfg = compose_cfg(["env=acrobot", "method=random", "reward=variance"])  # the variance reward without a model
+def test_a_message_listing_options_reads_them_from_the_config_tree(composed):
+    cfg = composed(["env=acrobot", "method=random", "reward=variance"])  # the variance reward without a model
     with pytest.raises(ConfigError) as err:
         validate(cfg)
     listed = str(err.value).split("pick model=", 1)[1].split(" ", 1)[0].split("|")
@@ -238,7 +259,9 @@ def test_out_of_range_value_stops_hx_run_before_any_run(hx_run, tmp_path):
 
 
 def test_help_lists_every_group_and_its_options(hx_run):
-    out = hx_run("--help").stdout
+    proc = hx_run("--help", check=False)  # no store: the help opens none
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
     conf = Path(config_dir())
     for group in ("env", "method", "model", "reward", "policy", "experiment", "paper", "scale", "sac"):
         options = sorted(p.stem for p in (conf / group).glob("*.yaml"))
@@ -277,16 +300,16 @@ def _free_port() -> int:
         return probe.getsockname()[1]
 
 
-def test_an_unreachable_tracking_server_is_waited_for_then_refused(compose_cfg, monkeypatch):
+def test_an_unreachable_tracking_server_is_waited_for_then_refused(composed, monkeypatch):
     port = _free_port()
-    cfg = compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=7", "scale=smoke"])
+    cfg = composed([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=7", "scale=smoke"])
     clock = StoppedClock(monkeypatch)
     with pytest.raises(ConfigError, match=f"tracking.uri='http://127.0.0.1:{port}'.*no MLflow server.*after 7 s"):
         validate(cfg)
     assert clock.slept == [1.0, 2.0, 4.0]  # it asked again with growing pauses for all 7 s, then refused
 
 
-def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg, monkeypatch):
+def test_a_job_starting_while_its_server_restarts_waits_for_it(composed, monkeypatch):
     """A server that comes back within tracking.startup_wait_s: the start-up check passes."""
     import http.server
     import threading
@@ -309,7 +332,7 @@ def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg, monk
         servers.append(http.server.HTTPServer(("127.0.0.1", port), Health))
         threading.Thread(target=servers[0].serve_forever, daemon=True).start()
 
-    cfg = compose_cfg([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=20", "scale=smoke"])
+    cfg = composed([f"tracking.uri=http://127.0.0.1:{port}", "tracking.startup_wait_s=20", "scale=smoke"])
     clock = StoppedClock(monkeypatch, then=come_back)
     try:
         validate(cfg)
@@ -321,11 +344,11 @@ def test_a_job_starting_while_its_server_restarts_waits_for_it(compose_cfg, monk
 
 
 @pytest.mark.parametrize("scale", SCALES)
-def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
+def test_max_on_antmaze_composes_maxs_procedure(composed, scale):
     """hx-run --cfg job env=antmaze method=max scale=paper: current-state starts, replay reset,
     deterministic acting, episode-start retraining, sampled Gaussian next states, JRD decay 0.1,
     MAX's maze - the same procedure at every scale."""
-    cfg = compose_cfg(["env=antmaze", "method=max", f"scale={scale}"])
+    cfg = composed(["env=antmaze", "method=max", f"scale={scale}"])
     validate(cfg)
     p = cfg.policy
     assert (p.start, p.reset_replay, p.deterministic, p.retrain_each_episode, p.next_state, p.resample) == (
@@ -361,9 +384,9 @@ def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
             100,
             True,
         )
-    ours = compose_cfg(["env=antmaze", "method=ours", f"scale={scale}"])
+    ours = composed(["env=antmaze", "method=ours", f"scale={scale}"])
     assert ours.reward.space == "next_state"  # the authors' variance, in env units
-    wide = compose_cfg(["env=antmaze_wide", "method=max", f"scale={scale}"])
+    wide = composed(["env=antmaze_wide", "method=max", f"scale={scale}"])
     assert (wide.env.cell_size, wide.env.wall_height, wide.env.obs_noise, wide.env.metric.cell_size) == (
         4.0,
         2.0,
@@ -373,15 +396,15 @@ def test_max_on_antmaze_composes_maxs_procedure(compose_cfg, scale):
 
 
 @pytest.mark.parametrize("method", ["max", "ours", "icm", "rnd"])
-def test_sb3s_own_agent_is_one_override_away(compose_cfg, method):
-    cfg = compose_cfg(["env=acrobot", f"method={method}", "policy/agent=sb3"])
+def test_sb3s_own_agent_is_one_override_away(composed, method):
+    cfg = composed(["env=acrobot", f"method={method}", "policy/agent=sb3"])
     validate(cfg)
     a = cfg.policy.agent
     assert (a.normalize_states, a.policy_penalty, a.grad_clip) == (False, 0.0, None)
 
 
-def test_maxs_own_ensemble_training_is_one_override_away(compose_cfg):
-    m = compose_cfg(["env=antmaze", "method=max", "model=max_ensemble_code"]).model
+def test_maxs_own_ensemble_training_is_one_override_away(composed):
+    m = composed(["env=antmaze", "method=max", "model=max_ensemble_code"]).model
     assert (m.lr, m.weight_decay, m.grad_clip, m.init, m.activation) == (1e-3, 0.0, 5.0, "max", "swish")
-    m = compose_cfg(["env=antmaze", "method=max"]).model
+    m = composed(["env=antmaze", "method=max"]).model
     assert (m.lr, m.weight_decay, m.grad_clip, m.init) == (1e-4, 1e-5, None, "torch")  # the supplement's
