@@ -1,6 +1,7 @@
 """Dynamics models: shapes, bounds, training, minibatch streams, weight decay, SVGD."""
 from __future__ import annotations
 
+import functools
 import math
 
 import pytest
@@ -348,8 +349,10 @@ def test_svgd_repulsion_keeps_models_apart_off_data():
 
 
 def _fit_onehot_toy(prior_points: str):
-    """A 12-state one-hot toy like the chain: data on states 0-5 only; returns the models' variance
-    (summed over outputs, mean over inputs) on the visited and on the unvisited inputs."""
+    """A 12-state one-hot toy like the chain: data on states 0-5 only, 1000 steps; returns the models'
+    variance (summed over outputs, mean over inputs) on the visited and on the unvisited inputs. (At
+    1000 steps the ratios the test asks for, 10 and 3, were 26-43 and 11-25 over five seeds; at 1500,
+    64-92 and 13-24.)"""
     torch.manual_seed(0)
     n_states, eye = 12, torch.eye(12)
     g = torch.Generator().manual_seed(3)
@@ -359,7 +362,7 @@ def _fit_onehot_toy(prior_points: str):
     model = Generator(obs_dim=n_states, act_dim=2, ensemble_size=5, hidden_sizes=[64, 64],
                       activation="tanh", target="next_state", normalize=False, lr=1e-3,
                       weight_decay=1e-6, repulsion=0.0, prior_points=prior_points,
-                      fit={"steps": 1500, "batch_size": 32})
+                      fit={"steps": 1000, "batch_size": 32})
     all_s = torch.arange(n_states).repeat_interleave(2)
     all_obs, all_act = eye[all_s], torch.eye(2).repeat(n_states, 1)
     model.set_input_domain(all_obs, all_act)
@@ -378,10 +381,10 @@ def test_domain_prior_keeps_the_generator_apart_off_the_data():
     assert unvisited > 3 * unvisited_0, (unvisited, unvisited_0)
 
 
-def _counts_toy(**kw) -> torch.Tensor:
-    """12-state one-hot toy: s -> s+1 seen once (state 0), 6 times (state 1), 30 times (state 2),
-    plus 200 transitions on states 6-9; a generator with ``kw`` fitted 1500 steps on it. Returns 64
-    sampled models' predictions on every (state, action) input, (64, 24, 12)."""
+@functools.cache
+def _counts_toy_fit(**kw) -> torch.Tensor:
+    """The fit of :func:`_counts_toy`, once per ``kw`` in this module: two tests read the same fit
+    (svgd=functional, measurement=domain), which is seeded and so the same every time."""
     torch.manual_seed(0)
     eye, counts = torch.eye(12), (1, 6, 30)
     s_bulk = torch.randint(6, 10, (200,), generator=torch.Generator().manual_seed(3))
@@ -396,6 +399,13 @@ def _counts_toy(**kw) -> torch.Tensor:
     model.fit(obs, act, nxt)
     with torch.no_grad():
         return model.sample(64).predict(all_obs, all_act).mean
+
+
+def _counts_toy(**kw) -> torch.Tensor:
+    """12-state one-hot toy: s -> s+1 seen once (state 0), 6 times (state 1), 30 times (state 2),
+    plus 200 transitions on states 6-9; a generator with ``kw`` fitted 1500 steps on it. Returns 64
+    sampled models' predictions on every (state, action) input, (64, 24, 12), a copy of its own."""
+    return _counts_toy_fit(**kw).clone()
 
 
 COUNTS_TOY_VISITED = [1, 3, 5, 13, 15, 17, 19]  # action 1 at states 0-2 and 6-9
