@@ -177,8 +177,9 @@ def test_a_report_of_a_missing_store_is_refused_without_mlflow(tmp_path):
 # The chain's run is asked the same by tests/test_packaging.py, whose fresh chain job also checks that
 # MuJoCo is never imported: one process for both questions.
 @pytest.mark.slow
-@pytest.mark.parametrize("run", [("env=acrobot", "method=ours", "experiment.steps=300")],  # SAC: hx's Adam
-                         ids=["acrobot"])
+# 60 steps: the first refit at the 50th (warmup_steps) trains the SAC agent (hx's Adam), which then acts;
+# with torch's Adam in EagerSAC this run imports torch._dynamo.
+@pytest.mark.parametrize("run", [("env=acrobot", "method=ours", "experiment.steps=60")], ids=["acrobot"])
 def test_a_run_that_never_compiles_does_not_import_dynamo(tmp_path, run):
     seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
     code, loaded, said = probe(tmp_path, *run, "scale=smoke", *_store(tmp_path))
@@ -234,13 +235,36 @@ def test_hx_s_adam_computes_what_torch_s_computes(ours, theirs, fused):
             assert torch.equal(got_state["state"][key][name], value), name
 
 
-def test_hx_s_adam_imports_no_dynamo_and_runs_the_step_hooks_once(tmp_path):
-    """In a fresh interpreter: building, stepping, saving and reloading hx's AdamW leaves torch._dynamo
-    unloaded; once torch._dynamo is loaded it runs torch's own methods, and either way the step's
-    hooks run once per step."""
+def test_hx_s_adam_and_sac_import_no_dynamo_and_the_step_hooks_run_once(tmp_path):
+    """In one fresh interpreter: hx's SAC (hx.sb3.eager_sac) with a learned temperature is built,
+    trained, saved and loaded, its optimizers are hx's Adam, and torch._dynamo stays unloaded; then
+    building, stepping, saving and reloading hx's AdamW leaves it unloaded too; once torch._dynamo is
+    loaded hx's Adam runs torch's own methods, and either way the step's hooks run once per step.
+    (Two questions, one interpreter: both need torch._dynamo never imported before they are asked.)"""
     code = textwrap.dedent("""\
-        import sys, torch
+        import sys
+        import numpy as np
+        import torch
+        from gymnasium import spaces
+        from hx.core.adam import EagerAdam
         from hx.core.utils import make_adam
+        from hx.sb3.eager_sac import EagerSAC
+        from hx.sb3.imagination_env import ImaginationVecEnv
+        from hx.sb3.logger import sb3_logger
+        env = ImaginationVecEnv(spaces.Box(-1, 1, (3,), np.float32), spaces.Box(-1, 1, (2,), np.float32),
+                                n_actors=2, horizon=2)
+        agent = EagerSAC("MlpPolicy", env, ent_coef="auto_0.5", learning_starts=0, batch_size=8,
+                         policy_kwargs={"net_arch": [8]}, verbose=0)
+        agent.set_logger(sb3_logger(None))
+        agent.replay_buffer.add(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 2)), np.zeros(2),
+                                np.zeros(2), [{}, {}])
+        agent.train(gradient_steps=2, batch_size=2)
+        agent.save("agent.zip")
+        loaded = EagerSAC.load("agent.zip")
+        kinds = {type(o).__name__ for o in (agent.actor.optimizer, agent.critic.optimizer, agent.ent_coef_optimizer,
+                                           loaded.actor.optimizer, loaded.ent_coef_optimizer)}
+        trained = float(loaded.log_ent_coef) == float(agent.log_ent_coef) != float(np.log(0.5))
+        print(sorted(kinds), trained, "torch._dynamo" in sys.modules)
         calls = []
         def steps(n):
             p = torch.nn.Parameter(torch.ones(3))
@@ -260,35 +284,6 @@ def test_hx_s_adam_imports_no_dynamo_and_runs_the_step_hooks_once(tmp_path):
     """)
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.split() == ["no", "dynamo", "6", "6", "True"], proc.stdout
-
-
-def test_hx_s_sac_builds_trains_saves_and_loads_without_dynamo(tmp_path):
-    """hx's SAC (hx.sb3.eager_sac) with a learned temperature, in a fresh interpreter: its optimizers
-    are hx's Adam, and building, training, saving and loading it leave torch._dynamo unloaded."""
-    code = textwrap.dedent("""\
-        import sys
-        import numpy as np
-        from gymnasium import spaces
-        from hx.core.adam import EagerAdam
-        from hx.sb3.eager_sac import EagerSAC
-        from hx.sb3.imagination_env import ImaginationVecEnv
-        from hx.sb3.logger import sb3_logger
-        env = ImaginationVecEnv(spaces.Box(-1, 1, (3,), np.float32), spaces.Box(-1, 1, (2,), np.float32),
-                                n_actors=2, horizon=2)
-        agent = EagerSAC("MlpPolicy", env, ent_coef="auto_0.5", learning_starts=0, batch_size=8,
-                         policy_kwargs={"net_arch": [8]}, verbose=0)
-        agent.set_logger(sb3_logger(None))
-        agent.replay_buffer.add(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 2)), np.zeros(2),
-                                np.zeros(2), [{}, {}])
-        agent.train(gradient_steps=2, batch_size=2)
-        agent.save("agent.zip")
-        loaded = EagerSAC.load("agent.zip")
-        kinds = {type(o).__name__ for o in (agent.actor.optimizer, agent.critic.optimizer, agent.ent_coef_optimizer,
-                                           loaded.actor.optimizer, loaded.ent_coef_optimizer)}
-        trained = float(loaded.log_ent_coef) == float(agent.log_ent_coef) != float(np.log(0.5))
-        print(sorted(kinds), trained, "torch._dynamo" in sys.modules)
-    """)
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.split() == ["['EagerAdam']", "True", "False"], proc.stdout
+    sac, adam = proc.stdout.split("\n", 1)
+    assert sac.split() == ["['EagerAdam']", "True", "False"], proc.stdout
+    assert adam.split() == ["no", "dynamo", "6", "6", "True"], proc.stdout
