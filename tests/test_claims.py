@@ -333,18 +333,20 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     clone = tmp_path / "repo"  # the jobs run a clean commit's code: the runner refuses a checkout's edits
     subprocess.run(["git", "clone", "--quiet", "--shared", str(REPO), str(clone)], check=True)
     # one job of 3 chain episodes, checkpointed at every episode end: the stop comes after the first, the
-    # job saves at the end of the second, and the resumed one runs the third
+    # job saves at the end of the second, and the resumed one runs the third (disagreement: the method is not
+    # the question, and its episodes, about twice as fast as ours', still last long enough to be stopped in)
     episodes = 3
     tiny = study_file(
         tmp_path, "tiny",
         "name: tiny\nexport: results/tiny\n"
         f"common: [scale=smoke, experiment.episodes={episodes}, experiment.stop_when_complete=false, "
         "checkpoint.every=49]\n"
-        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [ours]}\n")
+        "groups:\n  - name: g\n    grid: {env: [chain], seed: [0], method: [disagreement]}\n")
     command = [sys.executable, "-m", "hx.study", "run", str(tiny), "--work", str(tmp_path / "work"),
                "--code", "HEAD"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    job_dir = tmp_path / "work" / "tiny" / "g" / "chain-ours-s0"
+    group, job = tmp_path / "work" / "tiny" / "g", "chain-disagreement-s0"
+    job_dir = group / job
     seed_store(tmp_path / "work" / "tiny" / "mlflow.db", cwd=job_dir)  # the store is not what this is about
     runner = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     deadline = time.time() + 300
@@ -352,11 +354,11 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
         assert runner.poll() is None, runner.stdout.read()
         assert time.time() < deadline, "the job wrote no checkpoint within 300 s"
         time.sleep(0.1)
-    job_pid = int((tmp_path / "work" / "tiny" / "g" / "chain-ours-s0.pid").read_text())
+    job_pid = int((group / f"{job}.pid").read_text())
     runner.send_signal(signal.SIGTERM)
     out, _ = runner.communicate(timeout=300)
     assert runner.returncode == 128 + signal.SIGTERM, out
-    assert "g/chain-ours-s0 saved a checkpoint and stopped" in out
+    assert f"g/{job} saved a checkpoint and stopped" in out
     assert "stopped by SIGTERM; 1 of 1 jobs not finished" in out and "run the same command again" in out
     with pytest.raises(ProcessLookupError):  # the job is not left running unwatched
         os.kill(job_pid, 0)
@@ -366,11 +368,11 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
 
     again = subprocess.run(command, capture_output=True, text=True, timeout=600, env=env)
     assert again.returncode == 0, again.stdout + again.stderr
-    assert "1/1 g/chain-ours-s0 finished" in again.stdout
+    assert f"1/1 g/{job} finished" in again.stdout
     done = read_export(study.exported(study.jobs[0]))
     assert done.run_id == stopped_run  # resumed into the run it had stopped, not a new one
     assert done.curve("transitions_explored")[0] == list(range(1, episodes + 1))  # every episode logged once
-    segments = [float(x) for x in (tmp_path / "work" / "tiny" / "g" / "chain-ours-s0.seconds").read_text().split()]
+    segments = [float(x) for x in (group / f"{job}.seconds").read_text().split()]
     assert len(segments) == 2 and done.run_s == pytest.approx(sum(segments))  # both processes, the stop not
     assert done.run_s > 0  # start-ups included, so it may exceed wall_s, which begins as the run opens
 
