@@ -17,10 +17,11 @@ from store_template import seed_store
 
 # Long enough that the kill lands before the end, short enough for the suite: checkpoints at every
 # episode end (the chain's episodes are 49 steps; acrobot's are cut to 40). The tests stop a run once
-# its first checkpoint is on disk: the chain's 4 episodes leave three after it.
+# its first checkpoint is on disk: the chain's 4 episodes leave three after it. The chain's model
+# fits 2 minibatch steps per env step (10 at scale=smoke): its state is still saved and restored.
 CASES = {
     "chain": ["scale=smoke", "experiment.episodes=4", "experiment.stop_when_complete=false",
-              "checkpoint.every=49"],
+              "checkpoint.every=49", "model.fit.steps=2"],
     "acrobot": ["env=acrobot", "scale=smoke", "env.max_episode_steps=40", "experiment.steps=600",
                 "checkpoint.every=50"],
     # exploration (200 steps, checkpointed in hx's loop), warm-up (100), then the task agent inside
