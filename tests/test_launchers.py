@@ -35,11 +35,13 @@ def test_the_slurm_preset_is_submitits_slurm_launcher():
 # The launchers are what is tested, so the two jobs are smaller than scale=smoke: half the steps of each
 # stage, one evaluation before training and one after, evaluation episodes of 100 steps (the sweep's own
 # env=halfcheetah is named on the command line so that env.max_episode_steps is a key of its config).
-# Ray starts without its dashboard and with two CPUs, one worker a job, whatever the machine's cores.
+# Ray starts without its dashboard and with one CPU: one worker process, started once, runs the two jobs
+# one after the other (each still a Ray task outside the sweep's process); a worker a job cost a second
+# worker's imports of torch, MLflow and hx, about 20 s of CPU on the 2-core machine.
 SMALL_TRANSFER = ["env=halfcheetah", "env.max_episode_steps=100", "experiment.steps=100", "transfer.warmup_steps=50",
                   "transfer.total_steps=200", "transfer.eval_every=1000"]
 LAUNCHER_ARGS = {"submitit_local": [],
-                 "ray": ["+hydra.launcher.ray.init.include_dashboard=false", "+hydra.launcher.ray.init.num_cpus=2"]}
+                 "ray": ["+hydra.launcher.ray.init.include_dashboard=false", "+hydra.launcher.ray.init.num_cpus=1"]}
 
 
 @pytest.mark.parametrize("launcher", ["submitit_local", "ray"])
