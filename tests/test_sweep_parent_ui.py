@@ -17,7 +17,8 @@ from hx.run import sweep_curves
 from hx.run.sweep_spec import GROUP_TAG, NAME_LIMIT, SweepSpec, mlflow_key, read
 from hx.store.tracking import Run
 
-SWEEP = ["env=acrobot", "method=disagreement,random", "seed=0,1", "scale=smoke"]
+# 100 env steps a job (smoke's 200 halved): coverage is logged at 50 and 100, the two points a curve needs.
+SWEEP = ["env=acrobot", "method=disagreement,random", "seed=0,1", "scale=smoke", "experiment.steps=100"]
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +41,9 @@ def sweep(tmp_path_factory):
 def test_the_parent_is_named_after_the_sweep_and_has_its_overrides_as_params(sweep):
     proc, _, parent, children = sweep
     assert len(children) == 4 and all(r.info.status == "FINISHED" for r in children)
-    assert parent.info.run_name == "env=acrobot method=disagreement,random seed=0,1 scale=smoke"
-    assert parent.data.params == {"env": "acrobot", "method": "disagreement,random", "seed": "0,1", "scale": "smoke"}
+    assert parent.info.run_name == "env=acrobot method=disagreement,random seed=0,1 scale=smoke experiment.steps=100"
+    assert parent.data.params == {"env": "acrobot", "method": "disagreement,random", "seed": "0,1", "scale": "smoke",
+                                  "experiment.steps": "100"}
     assert parent.data.tags[GROUP_TAG] == "method" and parent.data.tags["hx.sweep_name"] == "sweep"
     assert ("[hx] the parent run charts each group's mean over its seeds: coverage/disagreement (n=2), "
             "coverage/random (n=2)") in proc.stdout
@@ -101,7 +103,7 @@ def _job(uri, parent, method, seed, space, coverage, status="FINISHED"):
 
 
 def test_two_settings_of_a_method_are_two_curves_and_unfinished_jobs_do_not_count(tmp_path):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # a copied empty store: its making is not the question
     parent = Run(uri, "hx", run_name="p", tags={"hx.sweep": "true"})
     _job(uri, parent.run_id, "disagreement", 0, "next_state", [0.1, 0.2])
     _job(uri, parent.run_id, "disagreement", 1, "next_state", [0.3, 0.4])
@@ -120,7 +122,7 @@ def test_two_settings_of_a_method_are_two_curves_and_unfinished_jobs_do_not_coun
 
 
 def test_a_transfer_is_compared_by_its_evaluation_return_and_a_group_without_metrics_by_nothing(tmp_path):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     parent = Run(uri, "hx", run_name="p", tags={"hx.sweep": "true"})
     run = Run(uri, "hx", run_name="t", tags={"method": "sac", "env": "halfcheetah", "experiment": "transfer",
                                               "seed": "0", "overrides": "method=sac"}, parent_run_id=parent.run_id)
@@ -149,9 +151,9 @@ def test_a_paper_presets_composed_config_names_its_parent_after_the_preset_and_i
 def test_curves_that_cannot_be_made_are_one_line_and_never_fail_the_sweep(tmp_path, capsys):
     from hx.run.sweep_parent import print_curves
 
-    parent = Run(f"sqlite:///{tmp_path / 'mlflow.db'}", "hx", run_name="p", tags={"hx.sweep": "true"})
+    parent = Run(f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}", "hx", run_name="p", tags={"hx.sweep": "true"})
     parent.experiment_id = "999"  # an experiment the store does not have: reading the jobs fails
-    capsys.readouterr()  # MLflow's own lines as it made the store
+    capsys.readouterr()  # what was printed before (MLflow's lines as it opened the store)
     print_curves(parent)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("[hx] no per-group curves on the parent run: "), err
