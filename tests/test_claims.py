@@ -159,7 +159,7 @@ def test_the_report_table_page_and_figure(tmp_path):
 def test_a_run_exports_and_reads_back_and_duplicates_count_once(tmp_path):
     from mlflow.tracking import MlflowClient
 
-    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    client = MlflowClient(tracking_uri=f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}")  # a copied empty store
     exp = client.create_experiment("hx")
     r = client.create_run(
         exp,
@@ -235,7 +235,7 @@ def test_a_cluster_gets_one_sweep_per_group_and_its_runs_export_into_the_study(t
         "groups:\n  - name: g\n    grid: {env: [acrobot], seed: [0, 1], method: [max]}\n"
     )
     study = load_study(root / "studies" / "s.yaml")
-    uri = f"sqlite:///{tmp_path / 'cluster.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'cluster.db')}"  # a copied empty store: its making is not the question
     client = MlflowClient(tracking_uri=uri)
     exp = client.create_experiment("hx")
     r = client.create_run(
