@@ -21,8 +21,9 @@ def test_submitit_requeues_a_preempted_job_and_it_resumes_into_the_same_run(tmp_
     # it, and the requeued job resumes from that checkpoint. Sent once the first of 4 episodes is
     # logged: the job saves at the end of the second and the requeued one runs the other two. The
     # controller and the jobs are interpreters of their own whatever starts the sweep (start_cli forks it).
+    # The model fits 2 minibatch steps per env step (10 at scale=smoke): what is requeued is the same.
     episodes = 4
-    args = ["-m", "hydra/launcher=submitit_local", "scale=smoke",
+    args = ["-m", "hydra/launcher=submitit_local", "scale=smoke", "model.fit.steps=2",
             f"experiment.episodes={episodes}", "experiment.stop_when_complete=false", "checkpoint.every=0",
             f"hydra.sweep.dir={tmp_path / 'sweep'}", f"tracking.uri=sqlite:///{seed_store(tmp_path / 'mlflow.db')}"]
     sweep = start_cli(args, cwd=tmp_path, env=_env())
