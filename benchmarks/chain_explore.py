@@ -24,7 +24,7 @@ from benchmarks.timing import stats
 
 METHODS = ("ours", "disagreement")
 FULL = {"rounds": 3, "overrides": []}
-QUICK = {"rounds": 1, "overrides": ["scale=smoke", "experiment.episodes=2", "env.n_states=10"]}
+QUICK = {"rounds": 1, "overrides": ["scale=smoke", "experiment.episodes=1", "env.n_states=10"]}
 TIMEOUT_S = 1800
 
 

@@ -20,7 +20,7 @@ from benchmarks.builders import compose_config
 from benchmarks.empty_store import copy_empty_store
 
 RUN = ["env=chain", "method=disagreement", "experiment.stop_when_complete=false"]
-QUICK = [*RUN, "scale=smoke", "experiment.episodes=2", "env.n_states=10"]
+QUICK = [*RUN, "scale=smoke", "experiment.episodes=1", "env.n_states=10"]
 TIMEOUT_S = 300  # a run this slow misses the 3-minute target anyway; bounds make bench on a loaded machine
 
 
