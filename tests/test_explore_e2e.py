@@ -72,7 +72,8 @@ def test_episodes_to_full_is_logged_when_every_transition_is_tried(hx_run):
 
 
 def test_multirun_nests_every_job_under_one_parent(hx_run):
-    hx_run("method=ours,random", "scale=smoke", "experiment.episodes=1", multirun=True)
+    # Nesting is what is tested: one episode of a 5-state chain each (a 40-state episode is 49 steps).
+    hx_run("method=ours,random", "scale=smoke", "env.n_states=5", "experiment.episodes=1", multirun=True)
     runs = _runs(hx_run.uri)
     parents = [r for r in runs if r.data.tags.get("hx.sweep") == "true"]
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId")]
@@ -84,8 +85,10 @@ def test_multirun_nests_every_job_under_one_parent(hx_run):
 
 def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_run):
     """Job #1 fails inside its run (a render mode the env refuses when it is built, which start-up
-    validation does not check); jobs #0 and #2 still run."""
-    proc = hx_run("scale=smoke", "env.n_states=5", "+env.render_mode=ansi,nope,ansi", multirun=True, check=False)
+    validation does not check); jobs #0 and #2 still run. Their method and length are not what is
+    tested: random actions for one episode of a 5-state chain."""
+    proc = hx_run("scale=smoke", "method=random", "env.n_states=5", "experiment.episodes=1",
+                  "+env.render_mode=ansi,nope,ansi", multirun=True, check=False)
     assert proc.returncode != 0
     assert "2 job(s) of the sweep failed" not in proc.stderr
     assert "1 job(s) of the sweep failed" in proc.stderr and "env.render_mode=nope" in proc.stderr
@@ -101,7 +104,9 @@ def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_r
 
 
 def test_a_bad_config_in_one_job_is_reported_with_its_message(hx_run):
-    proc = hx_run("scale=smoke", "env.n_states=5,1", multirun=True, check=False)
+    # Job #0 runs (random actions, one episode: its run is not what is tested); #1 is refused.
+    proc = hx_run("scale=smoke", "method=random", "experiment.episodes=1", "env.n_states=5,1", multirun=True,
+                  check=False)
     assert proc.returncode != 0
     assert "env.n_states=1 is not allowed" in proc.stderr
     assert "#1: env.n_states=1" in proc.stderr or "env.n_states=1" in proc.stderr.split("failed:")[-1]
