@@ -19,6 +19,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+from store_template import seed_store
 
 from hx.run import sweep_parent
 from hx.store import tracking
@@ -192,7 +193,7 @@ def test_a_run_survives_postgresql_restarted_under_the_server(server, tmp_path):
 
 
 def _sqlite_sweep(tmp_path: Path) -> str:
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # a copied empty store: its making is not the question
     root = tracking.artifact_root(uri, None)
     parent = tracking.Run(uri, "hx", run_name="sweep", tags={"hx.sweep": "true"}, artifact_location=root)
     for seed in (0, 1):
