@@ -20,9 +20,10 @@ SWEEP = ["-m", "hydra/launcher=local", "hydra.launcher.n_jobs=4", f"seed={','.jo
          "scale=smoke", f"experiment.episodes={EPISODES}", "experiment.stop_when_complete=false"]
 
 
-def _sweep(tmp: Path, uri: str) -> None:
+def _sweep(tmp: Path, uri: str, *overrides: str) -> None:
     env = {**os.environ, "MLFLOW_TRACKING_URI": "", "OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
-    proc = run_cli([*SWEEP, f"hydra.sweep.dir={tmp / 'sweep'}", f"tracking.uri={uri}"], tmp, env, timeout=900)
+    proc = run_cli([*SWEEP, *overrides, f"hydra.sweep.dir={tmp / 'sweep'}", f"tracking.uri={uri}"], tmp, env,
+                   timeout=900)
     assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}"
 
 
@@ -85,7 +86,10 @@ def mlflow_server(tmp_path):
 
 
 def test_four_parallel_jobs_through_a_loopback_mlflow_server(tmp_path, mlflow_server):
-    _sweep(tmp_path, mlflow_server)
+    # No file lock orders the jobs' opening of a server's store (the SQLite test's jobs open theirs one
+    # after another), so the four start together: with 2 minibatch steps per env step (10 at
+    # scale=smoke) their episodes' writes still overlap.
+    _sweep(tmp_path, mlflow_server, "model.fit.steps=2")
     _check_store(mlflow_server)
 
 
