@@ -41,11 +41,14 @@ def explore(compose_cfg, tmp_path, monkeypatch):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("env", ENVS)
 def test_every_env_and_method_explores_at_smoke_scale(explore, tmp_path, env, method):
-    client, run = explore(f"env={env}", f"method={method}", "scale=smoke", "experiment=explore")
+    # Half of smoke's 200 steps: the 50 random warm-up steps, the model's refit at step 50 (its every
+    # 50), the policy trained on it acting for the other 50, the last refit at 100; coverage every 25.
+    client, run = explore(f"env={env}", f"method={method}", "scale=smoke", "experiment=explore",
+                          "experiment.steps=100", "experiment.log_every=25")
     assert run.info.status == "FINISHED"
     assert run.data.tags["method"] == method and run.data.tags["env"] == env
     history = client.get_metric_history(run.info.run_id, "coverage")
-    assert [m.step for m in history] == [50, 100, 150, 200]  # step = env steps, every log_every
+    assert [m.step for m in history] == [25, 50, 75, 100]  # step = env steps, every log_every
     values = [m.value for m in history]
     assert 0 < values[0] <= values[-1] <= 1 and values == sorted(values)
     assert run.data.metrics[ENV_COUNT_METRIC[env]] >= 1
@@ -57,7 +60,7 @@ def test_every_env_and_method_explores_at_smoke_scale(explore, tmp_path, env, me
     expected |= set() if method == "random" else {"policy.zip"}
     assert expected <= artifacts
     saved = np.load(tmp_path / "hx" / "buffer.npz")
-    assert saved["obs"].shape[0] == saved["act"].shape[0] == saved["next_obs"].shape[0] == 200
+    assert saved["obs"].shape[0] == saved["act"].shape[0] == saved["next_obs"].shape[0] == 100
 
 
 def test_halfcheetah_logs_the_running_return_of_each_episode(explore):
