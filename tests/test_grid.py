@@ -100,7 +100,8 @@ def test_the_experiments_never_name_a_finite_env():
 
 @pytest.mark.parametrize("method", ["ours", "max"])
 def test_ours_and_max_explore_the_grid_at_smoke_scale(hx_run, method):
-    hx_run("env=grid", f"method={method}", "scale=smoke", "seed=1")
+    # A 3x3 grid: episodes of 12 steps, two of them too few to try its 36 transitions (so both are logged).
+    hx_run("env=grid", "env.width=3", "env.height=3", f"method={method}", "scale=smoke", "seed=1")
     mlflow.set_tracking_uri(hx_run.uri)
     (run,) = mlflow.search_runs(experiment_names=["hx"], output_format="list")
     assert run.info.status == "FINISHED" and run.data.tags["env"] == "grid"
