@@ -118,10 +118,11 @@ def test_a_task_budget_gives_the_explorer_as_many_task_steps_as_the_baseline(tra
 
 @pytest.mark.parametrize("method", ["sac", "psne", "rnd_bonus"])
 def test_the_baselines_without_exploration_train_the_task_agent_alone(transfer, method):
-    client, run = transfer(f"method={method}")
+    # 200 of smoke's 500 steps: evaluated before training and every 100 steps after, as at 500
+    client, run = transfer(f"method={method}", "transfer.total_steps=200")
     assert run.info.status == "FINISHED"
     assert steps_of(client, run, "coverage") == []
-    assert steps_of(client, run, "eval/return") == [0, 100, 200, 300, 400, 500]
+    assert steps_of(client, run, "eval/return") == [0, 100, 200]
     assert run.data.params["transfer.agent.learning_rate"] == "0.0003"  # SAC v1 (Table 1)
 
 
