@@ -36,6 +36,9 @@ import json, os, runpy, signal, sys, traceback
 # run that never compiles does not import either).
 import numpy, torch, torch.optim, gymnasium, stable_baselines3, hydra, omegaconf, mlflow
 import mlflow.store.tracking.sqlalchemy_store, alembic, sqlalchemy
+# The figures every run logs (hx.experiments.plots). pyplot's import chooses no backend: the child's
+# matplotlib.use("Agg"), or its MPLBACKEND, still decides it, as in a fresh interpreter.
+import matplotlib, matplotlib.pyplot, matplotlib.colors
 protocol_in, protocol_out = os.fdopen(int(sys.argv[1]), "r"), os.fdopen(int(sys.argv[2]), "w")
 protocol_out.write("ready\n"); protocol_out.flush()
 
