@@ -27,8 +27,11 @@ import time
 from pathlib import Path
 
 # Read once at interpreter start or at torch's import: a child with other values must be a new process.
-_START_UP_VARIABLES = ("PYTHONPATH", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "PYTHONHASHSEED", "PYTHONSAFEPATH",
-                       "MUJOCO_GL", "PYOPENGL_PLATFORM")
+# MUJOCO_GL and PYOPENGL_PLATFORM are read when mujoco and PyOpenGL are imported, which the server never
+# does (it checks), so a child reads them as a fresh process would; hx's video code sets MUJOCO_GL in the
+# process that records, a test's worker included, and that must not turn the server off for the rest of it.
+_START_UP_VARIABLES = ("PYTHONPATH", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "PYTHONHASHSEED", "PYTHONSAFEPATH")
+_NEVER_IMPORTED = ("mujoco", "OpenGL")
 
 _SERVER = r"""
 import json, os, runpy, signal, sys, traceback
@@ -39,6 +42,10 @@ import mlflow.store.tracking.sqlalchemy_store, alembic, sqlalchemy
 # The figures every run logs (hx.experiments.plots). pyplot's import chooses no backend: the child's
 # matplotlib.use("Agg"), or its MPLBACKEND, still decides it, as in a fresh interpreter.
 import matplotlib, matplotlib.pyplot, matplotlib.colors
+# What reads MUJOCO_GL or PYOPENGL_PLATFORM at its import stays for the child to import (see above).
+_early = sorted(m for m in sys.modules if m.split(".")[0] in sys.argv[3].split(","))
+if _early:
+    sys.exit(f"the fork server imported {_early}, which read their environment at import")
 protocol_in, protocol_out = os.fdopen(int(sys.argv[1]), "r"), os.fdopen(int(sys.argv[2]), "w")
 protocol_out.write("ready\n"); protocol_out.flush()
 
@@ -98,7 +105,8 @@ class _Server:
         self.running: int | None = None  # the pid of the child whose end the server has not yet replied
         to_server_r, to_server_w = os.pipe()
         from_server_r, from_server_w = os.pipe()
-        self.proc = subprocess.Popen([sys.executable, "-c", _SERVER, str(to_server_r), str(from_server_w)],
+        self.proc = subprocess.Popen([sys.executable, "-c", _SERVER, str(to_server_r), str(from_server_w),
+                                      ",".join(_NEVER_IMPORTED)],
                                      pass_fds=(to_server_r, from_server_w), stdin=subprocess.DEVNULL)
         os.close(to_server_r)
         os.close(from_server_w)

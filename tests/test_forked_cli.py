@@ -52,3 +52,18 @@ def test_a_started_run_can_be_signalled_and_a_forgotten_one_does_not_block_the_n
         pass
     else:
         raise AssertionError("the forgotten run is still running")
+
+
+def test_a_variable_read_at_mujocos_import_leaves_the_server_serving(tmp_path, monkeypatch):
+    """hx's video code sets MUJOCO_GL in the process that records, a test's worker included: the server,
+    which never imports mujoco or PyOpenGL, still serves, and its child reads the value as a fresh one."""
+    from forked_cli import _server_for, run_module
+
+    assert _get_server() is not None
+    monkeypatch.setenv("MUJOCO_GL", "egl-from-the-test")
+    env = _env()
+    assert _server_for(env) is not None
+    (tmp_path / "show_gl.py").write_text(
+        "import os, sys\nprint(os.environ['MUJOCO_GL'], [m for m in ('mujoco', 'OpenGL') if m in sys.modules])\n")
+    proc = run_module("show_gl", [], tmp_path, env)
+    assert (proc.returncode, proc.stdout.strip()) == (0, "egl-from-the-test []"), proc.stderr
