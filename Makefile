@@ -13,14 +13,15 @@ install: $(STAMP)
 # torch first, with pip: 2.13.0 is a CPU build on this machine's disk, which pip's configuration finds;
 # an unpinned torch pulled in by a dependency would download a multi-GB CUDA build instead. The rest with
 # uv, which resolves and unpacks in parallel (about 25 s here, where pip took 2-3 min) and keeps the
-# installed torch, since every package's torch requirement admits it.
+# installed torch, since every package's torch requirement admits it. --compile-bytecode: uv writes no .pyc
+# of its own, and without them every process compiled MLflow again (imports 13 s of CPU against 7 s).
 UV     := uv==0.13.15
 EXTRAS := dev,mujoco,robotics,video,cluster,ray,server,tune
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(TORCH) $(UV)
-	$(BIN)/uv pip install --quiet --python $(BIN)/python -e '.[$(EXTRAS)]'
+	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -e '.[$(EXTRAS)]'
 	$(BIN)/python -c "import torch; assert torch.__version__.startswith('$(TORCH_VERSION)'), torch.__version__"
 	touch $(STAMP)
 
