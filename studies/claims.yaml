@@ -95,11 +95,11 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
-      **Nine seeds of ours and eight of each Disagreement variant, one commit (9c699b3).** Under the
-      faithful protocol every seed of ours (0.902-0.920) is above every seed of disagreement
-      (0.020-0.462) and of disagreement_diff (0.174-0.611), so no relabelling of the 17 seeds is as
-      extreme as the observed one: each comparison's p is 1/24,310 = 4.1e-05, and the verdict survives
-      Holm's correction over the page. Seeds 5-8 were run because five a side give at best p = 1/252,
+      **Nine seeds of ours and of disagreement_diff, eight of disagreement, one commit (9c699b3).**
+      Under the faithful protocol every seed of ours (0.902-0.920) is above every seed of disagreement
+      (0.020-0.462) and of disagreement_diff (0.174-0.611), so no relabelling of the seeds is as
+      extreme as the observed one: p = 1/24,310 = 4.1e-05 against disagreement (9 vs 8) and 1/48,620
+      against disagreement_diff (9 vs 9), and the verdict survives Holm's correction over the page. Seeds 5-8 were run because five a side give at best p = 1/252,
       which Holm's factor at 13 or more claims with a p no longer lets through. The margin is what the
       defaults make of the methods at `scale=small`: ours and max end with all 400 angle bins on every
       seed, while disagreement stalls on seven seeds of eight (final coverage 0.020-0.102, below random
@@ -133,9 +133,10 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [disagreement_diff, disagreement]
     notes: |
-      **Eight seeds a side, one commit (9c699b3).** disagreement_diff is ahead of its reward alone:
-      +0.221 [+0.087, +0.340], p 0.0035, and Holm's correction over the page lets it through (0.035),
-      which it did not at five seeds a side (p 6/252 = 0.024). Every seed of disagreement_diff
+      **Nine seeds of disagreement_diff and eight of disagreement, one commit (9c699b3).**
+      disagreement_diff is ahead of its reward alone: +0.234 [+0.103, +0.348], p 0.00189, and Holm's
+      correction over the page lets it through (0.02), which it did not at five seeds a side (p 6/252
+      = 0.024). Every seed of disagreement_diff
       (0.174-0.611) is above every seed of disagreement but its seed 0 (0.462, the one seed where the
       reward alone explores; the others 0.020-0.102). What the full method gains here is that it does
       not stall where the reward alone does (a2-acrobot's note says why): disagreement_diff ends with
