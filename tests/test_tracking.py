@@ -36,20 +36,31 @@ def test_flatten_config_to_params():
     assert flat == {"model.fit.steps": "10", "model.hidden_sizes": "[2, 3]", "seed": "0"}
 
 
-def test_parallel_jobs_opening_a_new_sqlite_store_all_get_their_run(tmp_path):
-    """Jobs that create the store's tables at the same moment race; every one must still open its run."""
-    import subprocess
-    import sys
+def _open_one_run(uri: str, name: str) -> None:
+    """A job's first call on the store: open run ``name`` and end it (in a process of its own)."""
+    from hx.store.tracking import Run
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    code = ("import sys; from hx.store.tracking import Run; "
-            "Run(sys.argv[1], 'hx', run_name=sys.argv[2], tags={}).end()")
-    procs = [subprocess.Popen([sys.executable, "-c", code, uri, f"job{i}"], stderr=subprocess.PIPE, text=True)
-             for i in range(3)]
-    errors = [p.communicate(timeout=120)[1] for p in procs]
-    assert [p.returncode for p in procs] == [0, 0, 0], errors
+    Run(uri, "hx", run_name=name, tags={}).end()
+
+
+def test_parallel_jobs_opening_a_new_sqlite_store_all_get_their_run(tmp_path):
+    """Jobs that create the store's tables at the same moment race; every one must still open its run.
+    Each job is a process of its own, forked off this one once MLflow is imported (importing it is about
+    4 s of CPU a process and not the question), so the three reach the new store together."""
+    import multiprocessing
+
+    import mlflow.store.tracking.sqlalchemy_store  # noqa: F401  (what a job imports to open a SQLite store)
     from mlflow.tracking import MlflowClient
 
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    assert not (tmp_path / "mlflow.db").exists()
+    fork = multiprocessing.get_context("fork")
+    jobs = [fork.Process(target=_open_one_run, args=(uri, f"job{i}")) for i in range(3)]
+    for job in jobs:
+        job.start()
+    for job in jobs:
+        job.join(timeout=120)
+    assert [job.exitcode for job in jobs] == [0, 0, 0]  # a failed job prints its traceback to stderr
     client = MlflowClient(uri)
     runs = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
     assert sorted(r.info.run_name for r in runs) == ["job0", "job1", "job2"]
