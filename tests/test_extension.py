@@ -1,6 +1,11 @@
 """Adding an option touches its own files only: a new policy, reward and model, each a class and a
 config file written by this test outside the repository, run end to end through hx-run with no
-file under hx/ changed; their declared parameter rules are checked at start-up like hx's own."""
+file under hx/ changed; their declared parameter rules are checked at start-up like hx's own.
+
+The module lies in the directory hx-run is started from, which Python searches first, as a user's
+module on PYTHONPATH would be found: hx imports a `_target_` the same way wherever it is found, and
+an unchanged environment lets the jobs fork off the tests' server (tests/forked_cli.py) instead of
+paying a fresh interpreter's imports four times."""
 from __future__ import annotations
 
 import textwrap
@@ -102,22 +107,21 @@ CONFIGS = {
 
 
 @pytest.fixture
-def user_options(tmp_path, monkeypatch):
-    """The plugin module on PYTHONPATH and its configs in a search path of their own."""
-    code = tmp_path / "code"
-    code.mkdir()
-    (code / "hx_user_options.py").write_text(PLUGIN)
+def user_options(tmp_path):
+    """The plugin module in the job's working directory (tmp_path, where hx_run starts hx-run) and its
+    configs in a search path of their own."""
+    (tmp_path / "hx_user_options.py").write_text(PLUGIN)
     conf = tmp_path / "user_conf"
     for name, text in CONFIGS.items():
         (conf / name).parent.mkdir(parents=True, exist_ok=True)
         (conf / name).write_text(textwrap.dedent(text).lstrip())
-    monkeypatch.setenv("PYTHONPATH", str(code))
     return [f"hydra.searchpath=[file://{conf}]", "env=acrobot", "method=disagreement", "policy=swing",
             "reward=spread", "model=huber_ensemble", "scale=smoke"]
 
 
 def test_a_new_policy_reward_and_model_run_end_to_end(hx_run, user_options):
-    proc = hx_run(*user_options)
+    # Half of smoke's 200 steps: the warm-up (50), the refits at 50 and 100, the policy acting between
+    proc = hx_run(*user_options, "experiment.steps=100")
     runs = MlflowClient(hx_run.uri).search_runs(
         [e.experiment_id for e in MlflowClient(hx_run.uri).search_experiments()]
     )
