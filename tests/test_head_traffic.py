@@ -29,14 +29,20 @@ def timed():
     return head_traffic.measure(copies=2, timer=timer), ran
 
 
-def _widest_head() -> int:
+@pytest.fixture(scope="module")
+def shipped():
+    """The shipped chain generator, built once for the tests that read its heads (none changes it)."""
     model, _ = shipped_chain_generator(torch.device("cpu"))
+    return model
+
+
+def _widest_head(model) -> int:
     return max(w.numel() for w in model.head_weights)
 
 
-def test_the_counted_heads_are_those_of_the_chain_generator_as_shipped(timed):
+def test_the_counted_heads_are_those_of_the_chain_generator_as_shipped(timed, shipped):
     measured, _ = timed
-    model, _ = shipped_chain_generator(torch.device("cpu"))
+    model = shipped
     width = model.generator_hidden[-1]
     # per target layer (in, out): a (width, in*out) weight head and a (width, out) bias head, with biases
     assert measured["chain_head_params"] == sum((width + 1) * (i * o + o) for i, o in model.shapes)
@@ -49,9 +55,9 @@ def test_every_pass_is_timed_once_on_its_operands(timed):
     assert ran == [2, 2, 2, 2, 5]  # the read and the GEMMs on the 2 cold copies, AdamW's 5 steps
 
 
-def test_the_gemm_passes_are_scaled_to_all_heads_and_adamw_is_not(timed):
+def test_the_gemm_passes_are_scaled_to_all_heads_and_adamw_is_not(timed, shipped):
     measured, _ = timed
-    heads = measured["chain_head_params"] / _widest_head()  # ~3.4 widest heads' worth of parameters
+    heads = measured["chain_head_params"] / _widest_head(shipped)  # ~3.4 widest heads' worth of parameters
     gemms = [k for k in SET_MS if k not in ("read", "fused AdamW")]
     assert measured["one_head_ms"] == {k: SET_MS[k] for k in gemms}
     assert measured["chain_step_ms"] == {**{k: round(SET_MS[k] * heads, 1) for k in gemms},
@@ -60,9 +66,9 @@ def test_the_gemm_passes_are_scaled_to_all_heads_and_adamw_is_not(timed):
     assert measured["read_gb_per_s"] == round(measured["head_mb"] / SET_MS["read"], 1)
 
 
-def test_the_floor_is_the_sum_of_the_scaled_passes(timed):
+def test_the_floor_is_the_sum_of_the_scaled_passes(timed, shipped):
     measured, _ = timed
-    heads = measured["chain_head_params"] / _widest_head()
+    heads = measured["chain_head_params"] / _widest_head(shipped)
     expected = sum(SET_MS[k] for k in ("forward h @ A", "backward dY @ A^T", "gradient h^T @ dY (fresh)")) * heads
     assert measured["chain_step_floor_ms"] == round(expected + SET_MS["fused AdamW"], 1)
 
