@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
 from hx.analysis import chain_coverage_table, paper, paper_tables, store
 from hx.analysis.aggregate import aggregate, field, group, mean_curve, summarize
@@ -53,7 +54,7 @@ def _tags(method, env, kind, seed):
 def filled(tmp_path_factory):
     """A store with an old and a new table2 sweep, a chain sweep, and one run outside any sweep."""
     tmp = tmp_path_factory.mktemp("store")
-    uri = f"sqlite:///{tmp}/mlflow.db"
+    uri = f"sqlite:///{seed_store(tmp / 'mlflow.db')}"  # a copied empty store: its making is not the question
     root = artifact_root(uri, None)
     ids = {}
 
@@ -319,7 +320,7 @@ def test_hx_report_without_matching_runs_exits_1(filled, tmp_path, capsys):
 
 # --- the pure-exploration table -------------------------------------------------------------------
 def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
-    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # a copied empty store
     root = artifact_root(uri, None)
     finals = {("antmaze", "ours"): [5, 4, 6], ("antmaze", "random"): [3, 3], ("acrobot", "max"): [120],
               ("acrobot", "ours"): [10, 12, 14, 16, 18]}
@@ -358,7 +359,7 @@ def test_explore_table_counts_per_env_and_method(tmp_path, capsys):
 
 # --- settings: a method's runs that differ in an override are never seeds of one -----------------
 def test_the_chain_table_has_a_row_per_setting_and_the_pooling_is_said(tmp_path, capsys):
-    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # a copied empty store
     root = artifact_root(uri, None)
     sweep = _sweep(uri, "chain", root)
     episodes = {("ours", "3"): [6, 8], ("ours", "5"): [4, 4], ("max", None): [5, 7]}  # (method, ensemble size)
