@@ -89,10 +89,12 @@ def test_env_without_its_optional_package_stops_at_start_up_with_the_hint(tmp_pa
 
 def test_chain_runs_without_mujoco_and_never_imports_it(tmp_path):
     """One fresh chain job answers two questions: the base install runs it without MuJoCo, and a run
-    that never compiles does not import torch._dynamo (tests/test_startup.py asks the same of Acrobot)."""
+    that never compiles does not import torch._dynamo (tests/test_startup.py asks the same of Acrobot).
+    The job is small (one episode of a 5-state chain, 2 minibatch steps per env step): every step still
+    fits the generator with hx's optimizer, the part that could import torch._dynamo."""
     seed_store(tmp_path / "mlflow.db", cwd=tmp_path)  # what MLflow makes of a new store is not the question
     proc, attempts, loaded = _hx_run_without_mujoco(tmp_path, "env=chain", "method=ours", "scale=smoke",
-                                                    "experiment.episodes=1")
+                                                    "experiment.episodes=1", "env.n_states=5", "model.fit.steps=2")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "ours on chain" in proc.stdout + proc.stderr and "[hx] done in" in proc.stdout + proc.stderr
     assert attempts == []  # not even tried: no `try: import mujoco` on the chain's path
