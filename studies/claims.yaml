@@ -95,29 +95,29 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [ours, disagreement, disagreement_diff, max]
     notes: |
-      **Nine seeds of ours and of disagreement_diff, eight of disagreement, one commit (9c699b3).**
+      **Ten seeds of ours, disagreement and disagreement_diff, one commit (9c699b3).**
       Under the faithful protocol every seed of ours (0.902-0.920) is above every seed of disagreement
-      (0.020-0.462) and of disagreement_diff (0.174-0.611), so no relabelling of the seeds is as
-      extreme as the observed one: p = 1/24,310 = 4.1e-05 against disagreement (9 vs 8) and 1/48,620
-      against disagreement_diff (9 vs 9), and the verdict survives Holm's correction over the page. Seeds 5-8 were run because five a side give at best p = 1/252,
+      (0.020-0.462) and of disagreement_diff (0.174-0.645), so no relabelling of the seeds is as
+      extreme as the observed one: p = 1/184,756 = 5.41e-06 against each, and the verdict survives
+      Holm's correction over the page. Seeds 5-9 were run because five a side give at best p = 1/252,
       which Holm's factor at 13 or more claims with a p no longer lets through. The margin is what the
       defaults make of the methods at `scale=small`: ours and max end with all 400 angle bins on every
-      seed, while disagreement stalls on seven seeds of eight (final coverage 0.020-0.102, below random
+      seed, while disagreement stalls on nine seeds of ten (final coverage 0.020-0.107, below random
       actions' 0.22-0.39). Its static ensemble's variance reward, in env units, is a median
-      0.00016-0.00041 per imagined step on those seeds (0.023 on seed 0, the one that explores), far
-      below SAC's fixed entropy weight (0.02); the generator's is 0.63-0.88 (`imagined_reward` in the
+      0.00016-0.00054 per imagined step on those seeds (0.023 on seed 0, the one that explores), far
+      below SAC's fixed entropy weight (0.02); the generator's is 0.51-0.88 (`imagined_reward` in the
       exports).
 
       **Under the scale-free protocol the first comparison reverses.** With every intrinsic reward
       divided by the running standard deviation of its discounted return (`a2-acrobot@scale-free`),
-      disagreement ends with 0.86-1.00 of the bins on every one of its eight seeds and ours with
-      0.49-0.82 on its five: ours is behind disagreement on every seed (p the other way 1/1,287) and
-      level with disagreement_diff (+0.041 [-0.081, +0.163], p 0.294). So the claim is **not robust**:
-      it holds with the rewards at their own scales and fails when the scales are taken out. The
-      normalization is not neutral either: it sets every reward to one scale against the same entropy
-      weight, and there ours and max explore less than at their own (mean area 0.564 and 0.663 against
-      0.913 and 0.877). A comparison that settles the question would tune the entropy weight (or learn
-      it) for each method under both protocols; hx has not run it.
+      disagreement ends with 0.86-1.00 of the bins on every one of its ten seeds and ours with
+      0.49-0.82 on its five: ours is behind disagreement (-0.169 [-0.252, -0.090], p the other way
+      0.000666 = 2/3,003) and level with disagreement_diff (+0.047 [-0.079, +0.167], p 0.287). So the
+      claim is **not robust**: it holds with the rewards at their own scales and fails when the scales
+      are taken out. The normalization is not neutral either: it sets every reward to one scale
+      against the same entropy weight, and there ours and max explore less than at their own (mean
+      area 0.564 and 0.663 against 0.913 and 0.877). A comparison that settles the question would tune
+      the entropy weight (or learn it) for each method under both protocols; hx has not run it.
   - id: a2-acrobot-diff
     code: 9c699b3          # the five-seed wave's commit: only its clean runs count
     source: Supplement A.2, Figure 1(a)
@@ -133,21 +133,20 @@ claims:
         overrides: [policy/reward_norm=return_std]
         series: [disagreement_diff, disagreement]
     notes: |
-      **Nine seeds of disagreement_diff and eight of disagreement, one commit (9c699b3).**
-      disagreement_diff is ahead of its reward alone: +0.234 [+0.103, +0.348], p 0.00189, and Holm's
-      correction over the page lets it through (0.02), which it did not at five seeds a side (p 6/252
-      = 0.024). Every seed of disagreement_diff
-      (0.174-0.611) is above every seed of disagreement but its seed 0 (0.462, the one seed where the
-      reward alone explores; the others 0.020-0.102). What the full method gains here is that it does
-      not stall where the reward alone does (a2-acrobot's note says why): disagreement_diff ends with
-      0.26-0.67 of the bins, around random actions' 0.22-0.39: at this scale its gain is that it does
-      not stall, not that it explores.
+      **Ten seeds a side, one commit (9c699b3).**
+      disagreement_diff is ahead of its reward alone: +0.271 [+0.151, +0.384], p 0.000325, and Holm's
+      correction over the page lets it through (0.0039), which it did not at five seeds a side (p 6/252
+      = 0.024). Every seed of disagreement_diff (0.174-0.645) is above every seed of disagreement but
+      its seed 0 (0.462, the one seed where the reward alone explores; the others 0.020-0.105). What
+      the full method gains here is that it does not stall where the reward alone does (a2-acrobot's
+      note says why): disagreement_diff ends with 0.26-0.71 of the bins, around random actions'
+      0.22-0.39: at this scale its gain is that it does not stall, not that it explores.
 
-      **Under the scale-free protocol it is contradicted** (`a2-acrobot-diff@scale-free`: -0.223
-      [-0.319, -0.120], eight seeds a side, p the other way 0.000932, Holm 0.0112): once the
+      **Under the scale-free protocol it is contradicted** (`a2-acrobot-diff@scale-free`: -0.216
+      [-0.319, -0.111], ten seeds a side, p the other way 0.000617, Holm 0.00679): once the
       reward-only method's reward is taken off its scale it explores (final coverage 0.86-1.00), and
-      six of the full method's eight areas (0.342-0.617) are below every one of disagreement's
-      (0.698-0.817). So the claim is **not robust**, and both of its verdicts survive Holm's
+      seven of the full method's ten areas (0.269-0.617) are below every one of disagreement's
+      (0.636-0.817). So the claim is **not robust**, and both of its verdicts survive Holm's
       correction: it holds at the rewards' own scales and is contradicted without them.
   - id: a2-antmaze
     code: 9c699b3          # the five-seed wave's commit: only its clean runs count
