@@ -81,12 +81,45 @@ def transfer(compose_cfg, tmp_path, monkeypatch):
     return _transfer
 
 
+@pytest.fixture
+def task_start(monkeypatch):
+    """What the task agent holds when its training starts: ``buffer``, the transitions in its buffer
+    (with warm-up, transfer.warmup_steps of the frozen exploration policy; without, none), and
+    ``actor_matches``, whether its actor is the exploration policy's at the transfer."""
+    from stable_baselines3 import SAC
+
+    from hx.sb3 import warm_start
+
+    seen: dict = {}
+    seen_source: dict = {}
+    original_learn, original_init = SAC.learn, warm_start.init_actor_from
+
+    def learn(self, *args, **kwargs):
+        if "actor" in seen_source and "buffer" not in seen:  # the task agent (after the transfer)
+            seen["buffer"] = self.replay_buffer.size()
+            seen["actor_matches"] = all(
+                torch.equal(a, b)
+                for a, b in zip(self.actor.state_dict().values(), seen_source["actor"].values(), strict=True)
+            )
+        return original_learn(self, *args, **kwargs)
+
+    def init_actor_from(task, source):
+        seen_source["actor"] = {k: v.clone() for k, v in source.actor.state_dict().items()}
+        original_init(task, source)
+
+    monkeypatch.setattr("hx.experiments.transfer.init_actor_from", init_actor_from)
+    monkeypatch.setattr(SAC, "learn", learn)
+    return seen
+
+
 def steps_of(client, run, key):
     return [m.step for m in client.get_metric_history(run.info.run_id, key)]
 
 
-def test_halfcheetah_runs_the_transfer_by_default_with_warm_up(transfer):
+def test_halfcheetah_runs_the_transfer_by_default_with_warm_up(transfer, task_start):
     client, run = transfer("method=disagreement")
+    assert task_start["buffer"] == 100  # transfer.warmup_steps of the frozen exploration policy
+    assert task_start["actor_matches"]  # training starts from the exploration policy's actor
     assert run.info.status == "FINISHED" and run.data.tags["experiment"] == "transfer"
     assert steps_of(client, run, "coverage")[-1] == 200  # the exploration stage
     # evaluated after exploration (200) and warm-up (100), then every 100 steps up to total_steps
@@ -100,20 +133,25 @@ def test_halfcheetah_runs_the_transfer_by_default_with_warm_up(transfer):
     assert {"buffer.npz", "policy.zip", "task_policy.zip", "returns.png"} <= artifacts
 
 
-def test_without_warm_up_only_the_parameters_move(transfer):
+def test_without_warm_up_only_the_parameters_move(transfer, task_start):
     client, run = transfer("method=disagreement", "transfer.warmup=false")
     assert steps_of(client, run, "eval/return") == [200, 300, 400, 500]
+    assert task_start["buffer"] == 0 and task_start["actor_matches"]  # an empty buffer, the actor carried over
 
 
 def test_a_task_budget_gives_the_explorer_as_many_task_steps_as_the_baseline(transfer):
-    client, ours = transfer("method=disagreement", "transfer.budget=task")
-    # exploration (200) is not counted: warm-up (100) and training end at 200 + total_steps (500)
-    assert steps_of(client, ours, "eval/return") == [300, 400, 500, 600, 700]
-    assert steps_of(client, ours, "final_return") == [700]
-    client, sac = transfer("method=sac", "transfer.budget=task")  # no exploration: the same as budget=total
-    assert steps_of(client, sac, "eval/return") == [0, 100, 200, 300, 400, 500]
+    # Half of smoke's stages (what is counted is which steps are, not how many): 100 steps of
+    # exploration, 50 of warm-up, 250 task steps, evaluated every 50 in 50-step episodes.
+    shorter = ["experiment.steps=100", "transfer.warmup_steps=50", "transfer.total_steps=250",
+               "transfer.eval_every=50", "env.max_episode_steps=50"]
+    client, ours = transfer("method=disagreement", "transfer.budget=task", *shorter)
+    # exploration (100) is not counted: warm-up (50) and training end at 100 + total_steps (250)
+    assert steps_of(client, ours, "eval/return") == [150, 200, 250, 300, 350]
+    assert steps_of(client, ours, "final_return") == [350]
+    client, sac = transfer("method=sac", "transfer.budget=task", *shorter)  # no exploration: as budget=total
+    assert steps_of(client, sac, "eval/return") == [0, 50, 100, 150, 200, 250]
     # the last evaluations of both are at the same task step (env step minus exploration steps)
-    assert [s - 200 for s in steps_of(client, ours, "eval/return")[-3:]] == steps_of(client, sac, "eval/return")[-3:]
+    assert [s - 100 for s in steps_of(client, ours, "eval/return")[-3:]] == steps_of(client, sac, "eval/return")[-3:]
 
 
 @pytest.mark.parametrize("method", ["sac", "psne", "rnd_bonus"])
@@ -168,36 +206,3 @@ def test_a_missing_or_unfit_exploration_run_fails_before_any_run_opens(transfer,
 def test_transfer_mismatches_fail_at_start_up(compose_cfg, overrides, text):
     with pytest.raises(ConfigError, match=re.escape(text)):
         validate(compose_cfg(overrides))
-
-
-@pytest.mark.parametrize("warmup,expected", [("true", 100), ("false", 0)])
-def test_the_task_agents_buffer_before_training_holds_exactly_the_warm_up(transfer, monkeypatch, warmup, expected):
-    """With warm-up: transfer.warmup_steps transitions of the frozen policy; without: nothing."""
-    from stable_baselines3 import SAC
-
-    seen = {}
-    original = SAC.learn
-
-    def learn(self, *args, **kwargs):
-        if "actor" in seen_source and "buffer" not in seen:  # the task agent (after the transfer)
-            seen["buffer"] = self.replay_buffer.size()
-            seen["actor_matches"] = all(
-                torch.equal(a, b)
-                for a, b in zip(self.actor.state_dict().values(), seen_source["actor"].values(), strict=True)
-            )
-        return original(self, *args, **kwargs)
-
-    seen_source = {}
-    from hx.sb3 import warm_start
-
-    original_init = warm_start.init_actor_from
-
-    def init_actor_from(task, source):
-        seen_source["actor"] = {k: v.clone() for k, v in source.actor.state_dict().items()}
-        original_init(task, source)
-
-    monkeypatch.setattr("hx.experiments.transfer.init_actor_from", init_actor_from)
-    monkeypatch.setattr(SAC, "learn", learn)
-    transfer("method=disagreement", f"transfer.warmup={warmup}")
-    assert seen["buffer"] == expected
-    assert seen["actor_matches"]  # training starts from the exploration policy's actor
