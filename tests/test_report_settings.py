@@ -9,7 +9,6 @@ import csv
 import io
 import os
 import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
@@ -141,8 +140,10 @@ API = textwrap.dedent("""
 
 def test_the_api_labels_the_settings_names_its_filters_and_says_how_to_pass_a_store(sweep, tmp_path):
     _, uri, _, _ = sweep
-    proc = subprocess.run([sys.executable, "-c", API, uri], cwd=tmp_path, env=_env(), capture_output=True, text=True,
-                          timeout=300)
+    # the script a user would run, in a process of its own forked off the tests' server (tests/forked_cli.py),
+    # which has imported MLflow but no hx: hx.api is imported, and the store looked for, as in a new interpreter
+    (tmp_path / "api_questions.py").write_text(API)
+    proc = run_module("api_questions", [uri], tmp_path, _env(), timeout=300)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert lines[0] == f"rows {[('disagreement', label) for label in LABELS]}"
