@@ -113,8 +113,11 @@ def main() -> None:
     if found is not None:
         sys.argv[1:] = args
         print(f"[hx] continuing the stopped sweep in {found} (the same overrides; rerun=true starts a new sweep)")
+    from hx.cli.run_mode import command_line_mode
+
     try:
-        hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
+        with command_line_mode(args):  # Hydra composes once for the job, not once more for hydra.mode
+            hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
     except (KeyboardInterrupt, SweepStopped) as err:  # a Ctrl-C anywhere: one line, the parent run closed
         from hx.run.sweep_parent import stop
 
