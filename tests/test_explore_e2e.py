@@ -5,6 +5,7 @@ from pathlib import Path
 
 import mlflow
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
 
 def _runs(uri):
@@ -83,10 +84,12 @@ def test_multirun_nests_every_job_under_one_parent(hx_run):
     assert parents[0].info.status == "FINISHED"
 
 
-def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_run):
+def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_run, tmp_path):
     """Job #1 fails inside its run (a render mode the env refuses when it is built, which start-up
     validation does not check); jobs #0 and #2 still run. Their method and length are not what is
-    tested: random actions for one episode of a 5-state chain."""
+    tested: random actions for one episode of a 5-state chain, into a copied empty store (its
+    creation is not what is tested either)."""
+    seed_store(tmp_path / "mlflow.db")
     proc = hx_run("scale=smoke", "method=random", "env.n_states=5", "experiment.episodes=1",
                   "+env.render_mode=ansi,nope,ansi", multirun=True, check=False)
     assert proc.returncode != 0
@@ -103,8 +106,10 @@ def test_a_failing_job_does_not_stop_the_sweep_and_the_sweep_exits_non_zero(hx_r
     assert parent.info.status == "FAILED" and parent.data.tags["hx.failed_jobs"] == "#1"
 
 
-def test_a_bad_config_in_one_job_is_reported_with_its_message(hx_run):
-    # Job #0 runs (random actions, one episode: its run is not what is tested); #1 is refused.
+def test_a_bad_config_in_one_job_is_reported_with_its_message(hx_run, tmp_path):
+    # Job #0 runs (random actions, one episode, a copied empty store: its run is not what is tested);
+    # #1 is refused.
+    seed_store(tmp_path / "mlflow.db")
     proc = hx_run("scale=smoke", "method=random", "experiment.episodes=1", "env.n_states=5,1", multirun=True,
                   check=False)
     assert proc.returncode != 0
