@@ -109,8 +109,10 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
     uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"
     monkeypatch.chdir(tmp_path)
     video = ["experiment.video=true", "experiment.video_length=5"] if HAS_MOVIEPY else []
+    # Half of smoke's stages, short evaluations, the losses throttled to one value per 25 steps
     cfg = compose_cfg(["env=halfcheetah", "method=disagreement", "scale=smoke", f"tracking.uri={uri}",
-                       "env.max_episode_steps=100", "experiment.train_log_every=50", *video])  # short evaluations
+                       "env.max_episode_steps=50", "experiment.train_log_every=25", "experiment.steps=100",
+                       "transfer.warmup_steps=50", "transfer.total_steps=250", "transfer.eval_every=50", *video])
     validate(cfg)
     run_tracked(cfg, Job.current())
     client = MlflowClient(uri)
@@ -120,12 +122,12 @@ def test_a_smoke_transfer_logs_both_stages_sac_metrics_and_a_video_of_each_polic
         return [m.step for m in client.get_metric_history(run.info.run_id, key)]
 
     explore_steps, task_steps = steps("sac/explore/actor_loss"), steps("sac/task/actor_loss")
-    # exploration: 200 steps, retrained after every refit; the task agent: after 200 + 100 warm-up, to 500
-    assert explore_steps and all(0 < s <= 200 for s in explore_steps)
-    assert task_steps and all(300 < s <= 500 for s in task_steps) and task_steps[-1] == 500
+    # exploration: 100 steps, retrained after every refit; the task agent: after 100 + 50 warm-up, to 250
+    assert explore_steps and all(0 < s <= 100 for s in explore_steps)
+    assert task_steps and all(150 < s <= 250 for s in task_steps) and task_steps[-1] == 250
     for key in ("critic_loss", "ent_coef", "learning_rate", "n_updates"):
         assert steps(f"sac/task/{key}") == task_steps
-    assert len(explore_steps) <= 200 // 50 + 1 and len(task_steps) <= 200 // 50 + 1  # throttled
+    assert len(explore_steps) <= 100 // 25 + 1 and len(task_steps) <= 100 // 25 + 1  # throttled
     assert steps("model_loss") and steps("imagined_reward")  # the continuous loop's fit loss and reward mean
     if not HAS_MOVIEPY:
         pytest.skip("moviepy is not installed: the video half of this test did not run (pip install 'hx[video]')")
