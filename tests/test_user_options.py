@@ -3,7 +3,10 @@ config directory with ``reward/maxmin.yaml``) runs, is recorded with the search 
 (the ``overrides`` tag, ``overrides.yaml``, the printed resume command), is named by what differs from
 its method's preset, is listed by ``hx-run --help``, needs no flags per command once its directory is
 in ``HX_CONFIG_PATH``, and a module not on PYTHONPATH is one clear refusal (exit 2), not a traceback.
-Each test runs the real command, as a user would."""
+Each test runs the real command, as a user would. The runs launch it from the directory that holds the
+module (on the import path as for any ``python -m``), so that they can fork off tests/forked_cli.py's
+server, which serves only the PYTHONPATH it started with; the module that fails inside is found on
+PYTHONPATH, by a fresh interpreter."""
 from __future__ import annotations
 
 import os
@@ -15,6 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
+from forked_cli import run_cli, start_cli
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 from store_template import seed_store
@@ -67,9 +71,9 @@ def _env(user: Path, pythonpath: bool = True, config_path: bool = False) -> dict
 
 
 def _hx_run(words: list[str]) -> list[str]:
-    """``words`` as typed (``hx-run ...``), run with this interpreter."""
+    """The arguments of ``words`` as typed (``hx-run ...``), for run_cli."""
     assert words[0] == "hx-run"
-    return [sys.executable, "-m", "hx.cli", *words[1:]]
+    return words[1:]
 
 
 def _base(user: Path) -> list[str]:
@@ -86,7 +90,8 @@ def _printed_resume(text: str) -> list[str]:
     return shlex.split(line.split("resume with: ", 1)[1])
 
 
-def _wait_for_checkpoint(proc: subprocess.Popen, directory: Path) -> None:
+def _wait_for_checkpoint(proc, directory: Path) -> None:
+    """Until a checkpoint is in ``directory``; ``proc`` (a started hx-run) must not end before."""
     deadline = time.time() + 300
     while not list(directory.glob("step-*.pt")):
         assert proc.poll() is None, f"hx-run ended ({proc.returncode}) before its first checkpoint"
@@ -97,15 +102,13 @@ def _wait_for_checkpoint(proc: subprocess.Popen, directory: Path) -> None:
 def test_a_stopped_user_reward_run_resumes_from_its_printed_command(user):
     seed_store(user / "mlflow.db", cwd=user)
     searched = f"hydra.searchpath=[file://{user / 'conf'}]"
-    extra = ["env.max_episode_steps=40", "experiment.steps=600", "checkpoint.every=50"]
-    first = [sys.executable, "-m", "hx.cli", searched, *_base(user), *RUN, *extra]
-    log = (user / "first.log").open("w")
-    proc = subprocess.Popen(first, cwd=user, env=_env(user), stdout=log, stderr=subprocess.STDOUT, text=True)
+    # stopped at its first checkpoint (step 50); the 250 steps after it leave the signal time to arrive
+    extra = ["env.max_episode_steps=40", "experiment.steps=300", "checkpoint.every=50"]
+    proc = start_cli([searched, *_base(user), *RUN, *extra], cwd=user / "code", env=_env(user, pythonpath=False))
     _wait_for_checkpoint(proc, user / "run" / "hx" / "checkpoints")
     proc.send_signal(signal.SIGTERM)  # stopped as a scheduler stops it: checkpoint, run KILLED
     assert proc.wait(timeout=300) == 128 + signal.SIGTERM
-    log.close()
-    text = (user / "first.log").read_text()
+    text = "".join(proc.communicate())
     stopped = _runs(user)
     assert len(stopped) == 1 and stopped[0].info.status == "KILLED", text[-3000:]
     assert stopped[0].info.run_name == NAME
@@ -115,7 +118,7 @@ def test_a_stopped_user_reward_run_resumes_from_its_printed_command(user):
 
     command = _printed_resume(text)
     assert command[1] == searched and f"hydra.run.dir={user / 'run'}" in command
-    again = subprocess.run(_hx_run(command), cwd=user, env=_env(user), capture_output=True, text=True, timeout=600)
+    again = run_cli(_hx_run(command), cwd=user / "code", env=_env(user, pythonpath=False))
     said = again.stdout + again.stderr
     assert again.returncode == 0, said[-3000:]
     assert f"[hx] resuming MLflow run {stopped[0].info.run_id} from env step" in said
@@ -133,8 +136,7 @@ def test_a_stopped_user_reward_run_resumes_from_its_printed_command(user):
 
 def test_hx_config_path_needs_no_flag_and_the_record_reruns_without_it(user):
     seed_store(user / "mlflow.db", cwd=user)
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", *_base(user), *RUN], cwd=user,
-                          env=_env(user, config_path=True), capture_output=True, text=True, timeout=600)
+    proc = run_cli([*_base(user), *RUN], cwd=user / "code", env=_env(user, pythonpath=False, config_path=True))
     assert proc.returncode == 0, (proc.stdout + proc.stderr)[-3000:]
     (run,) = _runs(user)
     assert run.info.status == "FINISHED" and run.info.run_name == NAME
@@ -143,7 +145,7 @@ def test_hx_config_path_needs_no_flag_and_the_record_reruns_without_it(user):
     command = _printed_resume(proc.stdout + proc.stderr)
     assert command[1] == searched
     # The printed command, without HX_CONFIG_PATH: the same command, so the finished run is reported.
-    again = subprocess.run(_hx_run(command), cwd=user, env=_env(user), capture_output=True, text=True, timeout=600)
+    again = run_cli(_hx_run(command), cwd=user / "code", env=_env(user, pythonpath=False))
     said = again.stdout + again.stderr
     assert again.returncode == 0, said[-3000:]
     assert f"[hx] MLflow run '{NAME}' ({run.info.run_id}) in {user / 'run'} already FINISHED" in said
@@ -153,9 +155,9 @@ def test_hx_config_path_needs_no_flag_and_the_record_reruns_without_it(user):
 def test_help_lists_the_users_options_with_their_directory(user):
     mark = f"[from {user / 'conf'}]"
     given = [f"hydra.searchpath=[file://{user / 'conf'}]"]
-    for env, extra in ((_env(user, config_path=True), []), (_env(user), given)):
-        proc = subprocess.run([sys.executable, "-m", "hx.cli", "--help", *extra], cwd=user, env=env,
-                              capture_output=True, text=True, timeout=120)
+    # the help imports no option's module: no PYTHONPATH, so that each forks off the server
+    for env, extra in ((_env(user, pythonpath=False, config_path=True), []), (_env(user, pythonpath=False), given)):
+        proc = run_cli(["--help", *extra], cwd=user, env=env, timeout=120)
         assert proc.returncode == 0, proc.stderr
         lines = proc.stdout.splitlines()
         group = next(line for line in lines if line.startswith("reward: "))
@@ -163,15 +165,12 @@ def test_help_lists_the_users_options_with_their_directory(user):
         entry = next(line for line in lines if line.strip().startswith("maxmin "))
         assert "A user's reward: the largest minus the smallest member prediction" in entry and entry.endswith(mark)
         assert f"(with your config directories: {user / 'conf'})" in lines
-    plain = subprocess.run([sys.executable, "-m", "hx.cli", "--help"], cwd=user, env=_env(user),
-                           capture_output=True, text=True, timeout=120)
+    plain = run_cli(["--help"], cwd=user, env=_env(user, pythonpath=False), timeout=120)
     assert "maxmin" not in plain.stdout and "[from " not in plain.stdout
 
 
 def test_a_module_not_on_pythonpath_is_one_clear_refusal(user):
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", *_base(user), *RUN], cwd=user,
-                          env=_env(user, pythonpath=False, config_path=True), capture_output=True, text=True,
-                          timeout=300)
+    proc = run_cli([*_base(user), *RUN], cwd=user, env=_env(user, pythonpath=False, config_path=True), timeout=300)
     assert proc.returncode == 2, proc.stderr[-3000:]
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) <= 3, proc.stderr
     assert ("reward._target_='hx_maxmin.MaxMin' is not allowed: its module 'hx_maxmin' cannot be imported: no "
@@ -191,9 +190,8 @@ def test_a_module_that_fails_inside_says_why(user):
 
 
 def test_a_config_path_that_is_no_directory_is_refused(user):
-    env = {**_env(user), searchpath.VARIABLE: str(user / "nowhere")}
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", *_base(user), *RUN], cwd=user, env=env,
-                          capture_output=True, text=True, timeout=120)
+    env = {**_env(user, pythonpath=False), searchpath.VARIABLE: str(user / "nowhere")}  # refused before any import
+    proc = run_cli([*_base(user), *RUN], cwd=user, env=env, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "hx-run: invalid configuration",
