@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from forked_cli import run_module
 from store_template import seed_store
 
 from hx.analysis.claims import _claim, load_claims, statistic
@@ -201,20 +202,8 @@ def test_a_study_runs_only_what_is_not_exported(tmp_path):
     assert run_study(study, tmp_path / "work", jobs=1) == 0
     assert read_export(first).run_id == done.run_id  # exported again from the finished run, not rerun
     assert (tmp_path / "work" / "g" / "chain-random-s0.log").read_text() == log
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "hx.study",
-            "run",
-            str(tiny),
-            "--work",
-            str(tmp_path / "work2"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    # the command a user types, forked off the tests' server (tests/forked_cli.py): it has nothing to run
+    out = run_module("hx.study", ["run", str(tiny), "--work", str(tmp_path / "work2")], REPO, timeout=120)
     assert out.returncode == 0 and "2 of 2 jobs exported" in out.stdout and "running 0" in out.stdout
 
 
@@ -366,7 +355,8 @@ def test_a_stopped_study_runner_stops_its_jobs_with_a_checkpoint_and_the_next_ru
     assert not study.exported(study.jobs[0]).exists()
     stopped_run = (job_dir / "hx" / "mlflow_run_id").read_text().strip()
 
-    again = subprocess.run(command, capture_output=True, text=True, timeout=600, env=env)
+    # the same command again, forked off the tests' server (tests/forked_cli.py); its job is a fresh hx-run
+    again = run_module("hx.study", command[3:], REPO, env, timeout=600)
     assert again.returncode == 0, again.stdout + again.stderr
     assert f"1/1 g/{job} finished" in again.stdout
     done = read_export(study.exported(study.jobs[0]))
@@ -414,7 +404,7 @@ def test_a_study_runs_its_jobs_with_the_code_of_the_commit_it_is_given(tmp_path)
     command = [sys.executable, "-m", "hx.study", "run", str(clone / "studies" / "tiny.yaml"),
                "--work", str(tmp_path / "work"), "--code", pinned[:10]]
     seed_store(tmp_path / "work" / "tiny" / "mlflow.db", cwd=tmp_path / "work" / "tiny" / "g" / "chain-random-s0")
-    out = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=REPO)
+    out = run_module("hx.study", command[3:], REPO, timeout=300)  # forked (tests/forked_cli.py); its job is fresh
     assert out.returncode == 0, out.stdout + out.stderr
     assert f"commit {pinned[:12]}" in out.stdout
     done = read_export(clone / "results" / "tiny" / "g" / "chain-random-s0.json")  # exported into the checkout
