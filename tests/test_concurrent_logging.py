@@ -13,11 +13,17 @@ from pathlib import Path
 import pytest
 from forked_cli import run_cli
 from mlflow.tracking import MlflowClient
+from store_template import seed_store
 
 SEEDS = (0, 1, 2, 3)
 EPISODES = 6
+# Each job fits 2 minibatch steps per env step (10 at scale=smoke): its episodes, and so its writes, are
+# as many as before. Most of a job's CPU is its joblib worker's imports, and the workers, started side
+# by side, reach their jobs seconds apart: each job still runs while the next ones open theirs and log
+# (measured on the loaded 2-core machine: the jobs began 5, 10 and 18 s after the first and ran 9-16 s
+# each, every one beside another).
 SWEEP = ["-m", "hydra/launcher=local", "hydra.launcher.n_jobs=4", f"seed={','.join(map(str, SEEDS))}",
-         "scale=smoke", f"experiment.episodes={EPISODES}", "experiment.stop_when_complete=false"]
+         "scale=smoke", f"experiment.episodes={EPISODES}", "experiment.stop_when_complete=false", "model.fit.steps=2"]
 
 
 def _sweep(tmp: Path, uri: str, *overrides: str) -> None:
@@ -58,7 +64,10 @@ def _free_port() -> int:
 
 @pytest.fixture
 def mlflow_server(tmp_path):
+    """A loopback ``mlflow server`` on a copied empty SQLite store (its making is not the question: the
+    jobs open a store the server has made, through the server)."""
     port = _free_port()
+    seed_store(tmp_path / "server.db")
     mlflow = Path(sys.executable).parent / "mlflow"
     server = subprocess.Popen(
         [str(mlflow), "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
@@ -87,9 +96,9 @@ def mlflow_server(tmp_path):
 
 def test_four_parallel_jobs_through_a_loopback_mlflow_server(tmp_path, mlflow_server):
     # No file lock orders the jobs' opening of a server's store (the SQLite test's jobs open theirs one
-    # after another), so the four start together: with 2 minibatch steps per env step (10 at
-    # scale=smoke) their episodes' writes still overlap.
-    _sweep(tmp_path, mlflow_server, "model.fit.steps=2")
+    # after another), so the four start together: with 2 minibatch steps per env step their episodes'
+    # writes still overlap.
+    _sweep(tmp_path, mlflow_server)
     _check_store(mlflow_server)
 
 
