@@ -55,8 +55,9 @@ def test_a_misspelled_key_is_never_hinted_as_a_mapping_nor_as_an_addition(hx_run
 
 def test_an_addition_the_class_takes_runs_and_reaches_it(hx_run, tmp_path):
     """The env's class takes ``render_mode`` and its yaml leaves it out: ``+env.render_mode=...``
-    passes validation, runs, and the run's config records it."""
-    hx_run("env=acrobot", "method=disagreement", "+env.render_mode=rgb_array", "scale=smoke")
+    passes validation, runs, and the run's config records it. (The env is the question: random actions
+    for 60 steps, the fewest its 50 warm-up steps allow.)"""
+    hx_run("env=acrobot", "method=random", "+env.render_mode=rgb_array", "scale=smoke", "experiment.steps=60")
     (run,) = MlflowClient(hx_run.uri).search_runs(["1"])
     assert run.info.status == "FINISHED"
     assert run.data.params["env.render_mode"] == "rgb_array"
