@@ -58,17 +58,19 @@ def test_the_study_s_runs_are_its_jobs_without_seed_and_scale(tmp_path):
 
 @pytest.mark.slow  # starts hx-run jobs
 def test_the_command_projects_the_chain_s_runs_of_a_study_on_a_cpu(tmp_path, capsys):
+    # method=random: the command is the question, not the method; its policy explores as any method's
+    # does (the window, the logged episodes, the fitted cost per step), without a model to train
     (tmp_path / "s.yaml").write_text(
         "name: s\nexport: results/s\ncommon: [scale=small]\ngroups:\n"
-        "  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [ours]}\n")
+        "  - name: g\n    grid: {env: [chain], seed: [0, 1], method: [random]}\n")
     out = tmp_path / "rows.json"
     assert main(["--study", str(tmp_path / "s.yaml"), "--scale", "smoke", "--device", "cpu", "--seconds", "300",
                  "--out", str(out)]) == 0
     (row,) = json.loads(out.read_text())
-    assert row["run"] == "env=chain method=ours" and row["seeds"] == 2
+    assert row["run"] == "env=chain method=random" and row["seeds"] == 2
     assert row["reached"] == [2] and 0 < row["projected_h"] < 0.1  # both smoke episodes, finished in the window
     table = capsys.readouterr().out
-    assert "| env=chain method=ours | 2 | 2 in 300 s each |" in table and "(1 of 1 runs projected)" in table
+    assert "| env=chain method=random | 2 | 2 in 300 s each |" in table and "(1 of 1 runs projected)" in table
     with pytest.raises(SystemExit):
         main(["--study", str(tmp_path / "s.yaml"), "--only", "env=antmaze"])
     assert "no run of" in capsys.readouterr().err
