@@ -38,17 +38,23 @@ def explore(compose_cfg, tmp_path, monkeypatch):
     return _explore
 
 
+# What is cut from a method's own smoke schedule, where it is not what is tested: differentiable
+# disagreement's 100 actor steps after each refit (10 go through the same code).
+SHORTER = {"disagreement_diff": ["policy.updates=10"]}
+
+
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("env", ENVS)
 def test_every_env_and_method_explores_at_smoke_scale(explore, tmp_path, env, method):
-    # Half of smoke's 200 steps: the 50 random warm-up steps, the model's refit at step 50 (its every
-    # 50), the policy trained on it acting for the other 50, the last refit at 100; coverage every 25.
+    # 60 of smoke's 200 steps: 30 random warm-up steps, the model's refit at step 30 (every 30), the
+    # policy trained on it acting for the other 30, the last refit at 60; coverage every 15.
     client, run = explore(f"env={env}", f"method={method}", "scale=smoke", "experiment=explore",
-                          "experiment.steps=100", "experiment.log_every=25")
+                          "experiment.steps=60", "experiment.log_every=15", "experiment.warmup_steps=30",
+                          "model.fit.every=30", *SHORTER.get(method, []))
     assert run.info.status == "FINISHED"
     assert run.data.tags["method"] == method and run.data.tags["env"] == env
     history = client.get_metric_history(run.info.run_id, "coverage")
-    assert [m.step for m in history] == [25, 50, 75, 100]  # step = env steps, every log_every
+    assert [m.step for m in history] == [15, 30, 45, 60]  # step = env steps, every log_every
     values = [m.value for m in history]
     assert 0 < values[0] <= values[-1] <= 1 and values == sorted(values)
     assert run.data.metrics[ENV_COUNT_METRIC[env]] >= 1
@@ -60,21 +66,23 @@ def test_every_env_and_method_explores_at_smoke_scale(explore, tmp_path, env, me
     expected |= set() if method == "random" else {"policy.zip"}
     assert expected <= artifacts
     saved = np.load(tmp_path / "hx" / "buffer.npz")
-    assert saved["obs"].shape[0] == saved["act"].shape[0] == saved["next_obs"].shape[0] == 100
+    assert saved["obs"].shape[0] == saved["act"].shape[0] == saved["next_obs"].shape[0] == 60
 
 
 def test_halfcheetah_logs_the_running_return_of_each_episode(explore):
+    # 40-step episodes in 100 steps: two end, the third is cut off
     client, run = explore("env=halfcheetah", "method=random", "scale=smoke", "experiment=explore",
-                          "env.max_episode_steps=80")
+                          "env.max_episode_steps=40", "experiment.steps=100")
     returns = client.get_metric_history(run.info.run_id, "task_return")
-    assert [m.step for m in returns] == [80, 160]
+    assert [m.step for m in returns] == [40, 80]
     assert all(np.isfinite(m.value) and m.value != 0 for m in returns)
 
 
 def test_the_saved_policy_loads_in_sb3_and_acts(explore, tmp_path):
     from stable_baselines3 import SAC
 
-    explore("env=acrobot", "method=disagreement", "scale=smoke")
+    explore("env=acrobot", "method=disagreement", "scale=smoke", "experiment.steps=60", "experiment.warmup_steps=30",
+            "model.fit.every=30")  # a policy trained after the refit at 30, saved at 60
     agent = SAC.load(tmp_path / "hx" / "policy.zip", device="cpu")
     obs = np.load(tmp_path / "hx" / "buffer.npz")["obs"][:3]
     action, _ = agent.predict(obs, deterministic=True)
