@@ -73,7 +73,9 @@ def test_each_launcher_runs_its_papers_sweeps_through_sweep_sh():
 
 @pytest.mark.slow  # runs a launcher script: two Hydra sweeps of dry runs
 def test_a_launcher_lists_its_papers_jobs_with_dry_run(tmp_path):
-    """dry_run=true lists every job with its env steps and logs nothing (rnd_psne.sh: two sweeps)."""
+    """dry_run=true lists every job with its env steps and logs nothing (rnd_psne.sh: two sweeps), and
+    the launcher passes its overrides on: seed=0 pins one of each preset's three seeds (the full grids
+    are test_every_job_of_a_sweep_composes_and_validates's)."""
     import os
     import subprocess
     import sys
@@ -81,12 +83,14 @@ def test_a_launcher_lists_its_papers_jobs_with_dry_run(tmp_path):
 
     repo = Path(__file__).resolve().parents[1]
     env = {**os.environ, "HX_RUN": str(Path(sys.executable).parent / "hx-run"), "MLFLOW_TRACKING_URI": ""}
-    proc = subprocess.run([str(repo / "launchers" / "rnd_psne.sh"), "dry_run=true", f"hydra.sweep.dir={tmp_path}/sweep",
+    proc = subprocess.run([str(repo / "launchers" / "rnd_psne.sh"), "dry_run=true", "seed=0",
+                           f"hydra.sweep.dir={tmp_path}/sweep",
                            f"tracking.uri=sqlite:///{tmp_path}/mlflow.db"],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr
     summaries = [line for line in proc.stdout.splitlines() if line.startswith("[hx] dry run:")]
-    jobs = [SWEEPS[name] for name in LAUNCHERS["rnd_psne.sh"]]
+    jobs = [SWEEPS[name] // 3 for name in LAUNCHERS["rnd_psne.sh"]]  # seed=0 of seeds 0,1,2
     assert [int(line.split()[3]) for line in summaries] == jobs
-    assert proc.stdout.count("[hx] dry run #") == sum(jobs)
+    listed = [line for line in proc.stdout.splitlines() if line.startswith("[hx] dry run #")]
+    assert len(listed) == sum(jobs) and all(" seed=0 " in line for line in listed), listed
     assert not (tmp_path / "mlflow.db").exists()  # nothing logged
