@@ -3,8 +3,11 @@ difference: other overrides (then it gives the command that started the run), or
 under other code (then it names both commits), or neither (something outside the overrides)."""
 from __future__ import annotations
 
+import copy
+
 import pytest
 import torch
+from store_template import seed_store
 
 from hx.core.checkpoint import Resume
 from hx.core.config import ConfigError
@@ -14,6 +17,25 @@ from hx.run.provenance import write_run_files
 from hx.run.resume import RUN_ID_FILE, begin, prepare
 
 STARTED = ("env=chain", "method=ours", "scale=smoke")
+
+
+@pytest.fixture(scope="module")
+def composed_once():
+    """The compositions this module asked for, each made once (four lists of overrides, asked ten times)."""
+    return {}
+
+
+@pytest.fixture
+def compose_cfg(compose_cfg, composed_once):
+    """conftest's compose_cfg, each distinct list of overrides composed once per module: a deep copy."""
+
+    def _compose(overrides=()):
+        key = tuple(overrides)
+        if key not in composed_once:
+            composed_once[key] = compose_cfg(key)
+        return copy.deepcopy(composed_once[key])
+
+    return _compose
 
 
 def _checkpointed(tmp_path, compose_cfg, commit, overrides=STARTED, extra=()):
@@ -82,7 +104,7 @@ def test_each_resume_adds_its_commit_once(tmp_path):
     from hx.run.lifecycle import RESUMED_COMMITS_TAG, resumed_commits
     from hx.store import tracking
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # an empty store: its making is not the question
     run = tracking.Run(uri, "hx", run_name="r", tags={"git_commit": "c0ffee"})
     for commit, expected in (("c0ffee", "c0ffee"), ("c0ffee", "c0ffee"), ("beef42", "c0ffee beef42")):
         reopened = tracking.Run(uri, "hx", run_name="r", tags={}, resume_run_id=run.run_id)  # as a resume does
