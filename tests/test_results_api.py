@@ -137,9 +137,8 @@ def test_hx_watch_with_a_video_prints_no_xdg_message(acrobot):
 # ---- item 2: the Python API ----------------------------------------------------------------
 def test_the_api_runs_loads_and_reads_a_run(acrobot, tmp_path, capsys):
     uri = f"sqlite:///{seed_store(tmp_path / 'mlflow.db')}"  # what api.run does, not how MLflow makes a store
-    run_id = api.run(
-        ["env=chain", "method=ours", "scale=smoke"], tracking_uri=uri, run_dir=tmp_path / "run", cwd=tmp_path
-    )
+    chain = ["env=chain", "method=ours", "scale=smoke", "env.n_states=10"]  # 19-step episodes: api.run is the question
+    run_id = api.run(chain, tracking_uri=uri, run_dir=tmp_path / "run", cwd=tmp_path)
     out = capsys.readouterr().out
     assert "[hx] done in" in out  # hx-run's own lines, printed as they come
     client = MlflowClient(uri)
@@ -148,7 +147,7 @@ def test_the_api_runs_loads_and_reads_a_run(acrobot, tmp_path, capsys):
     # the same directory again: hx-run reports the finished run and runs nothing
     assert (
         api.run(
-            ["env=chain", "method=ours", "scale=smoke"],
+            chain,
             tracking_uri=uri,
             run_dir=tmp_path / "run",
             cwd=tmp_path,
