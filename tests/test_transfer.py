@@ -156,20 +156,25 @@ def test_a_task_budget_gives_the_explorer_as_many_task_steps_as_the_baseline(tra
 
 @pytest.mark.parametrize("method", ["sac", "psne", "rnd_bonus"])
 def test_the_baselines_without_exploration_train_the_task_agent_alone(transfer, method):
-    # 200 of smoke's 500 steps: evaluated before training and every 100 steps after, as at 500
-    client, run = transfer(f"method={method}", "transfer.total_steps=200")
+    # 100 of smoke's 500 steps, 50 of them random warm-up, 50-step episodes: evaluated before
+    # training and every 50 steps after, as every 100 at 500
+    client, run = transfer(f"method={method}", "transfer.total_steps=100", "transfer.warmup_steps=50",
+                           "transfer.eval_every=50", "env.max_episode_steps=50")
     assert run.info.status == "FINISHED"
     assert steps_of(client, run, "coverage") == []
-    assert steps_of(client, run, "eval/return") == [0, 100, 200]
+    assert steps_of(client, run, "eval/return") == [0, 50, 100]
     assert run.data.params["transfer.agent.learning_rate"] == "0.0003"  # SAC v1 (Table 1)
 
 
 def test_an_earlier_exploration_run_is_reused(transfer):
-    client, explored = transfer("method=disagreement", "experiment=explore")
-    client, run = transfer("method=disagreement", f"experiment.explore_run_id={explored.info.run_id}")
+    # Half of smoke's stages: 100 steps explored, 50 of warm-up, 250 in all, evaluated every 50
+    client, explored = transfer("method=disagreement", "experiment=explore", "experiment.steps=100")
+    client, run = transfer("method=disagreement", f"experiment.explore_run_id={explored.info.run_id}",
+                           "experiment.steps=100", "transfer.warmup_steps=50", "transfer.total_steps=250",
+                           "transfer.eval_every=50", "env.max_episode_steps=50")
     assert run.info.run_id != explored.info.run_id
     assert steps_of(client, run, "coverage") == []  # nothing explored again
-    assert steps_of(client, run, "eval/return") == [300, 400, 500]
+    assert steps_of(client, run, "eval/return") == [150, 200, 250]  # from the earlier run's 100 steps
     assert run.data.tags["explore_run_id"] == explored.info.run_id
 
 
@@ -181,7 +186,7 @@ def test_a_missing_or_unfit_exploration_run_fails_before_any_run_opens(transfer,
     client = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("hx")
     assert experiment is None or client.search_runs([experiment.experiment_id]) == []
-    client, other = transfer("env=acrobot", "experiment=explore", "method=random")
+    client, other = transfer("env=acrobot", "experiment=explore", "method=random", "experiment.steps=60")
     with pytest.raises(
         ConfigError, match="expected an exploration run of env=halfcheetah; that run explored env=acrobot"
     ):
