@@ -194,7 +194,9 @@ def test_a_finished_sweep_rerun_with_its_sweep_dir_launches_no_job_and_adds_no_r
 
 def test_a_transfer_from_another_methods_exploration_is_refused(hx_run, tmp_path):
     from mlflow.tracking import MlflowClient
+    from store_template import seed_store
 
+    seed_store(tmp_path / "mlflow.db", cwd=tmp_path)  # a copied empty store: its making is not the question
     client = MlflowClient(hx_run.uri)
     experiment = client.create_experiment("hx", artifact_location=str(tmp_path / "mlartifacts"))
     tags = {"env": "acrobot", "method": "max", "model": "max_ensemble", "reward": "max_continuous"}
