@@ -111,9 +111,12 @@ def test_ctrl_c_saves_says_how_to_resume_in_one_line_and_the_same_command_finish
 
 
 # ---- 3. nothing opens a run before every check has passed ------------------------------------
+# method=icm on the chain, refused after composition, is asked once, as a user types it: section 5.
+ICM_ON_THE_CHAIN = ("method=icm cannot run on env=chain (it uses reward=icm): reward='icm' is not allowed: "
+                    "reward=icm needs the observed next observation")
+
+
 @pytest.mark.parametrize("overrides, expected", [
-    (("env=chain", "method=icm"), "method=icm cannot run on env=chain (it uses reward=icm): reward='icm' is not "
-                                  "allowed: reward=icm needs the observed next observation"),
     (("env=acrobot", "method=max", "reward=jsd"), "reward='jsd' is not allowed: reward=jsd reads each member's "
                                                   "outputs as logits over the finite next states, but env=acrobot"),
     (("tracking.uri=htp://127.0.0.1:5999",), "tracking.uri='htp://127.0.0.1:5999' is not allowed: htp:// is not a "
@@ -236,8 +239,9 @@ def test_a_misspelled_option_of_a_sweep_is_caught_in_any_of_its_values(tmp_path)
 
 
 def test_a_refusal_after_composition_leaves_no_outputs_directory(tmp_path):
-    _refused(_hx_here(tmp_path, "env=chain", "method=icm", "scale=smoke"))
-    assert list(tmp_path.iterdir()) == []
+    err = _refused(_hx_here(tmp_path, "env=chain", "method=icm", "scale=smoke"))
+    assert ICM_ON_THE_CHAIN in err.splitlines()[1]
+    assert list(tmp_path.iterdir()) == []  # no outputs/, and no mlflow.db (the default store is ./mlflow.db)
 
 
 def test_a_dry_run_creates_no_directory(tmp_path):
