@@ -39,7 +39,9 @@ def composed(compose_cfg):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("scale", SCALES)
 def test_every_method_and_scale_composes_and_validates(composed, method, scale):
-    cfg = composed([f"method={method}", f"scale={scale}"])
+    # env=chain (the default env, as test_defaults_are_the_quickstart_run checks) spelled out: the same
+    # composition as the chain's row of the env x method x scale test below, composed once for both
+    cfg = composed(["env=chain", f"method={method}", f"scale={scale}"])
     validate(cfg)
     if cfg.policy.name == "mcts":  # the scale's search budget reaches the planner, whatever the method
         assert (cfg.policy.iterations, cfg.policy.rollouts) == MCTS_BUDGET[scale]
@@ -406,5 +408,5 @@ def test_sb3s_own_agent_is_one_override_away(composed, method):
 def test_maxs_own_ensemble_training_is_one_override_away(composed):
     m = composed(["env=antmaze", "method=max", "model=max_ensemble_code"]).model
     assert (m.lr, m.weight_decay, m.grad_clip, m.init, m.activation) == (1e-3, 0.0, 5.0, "max", "swish")
-    m = composed(["env=antmaze", "method=max"]).model
+    m = composed(["env=antmaze", "method=max", "scale=paper"]).model  # the default scale, composed above
     assert (m.lr, m.weight_decay, m.grad_clip, m.init) == (1e-4, 1e-5, None, "torch")  # the supplement's
