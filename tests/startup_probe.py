@@ -9,6 +9,8 @@ the child imports hx's entry point, runs its ``main`` with the command's argumen
 directory, and reports its exit status, its output and the heavy modules in ``sys.modules`` at its
 end - anything the server had imported included, so a child never hides what its own imports brought.
 Unlike tests/forked_cli.py's server, this one has imported none of the heavy libraries it looks for.
+Where there is no ``fork``, or ``HX_TEST_FORK=0`` turns the servers off, each command gets a new
+interpreter that asks the same.
 """
 from __future__ import annotations
 
@@ -72,12 +74,29 @@ for line in sys.stdin:
 """
 
 
+# A new interpreter's answer to the same question (no fork server): the result as the last line of stderr.
+_FRESH = r"""
+import importlib, json, sys
+module, heavy = sys.argv[3], json.loads(sys.argv[4])
+sys.argv = [sys.argv[1], *json.loads(sys.argv[2])]
+try:
+    code = importlib.import_module(module).main()
+except SystemExit as stop:
+    code = stop.code
+print(json.dumps({"code": code if code is None or isinstance(code, int) else str(code),
+                  "loaded": [m for m in heavy if m in sys.modules]}), file=sys.stderr)
+"""
+
+
 class ProbeServer:
     """The forking interpreter; :meth:`probe` asks it one command. The environment of every command is
     the one it was started with."""
 
     def __init__(self, heavy: tuple[str, ...], env: dict[str, str]) -> None:
-        self.heavy = heavy
+        self.heavy, self.env = heavy, env
+        self.proc: subprocess.Popen | None = None
+        if os.environ.get("HX_TEST_FORK", "1") == "0" or not hasattr(os, "fork"):
+            return
         self.proc = subprocess.Popen([sys.executable, "-c", _SERVER, json.dumps(list(heavy))], env=env,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         ready = self.proc.stdout.readline().strip()
@@ -87,6 +106,8 @@ class ProbeServer:
     def probe(self, cwd: Path, args: list[str], prog: str, module: str) -> tuple[object, list[str], str, str]:
         """(exit status, the heavy modules loaded when it exited, stdout, stderr) of ``prog args``
         (``module``'s ``main``) run in ``cwd``."""
+        if self.proc is None:
+            return self._fresh(cwd, args, prog, module)
         with tempfile.TemporaryDirectory(prefix="hx-probe-") as tmp:
             files = {name: str(Path(tmp, name)) for name in ("stdout", "stderr", "result")}
             request = {"cwd": str(cwd), "args": list(args), "prog": prog, "module": module, **files}
@@ -102,7 +123,17 @@ class ProbeServer:
             found = json.loads(Path(files["result"]).read_text())
         return found["code"], found["loaded"], said[0], said[1]
 
+    def _fresh(self, cwd: Path, args: list[str], prog: str, module: str) -> tuple[object, list[str], str, str]:
+        proc = subprocess.run([sys.executable, "-c", _FRESH, prog, json.dumps(list(args)), module,
+                               json.dumps(list(self.heavy))], cwd=cwd, env=self.env, capture_output=True, text=True,
+                              timeout=600)
+        *said, last = proc.stderr.rstrip("\n").splitlines()
+        found = json.loads(last)
+        return found["code"], found["loaded"], proc.stdout, "\n".join(said)
+
     def close(self) -> None:
+        if self.proc is None:
+            return
         self.proc.stdin.close()
         try:
             self.proc.wait(10)
