@@ -10,18 +10,20 @@ TORCH  := torch==$(TORCH_VERSION)
 
 install: $(STAMP)
 
-# torch first, with pip: 2.13.0 is a CPU build on this machine's disk, which pip's configuration finds;
-# an unpinned torch pulled in by a dependency would download a multi-GB CUDA build instead. The rest with
-# uv, which resolves and unpacks in parallel (about 25 s here, where pip took 2-3 min) and keeps the
-# installed torch, since every package's torch requirement admits it. --compile-bytecode: uv writes no .pyc
-# of its own, and without them every process compiled MLflow again (imports 13 s of CPU against 7 s).
+# One resolve with uv (`uv==0.13.15`, bootstrapped with the venv's own pip): torch pinned to 2.13.0 and the
+# extras, unpacked in parallel. uv reads no pip configuration, so the wheel folders pip is configured with
+# (`pip config get global.find-links`: on this workplace's machines the CPU build of torch 2.13.0 lies there)
+# are handed to it; without them torch==2.13.0 would come from PyPI, on Linux a multi-GB CUDA build.
+# --compile-bytecode: uv writes no .pyc of its own, and without them every process compiled MLflow
+# again (imports 13 s of CPU against 7 s). The check after it names the torch that was installed.
 UV     := uv==0.13.15
 EXTRAS := dev,mujoco,robotics,video,cluster,ray,server,tune
+WHEELS := $(shell $(PYTHON) -m pip config get global.find-links 2>/dev/null)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet $(TORCH) $(UV)
-	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -e '.[$(EXTRAS)]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check $(UV)
+	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python $(addprefix --find-links ,$(WHEELS)) \
+		$(TORCH) -e '.[$(EXTRAS)]'
 	$(BIN)/python -c "import torch; assert torch.__version__.startswith('$(TORCH_VERSION)'), torch.__version__"
 	touch $(STAMP)
 
