@@ -29,8 +29,10 @@ CELL_TIMEOUT = 120  # seconds per cell
 PNG = b"\x89PNG\r\n\x1a\n"
 SWEEPS = {  # sweep name -> the hx-run -m overrides of its slice (4 runs each)
     "chain": ["paper=chain", "scale=smoke", "method=max,random", "seed=0,1"],
+    # two methods, two seeds: what the notebook draws and tables (random in ours' place, the cheapest to run;
+    # the notebook reads every method alike)
     "extended_disagreement": ["paper=extended_disagreement", "scale=smoke", "env=acrobot",
-                              "method=ours,disagreement", "seed=0,1"],
+                              "method=disagreement,random", "seed=0,1"],
     # smaller than scale=smoke: the notebook reads the runs, not what they learnt (the sweep's own
     # env=halfcheetah is named so that env.max_episode_steps, the evaluation episodes' length, is a key)
     "table2": ["paper=table2", "scale=smoke", "method=ours,sac", "seed=0", "transfer.warmup=true,false",
@@ -144,13 +146,14 @@ def test_chain_notebook_without_a_sweep_of_that_name_reads_every_chain_run(run_n
 def test_exploration_curves_notebook(run_notebook):
     nb, out = run_notebook("exploration_curves")
     assert is_png(out / "coverage.png") and is_png(out / "profile.png")  # the performance profile
-    assert "ours: final coverage IQM " in printed(nb) and "over 2 runs" in printed(nb)
+    assert "disagreement: final coverage IQM " in printed(nb) and "random: final coverage IQM " in printed(nb)
+    assert "over 2 runs" in printed(nb)
     rows = markdown_rows((out / "final_coverage.md").read_text())
     assert rows[0] == ["method", "acrobot"]
-    assert [r[0] for r in rows[1:]] == ["ours", "disagreement"] and all("(n=2)" in r[1] for r in rows[1:])
+    assert [r[0] for r in rows[1:]] == ["disagreement", "random"] and all("(n=2)" in r[1] for r in rows[1:])
     curves = (out / "coverage.csv").read_text().splitlines()
     assert curves[0] == "panel,label,step,mean,std,n"
-    assert {tuple(line.split(",")[:2]) for line in curves[1:]} == {("acrobot", "ours"), ("acrobot", "disagreement")}
+    assert {tuple(line.split(",")[:2]) for line in curves[1:]} == {("acrobot", "disagreement"), ("acrobot", "random")}
 
 
 def test_table1_notebook_from_the_presets(run_notebook):
