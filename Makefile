@@ -15,10 +15,11 @@ install: $(STAMP)
 # (`pip config get global.find-links`: on this workplace's machines the CPU build of torch 2.13.0 lies there)
 # are handed to it; without them torch==2.13.0 would come from PyPI, on Linux a multi-GB CUDA build.
 # --compile-bytecode: uv writes no .pyc of its own, and without them every process compiled MLflow
-# again (imports 13 s of CPU against 7 s). The check after it names the torch that was installed.
+# again (imports 13 s of CPU against 7 s). The check after it names the torch that was installed. WHEELS is
+# expanded only when the venv is (re)made, so other targets start no pip to read it.
 UV     := uv==0.13.15
 EXTRAS := dev,mujoco,robotics,video,cluster,ray,server,tune
-WHEELS := $(shell $(PYTHON) -m pip config get global.find-links 2>/dev/null)
+WHEELS  = $(shell $(PYTHON) -m pip config get global.find-links 2>/dev/null)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check $(UV)
