@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import signal
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -101,22 +102,24 @@ def main() -> None:
 
         print(text(config_dir(), searchpath.searched(args)))
         return
-    from hx.cli.overrides import unknown_key_message
+    from hx.cli.overrides import CommandLineKeys, checked_if_composition_fails, refuse
+    from hx.cli.run_mode import command_line_mode, mode_is_the_command_lines
 
-    problem = searchpath.environment_problem() or unknown_key_message(args, config_dir())
+    keys = CommandLineKeys(args, config_dir())
+    # one job in hx's own tree: Hydra's composition of the job checks the keys (hx.cli.overrides)
+    deferred = not keys.additions and "-m" not in args and "--multirun" not in args and mode_is_the_command_lines(args)
+    problem = searchpath.environment_problem() or keys.problem or (None if deferred else keys.message())
     if problem:
-        print(f"hx-run: invalid configuration\n{problem}", file=sys.stderr)
-        raise SystemExit(2)
+        refuse(problem)
     from hx.run.sweep_state import SweepStopped, continued
 
     typed, (args, found) = list(args), continued(args, Path.cwd())  # the same command continues a stopped sweep
     if found is not None:
         sys.argv[1:] = args
         print(f"[hx] continuing the stopped sweep in {found} (the same overrides; rerun=true starts a new sweep)")
-    from hx.cli.run_mode import command_line_mode
-
+    check = checked_if_composition_fails(keys) if deferred else nullcontext()
     try:
-        with command_line_mode(args):  # Hydra composes once for the job, not once more for hydra.mode
+        with command_line_mode(args), check:  # Hydra composes once for the job, not once more for hydra.mode
             hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
     except (KeyboardInterrupt, SweepStopped) as err:  # a Ctrl-C anywhere: one line, the parent run closed
         from hx.run.sweep_parent import stop

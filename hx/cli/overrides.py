@@ -1,13 +1,25 @@
-"""The command line's keys and group options, checked before Hydra composes the job: a key the
-config tree does not have (``sed=3``) or an option a group does not have (``method=ours_``) stops
-hx-run with one line that names it and the nearest valid one, instead of Hydra's "not in struct"
-traceback or its search-path listing."""
+"""The command line's keys and group options, checked before a job runs: a key the config tree does
+not have (``sed=3``) or an option a group does not have (``method=ours_``) stops hx-run with one line
+that names it and the nearest valid one, instead of Hydra's "not in struct" traceback or its
+search-path listing.
+
+Group options are checked before Hydra starts (their yaml files are listed, nothing is composed). A
+key that ``config.yaml`` does not set needs the composed config: for one job (no ``-m``, no addition,
+hx's own tree) Hydra's composition of the job is the check, and only where it fails is the config
+composed again to name the key (:func:`checked_if_composition_fails`); a sweep, an addition or a
+user's tree compose for the check first, as every command line once did.
+"""
 from __future__ import annotations
 
 import difflib
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any, NoReturn
 
-from omegaconf import DictConfig, OmegaConf
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from hx.core.constructor_keys import constructor_keys
 from hx.core.contracts import declared, implementation_name
@@ -58,57 +70,128 @@ def _unknown_option(name: str, values: list[str], confs: list[Path]) -> str | No
     return None
 
 
-def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
-    """The message for the first override that sets a key the composed config lacks, else None.
+class CommandLineKeys:
+    """What a command line sets in the tree, read once: its group options, its keys and its additions
+    (``+key=``), with the problems found without composing (:attr:`problem`) apart from those that need
+    the composed config (:meth:`composed_message`).
 
-    A group option must be one of the group's yaml files (every value of a sweep is checked).
-    Group choices are composed first (a sweep's first value stands for the sweep), so keys that
-    exist only under some option (``policy.leaf`` with policy=mcts) are checked against the options
-    actually chosen. An addition (``+key=``) is checked as a plain key is: the class its node builds
-    must take it (:func:`addition_message`). Forced additions (``++key=``), deletions (``~key``) and
-    ``hydra.*`` are Hydra's.
+    A group option must be one of the group's yaml files (every value of a sweep is checked). Keys are
+    checked against the config composed with the command line's group choices only (a sweep's first
+    value stands for the sweep), so keys that exist only under some option (``policy.leaf`` with
+    policy=mcts) are checked against the options actually chosen. An addition (``+key=``) is checked
+    as a plain key is: the class its node builds must take it (:func:`addition_message`). Forced
+    additions (``++key=``), deletions (``~key``) and ``hydra.*`` are Hydra's.
     """
-    from hydra import compose, initialize_config_dir
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.core.override_parser.types import OverrideType
 
-    words = [a for a in args if "=" in a and not a.startswith("-")]
-    if not words:
-        return None
-    try:
-        parsed = OverridesParser.create().parse_overrides(words)
-    except Exception:  # a syntax error: Hydra's own message says it best
-        return None
-    conf = Path(conf_dir)
-    extra, opaque = file_entries(parsed)
-    extra = [*from_environment(), *extra]  # HX_CONFIG_PATH's directories are searched too
-    confs = [conf, *extra]
-    groups = {p.name for c in confs if c.is_dir() for p in c.iterdir() if p.is_dir()}
-    additions = [o for o in parsed if o.type == OverrideType.ADD and not o.key_or_group.startswith("hydra")
-                 and not o.package and not (o.key_or_group in groups or (conf / o.key_or_group).is_dir())]
-    choices, keys = [], []
-    for override in parsed:
-        name = override.key_or_group
-        if override.type != OverrideType.CHANGE or name.startswith("hydra") or override.package:
-            continue
-        if name in groups or (conf / name).is_dir():
+    def __init__(self, args: list[str], conf_dir: str | Path) -> None:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+        from hydra.core.override_parser.types import OverrideType
+
+        self.conf = Path(conf_dir)
+        self.problem: str | None = None
+        self.choices: list[str] = []
+        self.keys: list = []
+        self.additions: list = []
+        self.groups: set[str] = set()
+        words = [a for a in args if "=" in a and not a.startswith("-")]
+        if not words:
+            return
+        try:
+            parsed = OverridesParser.create().parse_overrides(words)
+        except Exception:  # a syntax error: Hydra's own message says it best
+            return
+        extra, opaque = file_entries(parsed)
+        confs = [self.conf, *from_environment(), *extra]  # HX_CONFIG_PATH's directories are searched too
+        self.groups = {p.name for c in confs if c.is_dir() for p in c.iterdir() if p.is_dir()}
+        is_group = lambda name: name in self.groups or (self.conf / name).is_dir()  # noqa: E731
+        self.additions = [o for o in parsed if o.type == OverrideType.ADD and not o.key_or_group.startswith("hydra")
+                          and not o.package and not is_group(o.key_or_group)]
+        for override in parsed:
+            name = override.key_or_group
+            if override.type != OverrideType.CHANGE or name.startswith("hydra") or override.package:
+                continue
+            if not is_group(name):
+                self.keys.append(override)
+                continue
             values = list(override.sweep_string_iterator()) if override.is_sweep_override() else \
                 [override.get_value_element_as_str()]
-            problem = None if opaque else _unknown_option(name, values, confs)
-            if problem:
-                return problem
-            choices.append(f"{name}={values[0]}")
-        else:
-            keys.append(override)
-    static = OmegaConf.load(conf / "config.yaml")  # the keys config.yaml itself sets: no compose needed
-    if not additions and all(OmegaConf.select(static, o.key_or_group, default=_ABSENT) is not _ABSENT for o in keys):
-        return None
+            self.problem = self.problem or (None if opaque else _unknown_option(name, values, confs))
+            self.choices.append(f"{name}={values[0]}")
+
+    @property
+    def needs_composition(self) -> bool:
+        """Whether an addition or a key that ``config.yaml`` itself does not set is to be checked."""
+        static = OmegaConf.load(self.conf / "config.yaml")  # the keys config.yaml sets: no compose needed
+        return bool(self.additions) or any(
+            OmegaConf.select(static, o.key_or_group, default=_ABSENT) is _ABSENT for o in self.keys)
+
+    def composed_message(self, compose: Callable[[list[str]], DictConfig] | None = None) -> str | None:
+        """The message for the first key the config composed with :attr:`choices` lacks, or the first
+        addition nothing reads, else None. ``compose(choices)`` composes (default: hx's tree with
+        Hydra's compose API); a composition that fails gives None (Hydra names the problem)."""
+        if not self.keys and not self.additions:
+            return None
+        try:
+            cfg = (compose or self._compose)(self.choices)
+        except Exception:
+            return None
+        return _missing_key_message(cfg, self.keys, self.groups) or addition_message(cfg, self.additions)
+
+    def _compose(self, choices: list[str]) -> DictConfig:
+        from hydra import compose, initialize_config_dir
+
+        with initialize_config_dir(config_dir=str(self.conf), version_base="1.3"):
+            return compose(config_name="config", overrides=choices)
+
+    def message(self) -> str | None:
+        """Every problem of the command line: :attr:`problem`, else, where needed, :meth:`composed_message`."""
+        return self.problem or (self.composed_message() if self.needs_composition else None)
+
+
+def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
+    """The message for the first override that sets a key the composed config lacks or an option a
+    group lacks, else None (:class:`CommandLineKeys`)."""
+    return CommandLineKeys(args, conf_dir).message()
+
+
+def refuse(problem: str) -> NoReturn:
+    """Stop hx-run with ``problem``: exit status 2, before any run is opened."""
+    print(f"hx-run: invalid configuration\n{problem}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+@contextmanager
+def checked_if_composition_fails(keys: CommandLineKeys) -> Iterator[None]:
+    """Within it, a failing composition of Hydra's (a key the tree lacks: "not in struct") is answered
+    with :meth:`CommandLineKeys.composed_message` when that names the problem, composed by the same Hydra
+    with the command line's group choices; anything else fails as Hydra fails. So a command line whose
+    job composes pays for one composition, not two; Hydra's own method is restored on the way out."""
+    from hydra._internal.hydra import Hydra
+
+    original = Hydra.compose_config
+
+    def compose_config(self: Hydra, config_name: str | None, overrides: list[str], *args: Any, **kwargs: Any) -> Any:
+        try:
+            return original(self, config_name, overrides, *args, **kwargs)
+        except Exception:
+            run_mode = kwargs.get("run_mode", args[0] if args else RunMode.RUN)
+
+            def choices_only(choices: list[str]) -> DictConfig:
+                cfg = original(self, config_name, choices, run_mode, with_log_configuration=False)
+                with open_dict(cfg):
+                    del cfg["hydra"]  # the job's keys only, as Hydra's compose API gives them
+                return cfg
+
+            problem = keys.composed_message(choices_only)
+            if problem is None:
+                raise
+            refuse(problem)
+
+    Hydra.compose_config = compose_config  # type: ignore[method-assign]
     try:
-        with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
-            cfg = compose(config_name="config", overrides=choices)
-    except Exception:  # an unknown option: Hydra names it and lists the options
-        return None
-    return _missing_key_message(cfg, keys, groups) or addition_message(cfg, additions)
+        yield
+    finally:
+        Hydra.compose_config = original  # type: ignore[method-assign]
 
 
 def _missing_key_message(cfg: DictConfig, keys: list, groups: set[str]) -> str | None:
