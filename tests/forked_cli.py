@@ -12,6 +12,12 @@ interpreter reaches after those imports.
 What a fork cannot give, :func:`run_cli` leaves to a real subprocess: an environment whose
 ``PYTHONPATH`` or thread variables differ from the server's (both are read when the interpreter starts
 or torch is imported), and a platform without ``fork``. ``HX_TEST_FORK=0`` turns the server off.
+
+A second kind of server (``preload="light"``) imported only what every command imports before it
+refuses or prints its help - NumPy, Gymnasium, Hydra and the launchers its plugin scan finds, none
+of the heavy libraries and no hx module (it checks) - for the tests that ask which heavy modules a
+command loaded: ``report=`` names the modules whose presence in ``sys.modules`` the child reports
+when it ends (:attr:`Finished.loaded`; a fresh interpreter reports the same where there is no server).
 """
 from __future__ import annotations
 
@@ -24,6 +30,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 # Read once at interpreter start or at torch's import: a child with other values must be a new process.
@@ -31,21 +39,49 @@ from pathlib import Path
 # does (it checks), so a child reads them as a fresh process would; hx's video code sets MUJOCO_GL in the
 # process that records, a test's worker included, and that must not turn the server off for the rest of it.
 _START_UP_VARIABLES = ("PYTHONPATH", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "PYTHONHASHSEED", "PYTHONSAFEPATH")
-_NEVER_IMPORTED = ("mujoco", "OpenGL")
+
+
+@dataclass(frozen=True)
+class Preload:
+    """What a kind of server imports before it forks (third-party only), whether it imports the
+    launchers Hydra's plugin scan finds too, and the modules it must not have imported (a name, or
+    a top-level package for all of its modules)."""
+
+    imports: tuple[str, ...]
+    plugins: bool
+    never: tuple[str, ...]
+
+
+PRELOADS = {
+    # What an hx-run job imports before it logs anything (not torch._dynamo, which a run that never
+    # compiles does not import either), and the figures every run logs (hx.experiments.plots): pyplot's
+    # import chooses no backend, the child's matplotlib.use("Agg") or MPLBACKEND still decides it.
+    "job": Preload(("numpy", "torch", "torch.optim", "gymnasium", "stable_baselines3", "hydra", "omegaconf", "mlflow",
+                    "mlflow.store.tracking.sqlalchemy_store", "alembic", "sqlalchemy", "matplotlib",
+                    "matplotlib.pyplot", "matplotlib.colors"), plugins=False, never=("mujoco", "OpenGL")),
+    # What every hx-run command imports before it refuses or helps, light, for the start-up tests.
+    "light": Preload(("numpy", "gymnasium", "yaml", "omegaconf", "hydra", "hydra.utils", "hydra.compose",
+                      "hydra.core.plugins", "hydra._internal.hydra", "hydra._internal.config_loader_impl",
+                      "hydra._internal.instantiate._instantiate2"), plugins=True,
+                     never=("torch", "mlflow", "sqlalchemy", "matplotlib", "stable_baselines3", "hx")),
+}
 
 _SERVER = r"""
-import json, os, runpy, signal, sys, traceback
-# What an hx-run job imports before it logs anything (third-party only; not torch._dynamo, which a
-# run that never compiles does not import either).
-import numpy, torch, torch.optim, gymnasium, stable_baselines3, hydra, omegaconf, mlflow
-import mlflow.store.tracking.sqlalchemy_store, alembic, sqlalchemy
-# The figures every run logs (hx.experiments.plots). pyplot's import chooses no backend: the child's
-# matplotlib.use("Agg"), or its MPLBACKEND, still decides it, as in a fresh interpreter.
-import matplotlib, matplotlib.pyplot, matplotlib.colors
-# What reads MUJOCO_GL or PYOPENGL_PLATFORM at its import stays for the child to import (see above).
-_early = sorted(m for m in sys.modules if m.split(".")[0] in sys.argv[3].split(","))
+import importlib, json, os, pkgutil, runpy, signal, sys, traceback
+preload = json.loads(sys.argv[3])
+for name in preload["imports"]:
+    importlib.import_module(name)
+if preload["plugins"]:  # installed launchers only: hx's own plugins stay the child's to import
+    import hydra_plugins
+    for info in pkgutil.walk_packages([p for p in hydra_plugins.__path__ if "site-packages" in p],
+                                      prefix="hydra_plugins."):
+        try:
+            importlib.import_module(info.name)
+        except Exception:  # Hydra's scan skips a plugin that fails to import, and so does the child's
+            pass
+_early = sorted(m for m in sys.modules if m in preload["never"] or m.split(".")[0] in preload["never"])
 if _early:
-    sys.exit(f"the fork server imported {_early}, which read their environment at import")
+    sys.exit(f"the fork server imported {_early}, which it must leave to the child")
 protocol_in, protocol_out = os.fdopen(int(sys.argv[1]), "r"), os.fdopen(int(sys.argv[2]), "w")
 protocol_out.write("ready\n"); protocol_out.flush()
 
@@ -81,6 +117,9 @@ def child(request):
     try:
         sys.stdout.flush()
         sys.stderr.flush()
+        if request["report"] is not None:
+            with open(request["result"], "w") as out:
+                json.dump([m for m in request["report"] if m in sys.modules], out)
     finally:
         os._exit(code & 0xFF)
 
@@ -98,15 +137,15 @@ for line in protocol_in:
 
 
 class _Server:
-    """One server per test process (each xdist worker has its own), started at the first use."""
+    """One server of each kind per test process (each xdist worker has its own), started at its first use."""
 
-    def __init__(self) -> None:
+    def __init__(self, preload: Preload) -> None:
         self.env = {k: os.environ.get(k) for k in _START_UP_VARIABLES}
         self.running: int | None = None  # the pid of the child whose end the server has not yet replied
         to_server_r, to_server_w = os.pipe()
         from_server_r, from_server_w = os.pipe()
         self.proc = subprocess.Popen([sys.executable, "-c", _SERVER, str(to_server_r), str(from_server_w),
-                                      ",".join(_NEVER_IMPORTED)],
+                                      json.dumps(asdict(preload))],
                                      pass_fds=(to_server_r, from_server_w), stdin=subprocess.DEVNULL)
         os.close(to_server_r)
         os.close(from_server_w)
@@ -127,14 +166,17 @@ class _Server:
     def serves(self, env: dict[str, str]) -> bool:
         return self.proc.poll() is None and all(env.get(k) == v for k, v in self.env.items())
 
-    def start(self, module: str, args: list[str], cwd: Path, env: dict[str, str], out: Path, err: Path) -> int:
-        """Fork a child that runs ``module`` with ``args``, its output into ``out`` and ``err``; its pid.
-        The server serves nothing else until :meth:`returncode` has read the child's end: a child still
-        running then (a test that failed before it waited for its run) is killed first."""
+    def start(self, module: str, args: list[str], cwd: Path, env: dict[str, str], out: Path, err: Path,
+              report: Sequence[str] | None = None, result: Path | None = None) -> int:
+        """Fork a child that runs ``module`` with ``args``, its output into ``out`` and ``err`` (and
+        the ``report`` modules it has loaded at its end into ``result``); its pid. The server serves
+        nothing else until :meth:`returncode` has read the child's end: a child still running then (a
+        test that failed before it waited for its run) is killed first."""
         if self.running is not None:
             os.kill(self.running, signal.SIGKILL)
             self.returncode(60)
-        request = {"module": module, "args": args, "cwd": str(cwd), "env": env, "stdout": str(out), "stderr": str(err)}
+        request = {"module": module, "args": args, "cwd": str(cwd), "env": env, "stdout": str(out), "stderr": str(err),
+                   "report": None if report is None else list(report), "result": str(result)}
         self.requests.write(json.dumps(request) + "\n")
         self.requests.flush()
         self.running = json.loads(self._reply(60) or "{}")["pid"]
@@ -149,10 +191,11 @@ class _Server:
         self.running = None
         return json.loads(reply)["returncode"]
 
-    def run(self, module: str, args: list[str], cwd: Path, env: dict[str, str], timeout: float) -> tuple[int, str, str]:
+    def run(self, module: str, args: list[str], cwd: Path, env: dict[str, str], timeout: float,
+            report: Sequence[str] | None) -> tuple[int, str, str, list[str] | None]:
         with tempfile.TemporaryDirectory(prefix="hx-fork-") as tmp:
-            out, err = Path(tmp, "stdout"), Path(tmp, "stderr")
-            pid = self.start(module, args, cwd, env, out, err)
+            out, err, result = Path(tmp, "stdout"), Path(tmp, "stderr"), Path(tmp, "loaded")
+            pid = self.start(module, args, cwd, env, out, err, report, result)
             started = time.monotonic()
             code = self.returncode(timeout)
             if code is None:  # as subprocess.run: kill it, then say it timed out
@@ -160,7 +203,8 @@ class _Server:
                 self.returncode(60)
                 raise subprocess.TimeoutExpired([module, *args], timeout, out.read_text(), err.read_text())
             assert time.monotonic() - started <= timeout + 1
-            return code, out.read_text(), err.read_text()
+            loaded = json.loads(result.read_text()) if report is not None else None
+            return code, out.read_text(), err.read_text(), loaded
 
     def close(self) -> None:
         self.requests.close()
@@ -170,36 +214,72 @@ class _Server:
             self.proc.kill()
 
 
-_server: _Server | None = None
+_servers: dict[str, _Server] = {}
 
 
-def _get_server() -> _Server | None:
-    global _server
+def _get_server(preload: str = "job") -> _Server | None:
+    """The running server of kind ``preload`` (:data:`PRELOADS`), started if need be; None: no fork."""
     if os.environ.get("HX_TEST_FORK", "1") == "0" or not hasattr(os, "fork"):
         return None
-    if _server is None or _server.proc.poll() is not None:
-        _server = _Server()
-        atexit.register(_server.close)
-    return _server
+    server = _servers.get(preload)
+    if server is None or server.proc.poll() is not None:
+        server = _servers[preload] = _Server(PRELOADS[preload])
+        atexit.register(server.close)
+    return server
 
 
-def _server_for(env: dict[str, str]) -> _Server | None:
+def _server_for(env: dict[str, str], preload: str = "job") -> _Server | None:
     """The fork server, where it can serve a child with the environment ``env``; None: a real process."""
-    server = _get_server()
+    server = _get_server(preload)
     return server if server is not None and server.serves(env) else None
 
 
-def run_module(module: str, args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None = None,
-               timeout: float = 600) -> subprocess.CompletedProcess:
-    """What ``subprocess.run([python, "-m", module, *args], cwd=cwd, env=env, capture_output=True,
-    text=True, timeout=timeout)`` returns, from a forked child where the environment allows one."""
-    env = dict(os.environ if env is None else env)
-    server = _server_for(env)
+class Finished(subprocess.CompletedProcess):
+    """What ``subprocess.run`` returns, and ``loaded``: the modules of ``report`` that the command had
+    loaded when it ended (None when none were asked for)."""
+
+    def __init__(self, args: list[str], returncode: int, stdout: str, stderr: str, loaded: list[str] | None) -> None:
+        super().__init__(args, returncode, stdout, stderr)
+        self.loaded = loaded
+
+
+# A new interpreter's ``python -m module`` that reports, as a forked child does, the modules it loaded.
+_FRESH_REPORT = r"""
+import json, runpy, sys
+module, report, result = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
+sys.argv = [sys.executable, *json.loads(sys.argv[4])]
+try:
+    runpy.run_module(module, run_name="__main__", alter_sys=True)
+finally:
+    with open(result, "w") as out:
+        json.dump([m for m in report if m in sys.modules], out)
+"""
+
+
+def _fresh(module: str, args: list[str], cwd: str | os.PathLike, env: dict[str, str], timeout: float,
+           report: Sequence[str] | None) -> Finished:
     command = [sys.executable, "-m", module, *args]
+    if report is None:
+        proc = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+        return Finished(command, proc.returncode, proc.stdout, proc.stderr, None)
+    with tempfile.TemporaryDirectory(prefix="hx-fresh-") as tmp:
+        result = Path(tmp, "loaded")
+        script = [sys.executable, "-c", _FRESH_REPORT, module, json.dumps(list(report)), str(result), json.dumps(args)]
+        proc = subprocess.run(script, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+        return Finished(command, proc.returncode, proc.stdout, proc.stderr, json.loads(result.read_text()))
+
+
+def run_module(module: str, args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None = None,
+               timeout: float = 600, *, preload: str = "job", report: Sequence[str] | None = None) -> Finished:
+    """What ``subprocess.run([python, "-m", module, *args], cwd=cwd, env=env, capture_output=True,
+    text=True, timeout=timeout)`` returns, from a child forked off the server of kind ``preload``
+    where the environment allows one; ``report``: the modules whose loading it reports (module docstring)."""
+    env = dict(os.environ if env is None else env)
+    server = _server_for(env, preload)
     if server is None:
-        return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
-    code, out, err = server.run(module, list(args), Path(cwd), env, timeout)
-    return subprocess.CompletedProcess(command, code, out, err)
+        return _fresh(module, list(args), cwd, env, timeout, report)
+    code, out, err, loaded = server.run(module, list(args), Path(cwd), env, timeout, report)
+    return Finished([sys.executable, "-m", module, *args], code, out, err, loaded)
 
 
 def run_cli(args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None = None,

@@ -67,3 +67,19 @@ def test_a_variable_read_at_mujocos_import_leaves_the_server_serving(tmp_path, m
         "import os, sys\nprint(os.environ['MUJOCO_GL'], [m for m in ('mujoco', 'OpenGL') if m in sys.modules])\n")
     proc = run_module("show_gl", [], tmp_path, env)
     assert (proc.returncode, proc.stdout.strip()) == (0, "egl-from-the-test []"), proc.stderr
+
+
+def test_the_light_server_reports_the_modules_a_fresh_interpreter_loaded(tmp_path, monkeypatch):
+    """run_module(preload="light", report=...): the heavy modules loaded when a refusal or the help page
+    ended, the same forked off the light server as from a new interpreter (HX_TEST_FORK=0)."""
+    from forked_cli import _get_server, run_module
+
+    heavy = ["torch", "mlflow", "mlflow.store.tracking.sqlalchemy_store", "matplotlib", "stable_baselines3", "hydra"]
+    assert _get_server("light") is not None
+    for args in (["--help"], ["seed=abc", "scale=smoke"]):
+        forked = run_module("hx.cli", args, tmp_path, _env(), preload="light", report=heavy)
+        with monkeypatch.context() as fresh_only:
+            fresh_only.setenv("HX_TEST_FORK", "0")
+            fresh = run_module("hx.cli", args, tmp_path, _env(), preload="light", report=heavy)
+        assert (forked.returncode, forked.stdout, forked.loaded) == (fresh.returncode, fresh.stdout, fresh.loaded)
+        assert forked.loaded == ["hydra"]  # the server's own imports count: hydra is what every command loads

@@ -1,15 +1,15 @@
 """Start-up that costs nothing (issue 34): hx-run's help and refusals print before torch or MLflow's
 store is imported, and a run that never compiles does not import torch._dynamo.
 
-Each refusal or help page runs as hx-run's (or hx-report's) ``main`` in a child forked off one
-interpreter per module that imported only light third-party libraries (tests/startup_probe.py): the
+Each refusal or help page runs as ``python -m hx.cli`` (or hx-report's module) in a child forked off
+tests/forked_cli.py's light server, which imported only light third-party libraries (it checks): the
 child reports its exit status and which heavy modules were loaded by then, the server's own imports
 included. The run and the optimizer questions, which need torch imported but torch._dynamo not, run in
-children of tests/forked_cli.py's server, which imports torch and Stable-Baselines3 but never torch._dynamo.
+children of its job server, which imports torch and Stable-Baselines3 but never torch._dynamo.
 """
 from __future__ import annotations
 
-import json
+import os
 import textwrap
 from pathlib import Path
 
@@ -17,7 +17,6 @@ import pytest
 import torch
 import yaml
 from forked_cli import run_module
-from startup_probe import ProbeServer, server_env
 from store_template import seed_store
 
 from hx import config_dir
@@ -26,31 +25,19 @@ from hx.core.adam import EagerAdam, EagerAdamW, unwrapped
 HEAVY = ("torch", "torch._dynamo", "mlflow", "mlflow.store.tracking.sqlalchemy_store", "sqlalchemy", "matplotlib",
          "stable_baselines3")
 STORE = {"mlflow", "mlflow.store.tracking.sqlalchemy_store", "sqlalchemy"}
-PROBE = textwrap.dedent("""\
-    import json, sys
-    sys.argv = [{prog!r}, *{args!r}]
-    from {module} import main
-    try:
-        code = main()
-    except SystemExit as stop:
-        code = stop.code
-    print(json.dumps({{"code": code, "loaded": [m for m in {heavy!r} if m in sys.modules]}}), file=sys.stderr)
-""")
 
 
-@pytest.fixture(scope="module")
-def probe():
-    """probe(tmp_path, *args, prog=, module=) -> (exit status, the heavy modules loaded when it exited,
-    its stderr and stdout) of ``prog args`` run in ``tmp_path``, forked off this module's probe server."""
-    server = ProbeServer(HEAVY, server_env())
+def server_env() -> dict[str, str]:
+    """The commands' environment: this one, with no MLflow store named by the environment."""
+    return {**os.environ, "MLFLOW_TRACKING_URI": "", "PYTHONUNBUFFERED": "1"}
 
-    def _probe(tmp_path: Path, *args: str, prog: str = "hx-run",
-               module: str = "hx.cli.main") -> tuple[object, list[str], str]:
-        code, loaded, out, err = server.probe(tmp_path, list(args), prog, module)
-        return code, loaded, err + out
 
-    yield _probe
-    server.close()
+def probe(tmp_path: Path, *args: str, module: str = "hx.cli", preload: str = "light") -> tuple[int, list[str], str]:
+    """(exit status, the heavy modules loaded when it exited, its stderr and stdout) of ``python -m module
+    args`` run in ``tmp_path``, forked off tests/forked_cli.py's ``preload`` server."""
+    proc = run_module(module, list(args), cwd=tmp_path, env=server_env(), preload=preload, report=HEAVY)
+    assert proc.loaded is not None
+    return proc.returncode, proc.loaded, proc.stderr + proc.stdout
 
 
 def _store(tmp_path: Path) -> list[str]:
@@ -68,7 +55,7 @@ def _store(tmp_path: Path) -> list[str]:
     (("paper=chain",), "run the sweep with: hx-run -m"),       # a sweep preset without -m
     (("experiment=table1",), "run it with: hx-run -m paper=table1"),  # a preset's old name
 ])
-def test_a_refusal_of_a_plain_value_prints_before_torch_is_imported(probe, tmp_path, overrides, message):
+def test_a_refusal_of_a_plain_value_prints_before_torch_is_imported(tmp_path, overrides, message):
     code, loaded, said = probe(tmp_path, "env=chain", "scale=smoke", *overrides, *_store(tmp_path))
     assert code == 2, said
     assert message in said and "Traceback" not in said, said
@@ -76,7 +63,7 @@ def test_a_refusal_of_a_plain_value_prints_before_torch_is_imported(probe, tmp_p
     assert not (tmp_path / "mlflow.db").exists() and not (tmp_path / "run").exists()
 
 
-def test_a_store_that_cannot_be_written_is_refused_without_torch_or_mlflow(probe, tmp_path):
+def test_a_store_that_cannot_be_written_is_refused_without_torch_or_mlflow(tmp_path):
     code, loaded, said = probe(tmp_path, "env=chain", "scale=smoke", "tracking.uri=sqlite:////proc/hx/mlflow.db",
                                f"hydra.run.dir={tmp_path / 'run'}")
     assert code == 2 and "cannot write /proc/hx/mlflow.db" in said, said
@@ -125,7 +112,7 @@ def test_a_store_that_cannot_be_written_is_refused_without_torch_or_mlflow(probe
 ], ids=["reward-policy", "members", "model-env", "task-agent-env", "task-agent-reward", "transfer-policy",
         "transfer-budget", "sac", "policy-param", "agent-terms", "policy-pairing", "reward-family", "fit",
         "train-log"])
-def test_a_refusal_the_classes_make_prints_before_torch_sb3_or_the_store(probe, tmp_path, overrides, message):
+def test_a_refusal_the_classes_make_prints_before_torch_sb3_or_the_store(tmp_path, overrides, message):
     """Each option's class is asked through its contract (hx.core.contracts), so a refusal of the
     classes prints with neither torch, Stable-Baselines3, MLflow's store nor matplotlib loaded."""
     code, loaded, said = probe(tmp_path, "scale=smoke", *overrides, *_store(tmp_path))
@@ -139,7 +126,7 @@ ENVS = sorted(p.stem for p in (Path(config_dir()) / "env").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("env", ENVS)
-def test_a_refusal_of_the_classes_on_every_env_prints_before_torch(probe, tmp_path, env):
+def test_a_refusal_of_the_classes_on_every_env_prints_before_torch(tmp_path, env):
     """The env's own module is imported at start-up (its class checks its parameters): on no env does
     it bring torch, SB3 or the store with it."""
     from hx.envs import install_hint, is_installed
@@ -154,7 +141,7 @@ def test_a_refusal_of_the_classes_on_every_env_prints_before_torch(probe, tmp_pa
     assert loaded == [], f"{loaded} imported before the refusal:\n{said}"
 
 
-def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(probe, tmp_path):
+def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(tmp_path):
     """The reused run's lookup (hx.run.store_checks) refuses a missing SQLite store itself: MLflow
     would create an empty store to look the run up in. Neither torch nor SB3 is imported for it."""
     code, loaded, said = probe(tmp_path, "env=acrobot", "method=ours", "experiment=transfer", "scale=smoke",
@@ -165,34 +152,25 @@ def test_a_transfer_from_a_store_that_is_not_there_is_refused_without_mlflow(pro
     assert not (tmp_path / "mlflow.db").exists()
 
 
-@pytest.mark.parametrize("prog, module", [("hx-run", "hx.cli.main"), ("hx-report", "hx.analysis.report")])
-def test_help_pages_import_neither_torch_nor_mlflow(probe, tmp_path, prog, module):
-    code, loaded, said = probe(tmp_path, "--help", prog=prog, module=module)
+@pytest.mark.parametrize("prog, module", [("hx-run", "hx.cli"), ("hx-report", "hx.analysis.report")])
+def test_help_pages_import_neither_torch_nor_mlflow(tmp_path, prog, module):
+    code, loaded, said = probe(tmp_path, "--help", module=module)
     assert code in (0, None), said
     assert prog in said and loaded == [], (loaded, said[:500])
 
 
-def test_a_report_of_a_missing_store_is_refused_without_mlflow(probe, tmp_path):
-    code, loaded, said = probe(tmp_path, "chain", prog="hx-report", module="hx.analysis.report")
+def test_a_report_of_a_missing_store_is_refused_without_mlflow(tmp_path):
+    code, loaded, said = probe(tmp_path, "chain", module="hx.analysis.report")
     assert code == 1 and "no MLflow store at" in said, said
     assert not ({"torch"} | STORE) & set(loaded), loaded  # matplotlib, which draws the report, may be
     assert not (tmp_path / "mlflow.db").exists()
 
 
 def _forked(tmp_path: Path, name: str, code: str):
-    """``code`` run as the module ``name`` in ``tmp_path``, in a child of tests/forked_cli.py's server
+    """``code`` run as the module ``name`` in ``tmp_path``, in a child of tests/forked_cli.py's job server
     (which imported torch, SB3 and MLflow, never torch._dynamo): the finished process."""
     (tmp_path / f"{name}.py").write_text(code)  # found on the child's path as `python -m` finds it: in its cwd
     return run_module(name, [], cwd=tmp_path, env=server_env(), timeout=600)
-
-
-def forked_probe(tmp_path: Path, *args: str) -> tuple[object, list[str], str]:
-    """probe's answer for hx-run ``args``, asked of a child of tests/forked_cli.py's server."""
-    proc = _forked(tmp_path, "hx_startup_probe", PROBE.format(prog="hx-run", args=list(args), module="hx.cli.main",
-                                                             heavy=HEAVY))
-    *said, last = proc.stderr.rstrip("\n").splitlines()
-    found = json.loads(last)
-    return found["code"], found["loaded"], "\n".join(said) + proc.stdout
 
 
 # The chain's run is asked the same by tests/test_packaging.py, whose fresh chain job also checks that
@@ -203,7 +181,7 @@ def forked_probe(tmp_path: Path, *args: str) -> tuple[object, list[str], str]:
 @pytest.mark.parametrize("run", [("env=acrobot", "method=ours", "experiment.steps=60")], ids=["acrobot"])
 def test_a_run_that_never_compiles_does_not_import_dynamo(tmp_path, run):
     seed_store(tmp_path / "mlflow.db", cwd=tmp_path)
-    code, loaded, said = forked_probe(tmp_path, *run, "scale=smoke", *_store(tmp_path))
+    code, loaded, said = probe(tmp_path, *run, "scale=smoke", *_store(tmp_path), preload="job")
     assert code in (0, None), said
     assert "[hx] done in" in said
     assert "torch" in loaded and "torch._dynamo" not in loaded, loaded
