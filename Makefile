@@ -8,22 +8,29 @@ TORCH  := torch==$(TORCH_VERSION)
 
 .PHONY: install run test test-fast bench ui ui-shot server lint clean check-install
 
+# Python writes a module's bytecode (.pyc) the first time a process imports it and later processes read
+# it; an environment with PYTHONDONTWRITEBYTECODE set (some containers set it) would have each of the
+# hundreds of processes a test run starts compile torch's and MLflow's modules again (imports 13 s of
+# CPU against 7 s). Empty is off, for every command below and the processes they start.
+export PYTHONDONTWRITEBYTECODE :=
+
 install: $(STAMP)
 
 # One resolve with uv (`uv==0.13.15`, bootstrapped with the venv's own pip): torch pinned to 2.13.0 and the
 # extras, unpacked in parallel. uv reads no pip configuration, so the wheel folders pip is configured with
 # (`pip config get global.find-links`: on this workplace's machines the CPU build of torch 2.13.0 lies there)
 # are handed to it; without them torch==2.13.0 would come from PyPI, on Linux a multi-GB CUDA build.
-# --compile-bytecode: uv writes no .pyc of its own, and without them every process compiled MLflow
-# again (imports 13 s of CPU against 7 s). The check after it names the torch that was installed. WHEELS is
-# expanded only when the venv is (re)made, so other targets start no pip to read it.
+# No bytecode is compiled here (uv's --compile-bytecode took about 45 s of a fresh install's 52 on 2 cores,
+# most of it for modules no command imports): Python writes each module's .pyc the first time a process
+# imports it (below). The check after it names the torch that was installed. WHEELS is expanded only when
+# the venv is (re)made, so other targets start no pip to read it.
 UV     := uv==0.13.15
 EXTRAS := dev,mujoco,robotics,video,cluster,ray,server,tune
 WHEELS  = $(shell $(PYTHON) -m pip config get global.find-links 2>/dev/null)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check $(UV)
-	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python $(addprefix --find-links ,$(WHEELS)) \
+	$(BIN)/uv pip install --quiet --python $(BIN)/python $(addprefix --find-links ,$(WHEELS)) \
 		$(TORCH) -e '.[$(EXTRAS)]'
 	$(BIN)/python -c "import torch; assert torch.__version__.startswith('$(TORCH_VERSION)'), torch.__version__"
 	touch $(STAMP)
