@@ -2,27 +2,27 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 
 import pytest
+from forked_cli import run_cli
 from mlflow.tracking import MlflowClient
 from store_template import seed_store
 
 
 def chain_run(tmp_path, name: str, omp: str | None, *overrides: str, method: str = "ours") -> dict:
-    """A chain smoke job of ``method`` as a user starts it, with OMP_NUM_THREADS as given (None: unset);
-    its metrics (every history) and its runtime params."""
+    """A chain smoke job of ``method`` with OMP_NUM_THREADS as given (None: unset); its metrics (every
+    history) and its runtime params. A fresh interpreter (the variable is read when torch is imported),
+    except where the value is the tests' own: then a child of tests/forked_cli.py's server, which
+    imported torch under it."""
     where = tmp_path / name
     where.mkdir()
     uri = f"sqlite:///{seed_store(where / 'mlflow.db', cwd=where)}"
     env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     env.update({"MLFLOW_TRACKING_URI": "", **({"OMP_NUM_THREADS": omp} if omp is not None else {})})
-    proc = subprocess.run([sys.executable, "-m", "hx.cli", "env=chain", f"method={method}", "scale=smoke", "seed=3",
-                           # one episode of 19 steps, a refit after each: enough to repeat or not
-                           "experiment.episodes=1", "env.n_states=10",
-                           f"hydra.run.dir={where / 'run'}", f"tracking.uri={uri}", *overrides],
-                          cwd=where, env=env, capture_output=True, text=True, timeout=600)
+    proc = run_cli(["env=chain", f"method={method}", "scale=smoke", "seed=3",
+                    # one episode of 19 steps, a refit after each: enough to repeat or not
+                    "experiment.episodes=1", "env.n_states=10",
+                    f"hydra.run.dir={where / 'run'}", f"tracking.uri={uri}", *overrides], cwd=where, env=env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     client = MlflowClient(uri)
     (run,) = client.search_runs([client.get_experiment_by_name("hx").experiment_id])
@@ -33,12 +33,13 @@ def chain_run(tmp_path, name: str, omp: str | None, *overrides: str, method: str
 
 @pytest.mark.slow
 def test_the_configured_thread_count_wins_over_the_environment_and_the_runs_repeat(tmp_path):
-    unset = chain_run(tmp_path, "unset", None)
+    # the tests' own setting (make test: 1, else unset), then another one, which torch would follow
+    ours = chain_run(tmp_path, "tests_setting", os.environ.get("OMP_NUM_THREADS"))
     two = chain_run(tmp_path, "omp2", "2")
-    assert unset["params"]["threads"] == "1"
-    assert unset["params"]["runtime.torch_threads"] == two["params"]["runtime.torch_threads"] == "1"
+    assert ours["params"]["threads"] == "1"
+    assert ours["params"]["runtime.torch_threads"] == two["params"]["runtime.torch_threads"] == "1"
     assert two["params"]["runtime.OMP_NUM_THREADS"] == "2"  # what the environment said, recorded beside
-    assert unset["metrics"] == two["metrics"]  # every metric history, bit for bit
+    assert ours["metrics"] == two["metrics"]  # every metric history, bit for bit
     # what threads=null leaves is set before any method's code runs (hx.run.lifecycle): random actions
     # say it at the cost of a run that fits no model
     default = chain_run(tmp_path, "torch_default", "2", "threads=null", method="random")
