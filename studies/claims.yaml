@@ -311,20 +311,22 @@ claims:
     than: rnd
     context: [random]
     notes: |
-      Measured on the five-seed wave (`results/claims5/fig2b/`, commit 9c699b3, clean runs only;
-      the three-seed runs of `results/claims/` and `results/fidelity2/` are set aside).
+      Measured on the wave's runs (`results/claims5/fig2b/` and `fig2b_more/`, seeds 0-9 of ours and
+      RND, 0-4 of random actions; commit 9c699b3, clean runs only; the three-seed runs of
+      `results/claims/` and `results/fidelity2/` are set aside).
 
-      **What the margin is made of.** RND visits 3-5 of the 7 cells (4 on average), as many as
-      random actions (3-5, 3.8 on average), and its area (0.423-0.561) is that of random actions
-      (0.416-0.595); on two seeds it finds its last cell by step 500. Ours visits 6 or 7 cells on
-      every seed (area 0.650-0.945), so every seed of ours is above every seed of RND: p = 1/252 at
-      five seeds a side, the smallest there is, and the verdict survives Holm's correction over the
-      page. RND has no dynamics model: SB3's SAC acts in the real env with the RND bonus as its
-      reward, one update per step, and 10k steps of the ant are likely too few for a model-free
+      **What the margin is made of.** RND visits 3-5 of the 7 cells (4.1 on average over ten seeds),
+      as many as random actions (3-5, 3.8 on average over five), and its area (0.423-0.584) is that of
+      random actions (0.416-0.595). Ours visits 6 or 7 cells on every one of its ten seeds (7 on six
+      of them; area 0.648-0.945), so every seed of ours is above every seed of RND: the permutation
+      test's p is the smallest a 10 vs 10 comparison allows, far below what Holm's correction over
+      the page asks. RND has no dynamics model: SB3's SAC acts in the real env with the RND bonus as
+      its reward, one update per step, and 10k steps of the ant are likely too few for a model-free
       agent to learn to walk, whatever its reward. The margin is wide, as the supplement's figure
       shows, but at this budget it compares a model-based explorer with one that has not yet left
       random behaviour, not two novelty signals.
   - id: fig2a-halfcheetah
+    code: 9c699b3          # the five-seed wave's commit (groups fig2a, table2, transfer_*): only its clean runs count
     source: Supplement A.3, Figure 2(a)
     says: on HalfCheetah with the external reward, exploring with ours and then transferring gives a better task return than RND's bonus, PSNE and SAC
     env: halfcheetah
@@ -378,6 +380,7 @@ claims:
       seeds: three, whose gaits split the runs into bands 1000-4000 apart, so the interval (-2804 to
       +742) is wide.
   - id: table2-warmup-ours
+    code: 9c699b3          # the five-seed wave's commit (groups fig2a, table2, transfer_*): only its clean runs count
     source: Supplement Table 2 (SAC v1 row)
     says: for ours, the warm-up with the exploration policy gives a better final return than transferring the weights alone
     env: halfcheetah
@@ -406,6 +409,7 @@ claims:
       gain after 1M steps need not be the same effect. Likeliest reasons a paper-scale run could
       differ: 1M steps where this runs 100k, a 10k warm-up where this takes 5k, and the seeds.
   - id: table2-warmup-sac
+    code: 9c699b3          # the five-seed wave's commit (groups fig2a, table2, transfer_*): only its clean runs count
     source: Supplement Table 2 (SAC v1 row)
     says: for SAC, a warm-up of random steps gives a better final return than none
     env: halfcheetah
@@ -435,6 +439,7 @@ claims:
       warm-up are 5 % of them, not 1 %), and the seeds (three, as the paper's, against a spread this
       wide).
   - id: table2-ours-vs-sac
+    code: 9c699b3          # the five-seed wave's commit (groups fig2a, table2, transfer_*): only its clean runs count
     source: Supplement Table 2 (SAC v1 row)
     says: with warm-up, ours gives a better final return than SAC
     env: halfcheetah
