@@ -111,8 +111,8 @@ claims:
       **Under the scale-free protocol the first comparison reverses.** With every intrinsic reward
       divided by the running standard deviation of its discounted return (`a2-acrobot@scale-free`),
       disagreement ends with 0.86-1.00 of the bins on every one of its ten seeds and ours with
-      0.49-0.82 on its five: ours is behind disagreement (-0.169 [-0.252, -0.090], p the other way
-      0.000666 = 2/3,003) and level with disagreement_diff (+0.047 [-0.079, +0.167], p 0.287). So the
+      0.49-0.82 on its five: ours is behind disagreement (-0.169 [-0.252, -0.0898], p the other way
+      0.000666 = 2/3,003) and level with disagreement_diff (+0.0472 [-0.0788, +0.167], p 0.287). So the
       claim is **not robust**: it holds with the rewards at their own scales and fails when the scales
       are taken out. The normalization is not neutral either: it sets every reward to one scale
       against the same entropy weight, and there ours and max explore less than at their own (mean
@@ -213,7 +213,7 @@ claims:
 
       **What was measured.** Three seeds each: the full method is behind its reward alone on average
       (areas 0.845, 0.779, 0.632 against 0.859, 0.873, 0.684), one cell short on two seeds (6 of 7),
-      and the interval (-0.0536 [-0.183, +0.0804]) includes 0. The likeliest reasons: the saturating
+      and their bootstrap interval included 0. The likeliest reasons: the saturating
       maze (a2-antmaze's note: every model-based method ends at 6 or 7 cells, so only the pace
       differs, and it spreads widely over seeds) and three seeds. The scale's uneven cut noted on
       the hand (the differentiable method keeps its full schedule, the reward-only one trains on a
@@ -266,8 +266,8 @@ claims:
       0.180-0.196 against 0.136), but their curves overlap within a seed's spread from the first
       thousand steps to the last (mean coverage at step 5000: ours 0.196, disagreement 0.200, max
       0.204, disagreement_diff 0.222). The supplement's ordering does not show: ours is level with
-      disagreement (-0.00373 [-0.0387, +0.0245]) and, if anything, behind disagreement_diff (-0.0164
-      [-0.0334, +0.0007]: the interval just reaches 0; p 0.15 the other way). **Likeliest reasons.**
+      disagreement (-0.00373 [-0.0387, +0.0239]) and, if anything, behind disagreement_diff (-0.0164
+      [-0.0334, +0.000114]: the interval just reaches 0; p 0.15 the other way). **Likeliest reasons.**
       (1) Scale, and unevenly so: `scale=small` cuts the imagination that trains the exploration
       agent of ours, max and disagreement (32 actors, 25-step horizon, 4 episodes and about 120 SAC
       updates of batch 256 per refit, against the paper's 128 actors, 50 steps, 50 episodes and
@@ -295,7 +295,7 @@ claims:
     notes: |
       **What was measured.** Three seeds each (a2-hand's runs). disagreement_diff is ahead of
       disagreement on average (area 0.196 against 0.184; final coverage 0.337 against 0.294) and in
-      final coverage on seeds 0 and 2 (behind on seed 1), but the interval (+0.0126 [-0.0204,
+      final coverage on seeds 0 and 2 (behind on seed 1), but the interval (+0.0126 [-0.0182,
       +0.0411]) includes 0. The likeliest reasons are a2-hand's: the seeds (disagreement's own
       spread, 0.268-0.338 at the end, is wider than the gap) and a scale that trims the SAC-trained
       method's imagination and not the differentiable method's schedule, which tilts this comparison
@@ -350,6 +350,12 @@ claims:
         overrides: [policy.agent.normalize_states=false]
         series: [ours]
     notes: |
+      **Set aside: these are the earlier wave's numbers.** What follows describes the three-seed runs
+      of `results/claims/fig2a/` and `results/claims/table2/` (commit 63c0d1d), which the page no
+      longer scores: the claim counts only the wave's clean runs at 9c699b3 and reads "not measured"
+      until they land. It stays as the record of what those runs showed, and will be rewritten from
+      the wave's runs.
+
       **What was measured.** The mean of the last five evaluations (80k-100k steps), seeds 0, 1 and
       2: ours (10k steps of exploration, a 5k warm-up with its policy, then SAC v1 on the task)
       1994, 1902 and 1232; SAC (5k random steps, then SAC v1) 1192, 1236 and 4705; PSNE 4206, 4883
@@ -377,8 +383,7 @@ claims:
       recover PSNE's published results), so they are likely stronger baselines here than in the
       supplement. (2) The budget: ours trains on the task reward from step 15k, the others from step
       5k, but that is not the gap: PSNE's seed 0 was at 4280 by step 85k. (3) Against SAC, the
-      seeds: three, whose gaits split the runs into bands 1000-4000 apart, so the interval (-2804 to
-      +742) is wide.
+      seeds: three, whose gaits split the runs into bands 1000-4000 apart, so the spread is wide.
   - id: table2-warmup-ours
     code: 9c699b3          # the five-seed wave's commit (groups fig2a, table2, transfer_*): only its clean runs count
     source: Supplement Table 2 (SAC v1 row)
@@ -396,6 +401,12 @@ claims:
     than: ours
     published: {ours (warm-up): 10999 +- 355, ours: 9701 +- 210}
     notes: |
+      **Set aside: these are the earlier wave's numbers.** What follows describes the three-seed runs
+      of `results/claims/fig2a/` and `results/claims/table2/` (commit 63c0d1d), which the page no
+      longer scores: the claim counts only the wave's clean runs at 9c699b3 and reads "not measured"
+      until they land. It stays as the record of what those runs showed, and will be rewritten from
+      the wave's runs.
+
       **What was measured, and what decides it at this budget.** The mean of the last five
       evaluations, at 80k-100k steps of 100k in all (the paper's returns are after 1M: 10999 with
       the warm-up, 9701 without): with the warm-up 1994, 1902 and 1232 on seeds 0, 1 and 2; without
@@ -425,10 +436,16 @@ claims:
     than: sac
     published: {sac (warm-up): 9363 +- 277, sac: 7273 +- 537}
     notes: |
+      **Set aside: these are the earlier wave's numbers.** What follows describes the three-seed runs
+      of `results/claims/fig2a/` and `results/claims/table2/` (commit 63c0d1d), which the page no
+      longer scores: the claim counts only the wave's clean runs at 9c699b3 and reads "not measured"
+      until they land. It stays as the record of what those runs showed, and will be rewritten from
+      the wave's runs.
+
       **What was measured.** The mean of the last five evaluations of SAC v1 with 5k uniformly
       random steps before its first update: 1192, 1236 and 4705 on seeds 0, 1 and 2; without them:
       1974, 1105 and 1914. The mean goes the published way (9363 against 7273 after 1M steps) but
-      the interval spans 0 widely, and the gait explains each seed (`hx-watch <run id> --episodes
+      the seeds disagree widely, and the gait explains each seed (`hx-watch <run id> --episodes
       3`): with the warm-up, on its back on seeds 0 and 1 (`upside_down` 0.93-0.98 and 0.46-0.85
       over three episodes) and level on seed 2 (`pitch_abs_mean` 0.09 rad, the best run of Table 2's
       cells); without it, on its feet nose down on seeds 0 and 2 (`pitch_abs_mean` 0.6-0.7 rad) and
@@ -462,10 +479,16 @@ claims:
         overrides: [policy.agent.normalize_states=false]
         series: [ours (warm-up)]
     notes: |
+      **Set aside: these are the earlier wave's numbers.** What follows describes the three-seed runs
+      of `results/claims/fig2a/` and `results/claims/table2/` (commit 63c0d1d), which the page no
+      longer scores: the claim counts only the wave's clean runs at 9c699b3 and reads "not measured"
+      until they land. It stays as the record of what those runs showed, and will be rewritten from
+      the wave's runs.
+
       **A comparison of gaits.** Ours with its warm-up scores 1994, 1902 and 1232 on seeds 0-2 (nose
       down, nose down, on its back); SAC with its random warm-up 1192, 1236 and 4705 (on its back,
       on its back, level). Ours is ahead on two seeds of three and far behind on the third, so the
-      mean favours SAC (-669, interval -2804 to +742). No ours run of Table 2 reached the level gait
+      mean favours SAC (-669 on average). No ours run of Table 2 reached the level gait
       that one SAC run, two PSNE runs and every RND-bonus run did (fig2a-halfcheetah), which is
       where the next seeds, or a longer budget, would decide it. The reasons of table2-warmup-ours
       apply.
