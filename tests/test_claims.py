@@ -255,6 +255,25 @@ def test_the_committed_claims_page_is_what_the_committed_exports_give():
     )
 
 
+def test_no_note_quotes_an_interval_the_committed_page_does_not_show():
+    """Every bootstrap interval a claim's note quotes (``[-0.252, -0.0898]``) is one the committed
+    page's table prints (the notes are printed below the table, so only the table's rows count)."""
+    import re
+
+    import yaml
+
+    spec = yaml.safe_load((REPO / "studies" / "claims.yaml").read_text())
+    rows = "\n".join(line for line in (REPO / "docs" / "claims.md").read_text().splitlines() if line.startswith("| "))
+    interval = re.compile(r"\[[-+][0-9.e-]+, [-+][0-9.e-]+\]")
+    quoted = {(c["id"], iv) for c in spec["claims"] for iv in interval.findall(str(c.get("notes", "")))}
+    for c in spec["claims"]:
+        for proto in (c.get("protocols") or {}).values():
+            quoted |= {(c["id"], iv) for iv in interval.findall(str(proto.get("notes", "")))}
+    assert quoted, "no note quotes an interval: the check would pass vacuously"
+    missing = sorted((cid, iv) for cid, iv in quoted if iv not in rows)
+    assert not missing, f"notes quote intervals the page's table does not show: {missing}"
+
+
 def test_the_per_seed_table_gives_each_runs_final_value_and_when_it_got_there():
     from hx.analysis.runs_table import markdown
 
