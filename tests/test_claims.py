@@ -264,11 +264,15 @@ def test_no_note_quotes_an_interval_the_committed_page_does_not_show():
 
     spec = yaml.safe_load((REPO / "studies" / "claims.yaml").read_text())
     rows = "\n".join(line for line in (REPO / "docs" / "claims.md").read_text().splitlines() if line.startswith("| "))
-    interval = re.compile(r"\[[-+][0-9.e-]+, [-+][0-9.e-]+\]")
-    quoted = {(c["id"], iv) for c in spec["claims"] for iv in interval.findall(str(c.get("notes", "")))}
+    interval = re.compile(r"\[[-+][0-9.e-]+,\s+[-+][0-9.e-]+\]")  # a note's line may break inside one
+
+    def intervals(notes: object) -> set[str]:
+        return {" ".join(iv.split()) for iv in interval.findall(str(notes or ""))}
+
+    quoted = {(c["id"], iv) for c in spec["claims"] for iv in intervals(c.get("notes"))}
     for c in spec["claims"]:
         for proto in (c.get("protocols") or {}).values():
-            quoted |= {(c["id"], iv) for iv in interval.findall(str(proto.get("notes", "")))}
+            quoted |= {(c["id"], iv) for iv in intervals(proto.get("notes"))}
     assert quoted, "no note quotes an interval: the check would pass vacuously"
     missing = sorted((cid, iv) for cid, iv in quoted if iv not in rows)
     assert not missing, f"notes quote intervals the page's table does not show: {missing}"
