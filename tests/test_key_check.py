@@ -16,6 +16,7 @@ from hx import config_dir
 from hx.cli.overrides import CommandLineKeys, checked_if_composition_fails, unknown_key_message
 
 CONF = Path(config_dir())
+ORIGINAL_COMPOSE = Hydra.compose_config
 BAD = [["sed=3"], ["tracking.ur=x"], ["env=chain", "env.n_state=5"], ["policy=mcts", "policy.lef=rollouts"],
        ["method=ours", "modle.lr=0.1"], ["experiment.episodez=2", "env=chain"]]
 
@@ -48,6 +49,24 @@ def test_the_command_lines_that_need_the_composed_config_are_told_apart():
     assert CommandLineKeys(["+model.prior_scale=2"], CONF).needs_composition
     keys = CommandLineKeys(["method=ourz", "env.n_states=5"], CONF)
     assert keys.problem is not None and "did you mean method=ours?" in keys.problem  # found without composing
+
+
+def test_only_one_job_of_hx_s_own_tree_leaves_its_keys_to_hydra_s_composition(tmp_path, monkeypatch):
+    monkeypatch.delenv("HX_CONFIG_PATH", raising=False)
+    assert CommandLineKeys(["env.n_states=5"], CONF).by_hydra
+    assert CommandLineKeys(["seed=3"], CONF).by_hydra
+    for args in (["-m", "env.n_states=5,6"], ["--multirun", "seed=0,1"], ["+model.prior_scale=2"],
+                 ["-cd", str(tmp_path), "env.n_states=5"], [f"hydra.searchpath=[file://{tmp_path}]", "seed=3"]):
+        keys = CommandLineKeys(args, CONF)
+        assert not keys.by_hydra, args
+        with checked_if_composition_fails(keys):  # changes nothing: every key was checked before Hydra
+            assert Hydra.compose_config is ORIGINAL_COMPOSE
+    monkeypatch.setenv("HX_CONFIG_PATH", str(tmp_path))
+    assert not CommandLineKeys(["env.n_states=5"], CONF).by_hydra
+    # before Hydra: a sweep's missing key is named at once, a single job's is left to the composition
+    assert "did you mean env.n_states=5?" in CommandLineKeys(["-m", "env.n_statez=5"], CONF).before_hydra()
+    monkeypatch.delenv("HX_CONFIG_PATH")
+    assert CommandLineKeys(["env.n_statez=5"], CONF).before_hydra() is None
 
 
 def test_a_job_that_composes_is_composed_once(hydra_instance):

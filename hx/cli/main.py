@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import signal
 import sys
-from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -103,12 +102,10 @@ def main() -> None:
         print(text(config_dir(), searchpath.searched(args)))
         return
     from hx.cli.overrides import CommandLineKeys, checked_if_composition_fails, refuse
-    from hx.cli.run_mode import command_line_mode, mode_is_the_command_lines
+    from hx.cli.run_mode import command_line_mode
 
-    keys = CommandLineKeys(args, config_dir())
-    # one job in hx's own tree: Hydra's composition of the job checks the keys (hx.cli.overrides)
-    deferred = not keys.additions and "-m" not in args and "--multirun" not in args and mode_is_the_command_lines(args)
-    problem = searchpath.environment_problem() or keys.problem or (None if deferred else keys.message())
+    keys = CommandLineKeys(args, config_dir())  # for one job, Hydra's composition checks its keys
+    problem = searchpath.environment_problem() or keys.before_hydra()
     if problem:
         refuse(problem)
     from hx.run.sweep_state import SweepStopped, continued
@@ -117,9 +114,9 @@ def main() -> None:
     if found is not None:
         sys.argv[1:] = args
         print(f"[hx] continuing the stopped sweep in {found} (the same overrides; rerun=true starts a new sweep)")
-    check = checked_if_composition_fails(keys) if deferred else nullcontext()
     try:
-        with command_line_mode(args), check:  # Hydra composes once for the job, not once more for hydra.mode
+        # Hydra composes once for the job: not once more for hydra.mode, nor once before it for the keys
+        with command_line_mode(args), checked_if_composition_fails(keys):
             hydra.main(config_path=config_dir(), config_name="config", version_base="1.3")(_run)()
     except (KeyboardInterrupt, SweepStopped) as err:  # a Ctrl-C anywhere: one line, the parent run closed
         from hx.run.sweep_parent import stop

@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from hx.core.constructor_keys import constructor_keys
 from hx.core.contracts import declared, implementation_name
-from hx.core.searchpath import file_entries, from_environment
+from hx.core.searchpath import file_entries, from_environment, only_hx_tree
 
 _ABSENT = object()
 #: Groups whose options moved to a group of their own: the paper's sweep presets were options of
@@ -88,6 +88,9 @@ class CommandLineKeys:
         from hydra.core.override_parser.types import OverrideType
 
         self.conf = Path(conf_dir)
+        # one job (no -m), no addition (only the composed config says whether a class takes it), hx's own
+        # tree: Hydra's composition of the job can stand for the key check (module docstring)
+        self.by_hydra = "-m" not in args and "--multirun" not in args and only_hx_tree(args)
         self.problem: str | None = None
         self.choices: list[str] = []
         self.keys: list = []
@@ -106,6 +109,7 @@ class CommandLineKeys:
         is_group = lambda name: name in self.groups or (self.conf / name).is_dir()  # noqa: E731
         self.additions = [o for o in parsed if o.type == OverrideType.ADD and not o.key_or_group.startswith("hydra")
                           and not o.package and not is_group(o.key_or_group)]
+        self.by_hydra = self.by_hydra and not self.additions
         for override in parsed:
             name = override.key_or_group
             if override.type != OverrideType.CHANGE or name.startswith("hydra") or override.package:
@@ -147,6 +151,11 @@ class CommandLineKeys:
         """Every problem of the command line: :attr:`problem`, else, where needed, :meth:`composed_message`."""
         return self.problem or (self.composed_message() if self.needs_composition else None)
 
+    def before_hydra(self) -> str | None:
+        """The problems to refuse before Hydra starts: :attr:`problem`, and the composed check's too
+        unless Hydra's composition of the job stands for it (:attr:`by_hydra`)."""
+        return self.problem if self.by_hydra else self.message()
+
 
 def unknown_key_message(args: list[str], conf_dir: str | Path) -> str | None:
     """The message for the first override that sets a key the composed config lacks or an option a
@@ -165,7 +174,12 @@ def checked_if_composition_fails(keys: CommandLineKeys) -> Iterator[None]:
     """Within it, a failing composition of Hydra's (a key the tree lacks: "not in struct") is answered
     with :meth:`CommandLineKeys.composed_message` when that names the problem, composed by the same Hydra
     with the command line's group choices; anything else fails as Hydra fails. So a command line whose
-    job composes pays for one composition, not two; Hydra's own method is restored on the way out."""
+    job composes pays for one composition, not two; Hydra's own method is restored on the way out.
+    Where Hydra's composition cannot stand for the check (not :attr:`CommandLineKeys.by_hydra`), it
+    changes nothing: :meth:`CommandLineKeys.before_hydra` has checked every key."""
+    if not keys.by_hydra:
+        yield
+        return
     from hydra._internal.hydra import Hydra
 
     original = Hydra.compose_config

@@ -15,16 +15,10 @@ from contextlib import contextmanager
 
 from hx.core import searchpath
 
-# Hydra's flags that point it at another config tree or primary config.
-_OTHER_TREE = ("-cp", "--config-path", "-cn", "--config-name", "-cd", "--config-dir")
-
 
 def mode_is_the_command_lines(args: Sequence[str]) -> bool:
     """Whether no config that ``hx-run *args`` composes can set ``hydra.mode`` (module docstring)."""
-    for arg in args:
-        if arg.split("=", 1)[0] in _OTHER_TREE or arg.lstrip("+~").startswith("hydra.mode"):
-            return False
-    return not searchpath.searched(args)
+    return searchpath.only_hx_tree(args) and not any(arg.lstrip("+~").startswith("hydra.mode") for arg in args)
 
 
 @contextmanager

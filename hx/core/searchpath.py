@@ -82,6 +82,16 @@ def searched(args: Sequence[str] = ()) -> list[Path]:
     return unique([*from_environment(), *from_args(args)])
 
 
+#: Hydra's flags that point it at another config directory, path or primary config.
+OTHER_TREE_FLAGS = ("-cp", "--config-path", "-cn", "--config-name", "-cd", "--config-dir")
+
+
+def only_hx_tree(args: Sequence[str]) -> bool:
+    """Whether ``hx-run *args`` composes hx's own tree alone: no user config directory searched
+    (``HX_CONFIG_PATH``, ``hydra.searchpath``) and no other config directory, path or name."""
+    return not any(arg.split("=", 1)[0] in OTHER_TREE_FLAGS for arg in args) and not searched(args)
+
+
 def unique(items: Iterable) -> list:
     """``items`` without repeats, first occurrence kept."""
     return list(dict.fromkeys(items))
