@@ -256,9 +256,11 @@ finally:
 """
 
 
-def _fresh(module: str, args: list[str], cwd: str | os.PathLike, env: dict[str, str], timeout: float,
+def _fresh(command: list[str], cwd: str | os.PathLike, env: dict[str, str], timeout: float,
            report: Sequence[str] | None) -> Finished:
-    command = [sys.executable, "-m", module, *args]
+    """``command`` (``python -m module *args``) in a new interpreter; with ``report``, run by a script
+    that reports the modules it loaded."""
+    module, args = command[2], command[3:]
     if report is None:
         proc = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
         return Finished(command, proc.returncode, proc.stdout, proc.stderr, None)
@@ -275,11 +277,11 @@ def run_module(module: str, args: list[str], cwd: str | os.PathLike, env: dict[s
     text=True, timeout=timeout)`` returns, from a child forked off the server of kind ``preload``
     where the environment allows one; ``report``: the modules whose loading it reports (module docstring)."""
     env = dict(os.environ if env is None else env)
-    server = _server_for(env, preload)
+    server, command = _server_for(env, preload), [sys.executable, "-m", module, *args]
     if server is None:
-        return _fresh(module, list(args), cwd, env, timeout, report)
+        return _fresh(command, cwd, env, timeout, report)
     code, out, err, loaded = server.run(module, list(args), Path(cwd), env, timeout, report)
-    return Finished([sys.executable, "-m", module, *args], code, out, err, loaded)
+    return Finished(command, code, out, err, loaded)
 
 
 def run_cli(args: list[str], cwd: str | os.PathLike, env: dict[str, str] | None = None,
