@@ -88,8 +88,7 @@ class CommandLineKeys:
         from hydra.core.override_parser.types import OverrideType
 
         self.conf = Path(conf_dir)
-        # one job (no -m), no addition (only the composed config says whether a class takes it), hx's own
-        # tree: Hydra's composition of the job can stand for the key check (module docstring)
+        # one job, no addition, hx's own tree: Hydra's composition of it stands for the check (module docstring)
         self.by_hydra = "-m" not in args and "--multirun" not in args and only_hx_tree(args)
         self.problem: str | None = None
         self.choices: list[str] = []
@@ -152,8 +151,7 @@ class CommandLineKeys:
         return self.problem or (self.composed_message() if self.needs_composition else None)
 
     def before_hydra(self) -> str | None:
-        """The problems to refuse before Hydra starts: :attr:`problem`, and the composed check's too
-        unless Hydra's composition of the job stands for it (:attr:`by_hydra`)."""
+        """What to refuse before Hydra starts: :attr:`problem`, and the composed check's unless :attr:`by_hydra`."""
         return self.problem if self.by_hydra else self.message()
 
 
