@@ -18,8 +18,8 @@ Two floors, each the matrix products alone at this machine's rate on exactly tho
   actor's loss; SB3 also computes the critics' weight gradients there, and discards them), every
   critic a 2-D product of its own;
 - **batched** (``batched_update_gemms``): the products hx's update computes: the critics as one
-  batched product per layer, and no critic weight gradients in the actor's loss (the critics are
-  frozen there).
+  batched product per layer, their one-output layer in the layouts hx.sb3.q_head passes, and no
+  critic weight gradients in the actor's loss (the critics are frozen there).
 
 ``update_vs_gemm_floor`` is hx's update over the separate floor (1 = as fast as today's products
 alone), ``update_vs_batched_floor`` over its own products' floor; ``achieved_gflops`` the rate of
@@ -84,12 +84,22 @@ def update_gemms(s: Sizes) -> list[Gemm]:
     return _actor_gemms(s) + per_critic * CRITICS
 
 
+def _head_gemms(s: Sizes) -> tuple[Gemm, Gemm, Gemm]:
+    """The critics' one-output layer as hx.sb3.q_head lays it out: forward ``x w`` with ``w`` a
+    transposed (n, 1, h) view, ``dW`` as ``dY^T x``, ``dX = dY w^T`` (a product over one column)."""
+    return (Gemm(CRITICS, s.batch, s.hidden, 1, transpose_b=True), Gemm(CRITICS, 1, s.batch, s.hidden),
+            Gemm(CRITICS, s.batch, 1, s.hidden))
+
+
 def batched_update_gemms(s: Sizes) -> list[Gemm]:
     """The products of one update of hx's batched critics, frozen in the actor's loss."""
-    frozen_backward = [Gemm(CRITICS, s.batch, o, i, transpose_b=True) for i, o in s.critic[1:]]  # dX only
-    return (_actor_gemms(s) + forward_gemms(CRITICS, s.batch, s.critic)  # target critics
-            + train_gemms(CRITICS, s.batch, s.critic)  # critic loss
-            + forward_gemms(CRITICS, s.batch, s.critic) + frozen_backward + [_down_to_actions(CRITICS, s)])
+    hidden = s.critic[:-1]
+    forward, head_dw, head_dx = _head_gemms(s)
+    frozen_backward = [Gemm(CRITICS, s.batch, o, i, transpose_b=True) for i, o in hidden[1:]]  # dX only
+    return (_actor_gemms(s) + forward_gemms(CRITICS, s.batch, hidden) + [forward]  # target critics
+            + train_gemms(CRITICS, s.batch, hidden) + [forward, head_dw, head_dx]  # critic loss
+            + forward_gemms(CRITICS, s.batch, hidden) + [forward, head_dx] + frozen_backward
+            + [_down_to_actions(CRITICS, s)])
 
 
 def _agent(s: Sizes, batched: bool, options: dict, device: torch.device):

@@ -4,7 +4,9 @@ SB3's :class:`~stable_baselines3.common.policies.ContinuousCritic` holds ``n_cri
 MLPs, so every layer of every critic is a product (and a bias add, an activation, their backward)
 of its own. :class:`BatchedCritic` computes the same functions with the critics as one tensor
 dimension, as the dynamics ensemble batches its members (``hx.models.layers``): layer ``l`` is
-``W_l: (n, in, out)`` and ``b_l: (n, 1, out)``, and all critics run in one batched product.
+``W_l: (n, in, out)`` and ``b_l: (n, 1, out)``, and all critics run in one batched product per
+layer; the last, one output per critic, is hx.sb3.q_head's (a ``baddbmm`` too, laid out as the
+CPU's fast kernels take it).
 
 It stays an SB3 critic: ``forward(obs, actions)`` returns one (B, 1) tensor per critic and
 ``q1_forward`` the first, so SB3's policy, its target copy, ``save`` / ``load`` (the zip names
@@ -24,7 +26,8 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.sac.policies import SACPolicy
 from torch import nn
 
-from hx.models.layers import ensemble_forward, layer_dims
+from hx.models.layers import INPLACE_ACTIVATIONS, ensemble_forward, layer_dims
+from hx.sb3.q_head import q_head
 
 # SB3's activation classes by the name hx.models.layers knows them by.
 ACTIVATION_NAMES: dict[type[nn.Module], str] = {nn.ReLU: "relu", nn.Tanh: "tanh", nn.LeakyReLU: "leaky_relu"}
@@ -64,13 +67,20 @@ class BatchedCritic(ContinuousCritic):
         for w, b in zip(self.weights, self.biases, strict=True):
             yield (w.detach(), b.detach()) if frozen else (w, b)
 
+    def _mlp(self, x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+        """(m, B, 1) from (m, B, d + a): the hidden layers batched, each activated, then the Q head."""
+        *hidden, (w, b) = layers
+        if hidden:
+            x = INPLACE_ACTIVATIONS[self.activation](ensemble_forward(x, hidden, self.activation))
+        return q_head(x, w, b)
+
     def q_values(self, obs: torch.Tensor, actions: torch.Tensor, *, frozen: bool = False) -> torch.Tensor:
         """(n, B, 1): every critic's Q of the B pairs. ``frozen``: no gradient reaches the critics'
         weights (it still reaches ``actions``), as when the actor's loss is differentiated."""
         with torch.set_grad_enabled(torch.is_grad_enabled() and not self.share_features_extractor):
             features = self.extract_features(obs, self.features_extractor)  # (B, d)
         x = torch.cat([features, actions], dim=1)  # (B, d + a)
-        return ensemble_forward(x.expand(self.n_critics, *x.shape), list(self._layers(frozen)), self.activation)
+        return self._mlp(x.expand(self.n_critics, *x.shape), list(self._layers(frozen)))
 
     def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         return tuple(self.q_values(obs, actions).unbind(0))  # n of (B, 1)
@@ -80,7 +90,7 @@ class BatchedCritic(ContinuousCritic):
             features = self.extract_features(obs, self.features_extractor)
         x = torch.cat([features, actions], dim=1)[None]  # (1, B, d + a)
         first = [(w[:1], b[:1]) for w, b in self._layers(frozen=False)]
-        return ensemble_forward(x, first, self.activation)[0]  # (B, 1)
+        return self._mlp(x, first)[0]  # (B, 1)
 
 
 class BatchedCriticPolicy(SACPolicy):
