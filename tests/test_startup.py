@@ -234,6 +234,50 @@ def test_hx_s_adam_computes_what_torch_s_computes(ours, theirs, fused):
             assert torch.equal(got_state["state"][key][name], value), name
 
 
+FUSED_STEP_PROBE = """\
+import sys
+import torch
+from hx.core.adam import EagerAdam, EagerAdamW
+grouped = []
+group = torch.optim.Optimizer._group_tensors_by_device_and_dtype
+def counted(*args, **kwargs):
+    grouped.append(1)
+    return group(*args, **kwargs)
+torch.optim.Optimizer._group_tensors_by_device_and_dtype = staticmethod(counted)
+def train(cls):
+    torch.manual_seed(0)
+    used, unused = torch.nn.Linear(3, 2), torch.nn.Linear(3, 2)
+    opt = cls([*used.parameters(), *unused.parameters()], lr=1e-2, weight_decay=0.1, fused=True)
+    x = torch.randn(8, 3)
+    counts = []
+    for step in range(5):
+        opt.zero_grad()
+        loss = used(x).square().mean() + (unused(x).square().mean() if step < 3 else 0)
+        loss.backward()
+        grouped.clear()
+        opt.step()
+        counts.append(len(grouped))
+    return [p.detach().clone() for p in (*used.parameters(), *unused.parameters())], counts
+ours = {cls: train(cls) for cls in (EagerAdam, EagerAdamW)}
+print("torch._dynamo" in sys.modules)  # torch's Adam, trained next, imports it
+for cls, theirs in ((EagerAdam, torch.optim.Adam), (EagerAdamW, torch.optim.AdamW)):
+    (got, got_counts), (want, want_counts) = ours[cls], train(theirs)
+    print(cls.__name__, all(torch.equal(a, b) for a, b in zip(got, want, strict=True)), got_counts, want_counts)
+"""
+
+
+def test_hx_s_fused_step_after_the_first_skips_torch_s_grouping_and_falls_back_where_it_must(tmp_path):
+    """From the second step on, a fused group's step is hx's two kernel calls (hx.core.adam._fused_step),
+    not torch's grouping by device and dtype; a parameter without a gradient sends the step back to
+    torch's, and either way the result is torch's, bit for bit. Forked: the path is taken while
+    torch._dynamo is not loaded, which it is in the test process."""
+    proc = _forked(tmp_path, "fused_step_probe", FUSED_STEP_PROBE)
+    assert proc.returncode == 0, proc.stderr
+    # hx: torch's first step, its own two, torch's once a gradient is missing; torch groups at every step
+    assert proc.stdout.splitlines() == ["False"] + [f"{name} True [1, 0, 0, 1, 1] [1, 1, 1, 1, 1]"
+                                                   for name in ("EagerAdam", "EagerAdamW")], proc.stdout
+
+
 def test_hx_s_adam_and_sac_import_no_dynamo_and_the_step_hooks_run_once(tmp_path):
     """In one process, forked off tests/forked_cli.py's server (which never imports torch._dynamo):
     hx's SAC (hx.sb3.eager_sac) with a learned temperature is built, trained, saved and loaded, its

@@ -93,8 +93,59 @@ class _Eager(Optimizer):
     def step(self, closure: Callable[[], float] | None = None) -> float | None:  # type: ignore[override]  # torch's overloads
         if _ADAM_STEP is None or compiling_possible():  # torch's step: its class's profiling hook is on this one
             return _ADAM_STEP_DECORATED(self, closure)
+        if closure is None and _fused_step(self):
+            return None
         with torch.set_grad_enabled(self.defaults["differentiable"]):  # what _use_grad_for_differentiable sets
             return _ADAM_STEP(self, closure)
+
+
+def _fused_groups(opt: Optimizer) -> list[tuple[dict[str, Any], list[torch.Tensor]]] | None:
+    """Each group with its parameters, where every group is one :func:`_fused_step` can take; else None."""
+    if getattr(opt, "grad_scale", None) is not None or getattr(opt, "found_inf", None) is not None:
+        return None  # a GradScaler's: torch's step handles them
+    groups = []
+    for group in opt.param_groups:
+        if (not group["fused"] or group["amsgrad"] or group["differentiable"]
+                or any(isinstance(group[k], torch.Tensor) for k in ("lr", "weight_decay", "eps"))
+                or any(isinstance(b, torch.Tensor) for b in group["betas"])):
+            return None
+        params = group["params"]
+        if not params:
+            continue
+        device, dtype = params[0].device, params[0].dtype
+        for p in params:
+            if p.grad is None or p.grad.is_sparse or p not in opt.state or p.device != device or p.dtype != dtype:
+                return None
+        groups.append((group, params))
+    return groups
+
+
+def _fused_step(opt: Optimizer) -> bool:
+    """torch's fused Adam (AdamW) step, without the per-call Python around its kernel.
+
+    For a fused group whose parameters all have a gradient and a state already (every step after
+    the first), of one device and dtype, torch's ``Adam.step`` checks each parameter again, groups
+    the tensors by device and dtype and then adds 1 to every step count and calls
+    ``torch._fused_adam_`` (``_fused_adamw_``) on them; this makes the same two calls on the same
+    lists, so it computes what torch computes, bit for bit (tests/test_startup.py). Returns False,
+    having done nothing, wherever torch's step is needed (the first step, a parameter without a
+    gradient, amsgrad, a tensor lr, a GradScaler's state, a group not fused).
+    """
+    groups = _fused_groups(opt)
+    if groups is None:
+        return False
+    with torch.no_grad():
+        for group, params in groups:
+            states = [opt.state[p] for p in params]
+            steps = [s["step"] for s in states]
+            torch._foreach_add_(steps, 1)
+            fused = torch._fused_adamw_ if group.get("decoupled_weight_decay", False) else torch._fused_adam_
+            beta1, beta2 = group["betas"]
+            fused(params, [p.grad for p in params], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
+                  [], steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2,
+                  weight_decay=group["weight_decay"], eps=group["eps"], maximize=group["maximize"],
+                  grad_scale=None, found_inf=None)
+    return True
 
 
 class EagerAdam(_Eager, torch.optim.Adam):
