@@ -19,7 +19,8 @@ Two floors, each the matrix products alone at this machine's rate on exactly tho
   critic a 2-D product of its own;
 - **batched** (``batched_update_gemms``): the products hx's update computes: the critics as one
   batched product per layer, their one-output layer in the layouts hx.sb3.q_head passes, and no
-  critic weight gradients in the actor's loss (the critics are frozen there).
+  critic weight gradients in the actor's loss (the critics are frozen there, their first layer split
+  into its state and its action part, so that the gradient is computed for the action columns only).
 
 ``update_vs_gemm_floor`` is hx's update over the separate floor (1 = as fast as today's products
 alone), ``update_vs_batched_floor`` over its own products' floor; ``achieved_gflops`` the rate of
@@ -70,9 +71,10 @@ def _actor_gemms(s: Sizes) -> list[Gemm]:
     return train_gemms(1, s.batch, s.actor) + forward_gemms(1, s.batch, s.actor)  # actor loss; next actions
 
 
-def _down_to_actions(members: int, s: Sizes) -> Gemm:
-    """dX of the critics' first layer: the gradient that reaches the actor's actions."""
-    return Gemm(members, s.batch, s.hidden, s.critic[0][0], transpose_b=True)
+def _down_to_actions(members: int, s: Sizes, columns: int) -> Gemm:
+    """dX of the critics' first layer over ``columns`` of its input: the gradient that reaches the
+    actor's actions (SB3 computes it for every input column, hx for the action columns alone)."""
+    return Gemm(members, s.batch, s.hidden, columns, transpose_b=True)
 
 
 def update_gemms(s: Sizes) -> list[Gemm]:
@@ -80,7 +82,7 @@ def update_gemms(s: Sizes) -> list[Gemm]:
     elementwise work aside."""
     per_critic = (forward_gemms(1, s.batch, s.critic)  # target critic
                   + train_gemms(1, s.batch, s.critic)  # critic loss
-                  + train_gemms(1, s.batch, s.critic) + [_down_to_actions(1, s)])  # Q(s, pi(s))
+                  + train_gemms(1, s.batch, s.critic) + [_down_to_actions(1, s, s.critic[0][0])])  # Q(s, pi(s))
     return _actor_gemms(s) + per_critic * CRITICS
 
 
@@ -95,11 +97,13 @@ def batched_update_gemms(s: Sizes) -> list[Gemm]:
     """The products of one update of hx's batched critics, frozen in the actor's loss."""
     hidden = s.critic[:-1]
     forward, head_dw, head_dx = _head_gemms(s)
-    frozen_backward = [Gemm(CRITICS, s.batch, o, i, transpose_b=True) for i, o in hidden[1:]]  # dX only
-    return (_actor_gemms(s) + forward_gemms(CRITICS, s.batch, hidden) + [forward]  # target critics
-            + train_gemms(CRITICS, s.batch, hidden) + [forward, head_dw, head_dx]  # critic loss
-            + forward_gemms(CRITICS, s.batch, hidden) + [forward, head_dx] + frozen_backward
-            + [_down_to_actions(CRITICS, s)])
+    target = [*forward_gemms(CRITICS, s.batch, hidden), forward]
+    critic_loss = [*train_gemms(CRITICS, s.batch, hidden), forward, head_dw, head_dx]
+    first_split = [Gemm(CRITICS, s.batch, s.obs_dim, s.hidden), Gemm(CRITICS, s.batch, s.act_dim, s.hidden)]
+    frozen = (first_split + forward_gemms(CRITICS, s.batch, hidden[1:]) + [forward, head_dx]
+              + [Gemm(CRITICS, s.batch, o, i, transpose_b=True) for i, o in hidden[1:]]  # dX only
+              + [_down_to_actions(CRITICS, s, s.act_dim)])
+    return _actor_gemms(s) + target + critic_loss + frozen
 
 
 def _agent(s: Sizes, batched: bool, options: dict, device: torch.device):
@@ -129,7 +133,10 @@ def run(*, quick: bool, device: torch.device) -> dict:
               "batched_gemm_floor": GemmRunner(batched_update_gemms(s), device)}
     for name, floor in floors.items():
         fns[name] = lambda f=floor: [f.run() for _ in range(s.updates)]
-    rounds = interleaved(fns, repeats=s.repeats, device=device)
+    # hx's update and the floors first in each round, side by side: the per-round ratios of the
+    # target pair their two timings a second apart, where the machine's speed has had least time to drift
+    order = ["fused", *floors, *(name for name in AGENTS if name != "fused")]
+    rounds = interleaved({name: fns[name] for name in order}, repeats=s.repeats, device=device)
     rate = {name: inverted(stats(samples, "s"), s.updates, "updates/s") for name, samples in rounds.items()}
     flop = {name: floor.flops for name, floor in floors.items()}
     return {

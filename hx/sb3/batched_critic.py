@@ -79,8 +79,17 @@ class BatchedCritic(ContinuousCritic):
         weights (it still reaches ``actions``), as when the actor's loss is differentiated."""
         with torch.set_grad_enabled(torch.is_grad_enabled() and not self.share_features_extractor):
             features = self.extract_features(obs, self.features_extractor)  # (B, d)
+        layers, n = list(self._layers(frozen)), self.n_critics
+        if frozen and len(layers) > 1 and not features.requires_grad:
+            # Only the actions get a gradient: the first layer as its state part, without one, plus
+            # its action part, so that its backward is a product over the a action columns alone.
+            (w, b), d = layers[0], features.shape[1]
+            with torch.no_grad():
+                state_part = torch.baddbmm(b, features.expand(n, *features.shape), w[:, :d])  # (n, B, h)
+            first = torch.baddbmm(state_part, actions.expand(n, *actions.shape), w[:, d:])  # (n, B, h)
+            return self._mlp(INPLACE_ACTIVATIONS[self.activation](first), layers[1:])
         x = torch.cat([features, actions], dim=1)  # (B, d + a)
-        return self._mlp(x.expand(self.n_critics, *x.shape), list(self._layers(frozen)))
+        return self._mlp(x.expand(n, *x.shape), layers)
 
     def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         return tuple(self.q_values(obs, actions).unbind(0))  # n of (B, 1)
