@@ -68,7 +68,7 @@ class BatchedCritic(ContinuousCritic):
             yield (w.detach(), b.detach()) if frozen else (w, b)
 
     def _mlp(self, x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
-        """(m, B, 1) from (m, B, d + a): the hidden layers batched, each activated, then the Q head."""
+        """(m, B, 1) from (m, B, in): the hidden layers batched, each activated, then the Q head."""
         *hidden, (w, b) = layers
         if hidden:
             x = INPLACE_ACTIVATIONS[self.activation](ensemble_forward(x, hidden, self.activation))
