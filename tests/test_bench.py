@@ -151,7 +151,9 @@ def test_the_sac_update_floor_counts_the_updates_matmuls():
     to_actions = 2 * 2 * 10 * 8 * 6                       # dX of the first critic layer, down to the actions
     expected = (actor_fwd + actor_bwd) + actor_fwd + critic_fwd + (critic_fwd + critic_bwd) * 2 + to_actions
     assert flops(update_gemms(s)) == expected
-    # the batched critics compute the same products but no critic weight gradient in the actor's loss
+    # the batched critics compute the same products but no critic weight gradient in the actor's loss,
+    # and there the gradient of the first layer's input for the 2 action columns only, not all 6
     critic_dw = 2 * 2 * 10 * (6 * 8 + 8 * 8 + 8 * 1)
-    assert flops(batched_update_gemms(s)) == expected - critic_dw
+    state_columns = 2 * 2 * 10 * 8 * 4
+    assert flops(batched_update_gemms(s)) == expected - critic_dw - state_columns
     assert {g.batch for g in batched_update_gemms(s)} == {1, 2} and {g.batch for g in update_gemms(s)} == {1}

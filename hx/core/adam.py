@@ -99,8 +99,9 @@ class _Eager(Optimizer):
             return _ADAM_STEP(self, closure)
 
 
-def _fused_groups(opt: Optimizer) -> list[tuple[dict[str, Any], list[torch.Tensor]]] | None:
-    """Each group with its parameters, where every group is one :func:`_fused_step` can take; else None."""
+def _fused_groups(opt: Optimizer) -> list[tuple[dict[str, Any], list[torch.Tensor], list[torch.Tensor]]] | None:
+    """Each group with its parameters and their gradients, where every group is one :func:`_fused_step`
+    can take; else None."""
     if getattr(opt, "grad_scale", None) is not None or getattr(opt, "found_inf", None) is not None:
         return None  # a GradScaler's: torch's step handles them
     groups = []
@@ -113,10 +114,12 @@ def _fused_groups(opt: Optimizer) -> list[tuple[dict[str, Any], list[torch.Tenso
         if not params:
             continue
         device, dtype = params[0].device, params[0].dtype
+        grads = []
         for p in params:
             if p.grad is None or p.grad.is_sparse or p not in opt.state or p.device != device or p.dtype != dtype:
                 return None
-        groups.append((group, params))
+            grads.append(p.grad)
+        groups.append((group, params, grads))
     return groups
 
 
@@ -135,13 +138,13 @@ def _fused_step(opt: Optimizer) -> bool:
     if groups is None:
         return False
     with torch.no_grad():
-        for group, params in groups:
+        for group, params, grads in groups:
             states = [opt.state[p] for p in params]
             steps = [s["step"] for s in states]
             torch._foreach_add_(steps, 1)
             fused = torch._fused_adamw_ if group.get("decoupled_weight_decay", False) else torch._fused_adam_
             beta1, beta2 = group["betas"]
-            fused(params, [p.grad for p in params], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
+            fused(params, grads, [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
                   [], steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2,
                   weight_decay=group["weight_decay"], eps=group["eps"], maximize=group["maximize"],
                   grad_scale=None, found_inf=None)

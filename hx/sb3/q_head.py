@@ -33,7 +33,7 @@ class QHead(torch.autograd.Function):
         return torch.baddbmm(b, x, w.reshape(n, 1, h).transpose(1, 2))  # (n, B, 1)
 
     @staticmethod
-    def backward(ctx: Any, dy: torch.Tensor) -> tuple[torch.Tensor | None, ...]:  # type: ignore[override]
+    def backward(ctx: Any, dy: torch.Tensor) -> tuple[torch.Tensor | None, ...]:
         x, w = ctx.saved_tensors
         n, rows, h = x.shape
         dx = dy * w.reshape(n, 1, h) if ctx.needs_input_grad[0] else None  # (n, B, h)
