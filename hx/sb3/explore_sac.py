@@ -22,9 +22,10 @@ MAX's agent is SAC v1 (a state-value network and its target); SB3's is SAC v2 (t
 value network). :class:`ExploreSAC` keeps SB3's update otherwise: with the penalty 0 and no clipping
 it computes what ``SAC.train`` computes, to floating-point rounding (tests/test_sac_update_equality.py),
 and it keeps SB3's replay, logger and save format. It computes it with fewer, larger operations: the
-twin critics and their targets batched (``batched_critics``, hx.sb3.batched_critic), the
-critics frozen where the actor's loss is differentiated (SB3 computes their weight gradients there
-and discards them), the actor's squashed sample without a ``Normal`` object, the clipping and the
+twin critics and their targets batched (``batched_critics``, hx.sb3.batched_critic; their
+one-output layer in hx.sb3.q_head's layouts), the critics frozen where the actor's loss is
+differentiated (SB3 computes their weight gradients there and discards them; the gradient of their
+first layer's input is computed for the action columns only), the actor's squashed sample without a ``Normal`` object, the clipping and the
 target update as foreach kernels, and the losses read once per ``train`` instead of once per step.
 """
 from __future__ import annotations
