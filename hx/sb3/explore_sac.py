@@ -25,8 +25,9 @@ and it keeps SB3's replay, logger and save format. It computes it with fewer, la
 twin critics and their targets batched (``batched_critics``, hx.sb3.batched_critic; their
 one-output layer in hx.sb3.q_head's layouts), the critics frozen where the actor's loss is
 differentiated (SB3 computes their weight gradients there and discards them; the gradient of their
-first layer's input is computed for the action columns only), the actor's squashed sample without a ``Normal`` object, the clipping and the
-target update as foreach kernels, and the losses read once per ``train`` instead of once per step.
+first layer's input is computed for the action columns only), the actor's squashed sample without
+a ``Normal`` object, the clipping and the target update as foreach kernels, and the losses read once
+per ``train`` instead of once per step.
 """
 from __future__ import annotations
 
